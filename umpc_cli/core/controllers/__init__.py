@@ -1,0 +1,1 @@
+"""Online controllers: QPs built once per design, only vectors updated per step."""

@@ -1,0 +1,99 @@
+"""The controller interface used by closed-loop simulation, vectorized across runs."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.synthesis.registry import Design
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    """Outcome of one closed-loop step for ``R`` runs at once.
+
+    ``u``: applied inputs ``(R, m)``; ``z``: the nominal state ``z_0`` chosen at this step
+    ``(R, n)`` (``None`` where the method has none); ``status``: ``SolveStatus.code`` per
+    run; ``value``: the optimal value ``V_N⁰(x)`` per run (NaN if none); ``solve_time_s``:
+    wall time of the online problem and its checks, per run (or per shared solve);
+    ``fallbacks``: how many re-solves the rejected answers needed.
+    """
+
+    u: np.ndarray
+    z: np.ndarray | None
+    status: np.ndarray
+    value: np.ndarray
+    solve_time_s: np.ndarray
+    fallbacks: int = 0
+
+
+class Controller(ABC):
+    """A closed-loop policy built once from a :class:`Design`.
+
+    ``reset`` starts ``R`` runs from states ``X0``; ``step(k, X)`` returns the inputs at
+    time k. Controllers with memory (previous nominal plans, shrinking horizons) keep it
+    per run. An infeasible online problem is a status in the result, never an exception;
+    the applied input then follows the method's documented fallback.
+    """
+
+    def __init__(self, design: Design) -> None:
+        self.design = design
+
+    @abstractmethod
+    def reset(self, X0: np.ndarray) -> None:
+        """Start ``len(X0)`` runs."""
+
+    @abstractmethod
+    def step(self, k: int, X: np.ndarray) -> StepResult:
+        """Inputs for the states ``X`` (shape ``(R, n)``) at time ``k``."""
+
+    def is_feasible(self, x0: np.ndarray) -> bool:
+        """Whether the online problem is feasible at ``x0`` (used before a run starts)."""
+        self.reset(np.atleast_2d(x0))
+        r = self.step(0, np.atleast_2d(x0))
+        from umpc_cli.core.solvers.status import SolveStatus
+
+        return bool(r.status[0] == SolveStatus.OPTIMAL.code)
+
+
+ControllerFactory = Callable[[Design], Controller]
+_CONTROLLERS: dict[str, ControllerFactory] = {}
+
+
+def register_controller(name: str) -> Callable[[ControllerFactory], ControllerFactory]:
+    """Decorator: register the controller factory of method ``name``."""
+
+    def deco(fn: ControllerFactory) -> ControllerFactory:
+        if name in _CONTROLLERS:
+            raise ValueError(f"controller {name!r} registered twice")
+        _CONTROLLERS[name] = fn
+        return fn
+
+    return deco
+
+
+def build_controller(design: Design) -> Controller:
+    """The controller of ``design.method``."""
+    _load()
+    try:
+        return _CONTROLLERS[design.method](design)
+    except KeyError:
+        raise KeyError(f"no controller registered for {design.method!r}") from None
+
+
+def registered_controllers() -> list[str]:
+    _load()
+    return sorted(_CONTROLLERS)
+
+
+def _load() -> None:
+    import importlib
+    import pkgutil
+
+    import umpc_cli.core.controllers.methods as pkg
+
+    for mod in pkgutil.iter_modules(pkg.__path__):
+        importlib.import_module(f"{pkg.__name__}.{mod.name}")

@@ -1,0 +1,1 @@
+"""One controller module per method; each registers itself by name on import."""

@@ -1,0 +1,241 @@
+"""Invariant sets: the maximal RPI set (Assumption 3.3), the maximal PI set, the ε-outer
+approximation of the minimal RPI set (Raković et al. 2005), and an independent RPI
+certificate.
+
+Notation: ``x⁺ = A_K x + w``, ``w ∈ W``; ``X_0 = {x : H x ≤ h}`` the constraint set.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.basic import Ellipsoid, LinearImage, MinkowskiSum, NormBall
+from umpc_cli.core.sets.lp import PolytopeLP
+from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope, remove_redundancy
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
+from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError, SolverError
+
+
+@dataclass(frozen=True, slots=True)
+class InvariantSetResult:
+    """A finitely determined invariant set with how it was found."""
+
+    set: HPolytope
+    iterations: int
+    lp_count: int
+
+
+def max_rpi(
+    A_K: np.ndarray,
+    X0: HPolytope,
+    W: ConvexSet | None,
+    *,
+    max_iter: int = 200,
+    tol: Tolerances = DEFAULT_TOLERANCES,
+    name: str = "X_f",
+) -> InvariantSetResult:
+    """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
+
+    Iterates ``X_{j+1} = {x : A_K x ∈ X_j ⊖ W} ∩ X_0``, written out as
+    ``H A_Kʲ x ≤ h − Σ_{l<j} h(W, (A_Kˡ)ᵀ Hᵀ)``. A new row implied by ``X_j`` (one LP) is
+    dropped at once (it stays implied, since the iterates shrink); when every row of a
+    step is implied, ``X_{j+1} = X_j`` and the set is finitely determined.
+
+    Raises
+    ------
+    EmptySetError
+        If a right-hand side becomes negative: then ``0 ∉ X_j`` and, as ``X_O ⊆`` any
+        nonempty RPI set, the maximal RPI set is empty (``X_O ⊄ X_0``).
+    NotConvergedError
+        If not finitely determined within ``max_iter`` steps (never returned as a result).
+    """
+    H, h = X0.A, X0.b
+    lp = PolytopeLP(H, h, tol=tol)
+    kept_A, kept_b = [H], [h]
+    M = np.eye(A_K.shape[0])  # A_Kʲ
+    shift = np.zeros(h.size)
+    lp_count = 0
+    for j in range(1, max_iter + 1):
+        if W is not None:
+            shift = shift + W.support(H @ M)
+        M = M @ A_K
+        rows, rhs = H @ M, h - shift
+        worst = int(np.argmin(rhs))
+        if rhs[worst] < -tol.feasibility:
+            raise EmptySetError(
+                f"{name} is empty: after {j} step(s) row {worst} of X_0 has right-hand side "
+                f"{rhs[worst]:.4g} < 0, so the minimal RPI set X_O is not inside X_0",
+                check="X_O ⊆ X_0",
+            )
+        new = []
+        for i in range(rows.shape[0]):
+            r = lp.maximize(rows[i])
+            lp_count += 1
+            if r.ok and r.value <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
+                continue
+            if not r.ok and r.status not in (
+                SolveStatus.UNBOUNDED,
+                SolveStatus.INFEASIBLE_OR_UNBOUNDED,
+            ):
+                raise SolverError(f"{name}: LP at iteration {j} returned {r.status.value}")
+            new.append(i)
+        if not new:
+            P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
+            return InvariantSetResult(P, j, lp_count + P.n_facets)
+        lp.add_rows(rows[new], rhs[new])
+        kept_A.append(rows[new])
+        kept_b.append(rhs[new])
+    raise NotConvergedError(
+        f"{name}: the maximal invariant set was not finitely determined within "
+        f"{max_iter} iterations",
+        iterations=max_iter,
+    )
+
+
+def max_pi(
+    A: np.ndarray, X0: HPolytope, *, max_iter: int = 200, tol: Tolerances = DEFAULT_TOLERANCES,
+    name: str = "Z_f",
+) -> InvariantSetResult:
+    """Maximal positively invariant set of ``z⁺ = A z`` in ``X_0`` (no disturbance)."""
+    return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name)
+
+
+@dataclass(frozen=True, slots=True)
+class MRPIResult:
+    """ε-outer approximation ``F(α, s) = (1 − α)⁻¹ ⊕_{i<s} A_Kⁱ W`` of the minimal RPI set.
+
+    ``F(α, s)`` is RPI and ``X_O ⊆ F(α, s) ⊆ X_O ⊕ B∞(ε)`` (Raković et al. 2005, Thm 3).
+    """
+
+    s: int
+    alpha: float
+    epsilon: float
+    set: MinkowskiSum
+
+    def to_hpolytope(self) -> HPolytope:
+        """Explicit H-representation (exact for n = 2; vertex sums and Qhull for n > 2)."""
+        terms = self.set.terms
+        n = self.set.dim
+        if n == 2:
+            normals = np.vstack([_edge_normals_2d(t) for t in terms])
+            normals = _unique_directions(normals)
+            return remove_redundancy(HPolytope(normals, self.set.support(normals)))
+        V = np.zeros((1, n))
+        for t in terms:
+            Vt = _term_vertices(t)
+            V = (V[:, None, :] + Vt[None, :, :]).reshape(-1, n)
+            V = V[_hull_vertex_indices(V)]
+        return hull_to_hpolytope(V * self.set.scale)
+
+
+def _term_vertices(t: ConvexSet) -> np.ndarray:
+    if isinstance(t, LinearImage) and hasattr(t.inner, "vertices"):
+        return t.inner.vertices() @ t.M.T
+    raise AssumptionError(
+        "an explicit outer mRPI set needs a polytopic W", check="W polytopic"
+    )
+
+
+def _hull_vertex_indices(V: np.ndarray) -> np.ndarray:
+    from scipy.spatial import ConvexHull
+
+    return ConvexHull(V).vertices
+
+
+def _edge_normals_2d(t: ConvexSet) -> np.ndarray:
+    """Both normals of every edge of the polygon ``M W``: ``rot90(M e)`` for W's edges e.
+
+    No inverse of M is needed, so nearly singular ``A_Kⁱ`` (fast modes) are fine; edges
+    that collapse to a point give zero vectors and are dropped.
+    """
+    if not isinstance(t, LinearImage) or not hasattr(t.inner, "vertices"):
+        raise AssumptionError("an explicit outer mRPI set needs a polytopic W",
+                              check="W polytopic")
+    V = t.inner.vertices()
+    c = V.mean(axis=0)
+    V = V[np.argsort(np.arctan2(V[:, 1] - c[1], V[:, 0] - c[0]))]
+    edges = (np.roll(V, -1, axis=0) - V) @ t.M.T
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    keep = np.linalg.norm(normals, axis=1) > 1e-300
+    return np.vstack([normals[keep], -normals[keep]])
+
+
+def _unique_directions(N: np.ndarray) -> np.ndarray:
+    norms = np.linalg.norm(N, axis=1, keepdims=True)
+    N = N[norms[:, 0] > 0] / norms[norms[:, 0] > 0]
+    _, idx = np.unique(np.round(N, 10), axis=0, return_index=True)
+    return N[np.sort(idx)]
+
+
+def _contraction_factor(A_s: np.ndarray, W: ConvexSet) -> float:
+    """Smallest α with ``A_s W ⊆ α W`` (W a C-set containing 0 in its interior)."""
+    if isinstance(W, NormBall) and W.p == 2 and not np.any(W.center):
+        return float(np.linalg.norm(A_s, 2))
+    if isinstance(W, Ellipsoid) and not np.any(W.center):
+        L = np.linalg.cholesky(W.shape)
+        return float(np.linalg.norm(np.linalg.solve(L, A_s @ L), 2))
+    if W.is_polytopic:
+        P = W.to_hpolytope()
+        return float(np.max(W.support(P.A @ A_s) / P.b))
+    raise AssumptionError("the mRPI approximation needs W polytopic, a 2-norm ball or an "
+                          "ellipsoid centred at 0", check="W supported by mRPI")
+
+
+def mrpi_outer(
+    A_K: np.ndarray, W: ConvexSet, epsilon: float, *, max_s: int = 10_000
+) -> MRPIResult:
+    """ε-outer approximation of the minimal RPI set (Raković et al. 2005, Algorithm 1).
+
+    Finds the smallest s with ``α°(s) ≤ ε / (ε + M(s))`` where ``A_Kˢ W ⊆ α°(s) W`` and
+    ``M(s) = max_j h(F_s, ±e_j)``; then ``F(α, s) ⊆ X_O ⊕ B∞(ε)``.
+
+    Raises
+    ------
+    AssumptionError
+        If 0 is not in the interior of W.
+    NotConvergedError
+        If no s ≤ ``max_s`` satisfies the condition (``A_K`` not stable enough).
+    """
+    n = A_K.shape[0]
+    if not W.contains_origin_in_interior():
+        raise AssumptionError("W must contain the origin in its interior", check="0 ∈ int W")
+    E = np.vstack([np.eye(n), -np.eye(n)])
+    acc = np.zeros(2 * n)  # Σ_{i<s} h(W, ±(A_Kⁱ)ᵀ e_j)
+    Ai = np.eye(n)
+    for s in range(1, max_s + 1):
+        acc = acc + W.support(E @ Ai)
+        Ai = Ai @ A_K
+        alpha = _contraction_factor(Ai, W)
+        Ms = float(acc.max())
+        if alpha <= epsilon / (epsilon + Ms):
+            powers = [np.linalg.matrix_power(A_K, i) for i in range(s)]
+            F = MinkowskiSum(tuple(LinearImage(P, W) for P in powers), scale=1.0 / (1.0 - alpha))
+            achieved = alpha / (1.0 - alpha) * Ms
+            return MRPIResult(s, alpha, achieved, F)
+    raise NotConvergedError(f"mRPI approximation: no s ≤ {max_s} reaches ε = {epsilon:g}")
+
+
+@dataclass(frozen=True, slots=True)
+class RPICertificate:
+    """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ −tol."""
+
+    margins: np.ndarray
+
+    @property
+    def worst(self) -> float:
+        return float(self.margins.min()) if self.margins.size else 0.0
+
+
+def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None) -> RPICertificate:
+    """Independent RPI check of ``Ω``: one LP per facet over ``x ∈ Ω`` plus ``h(W, a_i)``.
+
+    Built from scratch (a fresh LP over Ω), not from the iteration that produced Ω.
+    """
+    lp = PolytopeLP(Omega.A, Omega.b)
+    reach = lp.support(Omega.A @ A_K, what="RPI certificate")
+    dist = W.support(Omega.A) if W is not None else 0.0
+    return RPICertificate(Omega.b - reach - dist)

@@ -1,0 +1,344 @@
+"""The one LP entry point of umpc, on HiGHS (highspy), with every answer re-checked.
+
+All linear programs of the tool go through :func:`solve_lp` (one-off LPs, dense or sparse)
+or :class:`PolytopeLP` (many objectives over one fixed polyhedron, warm-started). HiGHS's
+model status is mapped to the shared :class:`~umpc_cli.core.solvers.status.SolveStatus`;
+an "optimal" answer is accepted only if its primal feasibility, dual feasibility and
+duality gap pass :class:`~umpc_cli.core.tolerances.Tolerances` (scipy's `_check_result`
+idea). HiGHS's dual convention, used by the checks: ``c = Aᵀy + z`` for both senses.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
+from umpc_cli.errors import SolverError
+
+_INF = float("inf")
+_banner_lock = threading.Lock()
+_banner_done = False
+
+
+def new_highs(threads: int = 1):  # noqa: ANN201 - highspy has no stubs
+    """A silent HiGHS instance with a fixed thread count.
+
+    HiGHS prints a banner to file descriptor 1 the first time an instance is built in a
+    process; that would corrupt ``--json`` output, so the first construction runs with
+    fd 1 pointed at /dev/null. One thread: on 2 cores HiGHS's worker threads were measured
+    fighting OpenBLAS's (see README, "Threads").
+    """
+    import highspy
+
+    global _banner_done
+    with _banner_lock:
+        if _banner_done:
+            h = highspy.Highs()
+        else:
+            saved = os.dup(1)
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            try:
+                os.dup2(devnull, 1)
+                h = highspy.Highs()
+            finally:
+                os.dup2(saved, 1)
+                os.close(saved)
+                os.close(devnull)
+            _banner_done = True
+    h.setOptionValue("output_flag", False)
+    h.setOptionValue("threads", threads)
+    return h
+
+
+_STATUS_NAMES = {
+    "kOptimal": SolveStatus.OPTIMAL,
+    "kInfeasible": SolveStatus.INFEASIBLE,
+    "kUnbounded": SolveStatus.UNBOUNDED,
+    "kUnboundedOrInfeasible": SolveStatus.INFEASIBLE_OR_UNBOUNDED,
+    "kIterationLimit": SolveStatus.MAX_ITER,
+    "kTimeLimit": SolveStatus.MAX_ITER,
+}
+
+
+def map_highs_status(name: str) -> SolveStatus:
+    """Map a ``HighsModelStatus`` name to the shared vocabulary (unknown → ERROR)."""
+    return _STATUS_NAMES.get(name, SolveStatus.ERROR)
+
+
+@dataclass(frozen=True, slots=True)
+class LPResult:
+    """Outcome of one LP: status, primal point, objective value and row duals.
+
+    ``x`` and ``value`` are ``None`` unless ``status`` is OPTIMAL *and* the checks
+    passed; a rejected optimal answer has status INACCURATE and its residuals.
+    """
+
+    status: SolveStatus
+    x: np.ndarray | None
+    value: float | None
+    row_dual: np.ndarray | None = None
+    residuals: tuple[float, float, float] | None = None  # primal, dual, gap
+    iterations: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.status is SolveStatus.OPTIMAL
+
+
+def _as_csc(A: np.ndarray | sp.spmatrix | None, n: int) -> sp.csc_matrix:
+    if A is None:
+        return sp.csc_matrix((0, n))
+    return sp.csc_matrix(A, dtype=float)
+
+
+def _bounds(v: np.ndarray | None, size: int, fill: float) -> np.ndarray:
+    if v is None:
+        return np.full(size, fill)
+    return np.asarray(v, dtype=float).reshape(size)
+
+
+def _kkt_residuals(
+    c: np.ndarray,
+    A: sp.csc_matrix,
+    rl: np.ndarray,
+    ru: np.ndarray,
+    cl: np.ndarray,
+    cu: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    z: np.ndarray,
+    maximize: bool,
+) -> tuple[float, float, float]:
+    """Relative primal infeasibility, dual infeasibility and duality gap of (x, y, z)."""
+    Ax = A @ x
+    scale_b = 1.0 + max(
+        np.max(np.abs(np.where(np.isfinite(ru), ru, 0.0)), initial=0.0),
+        np.max(np.abs(np.where(np.isfinite(rl), rl, 0.0)), initial=0.0),
+    )
+    primal = max(
+        np.max(Ax - ru, initial=0.0),
+        np.max(rl - Ax, initial=0.0),
+        np.max(x - cu, initial=0.0),
+        np.max(cl - x, initial=0.0),
+    ) / scale_b
+    stat = np.max(np.abs(c - A.T @ y - z), initial=0.0) / (1.0 + np.max(np.abs(c), initial=0.0))
+    sign = 1.0 if maximize else -1.0
+    # with c = Aᵀy + z: a multiplier of sign `sign` pairs with the upper bound, else lower
+    yb = np.where(sign * y > 0, ru, rl)
+    zb = np.where(sign * z > 0, cu, cl)
+    bad_y = ~np.isfinite(yb) & (np.abs(y) > 0)
+    bad_z = ~np.isfinite(zb) & (np.abs(z) > 0)
+    dual_inf = max(
+        np.max(np.abs(y[bad_y]), initial=0.0), np.max(np.abs(z[bad_z]), initial=0.0)
+    ) / (1.0 + np.max(np.abs(c), initial=0.0))
+    dual_obj = float(np.dot(np.where(np.isfinite(yb), yb, 0.0), y)) + float(
+        np.dot(np.where(np.isfinite(zb), zb, 0.0), z)
+    )
+    primal_obj = float(c @ x)
+    gap = abs(primal_obj - dual_obj) / (1.0 + abs(primal_obj))
+    return float(primal), float(max(stat, dual_inf)), float(gap)
+
+
+class _HighsLP:
+    """A HiGHS model of ``opt cᵀx s.t. rl ≤ A x ≤ ru, cl ≤ x ≤ cu`` that can be re-solved."""
+
+    def __init__(
+        self,
+        c: np.ndarray,
+        A: sp.csc_matrix,
+        rl: np.ndarray,
+        ru: np.ndarray,
+        cl: np.ndarray,
+        cu: np.ndarray,
+        maximize: bool,
+        tol: Tolerances,
+    ) -> None:
+        import highspy
+
+        self._hs = highspy
+        self.h = new_highs()
+        self.A, self.rl, self.ru, self.cl, self.cu = A, rl, ru, cl, cu
+        self.c = np.asarray(c, dtype=float)
+        self.maximize = maximize
+        self.tol = tol
+        n, m = A.shape[1], A.shape[0]
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = n, m
+        inf = highspy.kHighsInf
+        lp.col_cost_ = self.c
+        lp.col_lower_ = np.where(np.isfinite(cl), cl, -inf)
+        lp.col_upper_ = np.where(np.isfinite(cu), cu, inf)
+        lp.row_lower_ = np.where(np.isfinite(rl), rl, -inf)
+        lp.row_upper_ = np.where(np.isfinite(ru), ru, inf)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = A.indptr
+        lp.a_matrix_.index_ = A.indices
+        lp.a_matrix_.value_ = A.data
+        lp.sense_ = highspy.ObjSense.kMaximize if maximize else highspy.ObjSense.kMinimize
+        self.h.passModel(lp)
+        self._idx = np.arange(n, dtype=np.int32)
+
+    def add_rows(self, A_new: np.ndarray, ru_new: np.ndarray) -> None:
+        """Append rows ``A_new x ≤ ru_new`` (HiGHS keeps its basis for a warm restart)."""
+        import scipy.sparse as _sp
+
+        M = _sp.csr_matrix(A_new)
+        inf = self._hs.kHighsInf
+        self.h.addRows(
+            M.shape[0],
+            np.full(M.shape[0], -inf),
+            np.where(np.isfinite(ru_new), ru_new, inf),
+            M.nnz,
+            M.indptr[:-1].astype(np.int32),
+            M.indices.astype(np.int32),
+            M.data,
+        )
+        self.A = _sp.vstack([self.A, _sp.csc_matrix(A_new)], format="csc")
+        self.rl = np.concatenate([self.rl, np.full(M.shape[0], -_INF)])
+        self.ru = np.concatenate([self.ru, ru_new])
+
+    def set_cost(self, c: np.ndarray) -> None:
+        self.c = np.asarray(c, dtype=float)
+        self.h.changeColsCost(self.c.size, self._idx, self.c)
+
+    def solve(self) -> LPResult:
+        h = self.h
+        h.run()
+        status = map_highs_status(h.getModelStatus().name)
+        iters = int(h.getInfo().simplex_iteration_count)
+        if status is not SolveStatus.OPTIMAL:
+            return LPResult(status, None, None, iterations=iters)
+        sol = h.getSolution()
+        x = np.asarray(sol.col_value)
+        y = np.asarray(sol.row_dual)
+        z = np.asarray(sol.col_dual)
+        res = _kkt_residuals(
+            self.c, self.A, self.rl, self.ru, self.cl, self.cu, x, y, z, self.maximize
+        )
+        if max(res) > self.tol.optimality:
+            return LPResult(SolveStatus.INACCURATE, None, None, residuals=res, iterations=iters)
+        return LPResult(SolveStatus.OPTIMAL, x, float(self.c @ x), y, res, iters)
+
+
+def solve_lp(
+    c: np.ndarray,
+    A_ub: np.ndarray | sp.spmatrix | None = None,
+    b_ub: np.ndarray | None = None,
+    A_eq: np.ndarray | sp.spmatrix | None = None,
+    b_eq: np.ndarray | None = None,
+    lower: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
+    *,
+    maximize: bool = False,
+    tol: Tolerances = DEFAULT_TOLERANCES,
+) -> LPResult:
+    """Solve ``min/max cᵀx s.t. A_ub x ≤ b_ub, A_eq x = b_eq, lower ≤ x ≤ upper``.
+
+    Variables are free unless bounded. Dense or sparse matrices. The returned result is
+    checked (see module docstring); callers decide what a non-optimal status means.
+    """
+    c = np.asarray(c, dtype=float).ravel()
+    n = c.size
+    Aub, Aeq = _as_csc(A_ub, n), _as_csc(A_eq, n)
+    bub = _bounds(b_ub, Aub.shape[0], _INF)
+    beq = _bounds(b_eq, Aeq.shape[0], 0.0)
+    A = sp.vstack([Aub, Aeq], format="csc")
+    rl = np.concatenate([np.full(Aub.shape[0], -_INF), beq])
+    ru = np.concatenate([bub, beq])
+    cl = _bounds(lower, n, -_INF)
+    cu = _bounds(upper, n, _INF)
+    return _HighsLP(c, A, rl, ru, cl, cu, maximize, tol).solve()
+
+
+class PolytopeLP:
+    """Support-function LPs ``max yᵀx s.t. A x ≤ b`` over one polyhedron, warm-started.
+
+    Built once; :meth:`maximize` changes only the objective, so HiGHS restarts from the
+    previous basis (primal simplex, no presolve: measured fastest for these small LPs).
+    Each answer is checked densely: ``A x ≤ b``, ``y ≥ 0``, ``Aᵀy = c``, ``bᵀy = cᵀx``.
+    Used for support functions, redundancy removal, invariance iterations, certificates.
+    """
+
+    def __init__(self, A: np.ndarray, b: np.ndarray, *, tol: Tolerances = DEFAULT_TOLERANCES):
+        A = np.atleast_2d(np.array(A, dtype=float))
+        b = np.array(b, dtype=float).ravel()
+        n = A.shape[1]
+        self.dim = n
+        self.tol = tol
+        inf = np.full(b.size, -_INF)
+        self._lp = _HighsLP(np.zeros(n), sp.csc_matrix(A), inf, b.copy(),
+                            np.full(n, -_INF), np.full(n, _INF), True, tol)
+        self._lp.h.setOptionValue("presolve", "off")
+        self._lp.h.setOptionValue("simplex_strategy", 4)
+        self._A = A
+        self._b = b
+        self._b_gap = np.where(np.isfinite(b), b, 0.0)
+
+    def add_rows(self, A: np.ndarray, b: np.ndarray) -> None:
+        """Intersect the polyhedron with ``{x : A x ≤ b}`` in place."""
+        A = np.atleast_2d(A)
+        b = np.asarray(b, dtype=float).ravel()
+        self._lp.add_rows(A, b)
+        self._A = np.vstack([self._A, A])
+        self._b = np.concatenate([self._b, b])
+        self._b_gap = np.where(np.isfinite(self._b), self._b, 0.0)
+
+    def set_upper(self, i: int, value: float) -> None:
+        """Change the right-hand side of row i (``inf`` relaxes the row)."""
+        import highspy
+
+        up = highspy.kHighsInf if np.isinf(value) else value
+        self._lp.h.changeRowBounds(i, -highspy.kHighsInf, up)
+        self._b[i] = value
+        self._b_gap[i] = value if np.isfinite(value) else 0.0
+
+    def maximize(self, y: np.ndarray) -> LPResult:
+        """``max yᵀx`` over the polyhedron, checked."""
+        c = np.asarray(y, dtype=float)
+        h = self._lp.h
+        h.changeColsCost(self.dim, self._lp._idx, c)
+        h.run()
+        status = map_highs_status(h.getModelStatus().name)
+        if status is not SolveStatus.OPTIMAL:
+            return LPResult(status, None, None)
+        sol = h.getSolution()
+        x = np.asarray(sol.col_value)
+        dual = np.asarray(sol.row_dual)
+        A = self._A
+        value = float(c @ x)
+        cn = 1.0 + float(np.abs(c).max())
+        primal = max(float((A @ x - self._b).max()), 0.0) / (1.0 + float(np.abs(self._b_gap).max()))
+        dual_res = max(float(np.abs(dual @ A - c).max()), -float(dual.min())) / cn
+        gap = abs(float(self._b_gap @ dual) - value) / (1.0 + abs(value))
+        res = (primal, dual_res, gap)
+        if max(res) > self.tol.optimality:
+            return LPResult(SolveStatus.INACCURATE, None, None, residuals=res)
+        return LPResult(SolveStatus.OPTIMAL, x, value, dual, res)
+
+    def support(self, Y: np.ndarray, *, what: str = "support function") -> np.ndarray:
+        """Support values ``h(P, y)`` for each row ``y`` of ``Y``; raises unless all optimal.
+
+        Raises
+        ------
+        SolverError
+            If an LP is unbounded (the polyhedron is unbounded in that direction),
+            infeasible (the polyhedron is empty), or not solved to checked optimality.
+        """
+        Y = np.atleast_2d(np.asarray(Y, dtype=float))
+        out = np.empty(Y.shape[0])
+        for k, y in enumerate(Y):
+            r = self.maximize(y)
+            if not r.ok:
+                raise SolverError(
+                    f"{what}: LP in direction {np.array2string(y, precision=4)} "
+                    f"returned {r.status.value} (HiGHS)",
+                    status=r.status.value,
+                )
+            out[k] = r.value
+        return out

@@ -1,0 +1,223 @@
+"""H-polytopes ``{x : A x ≤ b}``: support by LP, redundancy removal, vertices (low n)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.lp import PolytopeLP, solve_lp
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
+from umpc_cli.errors import EmptySetError, SolverError
+
+
+@dataclass(frozen=True, eq=False)
+class HPolytope(ConvexSet):
+    """``{x : A x ≤ b}``. The LP used for support queries is built once and cached."""
+
+    A: np.ndarray
+    b: np.ndarray
+
+    def __post_init__(self) -> None:
+        A = np.atleast_2d(np.asarray(self.A, dtype=float))
+        b = np.asarray(self.b, dtype=float).ravel()
+        if A.shape[0] != b.size:
+            raise ValueError(f"HPolytope: A has {A.shape[0]} rows but b has {b.size} entries")
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "b", b)
+        object.__setattr__(self, "_lp", None)
+
+    @property
+    def dim(self) -> int:
+        return self.A.shape[1]
+
+    @property
+    def n_facets(self) -> int:
+        """Number of inequalities (after :func:`remove_redundancy`, the facets)."""
+        return self.A.shape[0]
+
+    @property
+    def is_polytopic(self) -> bool:
+        return True
+
+    def to_hpolytope(self) -> HPolytope:
+        return self
+
+    def lp(self) -> PolytopeLP:
+        """The cached support-function LP over this polytope."""
+        if self._lp is None:  # type: ignore[has-type]
+            object.__setattr__(self, "_lp", PolytopeLP(self.A, self.b))
+        return self._lp  # type: ignore[return-value]
+
+    def support(self, Y: np.ndarray) -> np.ndarray:
+        Y = np.asarray(Y, dtype=float).reshape(-1, self.dim)
+        return self.lp().support(Y)
+
+    def contains(self, X: np.ndarray, tol: float = 0.0) -> np.ndarray:
+        """Membership of each row of ``X`` (or one point), with slack ``tol``."""
+        X = np.asarray(X, dtype=float)
+        return np.all(X @ self.A.T <= self.b + tol, axis=-1)
+
+    def margin(self, X: np.ndarray) -> np.ndarray:
+        """``max_i (a_iᵀx − b_i)`` per point: ≤ 0 inside."""
+        X = np.asarray(X, dtype=float)
+        return np.max(X @ self.A.T - self.b, axis=-1)
+
+    def normalized(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rows scaled to ``a_iᵀx ≤ 1`` (needs ``b > 0``); returns ``(A/b, mask kept)``."""
+        return self.A / self.b[:, None], self.b > 0
+
+    def chebyshev_ball(self) -> tuple[np.ndarray, float]:
+        """Center and radius of the largest inscribed 2-norm ball (one LP).
+
+        Raises
+        ------
+        EmptySetError
+            If the polytope is empty.
+        """
+        norms = np.linalg.norm(self.A, axis=1)
+        n = self.dim
+        A = np.hstack([self.A, norms[:, None]])
+        c = np.zeros(n + 1)
+        c[-1] = 1.0
+        upper = np.full(n + 1, np.inf)
+        upper[-1] = 1e9
+        res = solve_lp(c, A, self.b, lower=np.r_[np.full(n, -np.inf), 0.0], upper=upper,
+                       maximize=True)
+        if res.status is SolveStatus.INFEASIBLE:
+            raise EmptySetError("polytope is empty", check="nonempty")
+        if not res.ok:
+            raise SolverError(f"Chebyshev ball LP returned {res.status.value}")
+        return res.x[:n], float(res.x[n])
+
+    def is_empty(self) -> bool:
+        """Whether ``{x : Ax ≤ b}`` has no point (one LP)."""
+        res = solve_lp(np.zeros(self.dim), self.A, self.b)
+        if res.status is SolveStatus.INFEASIBLE:
+            return True
+        if not res.ok:
+            raise SolverError(f"emptiness LP returned {res.status.value}")
+        return False
+
+    def is_bounded(self) -> bool:
+        """Bounded iff the support is finite on ±e_i (2n LPs)."""
+        lp = self.lp()
+        for y in np.vstack([np.eye(self.dim), -np.eye(self.dim)]):
+            r = lp.maximize(y)
+            if r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+                return False
+            if not r.ok:
+                raise SolverError(f"boundedness LP returned {r.status.value}")
+        return True
+
+    def vertices(self) -> np.ndarray:
+        """Vertices (rows), by half-space intersection around the Chebyshev center.
+
+        Meant for low dimension (plots, 2-D areas); cost grows combinatorially with n.
+        """
+        from scipy.spatial import HalfspaceIntersection
+
+        if self.dim == 1:
+            a = self.A[:, 0]
+            up = np.min(self.b[a > 0] / a[a > 0])
+            lo = np.max(self.b[a < 0] / a[a < 0])
+            return np.array([[lo], [up]])
+        center, radius = self.chebyshev_ball()
+        if radius <= 1e-12:
+            raise EmptySetError("polytope has an empty interior", check="full-dimensional")
+        hs = HalfspaceIntersection(np.hstack([self.A, -self.b[:, None]]), center)
+        V = hs.intersections
+        return _unique_rows(V)
+
+    def volume(self) -> float:
+        """Lebesgue measure (area for n = 2), from the vertices."""
+        from scipy.spatial import ConvexHull
+
+        return float(ConvexHull(self.vertices()).volume)
+
+
+def _unique_rows(V: np.ndarray, decimals: int = 9) -> np.ndarray:
+    _, idx = np.unique(np.round(V, decimals), axis=0, return_index=True)
+    return V[np.sort(idx)]
+
+
+def hull_to_hpolytope(V: np.ndarray) -> HPolytope:
+    """H-representation of ``conv V`` (scipy Qhull); rows are the facets."""
+    from scipy.spatial import ConvexHull
+
+    V = np.atleast_2d(np.asarray(V, dtype=float))
+    if V.shape[1] == 1:
+        return HPolytope(np.array([[1.0], [-1.0]]), np.array([V.max(), -V.min()]))
+    hull = ConvexHull(V)
+    eq = hull.equations  # a·x + c ≤ 0
+    A, b = eq[:, :-1], -eq[:, -1]
+    return _dedupe(HPolytope(A, b))
+
+
+def _dedupe(P: HPolytope, decimals: int = 9) -> HPolytope:
+    norms = np.linalg.norm(P.A, axis=1)
+    keep = norms > 0
+    A = P.A[keep] / norms[keep, None]
+    b = P.b[keep] / norms[keep]
+    _, idx = np.unique(np.round(np.hstack([A, b[:, None]]), decimals), axis=0, return_index=True)
+    idx = np.sort(idx)
+    return HPolytope(A[idx], b[idx])
+
+
+def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPolytope:
+    """Irredundant H-representation: drop each row implied by the others (one LP per row).
+
+    Zero rows with ``b ≥ 0`` and duplicated rows (after scaling to unit norm) are dropped
+    first. A row ``a_iᵀx ≤ b_i`` is redundant when ``max aᵢᵀx`` over the other rows is
+    ``≤ b_i`` (within ``tol.containment``, relative to ``|b_i|``). Rows are tested in order
+    and removed as they are found redundant, so duplicates keep one copy.
+
+    Raises
+    ------
+    EmptySetError
+        If a zero row has ``b < 0`` or the polytope is empty.
+    """
+    norms = np.linalg.norm(P.A, axis=1)
+    zero = norms <= 1e-14
+    if np.any(zero & (P.b < 0)):
+        raise EmptySetError("a zero row with negative right-hand side: the set is empty",
+                            check="nonempty")
+    Q = _dedupe(HPolytope(P.A[~zero], P.b[~zero]))
+    m = Q.n_facets
+    if m <= 1:
+        return Q
+    keep = np.ones(m, dtype=bool)
+    lp = _RowLP(Q.A, Q.b, tol)
+    for i in range(m):
+        value = lp.max_without(i)
+        if value is not None and value <= Q.b[i] + tol.containment * max(1.0, abs(Q.b[i])):
+            keep[i] = False
+            lp.drop(i)
+    return HPolytope(Q.A[keep], Q.b[keep])
+
+
+class _RowLP:
+    """One LP over the rows of a polytope, with rows relaxed or dropped in place."""
+
+    def __init__(self, A: np.ndarray, b: np.ndarray, tol: Tolerances) -> None:
+        self.A, self.b = A, b.copy()
+        self.plp = PolytopeLP(A, b, tol=tol)
+
+    def max_without(self, i: int) -> float | None:
+        """``max a_iᵀx`` with row i relaxed; ``None`` if unbounded (row not redundant)."""
+        self.plp.set_upper(i, np.inf)
+        r = self.plp.maximize(self.A[i])
+        self.plp.set_upper(i, self.b[i])
+        if r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+            return None
+        if r.status is SolveStatus.INFEASIBLE:
+            raise EmptySetError("polytope is empty", check="nonempty")
+        if not r.ok:
+            raise SolverError(f"redundancy LP for row {i} returned {r.status.value}")
+        return r.value
+
+    def drop(self, i: int) -> None:
+        self.b[i] = np.inf
+        self.plp.set_upper(i, np.inf)

@@ -1,0 +1,1 @@
+"""QP/LP adapters sharing one status vocabulary; every answer is re-checked."""

@@ -1,0 +1,1 @@
+"""Offline synthesis: gains, tightenings, terminal ingredients, one module per method."""

@@ -1,0 +1,1 @@
+"""One module per method; each registers its design function by name on import."""

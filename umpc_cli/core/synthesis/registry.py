@@ -1,0 +1,87 @@
+"""Methods registered by name: one small module per method and layer, no if/elif chain.
+
+A method module calls :func:`register` with its design function; controllers register
+in :mod:`umpc_cli.core.controllers.registry` under the same name. ``tests/`` checks that
+both registries name the same methods.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.verification.checks import Check
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """The offline ingredients of one method for one problem (what ``design.json`` holds).
+
+    ``sets`` map thesis names (``X_f``, ``X_O``, ``S``, ``Z_f``, ...) to H-polytopes;
+    ``tightening`` the constants the online problem uses (``f``: horizon × rows, ``g``);
+    ``data`` anything else the controller needs (not all of it is exported).
+    """
+
+    method: str
+    problem: Problem
+    K: np.ndarray | None
+    P: np.ndarray | None
+    K_f: np.ndarray | None = None
+    sets: dict[str, HPolytope] = field(default_factory=dict)
+    tightening: dict[str, np.ndarray] = field(default_factory=dict)
+    checks: list[Check] = field(default_factory=list)
+    qp_size: dict[str, int] = field(default_factory=dict)
+    timings_s: dict[str, float] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)  # exported scalars (s, α, iterations)
+    data: dict[str, Any] = field(default_factory=dict)  # controller-only ingredients
+
+    @property
+    def ok(self) -> bool:
+        return all(c.ok for c in self.checks)
+
+
+DesignFn = Callable[[Problem], Design]
+
+_DESIGNS: dict[str, DesignFn] = {}
+
+
+def register(name: str) -> Callable[[DesignFn], DesignFn]:
+    """Decorator: register ``fn`` as the offline design of method ``name``."""
+
+    def deco(fn: DesignFn) -> DesignFn:
+        if name in _DESIGNS:
+            raise ValueError(f"method {name!r} registered twice")
+        _DESIGNS[name] = fn
+        return fn
+
+    return deco
+
+
+def design_function(name: str) -> DesignFn:
+    """The design function of a registered method (imports the method modules first)."""
+    _load_methods()
+    try:
+        return _DESIGNS[name]
+    except KeyError:
+        raise KeyError(f"unknown method {name!r}; known: {', '.join(sorted(_DESIGNS))}") from None
+
+
+def registered_methods() -> list[str]:
+    """Names of all methods with a design function."""
+    _load_methods()
+    return sorted(_DESIGNS)
+
+
+def _load_methods() -> None:
+    import importlib
+    import pkgutil
+
+    import umpc_cli.core.synthesis.methods as pkg
+
+    for mod in pkgutil.iter_modules(pkg.__path__):
+        importlib.import_module(f"{pkg.__name__}.{mod.name}")

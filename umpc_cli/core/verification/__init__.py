@@ -1,0 +1,1 @@
+"""Verification: assumption checks, MWPS estimates, confidence bounds, DP evaluation."""
