@@ -33,8 +33,10 @@ class StepResult:
 class Controller(ABC):
     """A closed-loop policy built once from a :class:`Design`.
 
-    ``reset`` starts ``R`` runs from states ``X0``; ``step(k, X)`` returns the inputs at
-    time k. Controllers with memory (previous nominal plans, shrinking horizons) keep it
+    ``reset`` starts ``R`` runs from states ``X0`` with one ``numpy.random.Generator`` per
+    run (for methods that sample online, e.g. MWPS estimates or randomized DP policies;
+    per-run streams keep results independent of how runs are chunked); ``step(k, X)``
+    returns the inputs at time k. Controllers with memory (previous nominal plans, shrinking horizons) keep it
     per run. An infeasible online problem is a status in the result, never an exception;
     the applied input then follows the method's documented fallback.
     """
@@ -43,8 +45,8 @@ class Controller(ABC):
         self.design = design
 
     @abstractmethod
-    def reset(self, X0: np.ndarray) -> None:
-        """Start ``len(X0)`` runs."""
+    def reset(self, X0: np.ndarray, rngs: list[np.random.Generator]) -> None:
+        """Start ``len(X0)`` runs; ``rngs[i]`` is run i's own stream."""
 
     @abstractmethod
     def step(self, k: int, X: np.ndarray) -> StepResult:
@@ -52,7 +54,7 @@ class Controller(ABC):
 
     def is_feasible(self, x0: np.ndarray) -> bool:
         """Whether the online problem is feasible at ``x0`` (used before a run starts)."""
-        self.reset(np.atleast_2d(x0))
+        self.reset(np.atleast_2d(x0), [np.random.default_rng(0)])
         r = self.step(0, np.atleast_2d(x0))
         from umpc_cli.core.solvers.status import SolveStatus
 

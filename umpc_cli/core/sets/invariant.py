@@ -123,7 +123,7 @@ class MRPIResult:
         if n == 2:
             normals = np.vstack([_edge_normals_2d(t) for t in terms])
             normals = _unique_directions(normals)
-            return remove_redundancy(HPolytope(normals, self.set.support(normals)))
+            return HPolytope(normals, self.set.support(normals))
         V = np.zeros((1, n))
         for t in terms:
             Vt = _term_vertices(t)
@@ -147,21 +147,26 @@ def _hull_vertex_indices(V: np.ndarray) -> np.ndarray:
 
 
 def _edge_normals_2d(t: ConvexSet) -> np.ndarray:
-    """Both normals of every edge of the polygon ``M W``: ``rot90(M e)`` for W's edges e.
+    """Outward normals of the edges of the polygon ``M W``: ``rot90(M e)`` for W's edges e.
 
-    No inverse of M is needed, so nearly singular ``A_Kⁱ`` (fast modes) are fine; edges
-    that collapse to a point give zero vectors and are dropped.
+    In 2-D the edges of a Minkowski sum are the edges of its terms, so these normals give
+    an exact (irredundant up to parallel duplicates) H-representation of the sum. No
+    inverse of M is needed: nearly singular ``A_Kⁱ`` (fast modes) are fine; an edge that
+    collapses to a point is dropped, and a term collapsed to a segment gives both normals.
     """
     if not isinstance(t, LinearImage) or not hasattr(t.inner, "vertices"):
         raise AssumptionError("an explicit outer mRPI set needs a polytopic W",
                               check="W polytopic")
     V = t.inner.vertices()
     c = V.mean(axis=0)
-    V = V[np.argsort(np.arctan2(V[:, 1] - c[1], V[:, 0] - c[0]))]
+    V = V[np.argsort(np.arctan2(V[:, 1] - c[1], V[:, 0] - c[0]))]  # counter-clockwise
     edges = (np.roll(V, -1, axis=0) - V) @ t.M.T
-    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-    keep = np.linalg.norm(normals, axis=1) > 1e-300
-    return np.vstack([normals[keep], -normals[keep]])
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for det M > 0
+    det = float(np.linalg.det(t.M))
+    normals = normals[np.linalg.norm(normals, axis=1) > 1e-300]
+    if abs(det) <= 1e-14 * max(1.0, np.linalg.norm(t.M) ** 2):
+        return np.vstack([normals, -normals])
+    return normals if det > 0 else -normals
 
 
 def _unique_directions(N: np.ndarray) -> np.ndarray:

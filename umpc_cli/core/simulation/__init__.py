@@ -1,0 +1,1 @@
+"""Closed-loop simulation: samplers, per-run seeding, Monte Carlo across runs."""

@@ -1,0 +1,12 @@
+version: 1
+name: asymmetric-q
+system:
+  A: [[1, 1], [0, 1]]
+  B: [[0.5], [1]]
+constraints:
+  input: {box: {lower: [-1], upper: [1]}}
+cost:
+  Q: [[1, 0.5], [0, 1]]
+  R: 1
+horizon: 10
+controller: {method: nominal}

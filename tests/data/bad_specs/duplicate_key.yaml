@@ -1,0 +1,11 @@
+version: 1
+name: duplicate
+system:
+  A: [[1, 1], [0, 1]]
+  B: [[0.5], [1]]
+  A: [[1, 0], [0, 1]]
+constraints:
+  input: {box: {lower: [-1], upper: [1]}}
+cost: {Q: {eye: 2}, R: 1}
+horizon: 10
+controller: {method: nominal}

@@ -1,0 +1,22 @@
+# Each bad spec: the exit code the CLI must give and fragments its message must contain.
+malformed.yaml: {exit: 2, contains: ["line 5, col 3", "YAML syntax error", "expected ',' or ']'"]}
+unknown_key.yaml: {exit: 2, contains: ["horizn (line 9, col 9)", "unknown key 'horizn'", "did you mean 'horizon'"]}
+ragged_matrix.yaml: {exit: 2, contains: ["system.A (line 4, col 6)", "row 2 has 3 entries, row 1 has 2"]}
+wrong_b_shape.yaml: {exit: 2, contains: ["system.B (line 5, col 6)", "expected 2 rows", "got 3"]}
+nan.yaml: {exit: 2, contains: ["cost.R (line 10, col 6)", "NaN"]}
+duplicate_key.yaml: {exit: 2, contains: ["system.A (line 6, col 3)", "duplicate key 'system.A' (lines 4 and 6)"]}
+bad_version.yaml: {exit: 2, contains: ["version (line 1, col 10)", "spec version 3 is not supported"]}
+bad_method.yaml: {exit: 2, contains: ["controller.method (line 11, col 11)", "did you mean 'tube-tvcs'"]}
+missing_section.yaml: {exit: 2, contains: ["cost (line 1, col 1)", "required key is missing"]}
+box_lower_gt_upper.yaml: {exit: 2, contains: ["constraints.state.box.lower[1] (line 9, col 19)", "lower[1] = 3 > upper[1] = 2"]}
+yes_as_number.yaml: {exit: 2, contains: ["horizon (line 9, col 10)", "expected an integer, got string 'yes'"]}
+three_problems.yaml: {exit: 2, contains: ["3 problem(s)", "name (line 2, col 7)", "cost.R (line 8, col 24)", "horizon (line 9, col 10)"]}
+alias.yaml: {exit: 2, contains: ["line 8, col 11", "aliases"]}
+empty.yaml: {exit: 2, contains: ["the spec is empty"]}
+not_utf8.yaml: {exit: 2, contains: ["not UTF-8", "byte 20"]}
+origin_outside.yaml: {exit: 2, contains: ["constraints.mixed.b[1] (line 11, col 12)", "row 1 has b = -2", "strictly inside"]}
+nonpolytopic_constraint.yaml: {exit: 2, contains: ["constraints.state.ellipsoid (line 7, col 22)", "not polytopic"]}
+uniform_without_set.yaml: {exit: 2, contains: ["disturbance.distribution.type (line 9, col 24)", "needs disturbance.set"]}
+asymmetric_q.yaml: {exit: 2, contains: ["cost.Q (line 9, col 6)", "must be symmetric", "‖Q − Qᵀ‖_F = 0.707"]}
+bad_distribution_type.yaml: {exit: 2, contains: ["disturbance.distribution.type (line 10, col 24)", "did you mean 'gaussian'"]}
+missing_samples_file.yaml: {exit: 2, contains: ["disturbance.distribution.file (line 9, col 39)", "does not exist"]}

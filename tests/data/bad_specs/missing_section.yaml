@@ -1,0 +1,9 @@
+version: 1
+name: missing-cost
+system:
+  A: [[1, 1], [0, 1]]
+  B: [[0.5], [1]]
+constraints:
+  input: {box: {lower: [-1], upper: [1]}}
+horizon: 10
+controller: {method: nominal}

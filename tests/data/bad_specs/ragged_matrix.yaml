@@ -1,0 +1,10 @@
+version: 1
+name: ragged
+system:
+  A: [[1, 1], [0, 1, 2]]
+  B: [[0.5], [1]]
+constraints:
+  input: {box: {lower: [-1], upper: [1]}}
+cost: {Q: {eye: 2}, R: 1}
+horizon: 10
+controller: {method: nominal}

@@ -1,0 +1,112 @@
+"""Closed-loop Monte Carlo of ``x⁺ = Ax + Bu + w`` under a designed controller.
+
+All runs advance together (one ``Controller.step`` per time step for the whole batch),
+so methods that can vectorize across runs do. Disturbances are drawn per run from that
+run's own stream (see :mod:`seeding`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.controllers.base import Controller, build_controller
+from umpc_cli.core.distributions import Distribution
+from umpc_cli.core.simulation.seeding import (
+    CONTROLLER_STREAM,
+    DISTURBANCE_STREAM,
+    RunStreams,
+    run_generator,
+)
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.errors import AssumptionError
+
+
+@dataclass(frozen=True, eq=False)
+class ClosedLoopResult:
+    """Arrays of one batch of runs (R runs, T steps).
+
+    ``x``: (R, T+1, n) with ``x[:, 0] = x₀``; ``u``: (R, T, m); ``w``: (R, T, n);
+    ``z``: (R, T, n) nominal states ``z₀`` chosen at each step, or ``None``;
+    ``status``: (R, T) ``SolveStatus.code``; ``value``: (R, T) online optimal values;
+    ``solve_time_s``: (R, T) online solve + check time attributed to each run.
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    w: np.ndarray
+    z: np.ndarray | None
+    status: np.ndarray
+    value: np.ndarray
+    solve_time_s: np.ndarray
+    fallbacks: int
+    first_run: int = 0
+
+
+def draw_disturbances(dist: Distribution, seed: int, first_run: int, runs: int, steps: int
+                      ) -> np.ndarray:
+    """``(runs, steps, n)`` disturbances, run i from its own stream."""
+    return np.stack([
+        dist.sample(run_generator(seed, first_run + i, DISTURBANCE_STREAM), steps)
+        for i in range(runs)
+    ])
+
+
+def run_closed_loop(
+    design: Design,
+    x0: np.ndarray,
+    *,
+    steps: int,
+    runs: int,
+    seed: int,
+    disturbance: Distribution | None = None,
+    first_run: int = 0,
+    controller: Controller | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> ClosedLoopResult:
+    """Simulate ``runs`` closed-loop trajectories of ``steps`` steps from ``x0``.
+
+    ``x0`` is one state (n,) or one per run (runs, n). ``disturbance`` overrides the
+    problem's distribution (e.g. vertices of W). ``progress(k)`` is called after step k.
+
+    Raises
+    ------
+    AssumptionError
+        If there is no distribution to draw w from.
+    """
+    p = design.problem
+    dist = disturbance if disturbance is not None else p.distribution
+    if dist is None:
+        raise AssumptionError("no disturbance distribution to simulate with",
+                              check="disturbance.distribution")
+    n, m = p.n, p.m
+    X0 = np.broadcast_to(np.asarray(x0, dtype=float), (runs, n)).copy()
+    W = draw_disturbances(dist, seed, first_run, runs, steps)
+    ctrl = controller if controller is not None else build_controller(design)
+    ctrl.reset(X0, RunStreams(seed, first_run, runs, CONTROLLER_STREAM))
+    X = np.empty((runs, steps + 1, n))
+    X[:, 0] = X0
+    U = np.empty((runs, steps, m))
+    Z = None
+    status = np.empty((runs, steps), dtype=np.int8)
+    value = np.empty((runs, steps))
+    times = np.empty((runs, steps))
+    fallbacks = 0
+    AT, BT = p.A.T, p.B.T
+    for k in range(steps):
+        r = ctrl.step(k, X[:, k])
+        U[:, k] = r.u
+        if r.z is not None:
+            if Z is None:
+                Z = np.full((runs, steps, n), np.nan)
+            Z[:, k] = r.z
+        status[:, k] = r.status
+        value[:, k] = r.value
+        times[:, k] = r.solve_time_s
+        fallbacks += r.fallbacks
+        X[:, k + 1] = X[:, k] @ AT + r.u @ BT + W[:, k]
+        if progress is not None:
+            progress(k)
+    return ClosedLoopResult(X, U, W, Z, status, value, times, fallbacks, first_run)

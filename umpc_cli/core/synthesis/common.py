@@ -1,0 +1,154 @@
+"""Ingredients shared by the methods: gains, the Lyapunov inequality, the disturbance set.
+
+Each function returns its value together with the :class:`Check` objects that certify
+the assumptions it relies on, so a design reports every assumption it used.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.linalg import min_eig_sym, spectral_radius
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.synthesis.lqr import dlqr
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import AssumptionError
+
+
+class Timer:
+    """Collects ``timings_s`` of named offline steps."""
+
+    def __init__(self) -> None:
+        self.timings: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        t = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t
+
+
+@dataclass(frozen=True, slots=True)
+class Gains:
+    """``K`` (tube feedback), ``P`` (terminal weight), ``K_f`` (terminal feedback)."""
+
+    K: np.ndarray
+    P: np.ndarray
+    K_f: np.ndarray
+    checks: tuple[Check, ...]
+
+
+def gains(problem: Problem) -> Gains:
+    """K, P, K_f from the spec or by LQR (DARE), with Assumptions 3.2 and 3.5 checked.
+
+    Checks: ``A_K = A + BK`` Schur (Assumption 3.2), ``A + BK_f`` Schur, ``P ≻ 0`` and the
+    Lyapunov inequality ``A_KᵀPA_K ⪯ P − (Q + KᵀRK)`` (3.27), relative to ``‖P‖``.
+
+    Raises
+    ------
+    AssumptionError
+        From the LQR pre-/post-checks (stabilizability, detectability, definiteness).
+    """
+    A, B, Q, R = problem.A, problem.B, problem.Q, problem.R
+    need_lqr = problem.K is None or problem.P is None or problem.K_f is None
+    lqr = dlqr(A, B, Q, R, problem.tolerances) if need_lqr else None
+    K = problem.K if problem.K is not None else lqr.K
+    P = problem.P if problem.P is not None else lqr.P
+    K_f = problem.K_f if problem.K_f is not None else (problem.K if problem.K is not None else lqr.K)
+    checks = [
+        schur_check("A_K Schur (Assumption 3.2)", A + B @ K, problem, "feedback.K"),
+        schur_check("A_K_f Schur", A + B @ K_f, problem, "feedback.K_f"),
+        Check("P ≻ 0 (Assumption 3.5)", min_eig_sym(P) > 0, min_eig_sym(P),
+              f"min eigenvalue of P = {min_eig_sym(P):.6g}", "cost.P"),
+        lyapunov_check(A + B @ K, P, Q + K.T @ R @ K, "Lyapunov inequality (3.27)"),
+    ]
+    if lqr is not None:
+        checks.append(Check("DARE residual", True, lqr.residual,
+                            f"relative residual {lqr.residual:.2e}"))
+    return Gains(K, P, K_f, tuple(checks))
+
+
+def schur_check(name: str, M: np.ndarray, problem: Problem, field: str) -> Check:
+    """``ρ(M) < 1`` with the margin of the tolerances."""
+    rho = spectral_radius(M)
+    ok = rho < 1.0 - problem.tolerances.stability_margin
+    return Check(name, ok, rho, f"ρ = {rho:.6g}", field)
+
+
+def lyapunov_check(A_K: np.ndarray, P: np.ndarray, L: np.ndarray, name: str,
+                   rtol: float = 1e-6) -> Check:
+    """``λ_max(A_KᵀPA_K − P + L) ≤ rtol·‖P‖`` (a tolerance: printed 4-digit P's round)."""
+    lam = float(np.linalg.eigvalsh(A_K.T @ P @ A_K - P + L).max())
+    tol = rtol * max(1.0, np.linalg.norm(P, 2))
+    return Check(name, lam <= tol, lam, f"λ_max(A_KᵀPA_K − P + Q + KᵀRK) = {lam:.3g} "
+                 f"(tolerance {tol:.1e})", "cost.P")
+
+
+def disturbance_set(problem: Problem, method: str) -> tuple[ConvexSet, list[Check]]:
+    """W, which must be a proper C-set (compact, 0 in its interior; Assumption 3.1).
+
+    Raises
+    ------
+    AssumptionError
+        If the spec has no bounded disturbance set, or 0 ∉ int W.
+    """
+    W = problem.W
+    if W is None:
+        raise AssumptionError(f"{method} needs a bounded disturbance set disturbance.set",
+                              check="W given", field="disturbance.set")
+    n = W.dim
+    E = np.vstack([np.eye(n), -np.eye(n)])
+    h = W.support(E)
+    bounded = bool(np.all(np.isfinite(h)))
+    interior = float(h.min())
+    checks = [
+        Check("W bounded (Assumption 3.1)", bounded, None, "finite support on ±e_i",
+              "disturbance.set"),
+        Check("0 ∈ int W (Assumption 3.1)", interior > 0 and W.contains_origin_in_interior(),
+              interior, f"min_i h(W, ±e_i) = {interior:.4g}", "disturbance.set"),
+    ]
+    return W, checks
+
+
+def raise_on_failure(checks: list[Check], method: str) -> None:
+    """Stop the design at the first failed check, naming it (exit code 1)."""
+    for c in checks:
+        if not c.ok:
+            where = f" [{c.field}]" if c.field else ""
+            raise AssumptionError(f"{method}: check '{c.name}' failed{where}: {c.detail}",
+                                  check=c.name, field=c.field, checks=checks)
+
+
+def support_sums(A_K: np.ndarray, W: ConvexSet, rows: np.ndarray, k_max: int) -> np.ndarray:
+    """``F[k, i] = Σ_{j<k} h(W, (A_Kʲ)ᵀ rows_i)`` for k = 0..k_max (Remark 3.1 iteration).
+
+    One vectorized support call for all (j, i); ``F[0] = 0``.
+    """
+    n = A_K.shape[0]
+    dirs = np.empty((k_max, rows.shape[0], n))
+    M = np.eye(n)
+    for j in range(k_max):
+        dirs[j] = rows @ M
+        M = M @ A_K
+    h = W.support(dirs.reshape(-1, n)).reshape(k_max, rows.shape[0]) if k_max else np.zeros((0, rows.shape[0]))
+    return np.vstack([np.zeros((1, rows.shape[0])), np.cumsum(h, axis=0)])
+
+
+def tightening_checks(name: str, margins: np.ndarray, labels: Callable[[int], str]) -> Check:
+    """Nonempty tightened sets: every remaining margin (e.g. ``1 − f_(k,i)``) must be > 0."""
+    if not margins.size:
+        return Check(name, True, 1.0, "no tightened rows", "constraints")
+    idx = np.unravel_index(int(np.argmin(margins)), margins.shape)
+    worst = float(margins[idx])
+    step = f", step {idx[0]}" if margins.ndim == 2 else ""
+    return Check(name, worst > 0, worst,
+                 f"smallest remaining margin {worst:.4g} at {labels(int(idx[-1]))}{step}",
+                 "constraints")

@@ -1,0 +1,44 @@
+"""``nominal``: certainty-equivalent MPC (thesis §2.1, (2.3)), disturbance ignored.
+
+Terminal set: the maximal PI set of ``x⁺ = A_K x`` inside ``{x : (x, Kx) ∈ Y}``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.invariant import max_pi
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.synthesis.common import Timer, gains, raise_on_failure
+from umpc_cli.core.synthesis.registry import Design, register
+from umpc_cli.core.verification.checks import Check
+
+METHOD = "nominal"
+
+
+@register(METHOD)
+def design(problem: Problem) -> Design:
+    """K, P and the terminal set (2.3e); no tightening."""
+    timer = Timer()
+    with timer("gains"):
+        g = gains(problem)
+    checks = list(g.checks)
+    raise_on_failure(checks, METHOD)
+    Y = problem.stage_constraints()
+    eta = Y.eta(g.K)
+    with timer("X_f (maximal PI)"):
+        res = max_pi(problem.A + problem.B @ g.K, HPolytope(eta, np.ones(Y.n_rows)),
+                     max_iter=int(problem.options.get("max_iterations", 200)), name="X_f")
+    X_f = HPolytope(res.set.A / res.set.b[:, None], np.ones(res.set.n_facets))
+    checks.append(Check("X_f finitely determined", True, res.iterations,
+                        f"{res.iterations} iterations, {X_f.n_facets} facets"))
+    n, m, N = problem.n, problem.m, problem.N
+    return Design(
+        method=METHOD, problem=problem, K=g.K, P=g.P, sets={"X_f": X_f},
+        tightening={}, checks=checks,
+        qp_size={"variables": (N + 1) * n + N * m, "equalities": (N + 1) * n,
+                 "inequalities": X_f.n_facets + N * Y.n_rows},
+        timings_s=timer.timings, info={"X_f_iterations": res.iterations},
+        data={"eta": eta, "Y": Y},
+    )

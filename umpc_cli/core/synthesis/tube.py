@@ -1,0 +1,216 @@
+"""Offline ingredients of the chapter-3 tube MPCs (thesis §3.3, §3.5.1, Table 3.1).
+
+* time-varying cross-sections (this chapter, [11]): ``X_f`` = maximal RPI set
+  (Assumption 3.3), stage tightenings ``f_(k,i)`` (3.18) and terminal ``g_i`` (3.20);
+* rigid cross-section ([12], [13]): ``S`` = ε-outer approximation of the minimal RPI set
+  and ``Z_f`` = maximal PI set of ``z⁺ = A_{K_f} z`` under the S-tightened constraints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.problem import Problem, StageConstraints
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.invariant import MRPIResult, certify_rpi, max_pi, max_rpi, mrpi_outer
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.synthesis.common import (
+    Gains,
+    Timer,
+    disturbance_set,
+    gains,
+    raise_on_failure,
+    support_sums,
+    tightening_checks,
+)
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import AssumptionError, UmpcError
+
+
+@dataclass(frozen=True, eq=False)
+class RobustBase:
+    """What every robust method needs: gains, W, Y, ``η_i = c_i + Kᵀd_i``, ``X_O``."""
+
+    gains: Gains
+    W: ConvexSet
+    Y: StageConstraints
+    eta: np.ndarray
+    mrpi: MRPIResult
+    X_O: HPolytope | None
+    checks: list[Check]
+
+
+def robust_base(problem: Problem, method: str, timer: Timer) -> RobustBase:
+    """Gains, W and the minimal-RPI test (3.16) ``h(X_O, η_i) < 1``, checked in order."""
+    with timer("gains"):
+        g = gains(problem)
+    checks = list(g.checks)
+    raise_on_failure(checks, method)
+    W, wchecks = disturbance_set(problem, method)
+    checks += wchecks
+    raise_on_failure(checks, method)
+    Y = problem.stage_constraints()
+    eta = Y.eta(g.K)
+    A_K = problem.A + problem.B @ g.K
+    eps = float(problem.options.get("mrpi_epsilon", 1e-4))
+    with timer("X_O (ε-outer mRPI)"):
+        mrpi = mrpi_outer(A_K, W, eps)
+    h = mrpi.set.support(eta)
+    worst = int(np.argmax(h))
+    checks.append(Check("X_O ⊆ int X_0 (3.16)", bool(h.max() < 1.0), float(h.max()),
+                        f"max_i h(X_O, η_i) = {h.max():.4g} at {Y.labels[worst]} "
+                        f"(outer approximation, ε = {mrpi.epsilon:.1e}, s = {mrpi.s})",
+                        "constraints"))
+    raise_on_failure(checks, method)
+    X_O = None
+    with timer("X_O H-representation"):
+        try:
+            X_O = mrpi.to_hpolytope() if problem.n <= 4 else None
+        except UmpcError:
+            X_O = None
+    return RobustBase(g, W, Y, eta, mrpi, X_O, checks)
+
+
+@dataclass(frozen=True, eq=False)
+class TimeVaryingTube:
+    """``X_f`` and the tightenings ``f`` (N × n_Y) and ``g`` (n_f) of (3.18), (3.20)."""
+
+    X_f: HPolytope
+    f: np.ndarray
+    g: np.ndarray
+    iterations: int
+    checks: list[Check]
+
+
+def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Timer
+                      ) -> TimeVaryingTube:
+    """``X_f`` (Assumption 3.3, finitely determined, RPI-certified) and f, g (Remark 3.1)."""
+    A_K = problem.A + problem.B @ base.gains.K
+    X0 = HPolytope(base.eta, np.ones(base.Y.n_rows))
+    budget = int(problem.options.get("max_iterations", 200))
+    with timer("X_f (maximal RPI)"):
+        res = max_rpi(A_K, X0, base.W, max_iter=budget, name="X_f")
+    X_f = res.set
+    checks = []
+    with timer("RPI certificate"):
+        cert = certify_rpi(A_K, X_f, base.W)
+    tol = problem.tolerances.containment
+    checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= -tol,
+                        cert.worst, f"worst facet margin {cert.worst:.3g} over {X_f.n_facets} "
+                        "facets (one LP per facet over x ∈ X_f, w ∈ W)"))
+    checks.append(Check("X_f finitely determined (Assumption 3.4)", True, res.iterations,
+                        f"{res.iterations} iterations, {X_f.n_facets} irredundant facets"))
+    normalized = np.all(X_f.b > 0)
+    checks.append(Check("0 ∈ int X_f", bool(normalized), float(X_f.b.min()),
+                        "X_f is a polyhedral proper D-set (b > 0)"))
+    raise_on_failure(checks, method)
+    r = X_f.A / X_f.b[:, None]
+    X_f = HPolytope(r, np.ones(r.shape[0]))
+    N = problem.N
+    with timer("tightenings f, g"):
+        f = support_sums(A_K, base.W, base.eta, N - 1)  # k = 0..N-1
+        g = support_sums(A_K, base.W, r, N)[N]
+    checks.append(tightening_checks("stage tightenings nonempty: f_(k,i) < 1 (3.18)", 1 - f,
+                                    lambda i: base.Y.labels[i]))
+    checks.append(tightening_checks("terminal tightening nonempty: g_i < 1 (3.20)", 1 - g,
+                                    lambda i: f"X_f facet {i}"))
+    raise_on_failure(checks, method)
+    return TimeVaryingTube(X_f, f, g, res.iterations, checks)
+
+
+@dataclass(frozen=True, eq=False)
+class RigidTube:
+    """``S`` (ε-outer mRPI, explicit), ``h(S, η_i)`` and ``Z_f`` (nominal terminal set)."""
+
+    S: HPolytope
+    hS: np.ndarray
+    Z_f: HPolytope
+    iterations: int
+    checks: list[Check]
+
+
+def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) -> RigidTube:
+    """S and Z_f of [12], [13] (thesis §3.5.1 "Tubes Terminal Constraints").
+
+    ``Z_f`` is the maximal PI set of ``z⁺ = (A + BK_f) z`` under
+    ``(c_i + K_fᵀd_i)ᵀz ≤ 1 − h(S, η_i)``.
+
+    Raises
+    ------
+    AssumptionError
+        If S has no explicit H-representation (needs polytopic W, n ≤ 4) or the
+        tightened set or Z_f is empty.
+    """
+    if base.X_O is None:
+        raise AssumptionError(f"{method} needs an explicit tube cross-section S: W must be "
+                              "polytopic and n ≤ 4", check="S explicit", field="disturbance.set")
+    A_K = problem.A + problem.B @ base.gains.K
+    S = base.X_O
+    hS = base.mrpi.set.support(base.eta)
+    checks = []
+    with timer("S certificate"):
+        cert = certify_rpi(A_K, S, base.W)
+    checks.append(Check("S robustly positively invariant (certificate)",
+                        cert.worst >= -1e-7 * max(1.0, float(np.abs(S.b).max())), cert.worst,
+                        f"worst facet margin {cert.worst:.3g} over {S.n_facets} facets"))
+    checks.append(tightening_checks("tightened constraints nonempty: h(S, η_i) < 1", 1 - hS,
+                                    lambda i: base.Y.labels[i]))
+    raise_on_failure(checks, method)
+    K_f = base.gains.K_f
+    rows = (base.Y.C + base.Y.D @ K_f) / (1 - hS)[:, None]
+    budget = int(problem.options.get("max_iterations", 200))
+    with timer("Z_f (maximal PI)"):
+        res = max_pi(problem.A + problem.B @ K_f, HPolytope(rows, np.ones(rows.shape[0])),
+                     max_iter=budget, name="Z_f")
+    Z_f = res.set
+    checks.append(Check("Z_f finitely determined, 0 ∈ int Z_f", bool(np.all(Z_f.b > 0)),
+                        res.iterations, f"{res.iterations} iterations, {Z_f.n_facets} facets"))
+    raise_on_failure(checks, method)
+    return RigidTube(S, hS, Z_f, res.iterations, checks)
+
+
+from collections.abc import Callable  # noqa: E402
+
+QPSize = Callable[..., dict[str, int]]
+
+
+def design_time_varying(problem: Problem, method: str, qp_size: QPSize) -> Design:
+    """Design of a time-varying-cross-section method (this chapter, [11])."""
+    timer = Timer()
+    base = robust_base(problem, method, timer)
+    tube = time_varying_tube(problem, base, method, timer)
+    sets = {"X_f": tube.X_f}
+    if base.X_O is not None:
+        sets["X_O"] = base.X_O
+    return Design(
+        method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=None,
+        sets=sets, tightening={"f": tube.f, "g": tube.g},
+        checks=base.checks + tube.checks, qp_size=qp_size(tube.X_f.n_facets, base.Y.n_rows),
+        timings_s=timer.timings,
+        info={"X_f_iterations": tube.iterations, "X_f_facets": tube.X_f.n_facets,
+              "mrpi_s": base.mrpi.s, "mrpi_alpha": base.mrpi.alpha,
+              "mrpi_epsilon": base.mrpi.epsilon},
+        data={"eta": base.eta, "Y": base.Y},
+    )
+
+
+def design_rigid(problem: Problem, method: str, qp_size: QPSize) -> Design:
+    """Design of a rigid-cross-section method ([12], [13])."""
+    timer = Timer()
+    base = robust_base(problem, method, timer)
+    tube = rigid_tube(problem, base, method, timer)
+    return Design(
+        method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=base.gains.K_f,
+        sets={"S": tube.S, "X_O": tube.S, "Z_f": tube.Z_f},
+        tightening={"h_S": tube.hS},
+        checks=base.checks + tube.checks,
+        qp_size=qp_size(tube.S.n_facets, tube.Z_f.n_facets, base.Y.n_rows),
+        timings_s=timer.timings,
+        info={"Z_f_iterations": tube.iterations, "S_facets": tube.S.n_facets,
+              "Z_f_facets": tube.Z_f.n_facets, "mrpi_s": base.mrpi.s,
+              "mrpi_alpha": base.mrpi.alpha, "mrpi_epsilon": base.mrpi.epsilon},
+        data={"eta": base.eta, "Y": base.Y},
+    )

@@ -1,0 +1,56 @@
+"""Exact binomial confidence bounds (Clopper–Pearson) for Monte Carlo rates."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """A rate estimate ``k/n`` with an exact confidence interval ``[lower, upper]``."""
+
+    k: int
+    n: int
+    estimate: float
+    lower: float
+    upper: float
+    confidence: float
+
+
+def clopper_pearson(k: int, n: int, confidence: float = 0.99) -> Interval:
+    """Exact two-sided Clopper–Pearson interval for a binomial proportion.
+
+    ``lower = Beta⁻¹(α/2; k, n−k+1)`` and ``upper = Beta⁻¹(1−α/2; k+1, n−k)`` with
+    ``α = 1 − confidence`` (0 and 1 at the ends ``k = 0`` and ``k = n``).
+    """
+    if n <= 0:
+        raise ValueError("clopper_pearson needs n ≥ 1")
+    a = 1.0 - confidence
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(1 - a / 2, k + 1, n - k))
+    return Interval(int(k), int(n), k / n, lo, hi, confidence)
+
+
+def clopper_pearson_lower(k: int, n: int, confidence: float = 0.99) -> float:
+    """Exact one-sided lower confidence bound: ``P(p ≥ bound) ≥ confidence``.
+
+    ``Beta⁻¹(1 − confidence; k, n − k + 1)``, and 0 for ``k = 0``.
+    """
+    if n <= 0:
+        raise ValueError("clopper_pearson_lower needs n ≥ 1")
+    if k == 0:
+        return 0.0
+    return float(stats.beta.ppf(1.0 - confidence, k, n - k + 1))
+
+
+def clopper_pearson_vec(k: np.ndarray, n: int, confidence: float = 0.99) -> tuple[np.ndarray, np.ndarray]:
+    """Two-sided intervals for many counts at once (per-step violation rates)."""
+    k = np.asarray(k, dtype=float)
+    a = 1.0 - confidence
+    with np.errstate(invalid="ignore"):
+        lo = np.where(k > 0, stats.beta.ppf(a / 2, np.maximum(k, 1), n - k + 1), 0.0)
+        hi = np.where(k < n, stats.beta.ppf(1 - a / 2, k + 1, np.maximum(n - k, 1)), 1.0)
+    return lo, hi

@@ -1,0 +1,370 @@
+"""Pydantic models of the spec, version 1 (``/work/shared/CONTRACT.md``).
+
+Every model forbids unknown keys, is frozen and strict (no bool or string where a number
+is expected). Shapes across fields are checked later, in :mod:`umpc_cli.spec.semantic`.
+Method options are one small model each; :class:`Controller` lists them.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from umpc_cli.spec.matrices import BoundVector, Matrix, MatrixOrLqr, Vector
+
+METHODS: tuple[str, ...] = (
+    "nominal",
+    "tube-tvcs",
+    "tube-chisci",
+    "tube-mayne-langson",
+    "tube-rigid",
+    "smpc-ppi",
+    "smpc-prs",
+    "smpc-mwps",
+    "mwcc-dp",
+)
+DISTRIBUTION_TYPES: tuple[str, ...] = (
+    "uniform",
+    "gaussian",
+    "truncated_gaussian",
+    "moments",
+    "vertices",
+    "samples",
+)
+
+Method = Literal[METHODS]  # type: ignore[valid-type]
+Real = Annotated[float, Field(allow_inf_nan=False)]
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+OpenUnit = Annotated[float, Field(gt=0, lt=1)]
+HalfOpenUnit = Annotated[float, Field(gt=0, le=1)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+# --- systems -----------------------------------------------------------------------------
+
+
+class DiscreteSystem(_Model):
+    """``x⁺ = A x + B u + w``."""
+
+    A: Matrix
+    B: Matrix
+
+
+class ContinuousSystem(_Model):
+    """``ẋ = Ac x + Bc u``, sampled with period ``dt`` (Euler or zero-order hold)."""
+
+    Ac: Matrix
+    Bc: Matrix
+    dt: Positive
+    discretization: Literal["euler", "zoh"]
+
+
+def _system_kind(v: Any) -> str:  # noqa: ANN401
+    if isinstance(v, dict) and {"Ac", "Bc", "dt", "discretization"} & set(v):
+        return "continuous"
+    if isinstance(v, ContinuousSystem):
+        return "continuous"
+    return "discrete"
+
+
+System = Annotated[
+    Annotated[DiscreteSystem, Tag("discrete")] | Annotated[ContinuousSystem, Tag("continuous")],
+    Discriminator(_system_kind),
+]
+
+
+# --- sets --------------------------------------------------------------------------------
+
+
+class BoxSet(_Model):
+    """``{x : lower ≤ x ≤ upper}``; ±inf allowed (checked by context)."""
+
+    lower: BoundVector
+    upper: BoundVector
+
+
+class BallSet(_Model):
+    """``{x : ‖x − center‖_norm ≤ radius}``."""
+
+    norm: Literal[1, 2, "inf"]
+    radius: Positive
+    center: Vector | None = None
+
+    @field_validator("norm", mode="before")
+    @classmethod
+    def _inf_norm(cls, v: Any) -> Any:  # noqa: ANN401
+        return "inf" if isinstance(v, float) and math.isinf(v) and v > 0 else v
+
+
+class EllipsoidSet(_Model):
+    """``{x : (x − c)ᵀ shape⁻¹ (x − c) ≤ radius²}``."""
+
+    shape: Matrix
+    center: Vector | None = None
+    radius: Positive = 1.0
+
+
+class PolytopeSet(_Model):
+    """``{x : A x ≤ b}``."""
+
+    A: Matrix
+    b: Vector
+
+
+SET_KINDS: tuple[str, ...] = ("box", "ball", "ellipsoid", "polytope", "vertices")
+
+
+class SetSpec(_Model):
+    """A set: exactly one of its representations."""
+
+    model_config = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
+
+    box: BoxSet | None = None
+    ball: BallSet | None = None
+    ellipsoid: EllipsoidSet | None = None
+    polytope: PolytopeSet | None = None
+    vertices: Matrix | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _exactly_one(cls, v: Any) -> Any:  # noqa: ANN401
+        if isinstance(v, dict):
+            given = [k for k in SET_KINDS if k in v]
+            if len(given) != 1 and set(v) <= set(SET_KINDS):
+                got = ", ".join(given) if given else "none"
+                raise PydanticCustomError(
+                    "set_kind",
+                    "a set needs exactly one of box, ball, ellipsoid, polytope, vertices "
+                    "(got {got})",
+                    {"got": got},
+                )
+        return v
+
+    @property
+    def kind(self) -> str:
+        """Which representation was given."""
+        return next(k for k in SET_KINDS if getattr(self, k) is not None)
+
+    @property
+    def value(self) -> Any:  # noqa: ANN401
+        """The representation's model (or the vertex rows)."""
+        return getattr(self, self.kind)
+
+
+# --- distributions -----------------------------------------------------------------------
+
+
+class Uniform(_Model):
+    """Uniform over ``disturbance.set``."""
+
+    type: Literal["uniform"]
+
+
+class GaussianDist(_Model):
+    """``N(mean, cov)``."""
+
+    type: Literal["gaussian"]
+    mean: Vector
+    cov: Matrix
+
+
+class TruncatedGaussianDist(_Model):
+    """``N(mean, cov)`` conditioned on ``disturbance.set``."""
+
+    type: Literal["truncated_gaussian"]
+    mean: Vector
+    cov: Matrix
+
+
+class VerticesDist(_Model):
+    """Uniform over the vertices of ``disturbance.set``."""
+
+    type: Literal["vertices"]
+
+
+class SamplesDist(_Model):
+    """Rows of a ``.npy`` file (relative to the spec's folder), drawn with replacement."""
+
+    type: Literal["samples"]
+    file: Annotated[str, Field(pattern=r"\.npy$", min_length=5)]
+
+
+SampleAs = Annotated[
+    Uniform | GaussianDist | TruncatedGaussianDist | VerticesDist | SamplesDist,
+    Field(discriminator="type"),
+]
+
+
+class MomentsDist(_Model):
+    """Only mean and covariance are known to the design; simulation draws from ``sample_as``."""
+
+    type: Literal["moments"]
+    mean: Vector
+    cov: Matrix
+    sample_as: SampleAs
+
+
+DistributionSpec = Annotated[
+    Uniform | GaussianDist | TruncatedGaussianDist | MomentsDist | VerticesDist | SamplesDist,
+    Field(discriminator="type"),
+]
+
+
+class Disturbance(_Model):
+    """Bounded support (when there is one) and how w is drawn."""
+
+    set: SetSpec | None = None
+    distribution: DistributionSpec | None = None
+
+    @model_validator(mode="after")
+    def _something(self) -> Disturbance:
+        if self.set is None and self.distribution is None:
+            raise PydanticCustomError("disturbance", "give a set, a distribution, or both")
+        return self
+
+
+# --- constraints, cost, feedback ---------------------------------------------------------
+
+
+class MixedConstraints(_Model):
+    """Rows of ``C x + D u ≤ b``."""
+
+    C: Matrix
+    D: Matrix
+    b: Vector
+
+
+class Constraints(_Model):
+    """State, input and mixed constraints; at least one group."""
+
+    state: SetSpec | None = None
+    input: SetSpec | None = None
+    mixed: MixedConstraints | None = None
+
+    @model_validator(mode="after")
+    def _at_least_one(self) -> Constraints:
+        if self.state is None and self.input is None and self.mixed is None:
+            raise PydanticCustomError("constraints", "give at least one of state, input, mixed")
+        return self
+
+
+class Cost(_Model):
+    """Stage cost ``(x − x_ref)ᵀQ(x − x_ref) + uᵀRu``, terminal weight ``P``."""
+
+    Q: Matrix
+    R: Matrix
+    P: MatrixOrLqr = "lqr"
+    x_ref: Vector | None = None
+
+
+class Feedback(_Model):
+    """Tube feedback ``u = v + K(x − z)`` and terminal feedback ``K_f``."""
+
+    K: MatrixOrLqr = "lqr"
+    K_f: MatrixOrLqr = "lqr"
+
+
+# --- controller options: one model per block ---------------------------------------------
+
+
+class ChanceOptions(_Model):
+    """Risk levels of the chance constraints (smpc-*)."""
+
+    state_risk: OpenUnit | None = None
+    input_risk: OpenUnit | None = None
+
+
+class MissionOptions(_Model):
+    """Mission-wide probability of safety (smpc-mwps, mwcc-dp)."""
+
+    length: Annotated[int, Field(ge=1)]
+    S0: HalfOpenUnit | None = None
+    gamma: HalfOpenUnit | None = None
+    beta: OpenUnit | None = None
+    risk: OpenUnit | None = None
+    sample_bound: Literal["thesis", "campi-garatti"] | None = None
+    d_k: Literal["inputs", "states-and-inputs"] | None = None
+    estimate_samples: Annotated[int, Field(ge=1)] | None = None
+
+
+class GridOptions(_Model):
+    """Dynamic-programming grid (mwcc-dp)."""
+
+    states: Annotated[int, Field(ge=2)] | list[Annotated[int, Field(ge=2)]]
+    inputs: Annotated[int, Field(ge=2)]
+    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+
+
+class Controller(_Model):
+    """The method and its options (absent blocks mean the method's defaults)."""
+
+    method: Method
+    chance: ChanceOptions | None = None
+    normals: Annotated[int, Field(ge=3)] | None = None
+    mission: MissionOptions | None = None
+    grid: GridOptions | None = None
+    mrpi_epsilon: Positive = 1e-4
+    max_iterations: Annotated[int, Field(ge=1)] = 200
+
+
+class Simulation(_Model):
+    """Closed-loop Monte Carlo defaults."""
+
+    x0: Vector | None = None
+    steps: Annotated[int, Field(ge=1)] = 20
+    runs: Annotated[int, Field(ge=1)] = 100
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+# --- root --------------------------------------------------------------------------------
+
+
+class Spec(_Model):
+    """A umpc problem spec, version 1."""
+
+    model_config = ConfigDict(title="umpc spec (version 1)")
+
+    version: int
+    name: Annotated[str, Field(pattern=r"^[a-z0-9._-]+$", max_length=128)]
+    system: System
+    constraints: Constraints
+    disturbance: Disturbance | None = None
+    cost: Cost
+    feedback: Feedback = Feedback()
+    horizon: Annotated[int, Field(ge=1)]
+    controller: Controller
+    simulation: Simulation = Simulation()
+
+    @field_validator("version", mode="after")
+    @classmethod
+    def _v1(cls, v: int) -> int:
+        if v != 1:
+            raise PydanticCustomError(
+                "version", "spec version {v} is not supported (this umpc reads version 1)", {"v": v}
+            )
+        return v
+
+
+def all_field_names() -> set[str]:
+    """Every key a spec may use (for did-you-mean hints)."""
+    names: set[str] = set()
+    stack: list[type[BaseModel]] = [_Model]
+    while stack:
+        for sub in stack.pop().__subclasses__():
+            names |= set(sub.model_fields)
+            stack.append(sub)
+    return names

@@ -1,0 +1,251 @@
+"""Cross-field checks of a validated spec: shapes against A, symmetry, definiteness, the
+origin strictly inside the constraint sets (so that rows normalize to ``c_iᵀx + d_iᵀu ≤ 1``,
+eq. (3.3)), and what each distribution needs. Every issue is collected, none raised here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import QhullError
+
+from umpc_cli.core.linalg import asymmetry, min_eig_sym
+from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
+from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
+from umpc_cli.spec.models import (
+    ContinuousSystem,
+    GaussianDist,
+    MomentsDist,
+    SetSpec,
+    Spec,
+    TruncatedGaussianDist,
+)
+
+Issue = tuple[str, str]
+_ORIGIN = (
+    "the origin must be strictly inside the constraint set so that its rows normalize to "
+    "c_iᵀx + d_iᵀu ≤ 1 (eq. (3.3))"
+)
+
+
+class _Collector:
+    """Issues as ``(path, message)``, in the order found."""
+
+    def __init__(self) -> None:
+        self.issues: list[Issue] = []
+
+    def add(self, path: str, message: str) -> None:
+        self.issues.append((path, message))
+
+    def shape(
+        self, path: str, M: np.ndarray, rows: int | None, cols: int | None, why: str = ""
+    ) -> bool:
+        """Check ``M`` is ``rows × cols`` (``None`` = any); report rows first, then columns."""
+        ok = True
+        if rows is not None and M.shape[0] != rows:
+            self.add(path, f"expected {rows} rows{why}, got {M.shape[0]}")
+            ok = False
+        if cols is not None and M.shape[1] != cols:
+            self.add(path, f"expected {cols} columns{why}, got {M.shape[1]}")
+            ok = False
+        return ok
+
+    def length(self, path: str, v: np.ndarray, size: int, why: str = "") -> bool:
+        if v.size != size:
+            self.add(path, f"expected {size} entries{why}, got {v.size}")
+            return False
+        return True
+
+    def symmetric(self, path: str, M: np.ndarray, name: str) -> bool:
+        a = asymmetry(M)
+        if a > DEFAULT_TOLERANCES.symmetry:
+            gap = float(np.linalg.norm(M - M.T))
+            self.add(path, f"must be symmetric; ‖{name} − {name}ᵀ‖_F = {gap:.3g}")
+            return False
+        return True
+
+    def definite(self, path: str, M: np.ndarray, strict: bool, what: str) -> None:
+        lam = min_eig_sym(M)
+        scale = max(1.0, float(np.abs(M).max()))
+        if (strict and lam <= 1e-12 * scale) or (not strict and lam < -1e-10 * scale):
+            kind = "positive definite" if strict else "positive semidefinite"
+            self.add(path, f"{what} must be {kind} (min eigenvalue {lam:.3g})")
+
+
+def _arr(v: tuple) -> np.ndarray:
+    return np.array(v, dtype=float)
+
+
+def check_spec(spec: Spec) -> list[Issue]:
+    """Every semantic issue of a model-valid spec, as ``(path, message)``."""
+    c = _Collector()
+    sysm = spec.system
+    is_ct = isinstance(sysm, ContinuousSystem)
+    a_name, b_name = ("Ac", "Bc") if is_ct else ("A", "B")
+    A = _arr(sysm.Ac if is_ct else sysm.A)
+    B = _arr(sysm.Bc if is_ct else sysm.B)
+    if A.shape[0] != A.shape[1]:
+        c.add(f"system.{a_name}", f"must be square, got {A.shape[0]}×{A.shape[1]}")
+        return c.issues
+    n = A.shape[0]
+    if not c.shape(f"system.{b_name}", B, n, None, f" (A is {n}×{n})"):
+        return c.issues
+    m = B.shape[1]
+    dims = f" (n = {n})"
+    _check_cost(c, spec, n, m)
+    for key, K in (("K", spec.feedback.K), ("K_f", spec.feedback.K_f)):
+        if not isinstance(K, str):
+            c.shape(f"feedback.{key}", _arr(K), m, n, f" (K is m×n = {m}×{n})")
+    if spec.simulation.x0 is not None:
+        c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
+    _check_constraints(c, spec, n, m)
+    _check_disturbance(c, spec, n)
+    grid = spec.controller.grid
+    if grid is not None and isinstance(grid.states, list):
+        c.length("controller.grid.states", np.array(grid.states), n, dims)
+    return c.issues
+
+
+def _check_cost(c: _Collector, spec: Spec, n: int, m: int) -> None:
+    cost = spec.cost
+    Q, R = _arr(cost.Q), _arr(cost.R)
+    if c.shape("cost.Q", Q, n, n, f" (Q is n×n = {n}×{n})") and c.symmetric("cost.Q", Q, "Q"):
+        c.definite("cost.Q", Q, False, "Q")
+    if c.shape("cost.R", R, m, m, f" (R is m×m = {m}×{m})") and c.symmetric("cost.R", R, "R"):
+        c.definite("cost.R", R, True, "R")
+    if not isinstance(cost.P, str):
+        P = _arr(cost.P)
+        if c.shape("cost.P", P, n, n, f" (P is n×n = {n}×{n})") and c.symmetric("cost.P", P, "P"):
+            c.definite("cost.P", P, False, "P")
+    if cost.x_ref is not None:
+        c.length("cost.x_ref", _arr(cost.x_ref), n, f" (n = {n})")
+
+
+def _check_constraints(c: _Collector, spec: Spec, n: int, m: int) -> None:
+    con = spec.constraints
+    if con.state is not None:
+        _check_set(c, "constraints.state", con.state, n, "n", constraint=True)
+    if con.input is not None:
+        _check_set(c, "constraints.input", con.input, m, "m", constraint=True)
+    if con.mixed is not None:
+        C, D, b = _arr(con.mixed.C), _arr(con.mixed.D), _arr(con.mixed.b)
+        r = b.size
+        c.shape("constraints.mixed.C", C, r, n, f" (b has {r} entries, n = {n})")
+        c.shape("constraints.mixed.D", D, r, m, f" (b has {r} entries, m = {m})")
+        _positive_rhs(c, "constraints.mixed.b", b)
+
+
+def _positive_rhs(c: _Collector, path: str, b: np.ndarray) -> None:
+    for i in np.flatnonzero(~(b > 0)):
+        c.add(f"{path}[{i}]", f"row {i} has b = {b[i]:.6g} ≤ 0; {_ORIGIN}")
+
+
+def _check_set(
+    c: _Collector, path: str, S: SetSpec, dim: int, dim_name: str, *, constraint: bool
+) -> None:
+    """Dimension, well-formedness, and (constraint) polytopic with 0 inside / (W) bounded."""
+    kind, v = S.kind, S.value
+    p = f"{path}.{kind}"
+    why = f" ({dim_name} = {dim})"
+    if kind == "box":
+        lo, up = _arr(v.lower), _arr(v.upper)
+        if not (c.length(f"{p}.lower", lo, dim, why) & c.length(f"{p}.upper", up, dim, why)):
+            return
+        for i in np.flatnonzero(lo > up):
+            c.add(f"{p}.lower[{i}]", f"lower[{i}] = {lo[i]:.6g} > upper[{i}] = {up[i]:.6g}")
+        if constraint:
+            for i in np.flatnonzero(~(up > 0)):
+                c.add(f"{p}.upper[{i}]", f"upper[{i}] = {up[i]:.6g} must be > 0; {_ORIGIN}")
+            for i in np.flatnonzero(~(lo < 0)):
+                c.add(f"{p}.lower[{i}]", f"lower[{i}] = {lo[i]:.6g} must be < 0; {_ORIGIN}")
+        else:
+            for name, x in (("lower", lo), ("upper", up)):
+                for i in np.flatnonzero(~np.isfinite(x)):
+                    c.add(f"{p}.{name}[{i}]", "a disturbance set must be bounded (finite bounds)")
+    elif kind == "ball":
+        center = np.zeros(dim) if v.center is None else _arr(v.center)
+        if v.center is not None and not c.length(f"{p}.center", center, dim, why):
+            return
+        if constraint:
+            if v.norm == 2:
+                c.add(
+                    f"{p}.norm",
+                    "a 2-norm ball is not polytopic; constraint sets must be "
+                    "polytopes (use norm 1 or inf, a box, a polytope or vertices)",
+                )
+                return
+            # 0 ∈ int{x : ‖x − c‖_p ≤ r}  ⇔  ‖c‖_p < r
+            dist = np.linalg.norm(center, ord=np.inf if v.norm == "inf" else 1)
+            if not dist < v.radius:
+                c.add(f"{p}.center", f"‖center‖ = {dist:.6g} ≥ radius {v.radius:.6g}; {_ORIGIN}")
+    elif kind == "ellipsoid":
+        M = _arr(v.shape)
+        if c.shape(f"{p}.shape", M, dim, dim, why) and c.symmetric(f"{p}.shape", M, "shape"):
+            c.definite(f"{p}.shape", M, True, "shape")
+        if v.center is not None:
+            c.length(f"{p}.center", _arr(v.center), dim, why)
+        if constraint:
+            c.add(p, "an ellipsoid is not polytopic; constraint sets must be polytopes")
+    elif kind == "polytope":
+        H, b = _arr(v.A), _arr(v.b)
+        if not c.shape(f"{p}.A", H, b.size, dim, f" (b has {b.size} entries, {dim_name} = {dim})"):
+            return
+        if constraint:
+            _positive_rhs(c, f"{p}.b", b)
+        else:
+            _bounded(c, p, HPolytope(H, b))
+    else:  # vertices
+        V = _arr(v)
+        if not c.shape(p, V, None, dim, why) or not constraint:
+            return
+        try:
+            P = hull_to_hpolytope(V)
+        except (QhullError, ValueError):
+            c.add(p, "the vertices do not span a full-dimensional polytope")
+            return
+        if not np.all(P.b > 0):
+            c.add(p, f"the origin is not strictly inside conv(vertices); {_ORIGIN}")
+
+
+def _bounded(c: _Collector, path: str, P: HPolytope) -> None:
+    if P.is_empty():
+        c.add(path, "the polytope is empty")
+    elif not P.is_bounded():
+        c.add(path, "a disturbance set must be bounded; this polytope is not")
+
+
+_POLYTOPIC = ("box", "polytope", "vertices")
+
+
+def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
+    dist = spec.disturbance
+    if dist is None:
+        return
+    if dist.set is not None:
+        _check_set(c, "disturbance.set", dist.set, n, "n", constraint=False)
+    if dist.distribution is not None:
+        _check_distribution(c, "disturbance.distribution", dist.distribution, dist.set, n)
+
+
+def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, n: int) -> None:
+    kind = d.type  # type: ignore[attr-defined]
+    if kind in ("uniform", "vertices", "truncated_gaussian") and S is None:
+        c.add(f"{path}.type", f"type {kind} needs disturbance.set (the support)")
+    if kind == "vertices" and S is not None and not _polytopic(S):
+        c.add(
+            f"{path}.type",
+            f"type vertices needs a polytopic disturbance.set, not a {S.kind}"
+            + (" with norm 2" if S.kind == "ball" else ""),
+        )
+    if isinstance(d, GaussianDist | TruncatedGaussianDist | MomentsDist):
+        c.length(f"{path}.mean", _arr(d.mean), n, f" (n = {n})")
+        cov = _arr(d.cov)
+        if c.shape(f"{path}.cov", cov, n, n, f" (n = {n})") and c.symmetric(
+            f"{path}.cov", cov, "cov"
+        ):
+            c.definite(f"{path}.cov", cov, False, "cov")
+    if isinstance(d, MomentsDist):
+        _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n)
+
+
+def _polytopic(S: SetSpec) -> bool:
+    return S.kind in _POLYTOPIC or (S.kind == "ball" and S.value.norm != 2)

@@ -1,0 +1,310 @@
+"""Validated spec → :class:`umpc_cli.core.problem.Problem` (the only module that knows both).
+
+Continuous time is discretized (Euler or zero-order hold), constraint sets become
+H-polytopes, the disturbance set and law become core sets and distributions, and the CLI
+overrides (``--method``, ``--disturbance``, ``--runs``, ``--steps``, ``--seed``,
+``--horizon``) are applied and validated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.linalg import expm
+
+from umpc_cli.core.distributions import (
+    Distribution,
+    Empirical,
+    Gaussian,
+    Moments,
+    TruncatedGaussian,
+    UniformOnSet,
+    VerticesOf,
+)
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall, VPolytope
+from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
+from umpc_cli.errors import BadInputError, SpecError
+from umpc_cli.spec.models import (
+    DISTRIBUTION_TYPES,
+    METHODS,
+    ContinuousSystem,
+    GaussianDist,
+    SamplesDist,
+    SetSpec,
+    Spec,
+    TruncatedGaussianDist,
+)
+
+if TYPE_CHECKING:
+    from umpc_cli.spec import LoadedSpec
+
+
+def discretize(
+    Ac: np.ndarray, Bc: np.ndarray, dt: float, method: str
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of ``ẋ = Ac x + Bc u`` sampled with period ``dt``.
+
+    Euler: ``A = I + dt Ac``, ``B = dt Bc``. Zero-order hold: the blocks of
+    ``expm([[Ac, Bc], [0, 0]] dt) = [[A, B], [0, I]]``.
+    """
+    n, m = Bc.shape
+    if method == "euler":
+        return np.eye(n) + dt * Ac, dt * Bc
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = Ac, Bc
+    E = expm(M * dt)
+    return E[:n, :n], E[:n, n:]
+
+
+def constraint_polytope(S: SetSpec, dim: int) -> HPolytope | None:
+    """A constraint set as ``{x : A x ≤ b}``; a box drops its infinite bounds (``None`` if
+    no row is left). Balls of norm 2 and ellipsoids are rejected by the semantic checks."""
+    v = S.value
+    if S.kind == "box":
+        lo, up = np.array(v.lower), np.array(v.upper)
+        n = lo.size
+        A = np.vstack([np.eye(n), -np.eye(n)])
+        b = np.concatenate([up, -lo])
+        keep = np.isfinite(b)
+        return HPolytope(A[keep], b[keep]) if keep.any() else None
+    if S.kind == "polytope":
+        return HPolytope(np.array(v.A), np.array(v.b))
+    if S.kind == "vertices":
+        return hull_to_hpolytope(np.array(v))
+    if S.kind == "ball" and v.norm != 2:
+        return _ball(v, dim).to_hpolytope()
+    raise BadInputError(f"a {S.kind} is not polytopic and cannot be a constraint set")
+
+
+def _center(v: Any, dim: int | None) -> np.ndarray:  # noqa: ANN401
+    if v.center is not None:
+        return np.array(v.center, dtype=float)
+    return np.zeros(dim if dim is not None else 0)
+
+
+def _ball(v: Any, dim: int) -> NormBall:  # noqa: ANN401
+    p = np.inf if v.norm == "inf" else float(v.norm)
+    return NormBall(p, v.radius, _center(v, dim))
+
+
+def core_set(S: SetSpec, dim: int) -> ConvexSet:
+    """The disturbance set as the matching core set."""
+    v = S.value
+    if S.kind == "box":
+        return Box(np.array(v.lower), np.array(v.upper))
+    if S.kind == "ball":
+        return _ball(v, dim)
+    if S.kind == "ellipsoid":
+        return Ellipsoid(np.array(v.shape), _center(v, dim), v.radius)
+    if S.kind == "polytope":
+        return HPolytope(np.array(v.A), np.array(v.b))
+    return VPolytope(np.array(v))
+
+
+def set_vertices(W: ConvexSet) -> np.ndarray:
+    """Vertices of a polytopic core set (rows)."""
+    if isinstance(W, Box | VPolytope | HPolytope) or (isinstance(W, NormBall) and W.is_polytopic):
+        return W.vertices()
+    raise BadInputError(f"a {type(W).__name__} has no vertices (it is not polytopic)")
+
+
+def _load_samples(d: SamplesDist, path: str, n: int, loaded: LoadedSpec) -> np.ndarray:
+    file = loaded.folder / d.file
+    try:
+        data = np.load(file, allow_pickle=False)
+    except FileNotFoundError:
+        issue = loaded.issue(f"{path}.file", f"samples file '{file}' does not exist")
+        raise SpecError([issue], loaded.source) from None
+    except (OSError, ValueError) as e:
+        issue = loaded.issue(f"{path}.file", f"cannot read samples file '{file}': {e}")
+        raise SpecError([issue], loaded.source) from None
+    if data.ndim == 1 and n == 1:
+        data = data.reshape(-1, 1)
+    problem = None
+    if not np.issubdtype(data.dtype, np.number) or data.ndim != 2:
+        problem = f"must hold a 2-D numeric array (samples × {n}), got shape {data.shape}"
+    elif data.shape[1] != n or data.shape[0] < 1:
+        problem = f"expected shape (samples, {n}), got {data.shape}"
+    elif not np.all(np.isfinite(data)):
+        problem = "contains NaN or infinite values"
+    if problem:
+        raise SpecError([loaded.issue(f"{path}.file", f"'{d.file}' {problem}")], loaded.source)
+    return data.astype(float)
+
+
+def core_distribution(
+    d: Any,
+    W: ConvexSet | None,
+    n: int,
+    loaded: LoadedSpec,  # noqa: ANN401
+    path: str = "disturbance.distribution",
+) -> Distribution:
+    """The spec's distribution as the core one (the semantic checks ran before)."""
+    if d.type == "uniform":
+        return UniformOnSet(W)
+    if d.type == "vertices":
+        return VerticesOf(set_vertices(W))
+    if d.type == "samples":
+        return Empirical(_load_samples(d, path, n, loaded))
+    G = Gaussian(np.array(d.mean), np.array(d.cov))
+    if isinstance(d, GaussianDist):
+        return G
+    if isinstance(d, TruncatedGaussianDist):
+        return TruncatedGaussian(G, W)
+    return Moments(G.mu, G.sigma, core_distribution(d.sample_as, W, n, loaded, f"{path}.sample_as"))
+
+
+def _known_moments(D: Distribution | None, W: ConvexSet | None) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(D, TruncatedGaussian):
+        return D.base.mu, D.base.sigma
+    if isinstance(D, Gaussian | Moments):
+        return D.mu, D.sigma
+    if W is not None:
+        U = UniformOnSet(W)
+        if U.mean is not None and U.cov is not None:
+            return U.mean, U.cov
+    raise BadInputError(
+        "--disturbance: a Gaussian needs a mean and cov; the spec's distribution "
+        "gives none and the uniform law on its set has no closed-form moments"
+    )
+
+
+def override_distribution(kind: str, D: Distribution | None, W: ConvexSet | None) -> Distribution:
+    """The law of w under ``--disturbance KIND`` (``vertices``: the vertices of the set)."""
+    if kind not in DISTRIBUTION_TYPES:
+        raise BadInputError(
+            f"--disturbance: unknown type '{kind}'; expected one of {', '.join(DISTRIBUTION_TYPES)}"
+        )
+    if kind in ("uniform", "vertices", "truncated_gaussian") and W is None:
+        raise BadInputError(f"--disturbance {kind} needs disturbance.set in the spec")
+    if kind == "uniform":
+        return UniformOnSet(W)
+    if kind == "vertices":
+        try:
+            return VerticesOf(set_vertices(W))
+        except BadInputError as e:
+            raise BadInputError(f"--disturbance vertices: {e.message}") from None
+    if kind == "samples":
+        for cand in (D, getattr(D, "sample_as", None)):
+            if isinstance(cand, Empirical):
+                return cand
+        raise BadInputError(
+            "--disturbance samples needs a samples file in the spec (distribution type samples)"
+        )
+    if kind == "moments":
+        if isinstance(D, Moments):
+            return D
+        mu, sigma = _known_moments(D, W)
+        return Moments(mu, sigma, D if D is not None else UniformOnSet(W))
+    G = Gaussian(*_known_moments(D, W))
+    return G if kind == "gaussian" else TruncatedGaussian(G, W)
+
+
+def _positive_int(value: int | None, flag: str, minimum: int) -> int | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < minimum:
+        raise BadInputError(f"{flag}: expected an integer ≥ {minimum}, got {value!r}")
+    return int(value)
+
+
+def to_problem(loaded: LoadedSpec) -> Problem:
+    """The core problem of a validated spec, as written (no overrides)."""
+    spec: Spec = loaded.spec
+    sysm = spec.system
+    if isinstance(sysm, ContinuousSystem):
+        A, B = discretize(np.array(sysm.Ac), np.array(sysm.Bc), sysm.dt, sysm.discretization)
+    else:
+        A, B = np.array(sysm.A), np.array(sysm.B)
+    n = A.shape[0]
+    con = spec.constraints
+    X = constraint_polytope(con.state, n) if con.state is not None else None
+    U = constraint_polytope(con.input, B.shape[1]) if con.input is not None else None
+    mixed = None
+    if con.mixed is not None:
+        mixed = tuple(np.array(a) for a in (con.mixed.C, con.mixed.D, con.mixed.b))
+    W, D = None, None
+    if spec.disturbance is not None:
+        if spec.disturbance.set is not None:
+            W = core_set(spec.disturbance.set, n)
+        d = spec.disturbance.distribution
+        D = core_distribution(d, W, n, loaded) if d is not None else UniformOnSet(W)
+
+    def gain(v: Any) -> np.ndarray | None:  # noqa: ANN401
+        return None if isinstance(v, str) else np.array(v)
+
+    sim = spec.simulation
+    return Problem(
+        name=spec.name,
+        A=A,
+        B=B,
+        X=X,
+        U=U,
+        mixed=mixed,
+        W=W,
+        distribution=D,
+        Q=np.array(spec.cost.Q),
+        R=np.array(spec.cost.R),
+        P=gain(spec.cost.P),
+        K=gain(spec.feedback.K),
+        K_f=gain(spec.feedback.K_f),
+        x_ref=None if spec.cost.x_ref is None else np.array(spec.cost.x_ref),
+        N=spec.horizon,
+        method=spec.controller.method,
+        options=spec.controller.model_dump(exclude={"method"}, exclude_none=True),
+        x0=None if sim.x0 is None else np.array(sim.x0),
+        steps=sim.steps,
+        runs=sim.runs,
+        seed=sim.seed,
+        spec_sha256=loaded.sha256,
+    )
+
+
+def load_problem(
+    path: str | Path,
+    *,
+    method: str | None = None,
+    disturbance: str | None = None,
+    runs: int | None = None,
+    steps: int | None = None,
+    seed: int | None = None,
+    horizon: int | None = None,
+) -> Problem:
+    """Load a spec and build its :class:`Problem`, with the CLI overrides applied.
+
+    Raises
+    ------
+    BadInputError
+        Unreadable file, or a bad override (the message names the option).
+    SpecError
+        Invalid spec.
+    """
+    from umpc_cli.spec import load_document
+
+    if method is not None and method not in METHODS:
+        from umpc_cli.spec import _suggest
+
+        raise BadInputError(
+            f"--method: unknown method '{method}'{_suggest(method, list(METHODS))}"
+            f"; expected one of {', '.join(METHODS)}"
+        )
+    checked = {
+        "steps": _positive_int(steps, "--steps", 1),
+        "runs": _positive_int(runs, "--runs", 1),
+        "seed": _positive_int(seed, "--seed", 0),
+        "N": _positive_int(horizon, "--horizon", 1),
+    }
+    problem = to_problem(load_document(path))
+    changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
+    if method is not None:
+        changes["method"] = method
+    if disturbance is not None:
+        changes["distribution"] = override_distribution(
+            disturbance, problem.distribution, problem.W
+        )
+    return replace(problem, **changes) if changes else problem
