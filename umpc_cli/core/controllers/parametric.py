@@ -1,8 +1,12 @@
 """Online problems of the form ``min ½dᵀHd + (F p)ᵀd s.t. G d ≤ h − G_p p``, built once.
 
-``p`` is the parameter of the step (the measured state x, or a nominal state z₀); per step
-only the vectors ``F p`` and ``h − G_p p`` change, so one :class:`DenseQP` object (proxsuite,
-answers KKT-checked, fallbacks counted) serves every step of every run.
+``p`` is the parameter of the step (the measured state x, or a nominal state z₀). Per step
+only the vectors ``F p`` and ``h − G_p p`` change. Steps are solved for all runs at once:
+
+1. parameters inside a cached critical region (:mod:`umpc_cli.core.solvers.explicit`) get
+   their exact, KKT-certified optimizer by matrix products, vectorized across runs;
+2. the others go to one :class:`DenseQP` (proxsuite, answers KKT-checked, fallbacks
+   counted), and the active set of each accepted answer becomes a cached region.
 """
 
 from __future__ import annotations
@@ -14,9 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, StepResult
+from umpc_cli.core.solvers.explicit import RegionCache, active_set
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
+
+_OPTIMAL = SolveStatus.OPTIMAL.code
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,57 +58,99 @@ class ParametricController(Controller):
     (or every solver fails), the status is recorded and the fallback ``u = Kx`` applied.
     """
 
+    use_regions = True
+
     def __init__(self, design: Design, qp: ParametricQP) -> None:
         super().__init__(design)
         self.qp = qp
         nd = qp.H.shape[0]
         self.solver = DenseQP(qp.H, np.zeros((0, nd)), qp.G, tol=design.problem.tolerances)
+        self.cache = RegionCache(qp.H, qp.F, qp.G, qp.h, qp.G_p)
         self._b = np.zeros(0)
         self._l = np.full(qp.G.shape[0], -np.inf)
         self.K = design.K
         self.m = design.problem.m
+        self.hint: list = []
 
     @abstractmethod
-    def parameter(self, i: int, x: np.ndarray) -> np.ndarray:
-        """The QP parameter p of run i at state x."""
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        """QP parameters ``p`` of all runs (rows) at states ``X``."""
 
     @abstractmethod
-    def decode(self, d: np.ndarray, p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        """``(z₀, c, V_N⁰)`` from the optimal d."""
+    def decode(self, D: np.ndarray, P: np.ndarray, X: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(Z₀, C, V_N⁰)`` per run from the optimal decision vectors (rows of D)."""
 
-    def remember(self, i: int, z0: np.ndarray, c: np.ndarray) -> None:
-        """Hook for methods with memory (previous nominal plan)."""
+    def remember(self, idx: np.ndarray, Z0: np.ndarray, C: np.ndarray) -> None:
+        """Hook for methods with memory (the previous nominal plan) of runs ``idx``."""
 
     def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence of Generators
         self.runs = len(X0)
+        self.hint = [None] * len(X0)
 
-    def solve_one(self, x: np.ndarray, p: np.ndarray):  # noqa: ANN201 - QPResult
-        """Solve the step's QP at parameter p."""
+    def solve_qp(self, p: np.ndarray):  # noqa: ANN201 - QPResult
+        """Solve the step's QP at parameter p with the checked solver chain."""
         qp = self.qp
         return self.solver.solve(qp.F @ p, self._b, self._l, qp.h - qp.G_p @ p)
 
     def step(self, k: int, X: np.ndarray) -> StepResult:
-        R, n = X.shape
-        U = np.empty((R, self.m))
-        Z = np.full((R, n), np.nan)
-        status = np.empty(R, dtype=np.int8)
-        value = np.full(R, np.nan)
-        times = np.empty(R)
+        R = X.shape[0]
+        t0 = time.perf_counter()
+        P = self.parameters(X)
+        times = np.zeros(R)
+        if self.use_regions:
+            D, found = self.cache.lookup(P, self.hint)
+            self.hint = found
+        else:
+            D, found = np.full((R, self.qp.H.shape[0]), np.nan), [None] * R
+        hit = np.array([f is not None for f in found], dtype=bool)
+        times[hit] = (time.perf_counter() - t0) / max(1, int(hit.sum()))
+        status = np.full(R, _OPTIMAL, dtype=np.int8)
         fallbacks = 0
-        for i in range(R):
+        todo = list(np.flatnonzero(~hit))
+        while todo:
+            i = todo.pop(0)
             t = time.perf_counter()
-            x = X[i]
-            p = self.parameter(i, x)
-            res = self.solve_one(x, p)
-            times[i] = time.perf_counter() - t
+            res = self.solve_qp(P[i])
             status[i] = res.status.code
             fallbacks += res.fallbacks
             if res.status is SolveStatus.OPTIMAL:
-                z0, c, V = self.decode(res.x, p, x)
-                U[i] = c[: self.m] + self.K @ x
-                Z[i] = z0
-                value[i] = V
-                self.remember(i, z0, c)
-            else:
-                U[i] = self.K @ x
+                D[i] = res.x
+                if self.use_regions and todo:
+                    todo = self._spread(i, res, P, D, todo)
+            times[i] = time.perf_counter() - t
+        ok = status == _OPTIMAL
+        U = X @ self.K.T  # fallback u = Kx where the QP failed
+        Z = np.full(X.shape, np.nan)
+        value = np.full(R, np.nan)
+        if ok.any():
+            Z0, C, V = self.decode(D[ok], P[ok], X[ok])
+            U[ok] += C[:, : self.m]
+            Z[ok] = Z0
+            value[ok] = V
+            self.remember(np.flatnonzero(ok), Z0, C)
         return StepResult(U, Z, status, value, times, fallbacks)
+
+    def _spread(self, i: int, res, P: np.ndarray, D: np.ndarray, todo: list) -> list:  # noqa: ANN001
+        """Cache the region of run i's answer and serve the waiting runs that lie in it."""
+        slack = self.qp.G @ res.x - (self.qp.h - self.qp.G_p @ P[i])
+        key = active_set(res.z, slack)
+        reg = self.cache.add(key, P[i], res.x)
+        if reg is None:
+            return todo
+        self.hint[i] = key
+        idx = np.asarray(todo)
+        inside = reg.inside(P[idx], self.cache.feas_tol, self.cache.dual_tol)
+        for j in idx[inside]:
+            self.hint[j] = key
+        D[idx[inside]] = reg.solution(P[idx[inside]])
+        self.cache.hits += int(inside.sum())
+        return [int(j) for j in idx[~inside]]
+
+    @property
+    def stats(self) -> dict:
+        """Solver counters plus region-cache hits."""
+        s = dict(self.solver.stats)
+        s["region_cache"] = {"hits": self.cache.hits, "misses": self.cache.misses,
+                             "regions": len(self.cache.regions)}
+        return s

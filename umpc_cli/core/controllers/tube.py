@@ -32,23 +32,18 @@ def stage_block(design: Design, pred: Prediction) -> np.ndarray:
     return stage_rows(pred, Y.C, Y.D)
 
 
-def quadratic_value(Hf: np.ndarray, z0: np.ndarray, c: np.ndarray) -> float:
-    """``V_N`` at ``(z₀, c)``."""
-    d = np.concatenate([z0, c])
-    return float(d @ Hf @ d)
-
-
 class FreeInitialState(ParametricController):
     """Methods with ``d = (z₀, c)`` and ``p = x`` (this chapter, [13])."""
 
     Hf: np.ndarray
 
-    def parameter(self, i: int, x: np.ndarray) -> np.ndarray:
-        return x
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        return X
 
-    def decode(self, d: np.ndarray, p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        n = x.size
-        return d[:n], d[n:], quadratic_value(self.Hf, d[:n], d[n:])
+    def decode(self, D: np.ndarray, P: np.ndarray, X: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = X.shape[1]
+        return D[:, :n], D[:, n:], np.einsum("ri,ij,rj->r", D, self.Hf, D)
 
 
 class FixedInitialState(ParametricController):
@@ -56,8 +51,10 @@ class FixedInitialState(ParametricController):
 
     Hf: np.ndarray
 
-    def parameter(self, i: int, x: np.ndarray) -> np.ndarray:
-        return x
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        return X
 
-    def decode(self, d: np.ndarray, p: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-        return p, d, quadratic_value(self.Hf, p, d)
+    def decode(self, D: np.ndarray, P: np.ndarray, X: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        full = np.hstack([P, D])
+        return P.copy(), D, np.einsum("ri,ij,rj->r", full, self.Hf, full)

@@ -116,8 +116,17 @@ class MRPIResult:
     epsilon: float
     set: MinkowskiSum
 
+    def excess(self, P: HPolytope, directions: int = 3600) -> float:
+        """``max_d h(P, d) − h(F(α, s), d)`` over unit directions (n = 2): how much an
+        explicit representation P exceeds the implicit set."""
+        t = 2 * np.pi * np.arange(directions) / directions
+        D = np.column_stack([np.cos(t), np.sin(t)])
+        return float(np.max(P.support(D) - self.set.support(D)))
+
     def to_hpolytope(self) -> HPolytope:
-        """Explicit H-representation (exact for n = 2; vertex sums and Qhull for n > 2)."""
+        """Explicit H-representation: for n = 2 the edge normals of the sum, near-parallel
+        ones (< 1e-3 rad) merged (see :func:`_unique_directions`); for n > 2 vertex sums
+        and Qhull."""
         terms = self.set.terms
         n = self.set.dim
         if n == 2:
@@ -169,11 +178,26 @@ def _edge_normals_2d(t: ConvexSet) -> np.ndarray:
     return normals if det > 0 else -normals
 
 
-def _unique_directions(N: np.ndarray) -> np.ndarray:
-    norms = np.linalg.norm(N, axis=1, keepdims=True)
-    N = N[norms[:, 0] > 0] / norms[norms[:, 0] > 0]
-    _, idx = np.unique(np.round(N, 10), axis=0, return_index=True)
-    return N[np.sort(idx)]
+def _unique_directions(N: np.ndarray, angle_tol: float = 1e-3) -> np.ndarray:
+    """Unit directions with near-parallel ones (angle < ``angle_tol``) merged.
+
+    Late terms ``A_Kⁱ W`` are nearly rank one, so the exact 2-D sum has chains of almost
+    collinear edges; keeping them makes the online QPs degenerate (proxsuite then reports
+    false infeasibility). Merging keeps the exact support in the kept direction, so the
+    result is the template outer approximation of the sum on the kept directions; its
+    invariance is certified separately (``certify_rpi``).
+    """
+    norms = np.linalg.norm(N, axis=1)
+    N = N[norms > 0] / norms[norms > 0, None]
+    ang = np.sort(np.arctan2(N[:, 1], N[:, 0]))
+    keep = [ang[0]]
+    for a in ang[1:]:
+        if a - keep[-1] >= angle_tol:
+            keep.append(a)
+    if len(keep) > 1 and keep[0] + 2 * np.pi - keep[-1] < angle_tol:
+        keep.pop()
+    keep = np.asarray(keep)
+    return np.column_stack([np.cos(keep), np.sin(keep)])
 
 
 def _contraction_factor(A_s: np.ndarray, W: ConvexSet) -> float:

@@ -168,6 +168,48 @@ class DenseQP:
             return True, res2, y2, z2
         return False, res if res is not None else res2, y2, z2
 
+    def _polish(
+        self, x: np.ndarray, g: np.ndarray, b: np.ndarray, l: np.ndarray, u: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[float, float, float]] | None:
+        """Active-set polish of a rejected near-optimal point.
+
+        Takes the rows active at ``x`` (within 1e-7, relative), solves the equality-
+        constrained KKT system ``[H Aᵀ C_𝒜ᵀ; A 0 0; C_𝒜 0 0]`` exactly and returns the
+        result only if it passes the full KKT check (so it is certified like any answer).
+        Used when a solver's answer is close but not within tolerance: measured on
+        Example 3.1 states far from the origin, where proxsuite's ALM stalls and declares
+        false infeasibility while HiGHS returns dual residuals of ~5e-6.
+        """
+        H, A, C = (M.toarray() if sp.issparse(M) else M for M in self._mats)
+        Cx = C @ x
+        up = (u < np.inf) & (Cx >= u - 1e-7 * (1.0 + np.abs(np.where(u < np.inf, u, 0.0))))
+        lo = (l > -np.inf) & (Cx <= l + 1e-7 * (1.0 + np.abs(np.where(l > -np.inf, l, 0.0))))
+        lo &= ~up
+        rows = np.flatnonzero(up | lo)
+        CA = C[rows]
+        k_eq, k_in = A.shape[0], rows.size
+        n = self.n
+        KKT = np.zeros((n + k_eq + k_in,) * 2)
+        KKT[:n, :n] = H
+        KKT[:n, n:n + k_eq] = A.T
+        KKT[n:n + k_eq, :n] = A
+        KKT[:n, n + k_eq:] = CA.T
+        KKT[n + k_eq:, :n] = CA
+        rhs = np.concatenate([-g, b, np.where(up, u, l)[rows]])
+        try:
+            sol = np.linalg.solve(KKT, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(sol)):
+            return None
+        x2, y2 = sol[:n], sol[n:n + k_eq]
+        z2 = np.zeros(self.n_in)
+        z2[rows] = sol[n + k_eq:]
+        res = self._chk.residuals(g, b, l, u, x2, y2, z2)
+        if max(res) <= self.tol.optimality:
+            return x2, y2, z2, res
+        return None
+
     def solve(self, g: np.ndarray, b: np.ndarray, l: np.ndarray, u: np.ndarray) -> QPResult:
         """Solve for the vectors ``g, b, l, u``, checked, with fallbacks (module docstring)."""
         g = np.asarray(g, dtype=float).reshape(self.n)
@@ -195,6 +237,11 @@ class DenseQP:
                 ok, res, y, z = self._check(raw, g, b, l, u)
                 if ok:
                     return self._finish(SolveStatus.OPTIMAL, (raw.x, y, z), iters, res, name, k, g)
+                polished = self._polish(raw.x, g, b, l, u) if res[0] <= 1e-6 else None
+                if polished is not None:
+                    x2, y2, z2, res = polished
+                    return self._finish(SolveStatus.OPTIMAL, (x2, y2, z2), iters, res,
+                                        f"{name}+polish", k, g)
         if raw.status in _PASS_THROUGH:
             status = raw.status
         elif claimed_optimal:

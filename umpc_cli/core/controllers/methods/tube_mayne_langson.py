@@ -45,11 +45,11 @@ class TubeMayneLangson(FixedInitialState):
         super().reset(X0, rngs)
         self.z0 = np.array(X0, dtype=float, copy=True)
 
-    def parameter(self, i: int, x: np.ndarray) -> np.ndarray:
-        return self.z0[i]
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        return self.z0
 
-    def remember(self, i: int, z0: np.ndarray, c: np.ndarray) -> None:
-        self.z0[i] = self.A_K @ z0 + self.B @ c[: self.m]
+    def remember(self, idx: np.ndarray, Z0: np.ndarray, C: np.ndarray) -> None:
+        self.z0[idx] = Z0 @ self.A_K.T + C[:, : self.m] @ self.B.T
 
 
 register_controller("tube-mayne-langson")(TubeMayneLangson)

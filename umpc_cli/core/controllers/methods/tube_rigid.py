@@ -20,7 +20,7 @@ def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     S, Z_f = design.sets["S"], design.sets["Z_f"]
     hS = design.tightening["h_S"]
     st = stage_block(design, pred)
-    blocks = [(np.hstack([-S.A, np.zeros((S.n_facets, nd - n))]), S.b, -S.A)]
+    blocks = [(np.hstack([-S.A, np.zeros((S.n_facets, nd - n))]), S.b, S.A)]  # S_A(x − z₀) ≤ S_b
     blocks += [(st[k], 1.0 - hS, np.zeros((hS.size, n))) for k in range(N)]
     blocks.append((Z_f.A @ np.hstack([pred.Phi[N], pred.Gamma[N]]), Z_f.b,
                    np.zeros((Z_f.n_facets, n))))

@@ -26,8 +26,7 @@ def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     f, g = design.tightening["f"], design.tightening["g"]
     st = stage_block(design, pred)
     nd = Hf.shape[0]
-    blocks = [(np.hstack([-r, np.zeros((r.shape[0], nd - n))]), np.ones(r.shape[0]), -r)]
-    blocks[0] = (blocks[0][0], blocks[0][1], -blocks[0][2])  # -r z₀ ≤ 1 − r x
+    blocks = [(np.hstack([-r, np.zeros((r.shape[0], nd - n))]), np.ones(r.shape[0]), r)]  # (3.24c)
     for k in range(N):
         AKk = pred.Phi[k]
         Gk = st[k] - np.hstack([eta @ AKk, np.zeros((eta.shape[0], nd - n))])

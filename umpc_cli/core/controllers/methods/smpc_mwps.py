@@ -1,0 +1,296 @@
+"""Online ``smpc-mwps`` (thesis Algorithm 2), vectorized across missions.
+
+At time k, for every mission with state s_k (remaining horizon L = N̄ − k):
+
+1. k ≥ 1: Ŝ_k, the Monte Carlo estimate of P[s_{k+1..N̄} ∈ 𝕊 | s_k, π^{k−1}] (7.22) under
+   the state-feedback reading a_t = ā_t^{k−1} + K(s_t − s̄_t^{k−1}) (papers.md §9): with
+   e_k = s_k − s̄_k^{k−1}, a rollout is s_t = s̄_t^{k−1} + A_K^{t−k}e_k + ẽ_{t−k}, a box test;
+   the target is ``S_k = γ_k Ŝ_k`` (S_0 at k = 0);
+2. N_k from (7.25) (or the exact Campi–Garatti bound) with ε = 1 − S_k, d = d_k;
+3. 𝓘 = row-wise maxima over N_k fresh scenarios, QP (7.26), apply a_k = ā_k (e_k = 0).
+
+Pools (``mission.pools``): ``per-mission`` draws every sample from the mission's own
+generator ``rngs[i]`` (missions independent: exact Clopper–Pearson certificates);
+``shared`` draws one estimation pool and one scenario pool per step for each group of
+``pool_batch`` consecutive missions (default 1000), from the generator of the group's first
+mission (common random numbers: each mission's law is unchanged, but the missions of a group
+are dependent, and results depend on the chunking unless chunks are multiples of
+``pool_batch`` — not for certificates).
+
+Per-step records for the lead (arrays (R, N̄), NaN/0 where not computed): ``S_hat``,
+``S_lo``/``S_hi`` (99 % Clopper–Pearson of Ŝ_k), ``S_target`` (S_k), ``N_k``;
+``profile`` holds seconds spent in estimation, scenarios and QPs.
+
+If (7.26) is infeasible (or unsolved), the previous policy is kept (π^k = π^{k−1},
+Corollary 7.2) and a_k = ā_k^{k−1} + K(s_k − s̄_k^{k−1}); at k = 0, a = K s_0.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from umpc_cli.core.controllers.base import Controller, StepResult, register_controller
+from umpc_cli.core.solvers.qp import DenseQP
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.synthesis.methods.smpc_mwps import HorizonQP
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.synthesis.scenario import (
+    SortedPool,
+    d_k,
+    error_map,
+    error_samples,
+    prefix_tightening,
+    project,
+    sample_size,
+)
+from umpc_cli.core.tolerances import Tolerances
+from umpc_cli.core.verification.stats import clopper_pearson_vec
+from umpc_cli.errors import BadInputError
+
+_OPT = SolveStatus.OPTIMAL.code
+
+
+class BatchQP:
+    """``min ½āᵀ(2H)ā + gᵀā s.t. G ā ≤ u`` for R right-hand sides at once.
+
+    Candidates, each verified by the KKT conditions (primal feasibility within
+    ``tol.feasibility``, multipliers ≥ 0; stationarity and complementarity hold by
+    construction): the unconstrained minimizer, then the equality-constrained solution of a
+    guessed active set (the previous step's, shifted; then the rows the unconstrained
+    minimizer violates), grouped by pattern. Unverified instances go to :class:`DenseQP`
+    (proxsuite, KKT-checked, fallbacks), whose status is final.
+    """
+
+    def __init__(self, qp: HorizonQP, tol: Tolerances) -> None:
+        self.H2 = 2.0 * qp.H
+        self.Hinv = np.linalg.inv(self.H2)
+        self.G = qp.G
+        self.tol = tol
+        self.dense = DenseQP(self.H2, np.zeros((0, self.H2.shape[0])), self.G, tol=tol)
+        self.counts = {"unconstrained": 0, "active_set_guess": 0, "dense": 0}
+
+    def _verify(self, X: np.ndarray, Z: np.ndarray, U: np.ndarray, g: np.ndarray) -> np.ndarray:
+        slack = X @ self.G.T - U
+        primal = np.all(slack <= self.tol.feasibility * (1.0 + np.abs(U)), axis=1)
+        dual = np.all(Z >= -self.tol.optimality * (1.0 + np.abs(g).max(axis=1, keepdims=True)),
+                      axis=1)
+        return primal & dual
+
+    def _try(self, idx: np.ndarray, act: np.ndarray, g: np.ndarray, U: np.ndarray,
+             X: np.ndarray, A: np.ndarray, done: np.ndarray) -> None:
+        keys = np.packbits(act, axis=1)
+        _, inv = np.unique(keys, axis=0, return_inverse=True)
+        for grp in range(int(inv.max(initial=-1)) + 1):
+            mem = idx[inv.ravel() == grp]
+            a = act[np.flatnonzero(inv.ravel() == grp)[0]]
+            if not a.any() or a.sum() > self.H2.shape[0]:
+                continue
+            Ga = self.G[a]
+            S = Ga @ self.Hinv @ Ga.T
+            if np.linalg.cond(S) > 1e12:
+                continue
+            rhs = U[mem][:, a] + g[mem] @ (Ga @ self.Hinv).T
+            Za = -np.linalg.solve(S, rhs.T).T
+            Xa = -(g[mem] + Za @ Ga) @ self.Hinv
+            Z = np.zeros((mem.size, self.G.shape[0]))
+            Z[:, a] = Za
+            ok = self._verify(Xa, Z, U[mem], g[mem])
+            good = mem[ok]
+            X[good], A[good], done[good] = Xa[ok], a, True
+
+    def solve(self, g: np.ndarray, U: np.ndarray, guess: np.ndarray | None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """``(X, status codes, active rows, fallbacks)``; X rows NaN where not optimal."""
+        R, nr = U.shape
+        X = -g @ self.Hinv
+        A = np.zeros((R, nr), dtype=bool)
+        status = np.full(R, _OPT, dtype=np.int8)
+        viol = X @ self.G.T - U > self.tol.feasibility * (1.0 + np.abs(U))
+        done = ~viol.any(axis=1)
+        self.counts["unconstrained"] += int(done.sum())
+        for source in (guess, viol):
+            idx = np.flatnonzero(~done)
+            if idx.size and source is not None:
+                before = int(done.sum())
+                self._try(idx, source[idx], g, U, X, A, done)
+                self.counts["active_set_guess"] += int(done.sum()) - before
+        fallbacks = 0
+        empty, lo = np.zeros(0), np.full(nr, -np.inf)
+        todo = np.flatnonzero(~done)
+        while todo.size:  # solve one, then try its active set on the others
+            i, todo = todo[0], todo[1:]
+            self.counts["dense"] += 1
+            res = self.dense.solve(g[i], empty, lo, U[i])
+            fallbacks += res.fallbacks
+            status[i] = res.status.code
+            if not res.ok:
+                X[i] = np.nan
+                continue
+            X[i], A[i], done[i] = res.x, res.z > 0, True
+            if todo.size:
+                before = int(done.sum())
+                self._try(todo, np.broadcast_to(A[i], (todo.size, nr)), g, U, X, A, done)
+                self.counts["active_set_guess"] += int(done.sum()) - before
+                todo = todo[~done[todo]]
+        return X, status, A, fallbacks
+
+
+class MwpsController(Controller):
+    """Algorithm 2 for R missions at once (module docstring)."""
+
+    def __init__(self, design: Design) -> None:
+        super().__init__(design)
+        p, dat = design.problem, design.data
+        self.opt, self.qps = dat["options"], dat["qps"]
+        self.C, self.c, self.A_K, self.K = dat["C"], dat["c"], dat["A_K"], design.K
+        self.dist = p.distribution
+        self.n, self.m, self.Nb = p.n, p.m, self.opt.length
+        self.batch = {L: BatchQP(qp, p.tolerances) for L, qp in self.qps.items()}
+        self.emap = {L: error_map(self.A_K, L) for L in self.qps}
+        self.AK_pow = np.stack([np.linalg.matrix_power(self.A_K, t) for t in range(self.Nb + 1)])
+        self.dk = [d_k(self.Nb, k, self.n, self.m, self.opt.d_k) for k in range(self.Nb)]
+        self._nk_cache: dict[tuple[float, int], int] = {}
+        self.profile = {"estimate_s": 0.0, "scenarios_s": 0.0, "qp_s": 0.0}
+
+    def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence[Generator]
+        R, Nb, n = len(X0), self.Nb, self.n
+        self.rngs = rngs
+        self.sbar = np.full((R, Nb + 1, n), np.nan)
+        self.abar = np.zeros((R, Nb, self.m))
+        self.S_hat, self.S_lo, self.S_hi, self.S_target = (np.full((R, Nb), np.nan)
+                                                            for _ in range(4))
+        self.N_k = np.zeros((R, Nb), dtype=np.int64)
+        self.active: np.ndarray | None = None
+
+    # --- steps 1-2: S_k and N_k --------------------------------------------------------
+
+    def _draw_Hs(self, rng: np.random.Generator, count: int, L: int) -> np.ndarray:
+        """``C ẽ`` of ``count`` fresh zero-start error rollouts, (count, L, n_c)."""
+        W = self.dist.sample(rng, count * L).reshape(count, L, self.n)
+        return project(error_samples(W, self.emap[L]), self.C)
+
+    def _mission_Hs(self, idx: np.ndarray, counts: np.ndarray, L: int) -> np.ndarray:
+        """Rollouts of missions ``idx``, each from its own generator, stacked (Σ counts, L, n_c)."""
+        W = np.concatenate([self.dist.sample(self.rngs[i], int(c) * L)
+                            for i, c in zip(idx, counts, strict=True)])
+        return project(error_samples(W.reshape(-1, L, self.n), self.emap[L]), self.C)
+
+    def _pool_groups(self, R: int) -> list[np.ndarray]:
+        """Shared pools: consecutive groups of ``pool_batch`` missions, each with one pool
+        drawn from the generator of its first mission."""
+        b = self.opt.pool_batch
+        return [np.arange(i, min(R, i + b)) for i in range(0, R, b)]
+
+    @staticmethod
+    def _sub_batches(R: int, per_mission: int, budget: int = 1_000_000) -> list[np.ndarray]:
+        size = max(1, budget // max(per_mission, 1))
+        return [np.arange(i, min(R, i + size)) for i in range(0, R, size)]
+
+    def _slack(self, k: int, X: np.ndarray) -> np.ndarray:
+        L = self.Nb - k
+        e = X - self.sbar[:, k]
+        pred = self.sbar[:, k + 1:] + np.einsum("tij,rj->rti", self.AK_pow[1:L + 1], e)
+        return -self.c - pred @ self.C.T
+
+    def _estimate(self, k: int, X: np.ndarray) -> np.ndarray:
+        """Ŝ_k (7.22) per mission, with its 99 % interval stored."""
+        M, L, slack = self.opt.estimate_samples, self.Nb - k, self._slack(k, X)
+        if self.opt.pools == "shared":
+            safe = np.empty(len(X), dtype=np.int64)
+            for idx in self._pool_groups(len(X)):
+                pool = SortedPool(self._draw_Hs(self.rngs[int(idx[0])], M, L))
+                safe[idx] = M - pool.failures(slack[idx])
+        else:
+            safe = np.empty(len(X), dtype=np.int64)
+            for idx in self._sub_batches(len(X), M * L):
+                Hs = self._mission_Hs(idx, np.full(idx.size, M), L).reshape(idx.size, M, L, -1)
+                safe[idx] = np.all(Hs <= slack[idx, None], axis=(2, 3)).sum(axis=1)
+        self.S_lo[:, k], self.S_hi[:, k] = clopper_pearson_vec(safe, M, 0.99)
+        return safe / M
+
+    def _sample_sizes(self, k: int, S_k: np.ndarray) -> np.ndarray:
+        out = np.empty(S_k.shape, dtype=np.int64)
+        for s in np.unique(S_k):
+            key = (float(s), self.dk[k])
+            if key not in self._nk_cache:
+                eps = 1.0 - key[0]
+                self._nk_cache[key] = self.opt.max_samples if eps <= 0 else min(
+                    self.opt.max_samples,
+                    sample_size(eps, self.opt.beta, key[1], self.opt.sample_bound))
+            out[S_k == s] = self._nk_cache[key]
+        return out
+
+    # --- step 3: tightening and QP -----------------------------------------------------
+
+    def _tightening(self, k: int, N_k: np.ndarray) -> np.ndarray:
+        L = self.Nb - k
+        T = np.empty((len(N_k), L, self.C.shape[0]))
+        if self.opt.pools == "shared":
+            for idx in self._pool_groups(len(N_k)):
+                W = self.dist.sample(self.rngs[int(idx[0])], int(N_k[idx].max()) * L)
+                E = error_samples(W.reshape(-1, L, self.n), self.emap[L])
+                T[idx] = prefix_tightening(E, self.C, self.c)[N_k[idx] - 1]
+            return T
+        for idx in self._sub_batches(len(N_k), int(N_k.max()) * L):
+            Hs = self._mission_Hs(idx, N_k[idx], L)
+            ends = np.cumsum(N_k[idx])
+            for i, a, b in zip(idx, ends - N_k[idx], ends, strict=True):
+                T[i] = Hs[a:b].max(axis=0) + self.c
+        return T
+
+    def step(self, k: int, X: np.ndarray) -> StepResult:
+        if not 0 <= k < self.Nb:
+            raise BadInputError(f"smpc-mwps: a mission lasts {self.Nb} steps "
+                                f"(controller.mission.length); step {k} asked")
+        R, L, qp = len(X), self.Nb - k, self.qps[self.Nb - k]
+        t0 = time.perf_counter()
+        if k == 0:
+            S_k = np.full(R, self.opt.S0)
+        else:
+            self.S_hat[:, k] = self._estimate(k, X)
+            S_k = self.opt.gamma[k - 1] * self.S_hat[:, k]
+        self.S_target[:, k] = S_k
+        self.N_k[:, k] = N_k = self._sample_sizes(k, S_k)
+        t1 = time.perf_counter()
+        T = self._tightening(k, N_k)
+        t2 = time.perf_counter()
+        g = 2.0 * X @ qp.F.T
+        U = -T.reshape(R, -1) - X @ qp.G_s.T
+        guess = None if self.active is None else self.active[:, self.C.shape[0]:]
+        abar, status, self.active, fallbacks = self.batch[L].solve(g, U, guess)
+        t3 = time.perf_counter()
+        self.profile["estimate_s"] += t1 - t0
+        self.profile["scenarios_s"] += t2 - t1
+        self.profile["qp_s"] += t3 - t2
+        return self._apply(k, X, abar, status, qp, fallbacks, (t3 - t0) / R)
+
+    def _apply(self, k: int, X: np.ndarray, abar: np.ndarray, status: np.ndarray,
+               qp: HorizonQP, fallbacks: int, dt: float) -> StepResult:
+        R, m = len(X), self.m
+        ok = status == _OPT
+        U = np.empty((R, m))
+        value = np.full(R, np.nan)
+        a = abar[ok]
+        x = X[ok]
+        value[ok] = (np.einsum("ri,ij,rj->r", a, qp.H, a) + 2 * np.einsum("ri,ij,rj->r", a, qp.F, x)
+                     + np.einsum("ri,ij,rj->r", x, qp.Y, x))
+        U[ok] = a[:, :m]
+        self.abar[ok, k:] = a.reshape(-1, qp.L, m)
+        self.sbar[ok, k:] = (np.einsum("tij,rj->rti", qp.Phi, x)
+                             + np.einsum("tij,rj->rti", qp.Gam, a))
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            self.active[bad] = False
+            if k == 0:  # no previous policy: LQR, a_t = K s_t, plan s̄_t = A_K^t s_0
+                xs = X[bad]
+                self.sbar[bad] = np.einsum("tij,rj->rti", self.AK_pow, xs)
+                self.abar[bad] = self.sbar[bad, :-1] @ self.K.T
+                U[bad] = xs @ self.K.T
+            else:  # Corollary 7.2: keep π^{k−1}
+                U[bad] = self.abar[bad, k] + (X[bad] - self.sbar[bad, k]) @ self.K.T
+        return StepResult(U, None, status, value, np.full(R, dt), fallbacks)
+
+
+register_controller("smpc-mwps")(MwpsController)

@@ -1,0 +1,215 @@
+"""``smpc-mwps``: scenario-based shrinking-horizon SMPC with a mission-wide probability of
+safety (thesis ch. 7, Algorithm 2).
+
+Offline: the feedback K and Q_N (spec or LQR), the schedule S₀, γ_k, β, the guaranteed
+MWPS ``S = S₀ ∏_{k=1}^{N̄−1} γ_k`` (7.16, Corollary 7.1), the scenario sample sizes N_k
+under both bounds and both readings of d_k, and the condensed QP (7.26) per remaining
+horizon. Online (:mod:`umpc_cli.core.controllers.methods.smpc_mwps`): S_k by Monte Carlo
+(7.22), N_k scenarios (7.25), tightening 𝓘 and the QP (7.26).
+
+Options (``controller.mission``): ``length`` N̄ (default ``horizon``), ``S0``, ``gamma``
+(scalar or N̄−1 values, default 0.99), ``beta`` (1e-6), ``sample_bound`` (``thesis`` =
+(7.25) | ``campi-garatti``), ``d_k`` (``inputs`` | ``states-and-inputs``),
+``estimate_samples`` (Monte Carlo rollouts for S_k, 1000), ``pools`` (``per-mission`` |
+``shared``), ``pool_batch`` (missions per shared pool, 1000), ``max_samples`` (cap on N_k,
+10⁵).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.linalg import min_eig_sym
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.synthesis.common import Timer, raise_on_failure, schur_check
+from umpc_cli.core.synthesis.lqr import dlqr
+from umpc_cli.core.synthesis.registry import Design, register
+from umpc_cli.core.synthesis.scenario import (
+    D_K_READINGS,
+    SAMPLE_BOUNDS,
+    d_k,
+    sample_size,
+)
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import BadInputError
+
+METHOD = "smpc-mwps"
+POOLS = ("per-mission", "shared")
+
+
+@dataclass(frozen=True, slots=True)
+class MissionOptions:
+    """The validated ``controller.mission`` options (module docstring)."""
+
+    length: int
+    S0: float
+    gamma: np.ndarray  # γ_1..γ_{N̄−1}
+    beta: float
+    sample_bound: str
+    d_k: str
+    estimate_samples: int
+    pools: str
+    max_samples: int
+    pool_batch: int
+
+
+def mission_options(problem: Problem) -> MissionOptions:
+    """Read ``options["mission"]`` with the defaults of the module docstring."""
+    o = {k: v for k, v in dict(problem.options.get("mission", {}) or {}).items()
+         if v is not None}
+    length = int(o.get("length", problem.N))
+    if length < 1:
+        raise BadInputError(f"controller.mission.length must be ≥ 1, got {length}")
+    g = np.atleast_1d(np.asarray(o.get("gamma", 0.99), dtype=float))
+    if g.size == 1:
+        g = np.full(max(length - 1, 0), float(g[0]))
+    if g.size != max(length - 1, 0):
+        raise BadInputError(f"controller.mission.gamma needs 1 or {length - 1} values, "
+                            f"got {g.size}")
+    opt = MissionOptions(
+        length=length, S0=float(o.get("S0", 0.98)), gamma=g, beta=float(o.get("beta", 1e-6)),
+        sample_bound=str(o.get("sample_bound", "thesis")), d_k=str(o.get("d_k", "inputs")),
+        estimate_samples=int(o.get("estimate_samples", 1000)),
+        pools=str(o.get("pools", "per-mission")), max_samples=int(o.get("max_samples", 100_000)),
+        pool_batch=int(o.get("pool_batch", 1000)),
+    )
+    for name, val, allowed in (("sample_bound", opt.sample_bound, SAMPLE_BOUNDS),
+                               ("d_k", opt.d_k, D_K_READINGS), ("pools", opt.pools, POOLS)):
+        if val not in allowed:
+            raise BadInputError(f"controller.mission.{name} = {val!r}; expected one of "
+                                f"{', '.join(allowed)}")
+    if min(opt.estimate_samples, opt.max_samples, opt.pool_batch) < 1:
+        raise BadInputError("controller.mission.estimate_samples, max_samples and pool_batch "
+                            "must be ≥ 1")
+    return opt
+
+
+def condensed(A: np.ndarray, B: np.ndarray, L: int) -> tuple[np.ndarray, np.ndarray]:
+    """``s̄_{k+τ} = Φ_τ s_k + Γ_τ ā`` for τ = 0..L: Φ (L+1, n, n), Γ (L+1, n, mL)."""
+    n, m = B.shape
+    Phi = np.empty((L + 1, n, n))
+    Gam = np.zeros((L + 1, n, m * L))
+    Phi[0] = np.eye(n)
+    for t in range(L):
+        Phi[t + 1] = A @ Phi[t]
+        Gam[t + 1] = A @ Gam[t]
+        Gam[t + 1][:, t * m:(t + 1) * m] = B
+    return Phi, Gam
+
+
+@dataclass(frozen=True, eq=False)
+class HorizonQP:
+    """QP (7.26) over L remaining steps, condensed on s̄_k = s_k:
+    ``J = āᵀHā + 2 s_kᵀFᵀā + s_kᵀY s_k`` s.t. ``G ā ≤ −vec(𝓘) − G_s s_k``."""
+
+    L: int
+    Phi: np.ndarray
+    Gam: np.ndarray
+    H: np.ndarray
+    F: np.ndarray
+    Y: np.ndarray
+    G: np.ndarray
+    G_s: np.ndarray
+
+
+def horizon_qp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Q_N: np.ndarray,
+               C: np.ndarray, L: int) -> HorizonQP:
+    """The condensed (7.26a)–(7.26d) for L remaining steps (cost (7.26a), rows (7.26d))."""
+    m = B.shape[1]
+    Phi, Gam = condensed(A, B, L)
+    W = [Q] * L + [Q_N]
+    H = sum(Gam[t].T @ W[t] @ Gam[t] for t in range(L + 1)) + np.kron(np.eye(L), R)
+    F = sum(Gam[t].T @ W[t] @ Phi[t] for t in range(L + 1))
+    Y = sum(Phi[t].T @ W[t] @ Phi[t] for t in range(L + 1))
+    G = np.vstack([C @ Gam[t] for t in range(1, L + 1)]).reshape(-1, m * L)
+    G_s = np.vstack([C @ Phi[t] for t in range(1, L + 1)])
+    return HorizonQP(L, Phi, Gam, 0.5 * (H + H.T), F, Y, G, G_s)
+
+
+def _checks(problem: Problem, K: np.ndarray, Q_N: np.ndarray, opt: MissionOptions) -> list[Check]:
+    A_K = problem.A + problem.B @ K
+    dist = problem.distribution
+    mean = None if dist is None else dist.mean
+    zero_mean = mean is not None and float(np.abs(mean).max(initial=0.0)) <= 1e-12
+    g = opt.gamma
+    return [
+        schur_check("A_K Schur (K stabilizing, §7.5.1)", A_K, problem, "feedback.K"),
+        Check("safe set S = {s : Cs + c ≤ 0} given (7.18)", problem.X is not None, None,
+              "constraints.state is the safe set", "constraints.state"),
+        Check("no input or mixed constraints (§7.5 constrains states only)",
+              problem.U is None and problem.mixed is None, None,
+              "the scheme (7.26) has no input constraints", "constraints"),
+        Check("disturbance distribution given", dist is not None, None,
+              "scenarios and S_k are sampled from it", "disturbance.distribution"),
+        Check("w zero-mean (§7.5.1)", zero_mean,
+              None if mean is None else float(np.abs(mean).max(initial=0.0)),
+              "known zero mean needed for the certainty-equivalent cost", "disturbance"),
+        Check("S₀ ∈ (0, 1) (7.13)", 0.0 < opt.S0 < 1.0, opt.S0, f"S₀ = {opt.S0}",
+              "controller.mission.S0"),
+        Check("γ_k ∈ (0, 1] (Proposition 7.1)", bool(np.all((g > 0) & (g <= 1))),
+              float(g.min(initial=1.0)), f"γ ∈ [{g.min(initial=1):.4g}, {g.max(initial=1):.4g}]",
+              "controller.mission.gamma"),
+        Check("β ∈ (0, 1)", 0.0 < opt.beta < 1.0, opt.beta, f"β = {opt.beta:g}",
+              "controller.mission.beta"),
+        Check("R ≻ 0", min_eig_sym(problem.R) > 0, min_eig_sym(problem.R),
+              f"min eigenvalue {min_eig_sym(problem.R):.4g}", "cost.R"),
+        Check("Q ⪰ 0 and Q_N ⪰ 0 (convex QP (7.26))",
+              min(min_eig_sym(problem.Q), min_eig_sym(Q_N)) >= -1e-12,
+              min(min_eig_sym(problem.Q), min_eig_sym(Q_N)), "smallest eigenvalue", "cost"),
+    ]
+
+
+def sample_size_tables(opt: MissionOptions, n: int, m: int, S: float) -> dict[str, np.ndarray]:
+    """N_k for k = 0..N̄−1 at the level S_k = S under both bounds and both d_k readings."""
+    out: dict[str, np.ndarray] = {}
+    for reading in D_K_READINGS:
+        dk = np.array([d_k(opt.length, k, n, m, reading) for k in range(opt.length)])
+        key = reading.replace("-", "_")
+        out[f"d_k_{key}"] = dk.astype(float)
+        for bound in SAMPLE_BOUNDS:
+            out[f"N_k_{bound.replace('-', '_')}_{key}"] = np.array(
+                [sample_size(1.0 - S, opt.beta, int(d), bound) for d in dk], dtype=float)
+    return out
+
+
+@register(METHOD)
+def design(problem: Problem) -> Design:
+    """Gains, schedule S₀, γ_k, β, S (7.16), N_k tables, QP (7.26) per horizon."""
+    timer = Timer()
+    opt = mission_options(problem)
+    with timer("gains"):
+        lqr = dlqr(problem.A, problem.B, problem.Q, problem.R, problem.tolerances) \
+            if problem.K is None or problem.P is None else None
+        K = problem.K if problem.K is not None else lqr.K
+        Q_N = problem.P if problem.P is not None else lqr.P
+    checks = _checks(problem, K, Q_N, opt)
+    raise_on_failure(checks, METHOD)
+    n, m, Nb = problem.n, problem.m, opt.length
+    S = float(opt.S0 * np.prod(opt.gamma))
+    C, c = problem.X.A, -problem.X.b  # thesis form C s + c ≤ 0
+    with timer("QP (7.26) per horizon"):
+        qps = {L: horizon_qp(problem.A, problem.B, problem.Q, problem.R, Q_N, C, L)
+               for L in range(1, Nb + 1)}
+    with timer("sample sizes"):
+        tables = sample_size_tables(opt, n, m, opt.S0)
+        used = np.array([sample_size(1.0 - opt.S0, opt.beta, d_k(Nb, k, n, m, opt.d_k),
+                                     opt.sample_bound) for k in range(Nb)], dtype=float)
+    n_c = C.shape[0]
+    info = {
+        "mission_length": Nb, "S0": opt.S0, "gamma": opt.gamma.tolist(), "beta": opt.beta,
+        "S": S, "sample_bound": opt.sample_bound, "d_k_reading": opt.d_k,
+        "estimate_samples": opt.estimate_samples, "pools": opt.pools,
+        "missions_independent": opt.pools == "per-mission",
+        "N_0": int(used[0]), "qp_condensed": {"variables": Nb * m, "inequalities": Nb * n_c},
+        "horizon": "shrinking: N̄ − k at time k",
+    }
+    return Design(
+        method=METHOD, problem=problem, K=K, P=Q_N, checks=checks,
+        tightening={"N_k_at_S0": used, **tables},
+        qp_size={"variables": Nb * m + (Nb + 1) * n, "equalities": (Nb + 1) * n,
+                 "inequalities": Nb * n_c},
+        timings_s=timer.timings, info=info,
+        data={"options": opt, "qps": qps, "C": C, "c": c, "A_K": problem.A + problem.B @ K},
+    )

@@ -1,0 +1,284 @@
+"""``smpc-ppi``: robustifying MPC of stage-wise chance-constrained systems (thesis ch. 4).
+
+Offline: the Chebyshev ellipsoids ``E(Σ_ω, μ_ω, n/ε)`` (4.12) for ``ε_x`` and ``ε_u``, the
+PPI polytopes ``R_x = R^{ε_x}(q*)`` and ``R_u = R^{ε_u}(q*)`` by Trodden's LP (4.23), the
+tightened sets ``Z``, ``V`` (4.26) and the terminal set ``Z_f`` (Assumption 4.5). Only
+``μ_ω`` and ``Σ_ω`` of the disturbance are used (Assumption 4.1-3).
+
+Online (4.24): a nominal MPC on ``z`` alone, so one QP per step serves every run with the
+same ``x₀``. The QP is kept sparse in ``(z_0..z_N, v_0..v_{N−1})``; per step only the
+equality right-hand side ``z_{0|k} = z_k`` changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.linalg import min_eig_sym
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.solvers.qp import DenseQP
+from umpc_cli.core.synthesis import ppi
+from umpc_cli.core.synthesis.common import Timer, gains, schur_check
+from umpc_cli.core.synthesis.registry import Design, register
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import AssumptionError
+
+METHOD = "smpc-ppi"
+DEFAULT_RISK = 0.2  # the thesis's ε_x = ε_u of §4.5, when the spec gives none
+NORMALS_SEED = 0  # random template directions for n > 2 (fixed: designs are reproducible)
+
+
+@dataclass(frozen=True, eq=False)
+class NominalOCP:
+    """The QP (4.24) as ``min ½yᵀHy s.t. A_eq y = b(z), C y ≤ u`` over
+    ``y = (z_0, …, z_N, v_0, …, v_{N−1})``; ``H`` is twice the thesis cost (4.25), so the
+    QP value is ``V_N⁰(z)``."""
+
+    H: np.ndarray
+    A_eq: np.ndarray
+    C: np.ndarray
+    u: np.ndarray
+    n: int
+    m: int
+    N: int
+
+    @property
+    def size(self) -> dict[str, int]:
+        return {"variables": self.H.shape[0], "equalities": self.A_eq.shape[0],
+                "inequalities": self.C.shape[0]}
+
+    def b(self, z: np.ndarray) -> np.ndarray:
+        """Equality right-hand side for the nominal state ``z_k``."""
+        out = np.zeros(self.A_eq.shape[0])
+        out[: self.n] = z
+        return out
+
+    def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(z (N+1, n), v (N, m))`` from a solution vector."""
+        n, m, N = self.n, self.m, self.N
+        return y[: (N + 1) * n].reshape(N + 1, n), y[(N + 1) * n:].reshape(N, m)
+
+    def qp(self, problem: Problem) -> DenseQP:
+        """A fresh solver object (built once per controller)."""
+        return DenseQP(self.H, self.A_eq, self.C, tol=problem.tolerances)
+
+    def solve(self, solver: DenseQP, z: np.ndarray):  # noqa: ANN201 - QPResult
+        l = np.full(self.C.shape[0], -np.inf)
+        return solver.solve(np.zeros(self.H.shape[0]), self.b(z), l, self.u)
+
+
+def cost_hessian(Q: np.ndarray, R: np.ndarray, P: np.ndarray, N: int) -> np.ndarray:
+    """``H`` with ``½yᵀHy = Σ_{t<N} z_tᵀQz_t + v_tᵀRv_t + z_NᵀPz_N`` (4.25), over
+    ``y = (z_0, …, z_N, v_0, …, v_{N−1})``."""
+    n, m = Q.shape[0], R.shape[0]
+    nz = (N + 1) * n
+    H = np.zeros((nz + N * m, nz + N * m))
+    for t in range(N):
+        H[t * n:(t + 1) * n, t * n:(t + 1) * n] = 2 * Q
+        H[nz + t * m: nz + (t + 1) * m, nz + t * m: nz + (t + 1) * m] = 2 * R
+    H[N * n: nz, N * n: nz] = 2 * P
+    return H
+
+
+def dynamics_rows(A: np.ndarray, B: np.ndarray, N: int) -> np.ndarray:
+    """Rows of ``z_{t+1} − A z_t − B v_t = 0``, t = 0..N−1, over the same ``y``."""
+    n, m = B.shape
+    nz = (N + 1) * n
+    A_eq = np.zeros((N * n, nz + N * m))
+    for t in range(N):
+        r = t * n
+        A_eq[r: r + n, (t + 1) * n: (t + 2) * n] = np.eye(n)
+        A_eq[r: r + n, t * n: (t + 1) * n] = -A
+        A_eq[r: r + n, nz + t * m: nz + (t + 1) * m] = -B
+    return A_eq
+
+
+def nominal_ocp(problem: Problem, P: np.ndarray, Z: HPolytope, V: HPolytope,
+                Z_f: HPolytope) -> NominalOCP:
+    """(4.24): ``z_{t+1} = Az_t + Bv_t``, ``z_t ∈ Z`` for t = 1..N−1, ``v_t ∈ V`` for
+    t = 0..N−1, ``z_N ∈ Z_f``, ``z_0 = z_k``; cost (4.25)."""
+    A, B, N = problem.A, problem.B, problem.N
+    n, m = problem.n, problem.m
+    nz = (N + 1) * n
+    nv = N * m
+    H = cost_hessian(problem.Q, problem.R, P, N)
+    init = np.zeros((n, nz + nv))
+    init[:, :n] = np.eye(n)
+    A_eq = np.vstack([init, dynamics_rows(A, B, N)])
+    rows, rhs = [], []
+    for t in range(1, N):
+        blk = np.zeros((Z.n_facets, nz + nv))
+        blk[:, t * n:(t + 1) * n] = Z.A
+        rows.append(blk)
+        rhs.append(Z.b)
+    for t in range(N):
+        blk = np.zeros((V.n_facets, nz + nv))
+        blk[:, nz + t * m: nz + (t + 1) * m] = V.A
+        rows.append(blk)
+        rhs.append(V.b)
+    blk = np.zeros((Z_f.n_facets, nz + nv))
+    blk[:, N * n: nz] = Z_f.A
+    rows.append(blk)
+    rhs.append(Z_f.b)
+    return NominalOCP(H, A_eq, np.vstack(rows), np.concatenate(rhs), n, m, N)
+
+
+def moments(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(μ_ω, Σ_ω)`` (Assumption 4.1-3); nothing else of the law is used."""
+    d = problem.distribution
+    if d is None or d.mean is None or d.cov is None:
+        raise AssumptionError(
+            f"{METHOD} needs the mean and covariance of w (Assumption 4.1-3): give "
+            "disturbance.distribution with known moments (e.g. {type: moments, mean, cov})",
+            check="disturbance.distribution", field="disturbance.distribution")
+    return np.asarray(d.mean, dtype=float), np.atleast_2d(np.asarray(d.cov, dtype=float))
+
+
+def risks(problem: Problem) -> tuple[float, float]:
+    """``(ε_x, ε_u)`` from ``controller.chance`` (default 0.2 each, the thesis example)."""
+    chance = problem.options.get("chance") or {}
+    eps_x = chance.get("state_risk")
+    eps_u = chance.get("input_risk")
+    return (float(DEFAULT_RISK if eps_x is None else eps_x),
+            float(DEFAULT_RISK if eps_u is None else eps_u))
+
+
+def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float, normals: np.ndarray,
+         label: str, problem: Problem, checks: list[Check]) -> ppi.TroddenResult:
+    """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked."""
+    E = ppi.chebyshev_ellipsoid(mu, Sigma, eps)
+    om = ppi.origin_margin(E)
+    checks.append(Check(f"0 ∈ int E(Σ_ω, μ_ω, n/ε_{label}) (Assumption 4.3)", om > 0, om,
+                        f"1 − μᵀΣ⁻¹μ ε/n = {om:.4g}", "disturbance.distribution"))
+    try:
+        res = ppi.trodden_lp(A_K, normals, E.support(normals), tol=problem.tolerances,
+                             name=f"R_{label}")
+    except AssumptionError as exc:
+        checks.append(Check(f"Trodden LP (4.23) for R_{label} bounded", False, None,
+                            exc.message, "feedback.K"))
+        raise AssumptionError(f"{METHOD}: {exc.message}", check=exc.check,
+                              field="feedback.K", checks=checks,
+                              rho=exc.context.get("rho")) from exc
+    checks.append(Check(f"Trodden LP (4.23) for R_{label} optimal", True, float(res.c.sum()),
+                        f"Σc* = {res.c.sum():.6g}, {res.lp_iterations} simplex iterations"))
+    margins = ppi.ppi_margins(A_K, res.R, E)
+    worst = float(margins.min())
+    ok = worst >= -problem.tolerances.containment * max(1.0, float(np.abs(res.q).max()))
+    checks.append(Check(
+        f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)", ok, worst,
+        f"min_j q_j − h(R, A_Kᵀp_j) − h(E, p_j) = {worst:.3g} over {len(margins)} normals "
+        f"(A_K R ⊕ E ⊆ R, (4.17)); Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)"))
+    bounded = res.R.is_bounded()
+    checks.append(Check(f"R_{label} bounded", bounded, None,
+                        "finite support on ±e_i (the normals span ℝⁿ positively)",
+                        "controller.normals"))
+    return res
+
+
+def _nonempty_check(name: str, S: HPolytope, field: str) -> Check:
+    """``0 ∈ int S`` ⇔ every right-hand side > 0 (Assumption 4.4)."""
+    worst = float(S.b.min()) if S.n_facets else np.inf
+    return Check(name, worst > 0, worst if np.isfinite(worst) else None,
+                 f"smallest right-hand side {worst:.6g} (0 ∈ int ⇔ all > 0)", field)
+
+
+@register(METHOD)
+def design(problem: Problem) -> Design:
+    """Offline part of Algorithm 1: R_x, R_u, Z, V, Z_f, every assumption of ch. 4 checked.
+
+    Raises
+    ------
+    AssumptionError
+        No moments of w, mixed constraints or no U (outside ch. 4), an unbounded Trodden
+        LP (``A_K`` not stable), or an empty ``Z_f`` (:class:`EmptySetError`).
+    """
+    timer = Timer()
+    mu, Sigma = moments(problem)
+    if problem.mixed is not None:
+        raise AssumptionError(f"{METHOD} handles state and input constraints only (ch. 4); "
+                              "constraints.mixed is not supported", check="constraints.mixed",
+                              field="constraints.mixed")
+    if problem.U is None:
+        raise AssumptionError(f"{METHOD} needs an input constraint polytope U "
+                              "(Assumption 4.1-2)", check="U given", field="constraints.input")
+    A, B, n = problem.A, problem.B, problem.n
+    X = problem.X if problem.X is not None else HPolytope(np.zeros((0, n)), np.zeros(0))
+    eps_x, eps_u = risks(problem)
+    with timer("gains"):
+        g = gains(problem)
+    K, P, K_f = g.K, g.P, g.K_f
+    A_K, A_Kf = A + B @ K, A + B @ K_f
+    checks = [
+        schur_check("A_K Schur (Assumption 4.2)", A_K, problem, "feedback.K"),
+        schur_check("A_K_f Schur (Assumption 4.5)", A_Kf, problem, "feedback.K_f"),
+        Check("Σ_ω ≻ 0 (Assumption 4.1-3)", min_eig_sym(Sigma) > 0, min_eig_sym(Sigma),
+              f"min eigenvalue {min_eig_sym(Sigma):.3g}", "disturbance.distribution"),
+        Check("Q ≻ 0, R ≻ 0 (4.25)", min(min_eig_sym(problem.Q), min_eig_sym(problem.R)) > 0,
+              min(min_eig_sym(problem.Q), min_eig_sym(problem.R)),
+              "smallest eigenvalue of Q and R", "cost"),
+        Check("P ≻ 0 (4.25)", min_eig_sym(P) > 0, min_eig_sym(P),
+              f"min eigenvalue {min_eig_sym(P):.6g}", "cost.P"),
+    ]
+    r_opt = problem.options.get("normals")
+    r = r_opt if r_opt is not None else (66 if n == 2 else 12 * n)
+    normals = ppi.template_normals(n, r, np.random.default_rng(NORMALS_SEED))
+    with timer("R_x, R_u (Trodden LP + PPI check)"):
+        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks)
+        res_u = res_x if eps_u == eps_x else _ppi(A_K, mu, Sigma, eps_u, normals, "u",
+                                                  problem, checks)
+    with timer("Z, V (4.26)"):
+        Z, V = ppi.tightened_sets(X, problem.U, K, res_x.R, res_u.R)
+    checks.append(_nonempty_check("Z nonempty, 0 ∈ int Z (Assumption 4.4)", Z, "constraints.state"))
+    checks.append(_nonempty_check("V nonempty, 0 ∈ int V (Assumption 4.4)", V, "constraints.input"))
+    with timer("Z_f (maximal PI)"):
+        zf = ppi.terminal_set(A_Kf, K_f, Z, V, tol=problem.tolerances,
+                              max_iter=int(problem.options.get("max_iterations", 200)))
+    Z_f = zf.set
+    checks.append(Check("Z_f nonempty, finitely determined (Assumption 4.5-1)",
+                        bool(Z_f.b.min() > 0), float(zf.iterations),
+                        f"{zf.iterations} iterations, {Z_f.n_facets} inequalities"))
+    dm = ppi.decrease_margin(A_Kf, K_f, P, problem.Q, problem.R)
+    dtol = ppi.DECREASE_RTOL * max(1.0, float(np.linalg.norm(P, 2)))
+    checks.append(Check(
+        "terminal decrease (4.28)", dm >= -dtol, dm,
+        f"λ_min(P − A_KfᵀPA_Kf − Q − K_fᵀRK_f) = {dm:.3g} (tolerance −{dtol:.1e}"
+        f"{'; holds only up to rounding' if -dtol <= dm < 0 else ''})", "cost.P"))
+    with timer("QP (4.24) build"):
+        ocp = nominal_ocp(problem, P, Z, V, Z_f)
+    info: dict = {"normals": int(normals.shape[0]), "eps_x": eps_x, "eps_u": eps_u,
+                  "trodden_lp_iterations_x": res_x.lp_iterations,
+                  "trodden_lp_iterations_u": res_u.lp_iterations,
+                  "Z_f_iterations": zf.iterations, "Z_f_inequalities": Z_f.n_facets,
+                  "decrease_margin": dm}
+    if problem.x0 is not None:
+        with timer("V_N0(z0)"):
+            checks.append(_x0_check(problem, ocp, X, info))
+    return Design(
+        method=METHOD, problem=problem, K=K, P=P, K_f=K_f,
+        sets={"R_x": res_x.R, "R_u": res_u.R, "Z": Z, "V": V, "Z_f": Z_f},
+        tightening={"h_x": X.b - Z.b, "h_u": problem.U.b - V.b, "q_x": res_x.q,
+                    "q_u": res_u.q},
+        checks=checks, qp_size=ocp.size, timings_s=timer.timings, info=info,
+        data={"ocp": ocp, "normals": normals},
+    )
+
+
+def _x0_check(problem: Problem, ocp: NominalOCP, X: HPolytope, info: dict) -> Check:
+    """``z_0 = x_0`` (Algorithm 1, as in §4.5) must lie in the feasible set 𝕏_N of (4.24).
+
+    x₀ itself may lie outside X: (4.24) constrains z only for t ≥ 1 (papers.md §8.6).
+    """
+    x0 = np.asarray(problem.x0, dtype=float)
+    res = ocp.solve(ocp.qp(problem), x0)
+    outside = X.n_facets > 0 and not bool(X.contains(x0))
+    note = (" x0 lies outside X, which (4.24) allows: z is constrained only for t ≥ 1,"
+            " and x0 itself is not counted as a violation (k ≥ 1 in (4.2))." if outside else "")
+    if res.ok:
+        info["V_N0_z0"] = float(res.value)
+        return Check("z_0 = x_0 ∈ 𝕏_N (Algorithm 1)", True, float(res.value),
+                     f"V_N⁰(z_0) = {res.value:.6g}.{note}", "simulation.x0")
+    return Check("z_0 = x_0 ∈ 𝕏_N (Algorithm 1)", False, None,
+                 f"the QP (4.24) at z_0 = x_0 is {res.status.value}.{note}", "simulation.x0")

@@ -1,0 +1,192 @@
+"""Mission-wide probability of safety (MWPS, (7.4)) of any registered controller.
+
+``run_missions`` simulates missions in chunks (chunk i holds runs ``i·chunk …``; run j uses
+the disturbance stream ``SeedSequence(seed, spawn_key=(j, 0))`` and the controller stream
+``(j, 1)``, so a chunk's counts depend only on (seed, chunk index, chunk size) and a run
+can be resumed chunk by chunk). A mission succeeds when x₁..x_N̄ all lie in the safe set.
+``certificate`` turns (successes, missions) into the exact one-sided Clopper–Pearson
+lower bound; ``stagewise`` reports the per-stage probabilities and the bound (7.8).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.controllers.base import Controller, build_controller
+from umpc_cli.core.distributions import contains
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.verification.stats import clopper_pearson_lower, clopper_pearson_vec
+from umpc_cli.errors import AssumptionError, BadInputError
+
+
+@dataclass(frozen=True, eq=False)
+class MissionCounts:
+    """Counts of a set of missions: successes, and per stage t = 1..N̄ the number of
+    missions with x_t in the safe set (``stage_safe``); ``chunk_successes`` per chunk.
+    ``independent`` is False when the controller couples the missions of a batch."""
+
+    missions: int
+    successes: int
+    stage_safe: np.ndarray
+    chunk_successes: tuple[int, ...] = ()
+    chunk_size: int = 0
+    independent: bool = True
+
+    @property
+    def estimate(self) -> float:
+        return self.successes / self.missions
+
+    @property
+    def stage_probabilities(self) -> np.ndarray:
+        """P[s_t ∈ 𝕊 | s₀, π] per stage, estimated."""
+        return self.stage_safe / self.missions
+
+
+@dataclass(frozen=True, slots=True)
+class Certificate:
+    """``lower_bound`` ≤ MWPS with probability ≥ ``confidence``; certified iff ≥ threshold."""
+
+    missions: int
+    successes: int
+    estimate: float
+    confidence: float
+    lower_bound: float
+    threshold: float
+    certified: bool
+
+    def as_dict(self) -> dict:
+        return {"missions": self.missions, "successes": self.successes,
+                "estimate": self.estimate, "confidence": self.confidence,
+                "lower_bound": self.lower_bound, "threshold": self.threshold,
+                "certified": self.certified}
+
+
+def mission_outcomes(x: np.ndarray, safe_set: ConvexSet) -> tuple[np.ndarray, np.ndarray]:
+    """``(success (R,), in_set (R, N̄))`` of trajectories x (R, N̄+1, n); x₀ is not tested."""
+    R, T1, n = x.shape
+    inside = contains(safe_set, x[:, 1:].reshape(-1, n)).reshape(R, T1 - 1)
+    return inside.all(axis=1), inside
+
+
+def run_chunk(design: Design, x0: np.ndarray, *, index: int, chunk: int, missions: int,
+              length: int, seed: int, safe_set: ConvexSet,
+              controller: Controller | None = None) -> MissionCounts:
+    """Missions ``index·chunk … min(missions, (index+1)·chunk) − 1`` (one chunk)."""
+    first = index * chunk
+    runs = min(chunk, missions - first)
+    if runs <= 0:
+        raise BadInputError(f"chunk {index} is empty ({missions} missions, chunk {chunk})")
+    res = run_closed_loop(design, x0, steps=length, runs=runs, seed=seed, first_run=first,
+                          controller=controller)
+    ok, inside = mission_outcomes(res.x, safe_set)
+    return MissionCounts(runs, int(ok.sum()), inside.sum(axis=0), (int(ok.sum()),), chunk,
+                         bool(design.info.get("missions_independent", True)))
+
+
+def combine(parts: Sequence[MissionCounts]) -> MissionCounts:
+    """Counts of several chunks together (in chunk order)."""
+    if not parts:
+        raise BadInputError("no mission chunks to combine")
+    return MissionCounts(
+        sum(p.missions for p in parts), sum(p.successes for p in parts),
+        np.sum([p.stage_safe for p in parts], axis=0),
+        tuple(s for p in parts for s in p.chunk_successes), parts[0].chunk_size,
+        all(p.independent for p in parts))
+
+
+def run_missions(design: Design, x0: np.ndarray, *, missions: int, length: int, seed: int,
+                 chunk: int, safe_set: ConvexSet,
+                 progress: Callable[[int, int], None] | None = None) -> MissionCounts:
+    """All missions, chunk by chunk (one controller object reused); ``progress(done, total)``."""
+    if missions < 1 or chunk < 1 or length < 1:
+        raise BadInputError("missions, chunk and length must be ≥ 1")
+    ctrl = build_controller(design)
+    parts = []
+    for i in range(math.ceil(missions / chunk)):
+        parts.append(run_chunk(design, x0, index=i, chunk=chunk, missions=missions,
+                               length=length, seed=seed, safe_set=safe_set, controller=ctrl))
+        if progress is not None:
+            progress(sum(p.missions for p in parts), missions)
+    return combine(parts)
+
+
+def certificate(successes: int, missions: int, confidence: float, threshold: float
+                ) -> Certificate:
+    """Exact one-sided Clopper–Pearson certificate of MWPS ≥ threshold (independent missions)."""
+    if not 0 <= successes <= missions or missions < 1:
+        raise BadInputError(f"need 0 ≤ successes ≤ missions, missions ≥ 1 "
+                            f"(got {successes}, {missions})")
+    if not 0.0 < confidence < 1.0:
+        raise BadInputError(f"confidence must lie in (0, 1), got {confidence}")
+    lo = clopper_pearson_lower(successes, missions, confidence)
+    return Certificate(missions, successes, successes / missions, confidence, lo, threshold,
+                       lo >= threshold)
+
+
+def certify(counts: MissionCounts, confidence: float, threshold: float) -> Certificate:
+    """:func:`certificate` of ``counts``, refused when the missions are not independent.
+
+    Raises
+    ------
+    AssumptionError
+        If the controller couples missions (e.g. smpc-mwps with shared sample pools): the
+        binomial model behind Clopper–Pearson does not hold.
+    """
+    if not counts.independent:
+        raise AssumptionError("missions of a batch share random sample pools, so they are "
+                              "not independent and Clopper–Pearson does not apply; use "
+                              "controller.mission.pools: per-mission",
+                              check="independent missions")
+    return certificate(counts.successes, counts.missions, confidence, threshold)
+
+
+def stagewise_level(S: float, N: int) -> float:
+    """(7.8): the stage-wise level ``s ≥ (N−1)/N + S/N`` that Boole needs for MWPS ≥ S."""
+    return (N - 1) / N + S / N
+
+
+def stagewise(counts: MissionCounts, threshold: float, confidence: float = 0.99) -> dict:
+    """Per-stage P[s_t ∈ 𝕊] with intervals, Boole's MWPS bound 1 − Σ(1 − p_t), and (7.8)."""
+    p = counts.stage_probabilities
+    lo, hi = clopper_pearson_vec(counts.stage_safe, counts.missions, confidence)
+    N = p.size
+    return {"stage_probabilities": p.tolist(), "stage_lower": np.asarray(lo).tolist(),
+            "stage_upper": np.asarray(hi).tolist(),
+            "boole_mwps_bound": float(1.0 - np.sum(1.0 - p)),
+            "stagewise_level_needed": stagewise_level(threshold, N),
+            "min_stage_probability": float(p.min(initial=1.0))}
+
+
+def missions_needed(estimate: float, threshold: float, confidence: float,
+                    max_missions: int = 10**12) -> int | None:
+    """Smallest M with ``lower(round(estimate·M), M) ≥ threshold``; None if estimate ≤ threshold.
+
+    The missions a certificate would need if the true MWPS equalled ``estimate``.
+    """
+    if estimate <= threshold:
+        return None
+
+    def ok(M: int) -> bool:
+        return clopper_pearson_lower(int(round(estimate * M)), M, confidence) >= threshold
+
+    hi = 1
+    while not ok(hi):
+        hi *= 2
+        if hi > max_missions:
+            return None
+    lo = hi // 2 + 1 if hi > 1 else 1
+    while lo < hi:  # bisection on the (near-)monotone predicate, then the exact first M
+        mid = (lo + hi) // 2
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid + 1
+    while hi > 1 and ok(hi - 1):
+        hi -= 1
+    return hi
