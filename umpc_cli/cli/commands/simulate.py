@@ -1,0 +1,56 @@
+"""``umpc simulate SPEC``: closed-loop Monte Carlo → simulation.json, trajectories.npz."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+import typer
+
+from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.pipeline import run_simulation
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("simulate")
+    def simulate(
+        spec: SpecArg, out: OutOpt = None,
+        runs: Annotated[int | None, typer.Option("--runs", min=1, help="Monte Carlo runs.")] = None,
+        steps: Annotated[int | None, typer.Option("--steps", min=1, help="Steps per run.")] = None,
+        seed: Annotated[int | None, typer.Option("--seed", min=0, help="Root seed.")] = None,
+        method: MethodOpt = None,
+        disturbance: Annotated[str | None, typer.Option(
+            "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
+            "moments, samples.")] = None,
+        json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+    ) -> None:
+        """Closed-loop Monte Carlo with the designed controller."""
+        o = Output(json, quiet)
+        run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
+                             disturbance=disturbance, progress=o.progress)
+        doc = run.document
+        sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
+        sol = doc["solver"]
+        o.print(table(f"{run.problem.name} · {run.design.method}: {doc['runs']} runs × "
+                      f"{doc['steps']} steps", ["quantity", "value"], [
+            ["max state violation rate", f"{sv.max(initial=0):.4g}"],
+            ["max input violation rate", f"{uv.max(initial=0):.4g}"],
+            ["mission success rate", f"{doc['mission_success_rate']:.6g}"],
+            ["mean closed-loop cost", f"{doc['mean_cost']:.6g}"],
+            *[[f"entry step into {k}", str(v)] for k, v in doc["entry_step"].items()],
+            ["solver statuses", str(sol["status_counts"])],
+            ["fallbacks", str(sol["fallbacks"])],
+            ["solve time median / p95 [µs]", f"{1e6 * sol['solve_time_s']['median']:.1f} / "
+                                             f"{1e6 * sol['solve_time_s']['p95']:.1f}"],
+            ["wall time [s]", f"{doc['timings_s']['total']:.3f}"],
+        ]))
+        for name, v in doc["chance_constraints"].items():
+            if name != "mission":
+                o.print(f"chance constraint ({name}): risk {v['risk']} — "
+                        + ("[green]met[/green]" if v["met"] else
+                           f"[red]violated at steps {v['failed_steps']}[/red]"))
+        for c in doc["closed_loop_checks"]:
+            o.print(("[green]✓[/green] " if c["ok"] else "[red]✗[/red] ") + f"{c['name']}: {c['detail']}")
+        o.print(f"wrote [bold]{run.out / 'simulation.json'}[/bold] and trajectories.npz")
+        o.result(doc)

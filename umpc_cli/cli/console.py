@@ -1,0 +1,70 @@
+"""Rich consoles: diagnostics and tables on stderr, results (``--json``) on stdout."""
+
+from __future__ import annotations
+
+import json
+import sys
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from umpc_cli.artifacts.atomic import dumps
+
+
+@dataclass
+class Output:
+    """Where a command writes: ``--json`` prints one JSON document on stdout and nothing
+    else; ``--quiet`` silences everything but errors."""
+
+    json: bool = False
+    quiet: bool = False
+
+    def __post_init__(self) -> None:
+        self.err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+    @property
+    def show(self) -> bool:
+        return not (self.json or self.quiet)
+
+    def print(self, *objs: Any) -> None:  # noqa: ANN401
+        if self.show:
+            self.err.print(*objs)
+
+    def result(self, doc: dict[str, Any]) -> None:
+        """The command's machine-readable summary (``--json``)."""
+        if self.json:
+            sys.stdout.write(dumps(doc))
+            sys.stdout.flush()
+
+    @contextmanager
+    def progress(self, description: str, total: int):  # noqa: ANN201
+        """A progress bar on stderr (off with --json/--quiet); yields ``advance(n)``."""
+        if not self.show:
+            yield lambda n=1: None
+            return
+        bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                       MofNCompleteColumn(), TimeRemainingColumn(), console=self.err,
+                       transient=True)
+        with bar:
+            task = bar.add_task(description, total=total)
+            yield lambda n=1: bar.advance(task, n)
+
+
+def table(title: str, columns: list[str], rows: list[list[Any]]) -> Table:
+    """A simple rich table."""
+    t = Table(title=title, title_justify="left", show_lines=False)
+    for c in columns:
+        t.add_column(c)
+    for r in rows:
+        t.add_row(*[str(v) for v in r])
+    return t
+
+
+def error_json(code: int, kind: str, message: str) -> None:
+    """With ``--json``, failures still print one JSON object on stdout."""
+    sys.stdout.write(json.dumps({"exit_code": code, "error": {"type": kind, "message": message}})
+                     + "\n")

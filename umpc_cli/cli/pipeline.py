@@ -1,0 +1,170 @@
+"""The pipelines behind the commands: spec → problem → design → simulation/certificate →
+report. Each command calls one function here and renders its result."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from umpc_cli.artifacts.atomic import write_json, write_npz
+from umpc_cli.artifacts.runs import ChunkStore
+from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from umpc_cli.core.simulation.summary import summarize
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.synthesis.registry import Design, design_function
+from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError, InterruptedRun
+from umpc_cli.report.documents import design_document, simulation_document
+from umpc_cli.spec import load_problem
+
+
+def output_dir(out: Path | None, problem: Problem) -> Path:
+    """``-o`` or the contract's default ``./umpc-out/<spec name>/``."""
+    return out if out is not None else Path("umpc-out") / problem.name
+
+
+def make_design(problem: Problem) -> Design:
+    """Run the method's offline design (raises on a failed assumption, exit 1)."""
+    try:
+        fn = design_function(problem.method)
+    except KeyError as exc:
+        raise BadInputError(str(exc.args[0])) from None
+    t = time.perf_counter()
+    design = fn(problem)
+    design.timings_s["total"] = time.perf_counter() - t
+    return design
+
+
+@dataclass
+class DesignRun:
+    problem: Problem
+    design: Design
+    document: dict[str, Any]
+    path: Path
+
+
+def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
+    """``umpc design``: design.json, written atomically."""
+    problem = load_problem(spec, method=method)
+    design = make_design(problem)
+    doc = design_document(design)
+    path = write_json(output_dir(out, problem) / "design.json", doc)
+    return DesignRun(problem, design, doc, path)
+
+
+def _initial_state(problem: Problem) -> np.ndarray:
+    if problem.x0 is None:
+        raise BadInputError("simulation.x0 is not set in the spec")
+    return np.asarray(problem.x0, dtype=float)
+
+
+def check_initial_state(design: Design, x0: np.ndarray) -> None:
+    """Refuse to simulate from an x₀ where the online problem is infeasible (exit 1)."""
+    ctrl = build_controller(design)
+    rng = np.random.default_rng(0)
+    ctrl.reset(x0[None, :], [rng])
+    r = ctrl.step(0, x0[None, :])
+    code = int(r.status[0])
+    if code != SolveStatus.OPTIMAL.code:
+        name = list(SolveStatus)[code].value
+        raise InfeasibleStateError(
+            f"x0 = {np.array2string(x0, precision=4)} is outside the feasible set of the "
+            f"{design.method} online problem (solver status: {name}); choose another "
+            "simulation.x0, a longer horizon, or a method with a larger domain")
+
+
+_ARRAYS = ("x", "u", "w", "z", "status", "value", "solve_time_s")
+
+
+def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def simulate_chunks(design: Design, x0: np.ndarray, *, runs: int, steps: int, seed: int,
+                    disturbance, store: ChunkStore | None, chunk: int,  # noqa: ANN001
+                    advance=None) -> tuple[dict[str, np.ndarray], int, dict]:  # noqa: ANN001
+    """All runs in chunks (resumed from ``store``), one controller reused."""
+    ctrl = build_controller(design)
+    parts, fallbacks = [], 0
+    n_chunks = math.ceil(runs / chunk)
+    try:
+        for i in range(n_chunks):
+            first = i * chunk
+            size = min(chunk, runs - first)
+            cached = store.load(i) if store is not None else None
+            if cached is None:
+                res: ClosedLoopResult = run_closed_loop(
+                    design, x0, steps=steps, runs=size, seed=seed, disturbance=disturbance,
+                    first_run=first, controller=ctrl)
+                z = res.z if res.z is not None else np.full_like(res.x[:, :-1], np.nan)
+                cached = {"x": res.x, "u": res.u, "w": res.w, "z": z, "status": res.status,
+                          "value": res.value, "solve_time_s": res.solve_time_s,
+                          "fallbacks": np.array(res.fallbacks)}
+                if store is not None:
+                    store.save(i, cached)
+            fallbacks += int(cached.pop("fallbacks", 0))
+            parts.append(cached)
+            if advance is not None:
+                advance(size)
+    except KeyboardInterrupt:
+        raise InterruptedRun(
+            f"interrupted after {len(parts)} of {n_chunks} chunks; finished chunks are kept "
+            "in the output folder: run the same command again to resume") from None
+    stats = getattr(ctrl, "stats", None)
+    return _concat(parts), fallbacks, (stats if isinstance(stats, dict) else {})
+
+
+@dataclass
+class SimulationRun:
+    problem: Problem
+    design: Design
+    document: dict[str, Any]
+    out: Path
+
+
+def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: int | None,
+                   steps: int | None, seed: int | None, disturbance: str | None,
+                   progress=None, chunk: int = 1000) -> SimulationRun:  # noqa: ANN001
+    """``umpc simulate``: simulation.json and trajectories.npz."""
+    t0 = time.perf_counter()
+    problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
+                           disturbance=disturbance)
+    design = make_design(problem)
+    t_design = time.perf_counter() - t0
+    x0 = _initial_state(problem)
+    check_initial_state(design, x0)
+    folder = output_dir(out, problem)
+    store = ChunkStore(folder, "simulate", {
+        "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
+        "runs": problem.runs, "steps": problem.steps, "chunk": chunk,
+        "disturbance": disturbance, "version": __import__("umpc_cli").__version__})
+    t1 = time.perf_counter()
+    with progress("simulating runs", problem.runs) as advance:
+        arrays, fallbacks, stats = simulate_chunks(
+            design, x0, runs=problem.runs, steps=problem.steps, seed=problem.seed,
+            disturbance=None, store=store, chunk=chunk, advance=advance)
+    t_sim = time.perf_counter() - t1
+    res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
+                           None if np.isnan(arrays["z"]).all() else arrays["z"],
+                           arrays["status"], arrays["value"], arrays["solve_time_s"], fallbacks)
+    summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
+    timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
+    doc = simulation_document(design, summary, timings)
+    write_npz(folder / "trajectories.npz", **{k: arrays[k] for k in _ARRAYS})
+    write_json(folder / "simulation.json", doc)
+    store.clear()
+    return SimulationRun(problem, design, doc, folder)
+
+
+def assert_checks(design: Design) -> None:
+    """A design whose reported checks failed is a negative answer (exit 1)."""
+    for c in design.checks:
+        if not c.ok:
+            raise AssumptionError(f"{design.method}: check '{c.name}' failed: {c.detail}",
+                                  check=c.name)

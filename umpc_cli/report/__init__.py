@@ -1,0 +1,1 @@
+"""Reports: artifact documents (JSON) and the HTML report."""

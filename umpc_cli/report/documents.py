@@ -1,0 +1,86 @@
+"""Artifact documents (the contract's JSON fields) built from core results."""
+
+from __future__ import annotations
+
+import datetime as _dt
+from typing import Any
+
+import numpy as np
+
+from umpc_cli import __version__
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.synthesis.registry import Design
+
+
+def header(kind: str, problem: Problem, method: str) -> dict[str, Any]:
+    """Fields every artifact has."""
+    return {
+        "umpc_version": __version__,
+        "kind": kind,
+        "spec_name": problem.name,
+        "spec_sha256": problem.spec_sha256,
+        "method": method,
+        "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+    }
+
+
+def polytope_doc(P: HPolytope) -> dict[str, Any]:
+    """``{A, b}`` meaning ``{x : A x ≤ b}``."""
+    return {"A": P.A, "b": P.b}
+
+
+def _finite_info(info: dict[str, Any]) -> dict[str, Any]:
+    out = {}
+    for k, v in info.items():
+        if isinstance(v, float | np.floating) and not np.isfinite(v):
+            continue
+        out[k] = v
+    return out
+
+
+def design_document(design: Design) -> dict[str, Any]:
+    """``design.json`` (kind ``design``) per the contract."""
+    p = design.problem
+    doc = header("design", p, design.method)
+    if design.K is not None:
+        doc["K"] = design.K
+    if design.P is not None:
+        doc["P"] = design.P
+    if design.K_f is not None:
+        doc["K_f"] = design.K_f
+    doc["horizon"] = p.N
+    doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
+    doc["tightening"] = {k: np.asarray(v) for k, v in design.tightening.items()}
+    doc["checks"] = [c.as_dict() for c in design.checks]
+    doc["qp_size"] = dict(design.qp_size)
+    doc["timings_s"] = dict(design.timings_s)
+    info = _finite_info(design.info)
+    if "dp" in info:
+        doc["dp"] = info.pop("dp")
+    doc["info"] = info
+    return doc
+
+
+def simulation_document(design: Design, summary: Any, timings: dict[str, float]  # noqa: ANN401
+                        ) -> dict[str, Any]:
+    """``simulation.json`` (kind ``simulation``) from a :class:`SimulationSummary`."""
+    s = summary
+    doc = header("simulation", design.problem, design.method)
+    doc.update({
+        "runs": s.runs, "steps": s.steps, "seed": s.seed, "x0": s.x0,
+        "state_violation_rate": s.state_violation_rate,
+        "input_violation_rate": s.input_violation_rate,
+        "state_violation_interval": {"lower": s.state_interval[0], "upper": s.state_interval[1]},
+        "input_violation_interval": {"lower": s.input_interval[0], "upper": s.input_interval[1]},
+        "mission_success_rate": s.mission_success_rate,
+        "mean_cost": s.mean_cost,
+        "mean_value_per_step": [None if not np.isfinite(v) else float(v) for v in s.mean_value],
+        "entry_step": s.entry_step,
+        "entry_fraction": s.entry_fraction,
+        "chance_constraints": s.chance,
+        "closed_loop_checks": s.closed_loop_checks,
+        "solver": s.solver,
+        "timings_s": timings,
+    })
+    return doc
