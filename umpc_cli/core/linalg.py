@@ -31,7 +31,8 @@ def uncontrollable_modes(A: np.ndarray, B: np.ndarray, *, threshold: float = 1.0
             continue
         M = np.hstack([A - lam * np.eye(n), B])
         s = np.linalg.svd(M, compute_uv=False)
-        if s.min(initial=np.inf) <= rtol * max(1.0, s.max()) or np.sum(s > rtol * max(1.0, s[0])) < n:
+        rank = int(np.sum(s > rtol * max(1.0, s[0])))
+        if rank < n:
             bad.append(complex(lam))
     return bad
 

@@ -84,3 +84,28 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         "timings_s": timings,
     })
     return doc
+
+
+def comparison_document(problem: Problem, methods: dict[str, dict[str, Any]],
+                        settings: dict[str, Any]) -> dict[str, Any]:
+    """``comparison.json`` (kind ``comparison``): per method domain, averaged value per
+    step, QP size and solve times, plus the shared run settings."""
+    doc = header("comparison", problem, ",".join(methods))
+    doc.update(settings)
+    doc["methods"] = methods
+    return doc
+
+
+def certificate_document(design: Design, cert: Any, extra: dict[str, Any]  # noqa: ANN401
+                         ) -> dict[str, Any]:
+    """``certificate.json`` (kind ``mwps-certificate``)."""
+    doc = header("mwps-certificate", design.problem, design.method)
+    doc.update({
+        "missions": cert.missions, "successes": cert.successes, "estimate": cert.estimate,
+        "confidence": cert.confidence, "lower_bound": cert.lower_bound,
+        "threshold": cert.threshold, "certified": bool(cert.certified),
+        "design": {"method": design.method, "horizon": design.problem.N,
+                   "checks_ok": bool(design.ok), "info": _finite_info(design.info)},
+    })
+    doc.update(extra)
+    return doc

@@ -1,9 +1,58 @@
-"""Placeholder registration; implemented in its own module."""
+"""``umpc compare SPEC --methods M1,M2,...``: one problem, several methods, same samples."""
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
+
+from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.pipeline import run_comparison
+from umpc_cli.errors import BadInputError
+
+
+def _floats(text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        return [float(v) for v in text.replace(" ", "").split(",") if v]
+    except ValueError:
+        raise BadInputError(f"--x0: expected comma-separated numbers, got {text!r}") from None
 
 
 def register(app: typer.Typer) -> None:
-    return None
+    @app.command("compare")
+    def compare(
+        spec: SpecArg,
+        methods: Annotated[str, typer.Option("--methods", help="Comma-separated method names.")],
+        out: OutOpt = None,
+        runs: Annotated[int | None, typer.Option("--runs", min=1)] = None,
+        steps: Annotated[int | None, typer.Option("--steps", min=1)] = None,
+        seed: Annotated[int | None, typer.Option("--seed", min=0)] = None,
+        x0: Annotated[str | None, typer.Option(
+            "--x0", help="Common initial state, e.g. '48,-7'.")] = None,
+        json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+    ) -> None:
+        """Effective domains, averaged value function per step, QP sizes and timings."""
+        o = Output(json, quiet)
+        names = [m for m in methods.replace(" ", "").split(",") if m]
+        if not names:
+            raise BadInputError("--methods: give at least one method")
+        run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
+                             x0=_floats(x0), progress=o.progress)
+        rows = []
+        for name, e in run.document["methods"].items():
+            dom = e.get("domain") or {}
+            mc = e.get("mean_cost_per_step")
+            total = sum(v for v in mc if v is not None) if mc else None
+            st = e.get("solve_time_s") or {}
+            rows.append([name, f"{dom['area']:.3f}" if dom.get("area") is not None else "—",
+                         "—" if total is None else f"{total:.6g}",
+                         e["qp_size"].get("variables"), e["qp_size"].get("inequalities"),
+                         f"{1e6 * st['median']:.1f}" if st else "—", e.get("note", "")])
+        o.print(table(f"{run.problem.name}: comparison", [
+            "method", "area of C_N", "Σ_k mean V(x_k)", "QP vars", "QP ineqs",
+            "median solve [µs]", "note"], rows))
+        o.print(f"wrote [bold]{run.path}[/bold]")
+        o.result(run.document)

@@ -22,7 +22,8 @@ def register(app: typer.Typer) -> None:
                         "" if c.value is None else f"{c.value:.6g}", c.detail] for c in d.checks]))
         o.print(table("sets", ["set", "inequalities", "dimension"],
                       [[k, S.n_facets, S.dim] for k, S in d.sets.items()]))
-        o.print(table("online problem (thesis Table 3.2)", ["variables", "equalities", "inequalities"],
+        o.print(table("online problem (thesis Table 3.2)",
+                      ["variables", "equalities", "inequalities"],
                       [[d.qp_size.get("variables"), d.qp_size.get("equalities"),
                         d.qp_size.get("inequalities")]]))
         o.print(table("timings", ["step", "ms"],

@@ -51,6 +51,7 @@ def register(app: typer.Typer) -> None:
                         + ("[green]met[/green]" if v["met"] else
                            f"[red]violated at steps {v['failed_steps']}[/red]"))
         for c in doc["closed_loop_checks"]:
-            o.print(("[green]✓[/green] " if c["ok"] else "[red]✗[/red] ") + f"{c['name']}: {c['detail']}")
+            mark = "[green]✓[/green]" if c["ok"] else "[red]✗[/red]"
+            o.print(f"{mark} {c['name']}: {c['detail']}")
         o.print(f"wrote [bold]{run.out / 'simulation.json'}[/bold] and trajectories.npz")
         o.result(doc)

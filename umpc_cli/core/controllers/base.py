@@ -36,9 +36,9 @@ class Controller(ABC):
     ``reset`` starts ``R`` runs from states ``X0`` with one ``numpy.random.Generator`` per
     run (for methods that sample online, e.g. MWPS estimates or randomized DP policies;
     per-run streams keep results independent of how runs are chunked); ``step(k, X)``
-    returns the inputs at time k. Controllers with memory (previous nominal plans, shrinking horizons) keep it
-    per run. An infeasible online problem is a status in the result, never an exception;
-    the applied input then follows the method's documented fallback.
+    returns the inputs at time k. Controllers with memory (previous nominal plans,
+    shrinking horizons) keep it per run. An infeasible online problem is a status in the
+    result, never an exception; the applied input then follows the method's fallback.
     """
 
     def __init__(self, design: Design) -> None:

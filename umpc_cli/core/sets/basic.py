@@ -43,7 +43,8 @@ class Box(ConvexSet):
         from umpc_cli.core.sets.polytope import HPolytope
 
         n = self.dim
-        return HPolytope(np.vstack([np.eye(n), -np.eye(n)]), np.concatenate([self.upper, -self.lower]))
+        return HPolytope(np.vstack([np.eye(n), -np.eye(n)]),
+                         np.concatenate([self.upper, -self.lower]))
 
     def vertices(self) -> np.ndarray:
         """All 2ⁿ corners (rows)."""

@@ -73,7 +73,8 @@ def solver_stats(res: ClosedLoopResult, controller_stats: dict | None) -> dict[s
     codes, counts = np.unique(res.status, return_counts=True)
     t = res.solve_time_s.ravel()
     out: dict[str, Any] = {
-        "status_counts": {STATUS_LEGEND[int(c)]: int(n) for c, n in zip(codes, counts, strict=True)},
+        "status_counts": {STATUS_LEGEND[int(c)]: int(n)
+                          for c, n in zip(codes, counts, strict=True)},
         "fallbacks": int(res.fallbacks),
         "solve_time_s": {"median": float(np.median(t)), "p95": float(np.percentile(t, 95)),
                          "max": float(t.max())},

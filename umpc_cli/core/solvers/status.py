@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 
-class SolveStatus(str, Enum):
+class SolveStatus(StrEnum):
     """Outcome of a solve, after our own checks of the returned point."""
 
     OPTIMAL = "optimal"  # solver said optimal and our KKT checks agree

@@ -62,7 +62,7 @@ def gains(problem: Problem) -> Gains:
     lqr = dlqr(A, B, Q, R, problem.tolerances) if need_lqr else None
     K = problem.K if problem.K is not None else lqr.K
     P = problem.P if problem.P is not None else lqr.P
-    K_f = problem.K_f if problem.K_f is not None else (problem.K if problem.K is not None else lqr.K)
+    K_f = problem.K_f if problem.K_f is not None else K
     checks = [
         schur_check("A_K Schur (Assumption 3.2)", A + B @ K, problem, "feedback.K"),
         schur_check("A_K_f Schur", A + B @ K_f, problem, "feedback.K_f"),
@@ -138,7 +138,10 @@ def support_sums(A_K: np.ndarray, W: ConvexSet, rows: np.ndarray, k_max: int) ->
     for j in range(k_max):
         dirs[j] = rows @ M
         M = M @ A_K
-    h = W.support(dirs.reshape(-1, n)).reshape(k_max, rows.shape[0]) if k_max else np.zeros((0, rows.shape[0]))
+    if k_max:
+        h = W.support(dirs.reshape(-1, n)).reshape(k_max, rows.shape[0])
+    else:
+        h = np.zeros((0, rows.shape[0]))
     return np.vstack([np.zeros((1, rows.shape[0])), np.cumsum(h, axis=0)])
 
 

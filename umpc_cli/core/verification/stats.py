@@ -46,7 +46,8 @@ def clopper_pearson_lower(k: int, n: int, confidence: float = 0.99) -> float:
     return float(stats.beta.ppf(1.0 - confidence, k, n - k + 1))
 
 
-def clopper_pearson_vec(k: np.ndarray, n: int, confidence: float = 0.99) -> tuple[np.ndarray, np.ndarray]:
+def clopper_pearson_vec(k: np.ndarray, n: int, confidence: float = 0.99
+                        ) -> tuple[np.ndarray, np.ndarray]:
     """Two-sided intervals for many counts at once (per-step violation rates)."""
     k = np.asarray(k, dtype=float)
     a = 1.0 - confidence
