@@ -299,6 +299,9 @@ class MissionOptions(_Model):
     sample_bound: Literal["thesis", "campi-garatti"] | None = None
     d_k: Literal["inputs", "states-and-inputs"] | None = None
     estimate_samples: Annotated[int, Field(ge=1)] | None = None
+    pools: Literal["fixed", "per-mission", "shared"] | None = None
+    pool_batch: Annotated[int, Field(ge=1)] | None = None
+    max_samples: Annotated[int, Field(ge=1)] | None = None
 
 
 class GridOptions(_Model):

@@ -9,7 +9,13 @@ At time k, for every mission with state s_k (remaining horizon L = N̄ − k):
 2. N_k from (7.25) (or the exact Campi–Garatti bound) with ε = 1 − S_k, d = d_k;
 3. 𝓘 = row-wise maxima over N_k fresh scenarios, QP (7.26), apply a_k = ā_k (e_k = 0).
 
-Pools (``mission.pools``): ``per-mission`` draws every sample from the mission's own
+Pools (``mission.pools``): ``fixed`` (default) draws, for each step k, one estimation pool
+and one scenario pool from streams fixed by the design seed (blocks
+``SeedSequence(seed, spawn_key=(2³¹−1, k, purpose, block))``), the same for every mission:
+the controller is then one deterministic policy (its random samples are part of the
+design), missions are i.i.d. given it, and the exact Clopper–Pearson certificate holds for
+that controller; results do not depend on chunking. ``per-mission`` draws every sample
+from the mission's own
 generator ``rngs[i]`` (missions independent: exact Clopper–Pearson certificates);
 ``shared`` draws one estimation pool and one scenario pool per step for each group of
 ``pool_batch`` consecutive missions (default 1000), from the generator of the group's first
@@ -153,6 +159,10 @@ class MwpsController(Controller):
         self.dk = [d_k(self.Nb, k, self.n, self.m, self.opt.d_k) for k in range(self.Nb)]
         self._nk_cache: dict[tuple[float, int], int] = {}
         self.profile = {"estimate_s": 0.0, "scenarios_s": 0.0, "qp_s": 0.0}
+        self.seed = p.seed
+        self._fixed: dict[tuple[int, int, int], np.ndarray] = {}
+        self._fixed_est: dict[int, SortedPool] = {}
+        self._fixed_tight: dict[int, np.ndarray] = {}
 
     def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence[Generator]
         R, Nb, n = len(X0), self.Nb, self.n
@@ -177,6 +187,25 @@ class MwpsController(Controller):
                             for i, c in zip(idx, counts, strict=True)])
         return project(error_samples(W.reshape(-1, L, self.n), self.emap[L]), self.C)
 
+    _BLOCK = 4096
+    _POOL_KEY = 2**31 - 1
+
+    def _fixed_block(self, k: int, purpose: int, block: int) -> np.ndarray:
+        """Block ``block`` of step k's fixed error rollouts ``ẽ`` (4096, L, n)."""
+        key = (k, purpose, block)
+        if key not in self._fixed:
+            L = self.Nb - k
+            rng = np.random.default_rng(np.random.SeedSequence(
+                self.seed, spawn_key=(self._POOL_KEY, k, purpose, block)))
+            W = self.dist.sample(rng, self._BLOCK * L).reshape(self._BLOCK, L, self.n)
+            self._fixed[key] = error_samples(W, self.emap[L])
+        return self._fixed[key]
+
+    def _fixed_samples(self, k: int, purpose: int, count: int) -> np.ndarray:
+        """The first ``count`` fixed rollouts of step k (same for every mission and chunk)."""
+        blocks = -(-count // self._BLOCK)
+        return np.concatenate([self._fixed_block(k, purpose, b) for b in range(blocks)])[:count]
+
     def _pool_groups(self, R: int) -> list[np.ndarray]:
         """Shared pools: consecutive groups of ``pool_batch`` missions, each with one pool
         drawn from the generator of its first mission."""
@@ -197,7 +226,11 @@ class MwpsController(Controller):
     def _estimate(self, k: int, X: np.ndarray) -> np.ndarray:
         """Ŝ_k (7.22) per mission, with its 99 % interval stored."""
         M, L, slack = self.opt.estimate_samples, self.Nb - k, self._slack(k, X)
-        if self.opt.pools == "shared":
+        if self.opt.pools == "fixed":
+            if k not in self._fixed_est:
+                self._fixed_est[k] = SortedPool(project(self._fixed_samples(k, 0, M), self.C))
+            safe = M - self._fixed_est[k].failures(slack)
+        elif self.opt.pools == "shared":
             safe = np.empty(len(X), dtype=np.int64)
             for idx in self._pool_groups(len(X)):
                 pool = SortedPool(self._draw_Hs(self.rngs[int(idx[0])], M, L))
@@ -227,6 +260,13 @@ class MwpsController(Controller):
     def _tightening(self, k: int, N_k: np.ndarray) -> np.ndarray:
         L = self.Nb - k
         T = np.empty((len(N_k), L, self.C.shape[0]))
+        if self.opt.pools == "fixed":
+            need = int(N_k.max())
+            have = self._fixed_tight.get(k)
+            if have is None or have.shape[0] < need:
+                E = self._fixed_samples(k, 1, need)
+                self._fixed_tight[k] = prefix_tightening(E, self.C, self.c)
+            return self._fixed_tight[k][N_k - 1]
         if self.opt.pools == "shared":
             for idx in self._pool_groups(len(N_k)):
                 W = self.dist.sample(self.rngs[int(idx[0])], int(N_k[idx].max()) * L)

@@ -10,7 +10,7 @@ horizon. Online (:mod:`umpc_cli.core.controllers.methods.smpc_mwps`): S_k by Mon
 Options (``controller.mission``): ``length`` N̄ (default ``horizon``), ``S0``, ``gamma``
 (scalar or N̄−1 values, default 0.99), ``beta`` (1e-6), ``sample_bound`` (``thesis`` =
 (7.25) | ``campi-garatti``), ``d_k`` (``inputs`` | ``states-and-inputs``),
-``estimate_samples`` (Monte Carlo rollouts for S_k, 1000), ``pools`` (``per-mission`` |
+``estimate_samples`` (Monte Carlo rollouts for S_k, 1000), ``pools`` (``fixed`` | ``per-mission`` |
 ``shared``), ``pool_batch`` (missions per shared pool, 1000), ``max_samples`` (cap on N_k,
 10⁵).
 """
@@ -36,7 +36,7 @@ from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import BadInputError
 
 METHOD = "smpc-mwps"
-POOLS = ("per-mission", "shared")
+POOLS = ("fixed", "per-mission", "shared")
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,7 +72,7 @@ def mission_options(problem: Problem) -> MissionOptions:
         length=length, S0=float(o.get("S0", 0.98)), gamma=g, beta=float(o.get("beta", 1e-6)),
         sample_bound=str(o.get("sample_bound", "thesis")), d_k=str(o.get("d_k", "inputs")),
         estimate_samples=int(o.get("estimate_samples", 1000)),
-        pools=str(o.get("pools", "per-mission")), max_samples=int(o.get("max_samples", 100_000)),
+        pools=str(o.get("pools", "fixed")), max_samples=int(o.get("max_samples", 100_000)),
         pool_batch=int(o.get("pool_batch", 1000)),
     )
     for name, val, allowed in (("sample_bound", opt.sample_bound, SAMPLE_BOUNDS),
@@ -201,7 +201,7 @@ def design(problem: Problem) -> Design:
         "mission_length": Nb, "S0": opt.S0, "gamma": opt.gamma.tolist(), "beta": opt.beta,
         "S": S, "sample_bound": opt.sample_bound, "d_k_reading": opt.d_k,
         "estimate_samples": opt.estimate_samples, "pools": opt.pools,
-        "missions_independent": opt.pools == "per-mission",
+        "missions_independent": opt.pools != "shared",
         "N_0": int(used[0]), "qp_condensed": {"variables": Nb * m, "inequalities": Nb * n_c},
         "horizon": "shrinking: N̄ − k at time k",
     }
