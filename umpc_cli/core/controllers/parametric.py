@@ -139,12 +139,14 @@ class ParametricController(Controller):
         if reg is None:
             return todo
         self.hint[i] = key
+        D[i] = reg.solution(P[i][None, :])[0]  # the region's formula: history-independent
         idx = np.asarray(todo)
         inside = reg.inside(P[idx], self.cache.feas_tol, self.cache.dual_tol)
         for j in idx[inside]:
             self.hint[j] = key
         D[idx[inside]] = reg.solution(P[idx[inside]])
         self.cache.hits += int(inside.sum())
+        self.cache.misses -= int(inside.sum())
         return [int(j) for j in idx[~inside]]
 
     @property
