@@ -14,8 +14,8 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # before numpy/proxsuite load Ope
 import sys  # noqa: E402
 import traceback  # noqa: E402
 
-import click  # noqa: E402
 import typer  # noqa: E402
+from typer._click import exceptions as click_exc  # noqa: E402 - typer vendors click
 
 from umpc_cli.cli.commands import register_all  # noqa: E402
 from umpc_cli.cli.console import error_json  # noqa: E402
@@ -34,9 +34,10 @@ register_all(app)
 
 def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
     from rich.console import Console
+    from rich.markup import escape
 
     Console(stderr=True, highlight=False, soft_wrap=True).print(
-        f"[bold red]error[/bold red] ({kind}): {message}", markup=True)
+        f"[bold red]error[/bold red] ({kind}): {escape(message)}", markup=True)
     if as_json:
         error_json(code, kind, message)
     return code
@@ -56,14 +57,16 @@ def main(argv: list[str] | None = None) -> int:
         if debug:
             traceback.print_exc()
         code = _fail(int(exc.exit_code), type(exc).__name__, exc.message, as_json)
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         code = int(exc.exit_code)
-    except click.exceptions.Abort:
+    except (typer.Abort, KeyboardInterrupt):
         code = _fail(int(ExitCode.INTERRUPTED), "Interrupted", "interrupted", as_json)
-    except KeyboardInterrupt:
-        code = _fail(int(ExitCode.INTERRUPTED), "Interrupted", "interrupted", as_json)
-    except click.exceptions.ClickException as exc:
-        code = _fail(int(ExitCode.BAD_INPUT), "UsageError", exc.format_message(), as_json)
+    except click_exc.NoArgsIsHelpError as exc:
+        exc.show()
+        code = int(ExitCode.BAD_INPUT)
+    except click_exc.ClickException as exc:
+        hint = exc.ctx.get_usage() + "\n" if getattr(exc, "ctx", None) is not None else ""
+        code = _fail(int(ExitCode.BAD_INPUT), "UsageError", hint + exc.format_message(), as_json)
     except Exception as exc:  # noqa: BLE001 - the top-level boundary: never a bare traceback
         if debug:
             traceback.print_exc()

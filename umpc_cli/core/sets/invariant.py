@@ -71,17 +71,15 @@ def max_rpi(
                 f"{rhs[worst]:.4g} < 0, so the minimal RPI set X_O is not inside X_0",
                 check="X_O ⊆ X_0",
             )
+        values, statuses = lp.maximize_many(rows)
+        lp_count += rows.shape[0]
         new = []
-        for i in range(rows.shape[0]):
-            r = lp.maximize(rows[i])
-            lp_count += 1
-            if r.ok and r.value <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
-                continue
-            if not r.ok and r.status not in (
-                SolveStatus.UNBOUNDED,
-                SolveStatus.INFEASIBLE_OR_UNBOUNDED,
-            ):
-                raise SolverError(f"{name}: LP at iteration {j} returned {r.status.value}")
+        for i, st in enumerate(statuses):
+            if st is SolveStatus.OPTIMAL:
+                if values[i] <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
+                    continue
+            elif st not in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+                raise SolverError(f"{name}: LP at iteration {j} returned {st.value}")
             new.append(i)
         if not new:
             P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
