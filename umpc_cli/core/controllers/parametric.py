@@ -155,4 +155,5 @@ class ParametricController(Controller):
         s = dict(self.solver.stats)
         s["region_cache"] = {"hits": self.cache.hits, "misses": self.cache.misses,
                              "regions": len(self.cache.regions)}
+        s["qp_size_solved"] = self.qp.size
         return s
