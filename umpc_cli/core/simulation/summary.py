@@ -120,6 +120,46 @@ def cost_decrease_check(design: Design, res: ClosedLoopResult, tol: float = 1e-6
             "detail": f"max_k [V(x_k+1) − V(x_k) + ‖z₀‖²_Q + ‖v₀‖²_R]/(1+V) = {worst:.3g}"}
 
 
+def error_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, Any] | None:
+    """Theorem 4.1: ``s_k = x_k − z_k`` follows ``s⁺ = A_K s + w``, so its mean and covariance
+    obey ``μ_{k+1} = A_K μ_k + μ_w``, ``Σ_{k+1} = A_K Σ_k A_Kᵀ + Σ_w`` (s₀ = x₀ − z₀) and tend to
+    the stationary ``μ_∞ = (I − A_K)⁻¹μ_w``, ``Σ_∞ = A_K Σ_∞ A_Kᵀ + Σ_w``. Compares the
+    empirical means with the recursion (largest z-score over steps and coordinates)."""
+    import scipy.linalg as sla
+
+    p = design.problem
+    d = p.distribution
+    if res.z is None or d is None or d.mean is None or d.cov is None or design.K is None:
+        return None
+    A_K = p.A + p.B @ design.K
+    S = res.x[:, :-1] - res.z  # (R, T, n)
+    if not np.all(np.isfinite(S)):
+        return None
+    R, T, n = S.shape
+    mu, Sig = S[:, 0].mean(axis=0), np.zeros((n, n))
+    worst = 0.0
+    for k in range(1, T):
+        mu = A_K @ mu + d.mean
+        Sig = A_K @ Sig @ A_K.T + d.cov
+        se = np.sqrt(np.maximum(np.diag(Sig), 1e-300) / R)
+        worst = max(worst, float(np.max(np.abs(S[:, k].mean(axis=0) - mu) / se)))
+    mu_inf = np.linalg.solve(np.eye(n) - A_K, d.mean)
+    Sig_inf = sla.solve_discrete_lyapunov(A_K, d.cov)
+    emp = np.cov(S[:, -1].T).reshape(n, n)
+    return {"name": "error s_k = x_k − z_k follows its mean/covariance recursion (Theorem 4.1)",
+            "ok": bool(worst <= 5.0), "value": worst,
+            "detail": f"largest z-score of the empirical mean over steps = {worst:.2f}; "
+                      f"stationary mean {np.round(mu_inf, 6).tolist()}, stationary std "
+                      f"{np.round(np.sqrt(np.diag(Sig_inf)), 6).tolist()}, empirical std at the "
+                      f"last step {np.round(np.sqrt(np.diag(emp)), 6).tolist()}"}
+
+
+CLOSED_LOOP_CHECKS = {
+    "tube-tvcs": (cost_decrease_check,),  # Proposition 3.3
+    "smpc-ppi": (error_moments_check,),  # Theorem 4.1
+}
+
+
 def summarize(design: Design, res: ClosedLoopResult, *, seed: int, x0: np.ndarray,
               controller_stats: dict | None = None, confidence: float = 0.99
               ) -> SimulationSummary:
@@ -144,8 +184,8 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int, x0: np.ndarra
     mission = ~sv.any(axis=1)
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
-    if design.method == "tube-tvcs":
-        c = cost_decrease_check(design, res)
+    for check in CLOSED_LOOP_CHECKS.get(design.method, ()):
+        c = check(design, res)
         if c is not None:
             checks.append(c)
     solved = res.status == SolveStatus.OPTIMAL.code
