@@ -248,7 +248,8 @@ class CertificateRun:
 
 def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confidence: float,
                     threshold: float | None, seed: int | None, method: str | None,
-                    chunk: int = 2000, progress=None) -> CertificateRun:  # noqa: ANN001
+                    length: int | None = None, chunk: int = 2000,
+                    progress=None) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: MWPS estimate and its exact one-sided lower bound."""
     from umpc_cli.core.verification import mwps
     from umpc_cli.report.documents import certificate_document
@@ -262,7 +263,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = _initial_state(problem)
     check_initial_state(design, x0)
-    length = int((problem.options.get("mission") or {}).get("length") or problem.steps)
+    length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
     guarantee = design.info.get("S")
     thr = threshold if threshold is not None else guarantee
     if thr is None:

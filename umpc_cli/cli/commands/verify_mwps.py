@@ -21,6 +21,9 @@ def register(app: typer.Typer) -> None:
         confidence: Annotated[float, typer.Option("--confidence", help="Confidence level.")] = 0.99,
         threshold: Annotated[float | None, typer.Option(
             "--threshold", help="MWPS to certify [default: the method's own guarantee].")] = None,
+        length: Annotated[int | None, typer.Option(
+            "--length", min=1, help="Mission length [default: controller.mission.length, "
+            "else simulation.steps].")] = None,
         seed: Annotated[int | None, typer.Option("--seed", min=0)] = None,
         method: MethodOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
@@ -32,7 +35,8 @@ def register(app: typer.Typer) -> None:
         """
         o = Output(json, quiet)
         run = run_certificate(spec, out, missions=missions, confidence=confidence,
-                              threshold=threshold, seed=seed, method=method, progress=o.progress)
+                              threshold=threshold, seed=seed, method=method, length=length,
+                              progress=o.progress)
         d = run.document
         o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
                       ["quantity", "value"], [
