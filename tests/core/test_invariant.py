@@ -1,0 +1,212 @@
+"""Invariant sets: maximal RPI (Assumption 3.3), ε-outer mRPI (Raković et al. 2005) and
+the RPI certificate, on cases whose answer can be derived by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from umpc_cli.core.sets.basic import Box, NormBall, reachable_set
+from umpc_cli.core.sets.invariant import certify_rpi, max_pi, max_rpi, mrpi_outer
+from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError
+
+# Example 3.1: A_K = A + BK with the DARE gain (papers.md §2)
+A = np.array([[1.0, 1.0], [0.0, 1.0]])
+B = np.array([[0.5], [1.0]])
+K_EX31 = np.array([[-0.6608532, -1.32605933]])
+A_K_EX31 = A + B @ K_EX31
+W_EX31 = Box([-0.1, -0.1], [0.1, 0.1])
+
+
+def box(lo: list[float], up: list[float]) -> HPolytope:
+    return Box(lo, up).to_hpolytope()
+
+
+def same_set(P: HPolytope, Q: HPolytope, count: int = 72) -> None:
+    t = 2 * np.pi * np.arange(count) / count
+    D = np.column_stack([np.cos(t), np.sin(t)])
+    np.testing.assert_allclose(P.support(D), Q.support(D), atol=1e-8)
+
+
+# --- maximal RPI ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("w", [0.1, 0.45, 0.5])
+def test_max_rpi_diagonal_contraction_in_a_box(w: float) -> None:
+    """A_K = ½I, X_0 = [−1, 1]², W = [−w, w]².  Step l of the iteration adds
+    |x_i| ≤ 2ˡ(1 − w Σ_{t<l} 2⁻ᵗ) = 2ˡ(1 − 2w) + 2w, which is ≥ 1 for all l iff w ≤ ½:
+    every new row is redundant, so X_f = X_0 after one step (X_0 is itself RPI:
+    ½ + w ≤ 1). The series shrinks nothing here; see the next test for w > ½."""
+    res = max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-w, -w], [w, w]))
+    assert res.iterations == 1
+    assert res.set.n_facets == 4
+    same_set(res.set, box([-1, -1], [1, 1]))
+
+
+def test_max_rpi_empty_when_mrpi_leaves_x0() -> None:
+    """Same system with w = 0.6: X_O = [−1.2, 1.2]² ⊄ X_0. The bounds 2ˡ(1 − 2w) + 2w are
+    1, 0.8, 0.4, −0.4: the right-hand side turns negative at l = 3 → EmptySetError."""
+    with pytest.raises(EmptySetError, match="X_O") as exc:
+        max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.6, -0.6], [0.6, 0.6]))
+    assert exc.value.check == "X_O ⊆ X_0"
+    assert "after 3 step(s)" in exc.value.message
+
+
+def test_max_rpi_nilpotent_shift_known_answer() -> None:
+    """x₁⁺ = x₂ + w₁, x₂⁺ = w₂ with |w| ≤ 0.1, X_0 = {|x₁| ≤ 1, |x₂| ≤ 10}.
+    Step 1 adds |x₂| ≤ 1 − 0.1 = 0.9 (and |0| ≤ 9.9); A_K² = 0 so step 2 adds only
+    0 ≤ 1 − 0.2: X_f = [−1, 1] × [−0.9, 0.9], determined at step 2."""
+    A_K = np.array([[0.0, 1.0], [0.0, 0.0]])
+    res = max_rpi(A_K, box([-1, -10], [1, 10]), W_EX31)
+    assert res.iterations == 2
+    assert res.set.n_facets == 4
+    same_set(res.set, box([-1, -0.9], [1, 0.9]))
+    assert certify_rpi(A_K, res.set, W_EX31).worst == pytest.approx(0.0, abs=1e-12)
+
+
+def test_max_rpi_matches_the_long_intersection() -> None:
+    """X_f equals ⋂_{l≤L} {x : H A_Kˡ x ≤ h − Σ_{t<l} h(W, (A_Kᵗ)ᵀHᵀ)} for large L, computed
+    without any redundancy test (an independent construction, Example 3.1)."""
+    Y_rows = np.array([[0.01, 0], [-0.01, 0], [0, 0.01], [0, -0.01], [0, 0.5]])
+    X0 = HPolytope(np.vstack([Y_rows, K_EX31, -K_EX31]), np.ones(7))
+    res = max_rpi(A_K_EX31, X0, W_EX31)
+    rows, rhs, M, shift = [], [], np.eye(2), np.zeros(7)
+    for _ in range(40):
+        rows.append(X0.A @ M)
+        rhs.append(X0.b - shift)
+        shift = shift + W_EX31.support(X0.A @ M)
+        M = M @ A_K_EX31
+    same_set(res.set, HPolytope(np.vstack(rows), np.concatenate(rhs)))
+
+
+def test_max_pi_is_max_rpi_without_disturbance() -> None:
+    A_K = np.array([[0.0, 1.0], [0.0, 0.0]])
+    res = max_pi(A_K, box([-1, -10], [1, 10]))
+    same_set(res.set, box([-1, -1], [1, 1]))  # x₂ must satisfy |x₂| ≤ 1 (next x₁)
+
+
+def test_max_rpi_not_converged_with_tiny_budget() -> None:
+    Y_rows = np.array([[0.01, 0], [-0.01, 0], [0, 0.01], [0, -0.01], [0, 0.5]])
+    X0 = HPolytope(np.vstack([Y_rows, K_EX31, -K_EX31]), np.ones(7))
+    with pytest.raises(NotConvergedError, match="within 1 iterations"):
+        max_rpi(A_K_EX31, X0, W_EX31, max_iter=1)
+
+
+def test_max_rpi_not_converged_on_slow_unbounded_case() -> None:
+    """A slowly contracting rotation and a strip X_0 = {|x₁| ≤ 1}: the iterates need
+    many steps to close the set; a budget of 3 is not enough."""
+    t = 0.3
+    A_K = 0.98 * np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
+    strip = HPolytope([[1.0, 0.0], [-1.0, 0.0]], [1.0, 1.0])
+    with pytest.raises(NotConvergedError):
+        max_rpi(A_K, strip, Box([-0.01, -0.01], [0.01, 0.01]), max_iter=3)
+
+
+# --- ε-outer mRPI ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("eps", [1e-2, 1e-4, 1e-6])
+def test_mrpi_outer_rakovic_conditions(eps: float) -> None:
+    res = mrpi_outer(A_K_EX31, W_EX31, eps)
+    s, alpha = res.s, res.alpha
+    Wp = W_EX31.to_hpolytope()
+    E = np.vstack([np.eye(2), -np.eye(2)])
+
+    def alpha_of(k: int) -> float:  # smallest α with A_Kᵏ W ⊆ α W
+        return float(np.max(W_EX31.support(Wp.A @ np.linalg.matrix_power(A_K_EX31, k)) / Wp.b))
+
+    def M_of(k: int) -> float:
+        S = reachable_set(A_K_EX31, W_EX31, k)
+        return float(S.support(E).max())
+
+    assert alpha == pytest.approx(alpha_of(s), rel=1e-12)
+    assert alpha <= eps / (eps + M_of(s))
+    assert alpha_of(s - 1) > eps / (eps + M_of(s - 1))  # s is the smallest such
+    assert res.epsilon <= eps
+    assert res.epsilon == pytest.approx(alpha / (1 - alpha) * M_of(s))
+    # F(α, s) = (1 − α)⁻¹ ⊕_{i<s} A_Kⁱ W ⊇ ⊕_{i<s} A_Kⁱ W, and ⊆ X_O ⊕ B∞(ε)
+    t = 2 * np.pi * np.arange(90) / 90
+    D = np.column_stack([np.cos(t), np.sin(t)])
+    h_F = res.set.support(D)
+    assert np.all(h_F >= reachable_set(A_K_EX31, W_EX31, s).support(D))
+    h_XO = reachable_set(A_K_EX31, W_EX31, 200).support(D)  # X_O up to ~0.33²⁰⁰
+    assert np.all(h_F <= h_XO + eps * np.abs(D).sum(axis=1) + 1e-15)
+    assert np.all(h_F >= h_XO - 1e-12)  # an outer approximation
+
+
+def test_mrpi_outer_explicit_polytope_is_rpi_and_tight() -> None:
+    res = mrpi_outer(A_K_EX31, W_EX31, 1e-6)
+    S = res.to_hpolytope()
+    np.testing.assert_allclose(S.support(S.A), res.set.support(S.A), rtol=1e-9, atol=1e-12)
+    assert certify_rpi(A_K_EX31, S, W_EX31).worst >= -1e-9
+    assert 0 <= res.excess(S) < 1e-3
+
+
+def test_mrpi_outer_of_a_box_contraction_is_the_geometric_series() -> None:
+    """A_K = ½I, W = [−w, w]²: X_O = [−2w, 2w]²; with α = 2⁻ˢ the outer set is the box
+    of half-width w(1 − 2⁻ˢ)/(1 − ½)/(1 − 2⁻ˢ) = 2w exactly."""
+    w = 0.1
+    res = mrpi_outer(0.5 * np.eye(2), Box([-w, -w], [w, w]), 1e-6)
+    assert res.alpha == pytest.approx(0.5 ** res.s)
+    np.testing.assert_allclose(res.set.support(np.vstack([np.eye(2), -np.eye(2)])),
+                               np.full(4, 2 * w), rtol=1e-12)
+
+
+def test_mrpi_outer_in_three_dimensions_via_vertices() -> None:
+    A_K = np.diag([0.5, 0.2, -0.3])
+    W = Box(-0.1 * np.ones(3), 0.1 * np.ones(3))
+    res = mrpi_outer(A_K, W, 1e-4)
+    S = res.to_hpolytope()
+    assert certify_rpi(A_K, S, W).worst >= -1e-9
+    D = np.random.default_rng(0).normal(size=(30, 3))
+    np.testing.assert_allclose(S.support(D), res.set.support(D), rtol=1e-7, atol=1e-10)
+
+
+def test_mrpi_outer_two_norm_ball() -> None:
+    A_K = np.array([[0.5, 0.1], [0.0, 0.4]])
+    W = NormBall(2, 1.0, np.zeros(2))
+    res = mrpi_outer(A_K, W, 1e-4)
+    assert res.alpha == pytest.approx(np.linalg.norm(np.linalg.matrix_power(A_K, res.s), 2))
+
+
+def test_mrpi_outer_needs_origin_in_interior_of_w() -> None:
+    with pytest.raises(AssumptionError) as exc:
+        mrpi_outer(A_K_EX31, Box([0.05, 0.05], [0.1, 0.1]), 1e-4)
+    assert exc.value.check == "0 ∈ int W"
+
+
+def test_mrpi_outer_not_converged() -> None:
+    with pytest.raises(NotConvergedError):
+        mrpi_outer(0.999 * np.eye(2), W_EX31, 1e-8, max_s=50)
+
+
+# --- RPI certificate -------------------------------------------------------------------------
+
+
+def test_certify_rpi_box_and_mutation() -> None:
+    """Ω = [−1, 1]² is exactly RPI for A_K = ½I, W = [−½, ½]² (½ + ½ = 1): all margins 0.
+    Shrinking b₀ to 0.9 gives margin 0.9 − ½·0.9 − ½ = −0.05 on that facet only."""
+    A_K, W = 0.5 * np.eye(2), Box([-0.5, -0.5], [0.5, 0.5])
+    Omega = box([-1, -1], [1, 1])
+    np.testing.assert_allclose(certify_rpi(A_K, Omega, W).margins, 0.0, atol=1e-12)
+    shrunk = HPolytope(Omega.A, np.array([0.9, 1.0, 1.0, 1.0]))
+    cert = certify_rpi(A_K, shrunk, W)
+    assert cert.worst == pytest.approx(-0.05)
+    assert int(np.argmin(cert.margins)) == 0
+    assert certify_rpi(A_K, Omega, None).worst == pytest.approx(0.5)
+
+
+def test_certify_rpi_mutation_of_example_3_1_xf() -> None:
+    """Each tight facet of X_f (margin ≈ 0), shrunk by 1 %, breaks the certificate."""
+    Y_rows = np.array([[0.01, 0], [-0.01, 0], [0, 0.01], [0, -0.01], [0, 0.5]])
+    X0 = HPolytope(np.vstack([Y_rows, K_EX31, -K_EX31]), np.ones(7))
+    X_f = max_rpi(A_K_EX31, X0, W_EX31).set
+    cert = certify_rpi(A_K_EX31, X_f, W_EX31)
+    assert cert.worst >= -1e-9
+    tight = np.flatnonzero(cert.margins < 1e-9)
+    assert tight.size > 0
+    for i in tight:
+        b = X_f.b.copy()
+        b[i] *= 0.99
+        assert certify_rpi(A_K_EX31, HPolytope(X_f.A, b), W_EX31).worst < -1e-4

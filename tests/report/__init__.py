@@ -1,0 +1,40 @@
+"""Tests of the report layer: artifact schemas, the HTML report, a headless browser.
+
+Helpers shared by the test modules write real artifacts through the CLI.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from umpc_cli.cli.app import main
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "thesis"
+EX1 = CONFIGS / "ch3_ex1_double_integrator.yaml"
+CH7 = CONFIGS / "ch7_mwps_double_integrator.yaml"
+
+
+def cli(*args: str | Path) -> int:
+    """Run ``umpc ARGS`` in-process; the exit code."""
+    return main([str(a) for a in args])
+
+
+def ex1_artifacts(folder: Path, runs: int = 50) -> Path:
+    """design.json, simulation.json and trajectories.npz of thesis Example 3.1."""
+    assert cli("design", EX1, "-o", folder, "--quiet") == 0
+    assert cli("simulate", EX1, "-o", folder, "--runs", runs, "--quiet") == 0
+    return folder
+
+
+def ex1_comparison(folder: Path, runs: int = 10) -> Path:
+    """comparison.json of Example 3.1 under the four chapter-3 tube methods."""
+    assert cli("compare", EX1, "--methods",
+               "tube-tvcs,tube-chisci,tube-mayne-langson,tube-rigid",
+               "-o", folder, "--runs", runs, "--quiet") == 0
+    return folder
+
+
+def ch7_certificate(folder: Path, missions: int = 200) -> Path:
+    """certificate.json of the chapter-7 double integrator."""
+    assert cli("verify-mwps", CH7, "-o", folder, "--missions", missions, "--quiet") == 0
+    return folder
