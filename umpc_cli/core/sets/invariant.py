@@ -55,6 +55,7 @@ def max_rpi(
     """
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
+    box = _bounding_box(lp, A_K.shape[0])
     kept_A, kept_b = [H], [h]
     M = np.eye(A_K.shape[0])  # A_Kʲ
     shift = np.zeros(h.size)
@@ -71,12 +72,17 @@ def max_rpi(
                 f"{rhs[worst]:.4g} < 0, so the minimal RPI set X_O is not inside X_0",
                 check="X_O ⊆ X_0",
             )
-        values, statuses = lp.maximize_many(rows)
-        lp_count += rows.shape[0]
+        implied = np.zeros(rows.shape[0], dtype=bool)
+        if box is not None:  # a row implied by X_0's bounding box needs no LP
+            lo, up = box
+            implied = np.maximum(rows * lo, rows * up).sum(axis=1) <= rhs
+        todo = np.flatnonzero(~implied)
+        values, statuses = lp.maximize_many(rows[todo]) if todo.size else (np.zeros(0), [])
+        lp_count += todo.size
         new = []
-        for i, st in enumerate(statuses):
+        for i, value, st in zip(todo, values, statuses, strict=True):
             if st is SolveStatus.OPTIMAL:
-                if values[i] <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
+                if value <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
                     continue
             elif st not in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
                 raise SolverError(f"{name}: LP at iteration {j} returned {st.value}")
@@ -92,6 +98,17 @@ def max_rpi(
         f"{max_iter} iterations",
         iterations=max_iter,
     )
+
+
+def _bounding_box(lp: PolytopeLP, n: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """``[lo, up]`` of X_0 by 2n LPs when that pays off (n > 2 and X_0 bounded), else None."""
+    if n <= 2:
+        return None
+    E = np.vstack([np.eye(n), -np.eye(n)])
+    values, statuses = lp.maximize_many(E)
+    if any(st is not SolveStatus.OPTIMAL for st in statuses):
+        return None
+    return -values[n:], values[:n]
 
 
 def max_pi(
