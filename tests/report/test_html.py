@@ -195,6 +195,11 @@ def test_tightened_sets_from_f_and_the_constraint_rows(full: Path, tmp_path: Pat
 
 
 def test_without_constraint_rows_the_report_says_so(full: Path, tmp_path: Path) -> None:
-    html = build_report(_subset(full, tmp_path / "plain", "design.json")).path.read_text()
+    """An older design.json without ``constraints`` still gives a report, with a note."""
+    folder = _subset(full, tmp_path / "plain", "design.json")
+    doc = json.loads((folder / "design.json").read_text())
+    doc.pop("constraints", None)
+    (folder / "design.json").write_text(json.dumps(doc))
+    html = build_report(folder).path.read_text()
     assert "tightened" not in _figures(html)
     assert "carries no constraint rows" in html

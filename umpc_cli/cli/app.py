@@ -51,8 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     debug, as_json = "--debug" in args, "--json" in args
     try:
         with threadpool_limits(limits=1):
-            app(args=args, prog_name="umpc", standalone_mode=False)
-        code = 0
+            ret = app(args=args, prog_name="umpc", standalone_mode=False)
+        code = ret if isinstance(ret, int) else 0  # typer.Exit(n) comes back as n
     except UmpcError as exc:
         if debug:
             traceback.print_exc()

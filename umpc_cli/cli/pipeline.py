@@ -21,6 +21,7 @@ from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError, InterruptedRun
 from umpc_cli.report.documents import design_document, simulation_document
+from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import load_problem
 
 
@@ -54,7 +55,7 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     problem = load_problem(spec, method=method)
     design = make_design(problem)
     doc = design_document(design)
-    path = write_json(output_dir(out, problem) / "design.json", doc)
+    path = write_json(output_dir(out, problem) / "design.json", validate_document("design", doc))
     return DesignRun(problem, design, doc, path)
 
 
@@ -128,14 +129,29 @@ class SimulationRun:
     out: Path
 
 
+def select_policy(design: Design, policy: str | None) -> None:
+    """``--policy``: which of a design's policies the controller runs (mwcc-dp)."""
+    if policy is None:
+        return
+    known = sorted((design.info.get("dp") or {}).get("policies") or {})
+    if not known:
+        raise BadInputError(f"--policy: method {design.method} has a single policy")
+    if policy not in known:
+        raise BadInputError(f"--policy: unknown policy {policy!r}; choose one of "
+                            f"{', '.join(known)}")
+    design.data["policy"] = policy
+
+
 def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: int | None,
                    steps: int | None, seed: int | None, disturbance: str | None,
-                   progress=None, chunk: int = 1000) -> SimulationRun:  # noqa: ANN001
+                   policy: str | None = None, progress=None,  # noqa: ANN001
+                   chunk: int = 1000) -> SimulationRun:
     """``umpc simulate``: simulation.json and trajectories.npz."""
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
                            disturbance=disturbance)
     design = make_design(problem)
+    select_policy(design, policy)
     t_design = time.perf_counter() - t0
     x0 = _initial_state(problem)
     check_initial_state(design, x0)
@@ -143,7 +159,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     store = ChunkStore(folder, "simulate", {
         "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
         "runs": problem.runs, "steps": problem.steps, "chunk": chunk,
-        "disturbance": disturbance, "version": __import__("umpc_cli").__version__})
+        "disturbance": disturbance, "policy": policy,
+        "version": __import__("umpc_cli").__version__})
     t1 = time.perf_counter()
     with progress("simulating runs", problem.runs) as advance:
         arrays, fallbacks, stats = simulate_chunks(
@@ -157,7 +174,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
     doc = simulation_document(design, summary, timings)
     write_npz(folder / "trajectories.npz", **{k: arrays[k] for k in _ARRAYS})
-    write_json(folder / "simulation.json", doc)
+    write_json(folder / "simulation.json", validate_document("simulation", doc))
     store.clear()
     return SimulationRun(problem, design, doc, folder)
 
@@ -234,7 +251,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
 
     doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
                                              "seed": base.seed, "x0": start})
-    path = write_json(output_dir(out, base) / "comparison.json", doc)
+    path = write_json(output_dir(out, base) / "comparison.json",
+                      validate_document("comparison", doc))
     return ComparisonRun(base, doc, path)
 
 
@@ -248,8 +266,8 @@ class CertificateRun:
 
 def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confidence: float,
                     threshold: float | None, seed: int | None, method: str | None,
-                    length: int | None = None, chunk: int = 2000,
-                    progress=None) -> CertificateRun:  # noqa: ANN001
+                    length: int | None = None, policy: str | None = None,
+                    chunk: int = 2000, progress=None) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: MWPS estimate and its exact one-sided lower bound."""
     from umpc_cli.core.verification import mwps
     from umpc_cli.report.documents import certificate_document
@@ -259,12 +277,14 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         raise BadInputError(f"--confidence must lie in (0, 1), got {confidence}")
     design = make_design(problem)
     assert_checks(design)
+    select_policy(design, policy)
     if problem.X is None:
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = _initial_state(problem)
     check_initial_state(design, x0)
     length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
-    guarantee = design.info.get("S")
+    risk = (problem.options.get("mission") or {}).get("risk")
+    guarantee = design.info.get("S", None if risk is None else 1.0 - float(risk))
     thr = threshold if threshold is not None else guarantee
     if thr is None:
         raise BadInputError("--threshold is required: this method states no MWPS guarantee")
@@ -284,14 +304,17 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     cert = mwps.certify(counts, confidence, float(thr))
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed,
-        "threshold_source": "--threshold" if threshold is not None else "method guarantee S",
+        "threshold_source": ("--threshold" if threshold is not None else
+                             "method guarantee (S = S0·Πγ_k)" if "S" in design.info
+                             else "method guarantee (1 − mission.risk)"),
         "stagewise": mwps.stagewise(counts, float(thr), confidence),
         "missions_needed": mwps.missions_needed(cert.estimate, float(thr), confidence),
     }
     if missions == "auto":
         extra["missions_auto"] = True
     doc = certificate_document(design, cert, extra)
-    path = write_json(output_dir(out, problem) / "certificate.json", doc)
+    path = write_json(output_dir(out, problem) / "certificate.json",
+                      validate_document("certificate", doc))
     return CertificateRun(problem, design, doc, path)
 
 
@@ -305,6 +328,7 @@ def _missions(design: Design, x0: np.ndarray, missions: int, length: int, proble
         store = ChunkStore(output_dir(out, problem), "verify-mwps", {
             "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
             "missions": missions, "length": length, "chunk": chunk,
+            "policy": design.data.get("policy"),
             "version": __import__("umpc_cli").__version__})
     ctrl = build_controller(design)
     parts = []

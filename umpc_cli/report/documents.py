@@ -50,6 +50,8 @@ def design_document(design: Design) -> dict[str, Any]:
     if design.K_f is not None:
         doc["K_f"] = design.K_f
     doc["horizon"] = p.N
+    Y = p.stage_constraints()
+    doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
     doc["tightening"] = {k: np.asarray(v) for k, v in design.tightening.items()}
     doc["checks"] = [c.as_dict() for c in design.checks]

@@ -308,8 +308,14 @@ class GridOptions(_Model):
     """Dynamic-programming grid (mwcc-dp)."""
 
     states: Annotated[int, Field(ge=2)] | list[Annotated[int, Field(ge=2)]]
-    inputs: Annotated[int, Field(ge=2)]
-    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    inputs: Annotated[int, Field(ge=2)] | list[Annotated[int, Field(ge=2)]]
+    margin: (Annotated[float, Field(ge=0, allow_inf_nan=False)]
+             | list[Annotated[float, Field(ge=0, allow_inf_nan=False)]] | None) = None
+    refine: Annotated[int, Field(ge=0)] | None = None
+    lp: Literal["auto", "always", "never"] | None = None
+    lp_max_variables: Annotated[int, Field(ge=1)] | None = None
+    max_leak: Annotated[float, Field(gt=0, le=1)] | None = None
+    max_error: Annotated[float, Field(gt=0, le=1)] | None = None
 
 
 class Controller(_Model):

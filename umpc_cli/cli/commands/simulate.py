@@ -20,6 +20,9 @@ def register(app: typer.Typer) -> None:
         steps: Annotated[int | None, typer.Option("--steps", min=1, help="Steps per run.")] = None,
         seed: Annotated[int | None, typer.Option("--seed", min=0, help="Root seed.")] = None,
         method: MethodOpt = None,
+        policy: Annotated[str | None, typer.Option(
+            "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
+            "mixture) [default: lp].")] = None,
         disturbance: Annotated[str | None, typer.Option(
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
             "moments, samples.")] = None,
@@ -28,7 +31,7 @@ def register(app: typer.Typer) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         o = Output(json, quiet)
         run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
-                             disturbance=disturbance, progress=o.progress)
+                             disturbance=disturbance, policy=policy, progress=o.progress)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

@@ -26,6 +26,9 @@ def register(app: typer.Typer) -> None:
             "else simulation.steps].")] = None,
         seed: Annotated[int | None, typer.Option("--seed", min=0)] = None,
         method: MethodOpt = None,
+        policy: Annotated[str | None, typer.Option(
+            "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
+            "mixture) [default: lp].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
@@ -36,7 +39,7 @@ def register(app: typer.Typer) -> None:
         o = Output(json, quiet)
         run = run_certificate(spec, out, missions=missions, confidence=confidence,
                               threshold=threshold, seed=seed, method=method, length=length,
-                              progress=o.progress)
+                              policy=policy, progress=o.progress)
         d = run.document
         o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
                       ["quantity", "value"], [

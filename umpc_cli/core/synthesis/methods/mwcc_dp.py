@@ -5,17 +5,27 @@ cell grid: the unconstrained DP, the Lagrangian DP of Proposition 6.1 (feasible,
 suboptimal) with its optimal mixture, and the exact occupation-measure LP on the
 binary-augmented state (papers.md §6; the finite stand-in for the functional state F_k of
 Proposition 6.3). Horizon = mission length; 𝕊 = X; x₀ = the spec's ``simulation.x0``.
+
+Options (``controller.grid``): ``states`` (per axis; default 201 / 51), ``inputs`` (per input
+axis; 21), ``margin`` (default: one step's reach out of 𝕊: drift of A, max |Bu|, 6σ),
+``refine`` (re-evaluate the policies on a grid ×refine finer for the discretization error;
+default 3 for n = 1, 2 for n = 2, 0 = off), ``lp`` (``auto``: solve the occupation LP unless
+the constraint is slack or it has more than ``lp_max_variables`` = 40 000 variables, when
+the unconstrained optimum resp. the Lagrangian mixture — optimal by strong duality — is the
+``lp`` policy; ``always``; ``never``), ``max_leak`` (1e-3) and ``max_error`` (max(ε/10, 1e-4))
+thresholds of the discretization checks. ``controller.mission``: ``length``, ``risk`` = ε.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from umpc_cli.core.problem import Problem
+from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.lqr import check_weights, dlqr
 from umpc_cli.core.synthesis.mwcc_dp.evaluate import (
     GridPolicy,
@@ -29,11 +39,12 @@ from umpc_cli.core.synthesis.mwcc_dp.evaluate import (
 from umpc_cli.core.synthesis.mwcc_dp.grid import (
     InputGrid,
     StateGrid,
+    bounding_box,
     make_input_grid,
     make_state_grid,
 )
 from umpc_cli.core.synthesis.mwcc_dp.lagrangian import LagrangianModel, safest, solve_lagrangian
-from umpc_cli.core.synthesis.mwcc_dp.occupation_lp import solve_occupation_lp
+from umpc_cli.core.synthesis.mwcc_dp.occupation_lp import OccupationLPResult, solve_occupation_lp
 from umpc_cli.core.synthesis.mwcc_dp.transitions import (
     Kernel,
     NoiseModel,
@@ -44,6 +55,8 @@ from umpc_cli.core.synthesis.mwcc_dp.transitions import (
 from umpc_cli.core.synthesis.registry import Design, register
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError, BadInputError
+
+_LP_MAX_VARIABLES = 40_000  # HiGHS simplex: ~9k variables 2 s, ~28k 26 s (2-D rows, 60 nnz)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,9 +94,9 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> Gri
     check_weights(problem.Q, problem.R, problem.tolerances)
     noise = noise_model(problem.distribution, problem.W, n)
     inputs = make_input_grid(problem.U, _opt(problem, "grid", "inputs", 21), m)
-    a, b = noise.support()
-    reach = np.abs(inputs.points @ problem.B.T).max(axis=0)
-    margin = _opt(problem, "grid", "margin", list(np.maximum(np.abs(a), np.abs(b)) + reach))
+    margin = _opt(problem, "grid", "margin", None)
+    if margin is None:
+        margin = list(_default_margin(problem, inputs, noise))
     states = states if states is not None else _opt(problem, "grid", "states",
                                                     201 if n == 1 else 51)
     grid = make_state_grid(problem.X, states, margin)
@@ -98,6 +111,19 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> Gri
         raise BadInputError("controller.mission.length: must be ≥ 1")
     cost = quadratic_cost(grid, inputs, x0, problem.Q, problem.R, P, problem.x_ref)
     return GridModel(grid, inputs, noise, kernel, cost, N, x0, P, problem.A)
+
+
+def _default_margin(problem: Problem, inputs: InputGrid, noise: NoiseModel) -> np.ndarray:
+    """How far one step can leave 𝕊's bounding box: drift of A over its corners, plus the
+    largest |Bu|, plus the noise window — so rows from 𝕊 (the b = 1 states) stay on the grid."""
+    lo, hi = bounding_box(problem.X)
+    corners = np.array(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij")).reshape(
+        problem.n, -1).T
+    AV = corners @ problem.A.T
+    drift = np.maximum(np.maximum(AV.max(axis=0) - hi, lo - AV.min(axis=0)), 0.0)
+    a, b = noise.support()
+    reach = np.abs(inputs.points @ problem.B.T).max(axis=0)
+    return drift + reach + np.maximum(np.abs(a), np.abs(b))
 
 
 def _errors(model: GridModel) -> dict[str, float]:
@@ -141,7 +167,19 @@ def design_mwcc_dp(problem: Problem) -> Design:
     t["lagrangian"] = time.perf_counter() - s
 
     s = time.perf_counter()
-    lp = solve_occupation_lp(K, g.safe, c, N, alpha, v_unc.C_failed, act, lag.up.policy)
+    mode = str(_opt(problem, "grid", "lp", "auto"))
+    if mode not in ("auto", "always", "never"):
+        raise BadInputError(f"controller.grid.lp: expected auto, always or never, got {mode!r}")
+    n_lp = K.n_u * (1 + (N - 1) * int(g.safe.sum()))
+    max_lp = int(_opt(problem, "grid", "lp_max_variables", _LP_MAX_VARIABLES))
+    skip = mode == "never" or (mode == "auto" and (lag.slack or n_lp > max_lp))
+    if skip:  # slack: the unconstrained optimum is optimal; never: the optimal mixture stands in
+        pi = replace(unc if lag.slack else lag.up.policy, name="lp")
+        lp = OccupationLPResult(SolveStatus.OPTIMAL, lag.mixture_cost, lag.mixture_mwps,
+                                0.0 if lag.slack else lag.lam, pi,
+                                {"variables": 0, "skipped": 1}, 0.0)
+    else:
+        lp = solve_occupation_lp(K, g.safe, c, N, alpha, v_unc.C_failed, act, lag.up.policy)
     t["lp"] = time.perf_counter() - s
 
     s = time.perf_counter()
@@ -149,6 +187,9 @@ def design_mwcc_dp(problem: Problem) -> Design:
     if lag.low is not None:
         pols["mixture_low"] = lag.low.policy
     vals: dict[str, PolicyValue] = {k: evaluate_policy(K, g.safe, c, p) for k, p in pols.items()}
+    lp_is_mixture = skip and not lag.slack
+    if lp_is_mixture:  # report the mixture (cost = LP optimum by duality) under "lp"
+        vals["lp"] = replace(vals["lp"], cost=lag.mixture_cost, mwps=lag.mixture_mwps)
     t["evaluation"] = time.perf_counter() - s
 
     err = _errors(model)
@@ -157,11 +198,16 @@ def design_mwcc_dp(problem: Problem) -> Design:
     refined: dict[str, float] = {}
     if r > 1:
         fine = build_model(problem, refine=r)
-        for k in ("lp", "lagrangian", "unconstrained"):
+        for k in pols:
+            if k == "lp" and lp_is_mixture:
+                continue
             pv = evaluate_policy(fine.kernel, fine.grid.safe, fine.cost,
                                  refine_policy(pols[k], g, fine.grid))
-            refined[k] = pv.mwps
-            refined[k + "_cost"] = pv.cost
+            refined[k], refined[k + "_cost"] = pv.mwps, pv.cost
+        if lp_is_mixture:
+            for q in ("", "_cost"):
+                refined["lp" + q] = (lag.p_up * refined["lagrangian" + q]
+                                     + (1 - lag.p_up) * refined["mixture_low" + q])
         err["refine_factor"] = float(r)
         err["mwps_refinement_change"] = float(max(abs(refined[k] - vals[k].mwps)
                                                   for k in ("lp", "lagrangian", "unconstrained")))
@@ -184,7 +230,12 @@ def design_mwcc_dp(problem: Problem) -> Design:
         Check("MWPS ≥ 1 − ε feasible", v_safest.mwps >= alpha, v_safest.mwps,
               f"largest MWPS on the grid from x0 vs 1 − ε = {alpha:g}", "controller.mission.risk"),
         Check("LP optimal", lp.status.value == "optimal", lp.cost,
-              f"occupation-measure LP, {lp.size['variables']} variables, HiGHS"),
+              ("constraint slack at λ = 0: the unconstrained optimum is the LP optimum"
+               if lag.slack else f"LP not solved ({n_lp} variables > {max_lp} or grid.lp = "
+               "never): the Lagrangian mixture, optimal by strong duality, stands in")
+              if skip else
+              f"occupation-measure LP, {lp.size['variables']} variables, HiGHS "
+              f"{lp.solve_time_s:.3g} s"),
         Check("LP policy MWPS ≥ 1 − ε", vals["lp"].mwps >= alpha - 1e-6, vals["lp"].mwps,
               f"on the grid; discretization error of the MWPS ≈ {mwps_err:.3g}"
               + (f" (refined ×{r}: {refined['lp']:.6g})" if refined else ""),
@@ -203,6 +254,8 @@ def design_mwcc_dp(problem: Problem) -> Design:
         "transitions": {"nnz": K.nnz, "megabytes": K.megabytes},
         "policies": {
             "lp": {"cost": vals["lp"].cost, "mwps": vals["lp"].mwps, "lp_value": lp.cost,
+                   "source": "mixture" if lp_is_mixture else
+                   ("unconstrained (slack)" if skip else "occupation LP"),
                    "lambda": lp.lam, "randomized_pairs": lp.policy.randomized_pairs()},
             "lagrangian": {"cost": vals["lagrangian"].cost, "mwps": vals["lagrangian"].mwps,
                            "lambda": lag.lam, "dp_passes": lag.passes},
@@ -218,7 +271,8 @@ def design_mwcc_dp(problem: Problem) -> Design:
         "lp_size": lp.size,
     }
     data = {"grid": g, "inputs": model.inputs, "policies": pols, "values": vals,
-            "p_up": lag.p_up, "policy": "lp", "x0": model.x0, "N": N, "S": problem.X}
+            "p_up": lag.p_up, "policy": "mixture" if lp_is_mixture else "lp",
+            "x0": model.x0, "N": N, "S": problem.X}
     return Design("mwcc-dp", problem, None, model.P, None, checks=checks,
                   qp_size={"variables": 0, "equalities": 0, "inequalities": 0},
                   timings_s=t, info={"dp": dp}, data=data)

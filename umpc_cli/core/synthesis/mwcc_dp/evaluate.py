@@ -27,7 +27,6 @@ from umpc_cli.core.controllers.base import Controller
 from umpc_cli.core.synthesis.mwcc_dp.grid import InputGrid, StateGrid
 from umpc_cli.core.synthesis.mwcc_dp.transitions import Kernel, NoiseModel, transition_rows
 
-
 CostFn = Callable[[np.ndarray, np.ndarray | None], np.ndarray]
 
 
@@ -157,8 +156,8 @@ def refine_policy(policy: GridPolicy, coarse: StateGrid, fine: StateGrid) -> Gri
 
 def evaluate_controller(controller: Controller, grid: StateGrid, A: np.ndarray, B: np.ndarray,
                         noise: NoiseModel, x0: np.ndarray, N: int, cost_fn: CostFn,
-                        safe: np.ndarray | None = None, rngs: list[np.random.Generator] | None = None
-                        ) -> tuple[float, float]:
+                        safe: np.ndarray | None = None,
+                        rngs: list[np.random.Generator] | None = None) -> tuple[float, float]:
     """MWPS and cost from x₀ of any umpc controller, as a Markov policy ``u_k(x)`` on the grid.
 
     At each stage k the controller is reset on the grid points (plus x₀) and ``step(k, X)``

@@ -148,6 +148,8 @@ def make_state_grid(S: HPolytope, states: int | list[int], margin: float | list[
 
     For a box 𝕊 the margin becomes ``j_d`` whole cells, ``j_d = round(margin·n/(w + 2·margin))``
     (w = width of 𝕊), so 𝕊's faces are cell faces and the total count is exactly ``states``.
+    The margin is at least one cell, so the outer (unbounded) cells are outside 𝕊 and the
+    mass they collect from beyond the grid box is counted unsafe (the absorbing "outside").
     """
     n = S.dim
     shape = tuple(int(s) for s in _per_axis(states, n, "states"))
@@ -163,9 +165,11 @@ def make_state_grid(S: HPolytope, states: int | list[int], margin: float | list[
     if box is not None:
         w = hi - lo
         j = np.round(m * np.asarray(shape) / (w + 2 * m)).astype(int)
-        j = np.minimum(j, (np.asarray(shape) - 1) // 2)
+        j = np.clip(j, 1, (np.asarray(shape) - 1) // 2)
         h = w / (np.asarray(shape) - 2 * j)
         m = j * h
+    else:
+        m = np.maximum(m, (hi - lo) / np.maximum(np.asarray(shape) - 2, 1))
     return _finish(S, lo - m, hi + m, shape, m)
 
 

@@ -23,8 +23,8 @@ from scipy.special import ndtr
 
 from umpc_cli.core.distributions import Distribution, Gaussian, UniformOnSet
 from umpc_cli.core.sets.basic import Box
-from umpc_cli.core.synthesis.mwcc_dp.grid import InputGrid, StateGrid, box_bounds
 from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.synthesis.mwcc_dp.grid import InputGrid, StateGrid, box_bounds
 from umpc_cli.errors import AssumptionError
 
 _GL_NODES = 12
@@ -207,12 +207,13 @@ def transition_rows(grid: StateGrid, noise: NoiseModel, M: np.ndarray
         Mc = M[a:a + _CHUNK]
         cols, vals, tot = rows_fn(grid, noise, Mc)
         kept[a:a + _CHUNK] = tot
-        vals = np.where(vals > 1e-300, vals, 0.0)
-        r = np.repeat(np.arange(len(Mc)), cols.shape[1])
-        mats.append(sp.csr_matrix((vals.ravel(), (r, cols.ravel())), shape=(len(Mc), grid.n_x)))
+        W = cols.shape[1]  # fixed-width windows: build CSR directly (columns ascend per row)
+        indptr = np.arange(len(Mc) + 1, dtype=np.int64) * W
+        mats.append(sp.csr_matrix((vals.ravel(), cols.ravel(), indptr),
+                                  shape=(len(Mc), grid.n_x)))
     T = sp.vstack(mats, format="csr") if len(mats) > 1 else mats[0]
+    T.data[T.data < 1e-300] = 0.0
     T.eliminate_zeros()
-    T.sort_indices()
     inside = np.ones(R)
     for d in range(grid.dim):
         inside *= (noise.cdf(d, grid.upper[d] - M[:, d]) - noise.cdf(d, grid.lower[d] - M[:, d]))

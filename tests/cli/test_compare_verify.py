@@ -1,0 +1,93 @@
+"""`umpc compare` and `umpc verify-mwps` through the real entry point."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from umpc_cli.cli.app import main
+
+CFG = Path(__file__).resolve().parents[2] / "configs" / "thesis"
+EX31 = CFG / "ch3_ex1_double_integrator.yaml"
+
+
+def run(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, str, str]:
+    code = main([str(a) for a in args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_verify_mwps_exit_codes_and_certificate(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path / "a", "--missions", "300",
+                       "--threshold", "0.95", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    for key in ("missions", "successes", "estimate", "confidence", "lower_bound", "threshold",
+                "certified", "design", "umpc_version", "kind", "spec_sha256"):
+        assert key in doc
+    assert doc["kind"] == "mwps-certificate" and doc["certified"] is True
+    assert doc["successes"] == 300 and 0.95 < doc["lower_bound"] < 1.0
+    assert json.loads((tmp_path / "a" / "certificate.json").read_text()) == doc
+    code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path / "b", "--missions", "300",
+                       "--threshold", "0.9999", "--json")
+    assert code == 1 and json.loads(out)["certified"] is False
+    assert (tmp_path / "b" / "certificate.json").exists()
+
+
+def test_verify_mwps_needs_a_threshold_for_methods_without_guarantee(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "10")
+    assert code == 2 and "--threshold" in err
+
+
+def test_verify_mwps_missions_auto(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "auto",
+                       "--threshold", "0.99", "--json")
+    doc = json.loads(out)
+    assert code == 0 and doc["missions_auto"] is True
+    assert doc["missions"] == 459  # all successes: 0.01^(1/M) ≤ 0.99 ⇔ M ≥ 459
+
+
+def test_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "many",
+                       "--threshold", "0.9")
+    assert code == 2 and "--missions" in err
+    code, _, err = run(capsys, "simulate", EX31, "-o", tmp_path, "--policy", "lp")
+    assert code == 2 and "--policy" in err
+    code, _, err = run(capsys, "compare", EX31, "-o", tmp_path, "--methods", "tube-tvcs,nope")
+    assert code == 2 and "nope" in err
+
+
+def test_compare_domains_and_value_functions(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, _ = run(capsys, "compare", EX31, "-o", tmp_path, "--methods",
+                       "tube-tvcs,tube-rigid,tube-mayne-langson", "--x0", "48,-7", "--runs",
+                       "50", "--json")
+    assert code == 0
+    doc = json.loads(out)
+    m = doc["methods"]
+    assert doc["kind"] == "comparison" and doc["x0"] == [48.0, -7.0] and doc["runs"] == 50
+    areas = {k: v["domain"]["area"] for k, v in m.items()}
+    assert areas["tube-tvcs"] > areas["tube-rigid"] > areas["tube-mayne-langson"]
+    for v in m.values():
+        assert len(v["mean_cost_per_step"]) == 20
+        assert {"variables", "equalities", "inequalities"} <= set(v["qp_size"])
+        assert {"median", "p95"} <= set(v["solve_time_s"])
+        assert len(v["domain"]["support"]["values"]) == 4
+    tv, rg = m["tube-tvcs"]["mean_cost_per_step"], m["tube-rigid"]["mean_cost_per_step"]
+    assert all(a <= b + 1e-9 for a, b in zip(tv, rg, strict=True))
+
+
+def test_compare_reports_infeasible_start_per_method(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """x₀ = [48.5, −8.4] is in C_N of tube-tvcs but not of the rigid-tube methods."""
+    code, out, _ = run(capsys, "compare", EX31, "-o", tmp_path, "--methods",
+                       "tube-tvcs,tube-mayne-langson", "--runs", "20", "--json")
+    assert code == 0
+    m = json.loads(out)["methods"]
+    assert m["tube-tvcs"]["mean_cost_per_step"] is not None
+    assert m["tube-mayne-langson"]["mean_cost_per_step"] is None
+    assert "outside the feasible set" in m["tube-mayne-langson"]["note"]
