@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.condensed import Prediction, nominal_cost, predict, stage_rows
-from umpc_cli.core.controllers.parametric import ParametricController
+from umpc_cli.core.controllers.parametric import ParametricController, ParametricQP, stack
+from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.synthesis.registry import Design
 
 
@@ -24,6 +25,21 @@ def full_cost(design: Design, pred: Prediction) -> np.ndarray:
 def split_cost(Hf: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """For a fixed z₀ = p: ``½cᵀ(2H_cc)c + (2H_cz p)ᵀc`` → returns ``(2H_cc, 2H_cz)``."""
     return 2 * Hf[n:, n:], 2 * Hf[n:, :n]
+
+
+def fixed_start_qp(design: Design, stage_rhs: np.ndarray, terminal: HPolytope
+                   ) -> tuple[ParametricQP, np.ndarray]:
+    """The condensed QP in ``d = c`` with ``p = z₀`` fixed: stage rows
+    ``c_iᵀz_k + d_iᵀv_k ≤ stage_rhs_i`` (k < N), terminal ``z_N ∈ terminal``, cost (3.26)."""
+    pred = prediction_of(design)
+    n, N = pred.n, pred.N
+    Hf = full_cost(design, pred)
+    H, F = split_cost(Hf, n)
+    st = stage_block(design, pred)
+    blocks = [(st[k][:, n:], stage_rhs, st[k][:, :n]) for k in range(N)]
+    blocks.append((terminal.A @ pred.Gamma[N], terminal.b, terminal.A @ pred.Phi[N]))
+    G, h, G_p = stack(*blocks)
+    return ParametricQP(H, F, G, h, G_p), Hf
 
 
 def stage_block(design: Design, pred: Prediction) -> np.ndarray:

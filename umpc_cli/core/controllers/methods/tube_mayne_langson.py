@@ -7,36 +7,15 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
-from umpc_cli.core.controllers.parametric import ParametricQP, stack
-from umpc_cli.core.controllers.tube import (
-    FixedInitialState,
-    full_cost,
-    prediction_of,
-    split_cost,
-    stage_block,
-)
+from umpc_cli.core.controllers.tube import FixedInitialState, fixed_start_qp
 from umpc_cli.core.synthesis.registry import Design
-
-
-def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
-    """The condensed QP of [12] in ``d = c``, parameter ``p = z₀``."""
-    pred = prediction_of(design)
-    n, N = pred.n, pred.N
-    Hf = full_cost(design, pred)
-    H, F = split_cost(Hf, n)
-    Z_f, hS = design.sets["Z_f"], design.tightening["h_S"]
-    st = stage_block(design, pred)
-    blocks = [(st[k][:, n:], 1.0 - hS, st[k][:, :n]) for k in range(N)]
-    blocks.append((Z_f.A @ pred.Gamma[N], Z_f.b, Z_f.A @ pred.Phi[N]))
-    G, h, G_p = stack(*blocks)
-    return ParametricQP(H, F, G, h, G_p), Hf
 
 
 class TubeMayneLangson(FixedInitialState):
     """Mayne–Langson tube MPC: the nominal system runs on its own predictions."""
 
     def __init__(self, design: Design) -> None:
-        qp, self.Hf = build_qp(design)
+        qp, self.Hf = fixed_start_qp(design, 1.0 - design.tightening["h_S"], design.sets["Z_f"])
         super().__init__(design, qp)
         self.A_K = design.problem.A + design.problem.B @ design.K
         self.B = design.problem.B

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from umpc_cli.core.controllers.condensed import predict
 from umpc_cli.core.linalg import min_eig_sym
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.common import Timer, raise_on_failure, schur_check
@@ -88,15 +89,8 @@ def mission_options(problem: Problem) -> MissionOptions:
 
 def condensed(A: np.ndarray, B: np.ndarray, L: int) -> tuple[np.ndarray, np.ndarray]:
     """``s̄_{k+τ} = Φ_τ s_k + Γ_τ ā`` for τ = 0..L: Φ (L+1, n, n), Γ (L+1, n, mL)."""
-    n, m = B.shape
-    Phi = np.empty((L + 1, n, n))
-    Gam = np.zeros((L + 1, n, m * L))
-    Phi[0] = np.eye(n)
-    for t in range(L):
-        Phi[t + 1] = A @ Phi[t]
-        Gam[t + 1] = A @ Gam[t]
-        Gam[t + 1][:, t * m:(t + 1) * m] = B
-    return Phi, Gam
+    pred = predict(A, B, np.zeros((B.shape[1], A.shape[0])), L)
+    return pred.Phi, pred.Gamma
 
 
 @dataclass(frozen=True, eq=False)
