@@ -1,8 +1,10 @@
 """Benchmark: thesis §7.6 (smpc-mwps, Algorithm 2), 10⁵ missions end to end.
 
 Runs the engine of ``verify-mwps`` (:func:`run_chunk`) on the §7.6 spec
-(configs/thesis/ch7_mwps_double_integrator.yaml) with shared sample pools (chunks of 10⁴
-missions), then per-mission pools on a few hundred missions (extrapolated), and reports
+(configs/thesis/ch7_mwps_double_integrator.yaml) with the default ``fixed`` sample pools (one
+design-seeded pool per step for all missions: independent missions, valid certificate;
+chunks of 10⁴ missions), then ``shared`` pools for comparison, then per-mission pools on a
+few hundred missions (extrapolated), and reports
 where the time goes: estimation of S_k (7.22), scenario sampling + tightening, QP (7.26)
 solves (verified batch guesses vs proxsuite), and the rest
 (simulation loop, disturbance draws). BLAS is limited to one thread (tiny matrices).
@@ -80,6 +82,7 @@ def main() -> None:
     ap.add_argument("--per-mission", type=int, default=300)
     args = ap.parse_args()
     with threadpool_limits(1):
+        report(run("fixed", args.missions, args.chunk))
         report(run("shared", args.missions, args.chunk))
         if args.per_mission:
             r = run("per-mission", args.per_mission, min(args.per_mission, 1000), seed=1)
