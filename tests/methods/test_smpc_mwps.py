@@ -11,11 +11,11 @@ from hypothesis import strategies as st
 from threadpoolctl import threadpool_limits
 
 from umpc_cli.core.controllers.base import build_controller
-from umpc_cli.core.controllers.methods.smpc_mwps import BatchQP
 from umpc_cli.core.distributions import Gaussian
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.solvers.batch import BatchQP
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.synthesis.methods.smpc_mwps import horizon_qp
 from umpc_cli.core.synthesis.registry import design_function
@@ -149,7 +149,7 @@ def test_batch_qp_matches_dense_qp() -> None:
     X = np.column_stack([rng.uniform(-9, 1, 200), rng.uniform(-1.5, 1.5, 200)])
     g = 2 * X @ qp.F.T
     U = -(-SAFE.b + 0.3 * rng.random((200, 6, 4))).reshape(200, -1) - X @ qp.G_s.T
-    bq = BatchQP(qp, p.tolerances)
+    bq = BatchQP(2.0 * qp.H, qp.G, p.tolerances)
     Xb, status, _, _ = bq.solve(g, U, None)
     ref = DenseQP(2 * qp.H, np.zeros((0, 6)), qp.G)
     for i in range(200):
