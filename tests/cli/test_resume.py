@@ -1,0 +1,66 @@
+"""Ctrl-C during Monte Carlo: exit 130, finished chunks kept, the same command resumes to the
+same numbers as an uninterrupted run; nothing half-written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import umpc_cli.cli.pipeline as pipeline
+from umpc_cli.cli.app import main
+
+EX31 = Path(__file__).resolve().parents[2] / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
+
+
+def _interrupt_after(monkeypatch: pytest.MonkeyPatch, chunks: int) -> list[int]:
+    calls: list[int] = []
+    real = pipeline.run_closed_loop
+
+    def flaky(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        calls.append(kwargs["first_run"])
+        if len(calls) > chunks:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(pipeline, "run_closed_loop", flaky)
+    return calls
+
+
+def test_interrupted_simulation_resumes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["simulate", str(EX31), "--runs", "2500", "--steps", "6", "--quiet"]
+    ref = tmp_path / "ref"
+    assert main([*args, "-o", str(ref)]) == 0
+    out = tmp_path / "run"
+    calls = _interrupt_after(monkeypatch, 2)
+    assert main([*args, "-o", str(out)]) == 130
+    assert "resume" in capsys.readouterr().err
+    assert not (out / "simulation.json").exists() and not (out / "trajectories.npz").exists()
+    assert len(list((out / ".chunks").rglob("chunk-*.npz"))) == 2
+    monkeypatch.undo()
+    calls = _interrupt_after(monkeypatch, 99)
+    assert main([*args, "-o", str(out)]) == 0
+    assert calls == [2000]  # only the missing chunk was computed
+    assert not (out / ".chunks").exists()
+    a, b = np.load(ref / "trajectories.npz"), np.load(out / "trajectories.npz")
+    for key in ("x", "u", "w", "status"):
+        assert np.array_equal(a[key], b[key])
+    da = json.loads((ref / "simulation.json").read_text())
+    db = json.loads((out / "simulation.json").read_text())
+    assert da["state_violation_rate"] == db["state_violation_rate"]
+    assert da["mean_cost"] == db["mean_cost"]
+
+
+def test_changed_seed_does_not_reuse_chunks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                            ) -> None:
+    out = tmp_path / "run"
+    _interrupt_after(monkeypatch, 1)
+    args = ["simulate", str(EX31), "--runs", "2500", "--steps", "4", "--quiet", "-o", str(out)]
+    assert main(args) == 130
+    monkeypatch.undo()
+    calls = _interrupt_after(monkeypatch, 99)
+    assert main([*args, "--seed", "7"]) == 0
+    assert calls == [0, 1000, 2000]  # another seed: a fresh run, old chunks untouched
