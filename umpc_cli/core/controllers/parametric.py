@@ -35,6 +35,7 @@ class ParametricQP:
     G: np.ndarray
     h: np.ndarray
     G_p: np.ndarray
+    shift: np.ndarray | None = None  # row i ↦ its row one step later (−1: none)
 
     @property
     def size(self) -> dict[str, int]:
@@ -48,6 +49,23 @@ def stack(*blocks: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[np.ndarra
     h = np.concatenate([b[1] for b in blocks])
     G_p = np.vstack([b[2] for b in blocks])
     return G, h, G_p
+
+
+def stage_shift(blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]], first: int, N: int
+                ) -> np.ndarray:
+    """Row map of a one-step time shift: rows of stage block k ≥ 1 (blocks ``first ..
+    first+N−1``) move to stage k − 1, stage 0 rows disappear (−1), other blocks stay.
+
+    Applied to the active set of step t's optimizer it guesses step t+1's active set (the
+    shifted plan of Theorem 3.2), which is tried as a critical region before any solver.
+    """
+    sizes = [b[0].shape[0] for b in blocks]
+    starts = np.concatenate([[0], np.cumsum(sizes)])
+    out = np.arange(starts[-1])
+    for k in range(N):
+        rows = np.arange(starts[first + k], starts[first + k + 1])
+        out[rows] = -1 if k == 0 else rows - (starts[first + k] - starts[first + k - 1])
+    return out
 
 
 class ParametricController(Controller):
@@ -98,6 +116,7 @@ class ParametricController(Controller):
         t0 = time.perf_counter()
         P = self.parameters(X)
         times = np.zeros(R)
+        previous = list(self.hint)
         if self.use_regions:
             D, found = self.cache.lookup(P, self.hint)
             self.hint = found
@@ -111,12 +130,16 @@ class ParametricController(Controller):
         while todo:
             i = todo.pop(0)
             t = time.perf_counter()
+            if self.use_regions and self._shifted_guess(i, previous[i], P, D):
+                todo = self._serve(self.hint[i], P, D, todo)
+                times[i] = time.perf_counter() - t
+                continue
             res = self.solve_qp(P[i])
             status[i] = res.status.code
             fallbacks += res.fallbacks
             if res.status is SolveStatus.OPTIMAL:
                 D[i] = res.x
-                if self.use_regions and todo:
+                if self.use_regions:
                     todo = self._spread(i, res, P, D, todo)
             times[i] = time.perf_counter() - t
         ok = status == _OPTIMAL
@@ -140,6 +163,27 @@ class ParametricController(Controller):
             return todo
         self.hint[i] = key
         D[i] = reg.solution(P[i][None, :])[0]  # the region's formula: history-independent
+        return self._serve(key, P, D, todo)
+
+    def _shifted_guess(self, i: int, key, P: np.ndarray, D: np.ndarray) -> bool:  # noqa: ANN001
+        """Try run i's previous active set, shifted one step, as a critical region."""
+        if key is None or self.qp.shift is None:
+            return False
+        guess = tuple(sorted(int(j) for j in self.qp.shift[list(key)] if j >= 0))
+        reg = self.cache.candidate(guess, P[i])
+        if reg is None:
+            return False
+        D[i] = reg.solution(P[i][None, :])[0]
+        self.hint[i] = guess
+        self.cache.hits += 1
+        self.cache.misses -= 1
+        return True
+
+    def _serve(self, key, P: np.ndarray, D: np.ndarray, todo: list) -> list:  # noqa: ANN001
+        """Serve the waiting runs whose parameters lie in region ``key``."""
+        if not todo:
+            return todo
+        reg = self.cache.regions[key]
         idx = np.asarray(todo)
         inside = reg.inside(P[idx], self.cache.feas_tol, self.cache.dual_tol)
         for j in idx[inside]:

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.condensed import Prediction, nominal_cost, predict, stage_rows
-from umpc_cli.core.controllers.parametric import ParametricController, ParametricQP, stack
+from umpc_cli.core.controllers.parametric import (
+    ParametricController,
+    ParametricQP,
+    stack,
+    stage_shift,
+)
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.synthesis.registry import Design
 
@@ -39,7 +44,7 @@ def fixed_start_qp(design: Design, stage_rhs: np.ndarray, terminal: HPolytope
     blocks = [(st[k][:, n:], stage_rhs, st[k][:, :n]) for k in range(N)]
     blocks.append((terminal.A @ pred.Gamma[N], terminal.b, terminal.A @ pred.Phi[N]))
     G, h, G_p = stack(*blocks)
-    return ParametricQP(H, F, G, h, G_p), Hf
+    return ParametricQP(H, F, G, h, G_p, stage_shift(blocks, 0, N)), Hf
 
 
 def stage_block(design: Design, pred: Prediction) -> np.ndarray:

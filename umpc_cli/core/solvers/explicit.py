@@ -111,6 +111,18 @@ class RegionCache:
             self.regions.pop(self._mru.pop())
         return reg
 
+    def candidate(self, active: tuple[int, ...], p: np.ndarray) -> Region | None:
+        """The region of a guessed active set if it contains p (then it is cached)."""
+        reg = self.regions.get(active) or self.build(active)
+        if reg is None or not reg.inside(p[None, :], self.feas_tol, self.dual_tol)[0]:
+            return None
+        if active not in self.regions:
+            self.regions[active] = reg
+            self._mru.insert(0, active)
+            if len(self._mru) > self.max_regions:
+                self.regions.pop(self._mru.pop())
+        return reg
+
     def touch(self, active: tuple[int, ...]) -> None:
         """Move a region to the front of the most-recently-used list."""
         if self._mru and self._mru[0] == active:

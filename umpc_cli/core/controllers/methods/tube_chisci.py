@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
-from umpc_cli.core.controllers.parametric import ParametricQP, stack
+from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FixedInitialState, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
 
@@ -25,9 +25,10 @@ def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     blocks = [(st[k][:, n:], 1.0 - f[k], st[k][:, :n]) for k in range(N)]
     blocks.append((r @ pred.Gamma[N], 1.0 - g, r @ pred.Phi[N]))
     G, h, G_p = stack(*blocks)
+    shift = stage_shift(blocks, 0, N)
     Hf = np.zeros((n + N * m,) * 2)
     Hf[n:, n:] = Hc  # the value J_N(μ) = Σ μᵀΨμ (thesis §3.5.1)
-    return ParametricQP(2 * Hc, np.zeros((N * m, n)), G, h, G_p), Hf
+    return ParametricQP(2 * Hc, np.zeros((N * m, n)), G, h, G_p, shift), Hf
 
 
 class TubeChisci(FixedInitialState):

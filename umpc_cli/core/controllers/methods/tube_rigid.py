@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
-from umpc_cli.core.controllers.parametric import ParametricQP, stack
+from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
 
@@ -25,7 +25,7 @@ def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     blocks.append((Z_f.A @ np.hstack([pred.Phi[N], pred.Gamma[N]]), Z_f.b,
                    np.zeros((Z_f.n_facets, n))))
     G, h, G_p = stack(*blocks)
-    return ParametricQP(2 * Hf, np.zeros((nd, n)), G, h, G_p), Hf
+    return ParametricQP(2 * Hf, np.zeros((nd, n)), G, h, G_p, stage_shift(blocks, 1, N)), Hf
 
 
 class TubeRigid(FreeInitialState):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
-from umpc_cli.core.controllers.parametric import ParametricQP, stack
+from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
 
@@ -34,7 +34,7 @@ def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     term = np.hstack([np.zeros((r.shape[0], n)), r @ pred.Gamma[N]])
     blocks.append((term, 1.0 - g, r @ pred.Phi[N]))
     G, h, G_p = stack(*blocks)
-    return ParametricQP(2 * Hf, np.zeros((nd, n)), G, h, G_p), Hf
+    return ParametricQP(2 * Hf, np.zeros((nd, n)), G, h, G_p, stage_shift(blocks, 1, N)), Hf
 
 
 class TubeTVCS(FreeInitialState):
