@@ -1,76 +1,65 @@
 """Online part of ``smpc-prs`` (thesis ch. 5, reconstructed; ``docs/smpc_prs.md``).
 
-The measured state x enters the constraints (``x − z_0 ∈ X_f`` and ``s̄_k = A_Kᵏ(x − z_0)``),
-so every run solves its own QP at every step. One :class:`DenseQP` object serves all of
-them (built once; only the upper bounds ``u₀ − G x`` change). It is cold-started
-(equality-constrained initial guess): consecutive solves belong to different runs, where
-proxsuite's warm start from the previous result misreports infeasibility (papers.md §9).
+The QP of papers.md §1.3 in the condensed form of the tube controllers (``v_k = K z_k +
+c_k``, ``s̄_k = A_Kᵏ(x − z₀)`` eliminated, so the predicted state is ``A_Kᵏx + Γ_k c``):
 
-Law: ``u = v₀⁰ + K(x − z₀⁰)``. Fallback when a QP is not solved: the status is recorded
-and the run's previous plan is shifted (the recursive-feasibility candidate
-``z' = (z_1, …, A_K z_N)``, ``v' = (v_1, …, K z_N)``); with no plan yet, ``u = Kx``.
+* ``x − z₀ ∈ S = X_f``;
+* state rows ``f_iᵀ(A_Kᵏx + Γ_k c) ≤ b_i − α_(k,i)`` for k = 1..N (k − 1 steps worst case,
+  the last one through the probabilistic reachable set R_p);
+* hard input rows ``g_jᵀ(K(A_Kᵏx + Γ_k c) + c_k) ≤ b_j − β_(k,j)`` for k = 0..N−1;
+* terminal rows ``r_lᵀ(A_Kᴺx + Γ_N c) ≤ b_l − γ_l``; cost (3.26) on (z, v).
+
+Only vectors change per step; Monte Carlo runs share the exact critical-region cache of
+:class:`~umpc_cli.core.controllers.parametric.ParametricController`. Law:
+``u = v₀⁰ + K(x − z₀⁰) = c₀ + Kx``; a QP that is not solved is recorded and ``u = Kx``.
 """
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
-from umpc_cli.core.controllers.base import Controller, StepResult, register_controller
-from umpc_cli.core.solvers.status import SolveStatus
-from umpc_cli.core.synthesis.methods.smpc_prs import PRSOCP
+from umpc_cli.core.controllers.base import register_controller
+from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
+from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of
 from umpc_cli.core.synthesis.registry import Design
 
 
-class SMPCPRSController(Controller):
-    """One QP per run and step; per-run plans kept for the fallback."""
+def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
+    """The condensed QP in ``d = (z₀, c)``, parameter ``p = x``."""
+    p = design.problem
+    pred = prediction_of(design)
+    n, N, K = pred.n, pred.N, design.K
+    Hf = full_cost(design, pred)
+    nd = Hf.shape[0]
+    X, U, X_f = p.X, p.U, design.sets["X_f"]
+    t = design.tightening
+    alpha, beta, gamma = t["alpha"], t["beta"], t["gamma"]
+    zeros = np.zeros
+    blocks = [(np.hstack([-X_f.A, zeros((X_f.n_facets, nd - n))]), X_f.b, X_f.A)]
+    for k in range(N):  # stage block k: inputs at k, states at k + 1
+        rows_G, rows_h, rows_p = [], [], []
+        if U is not None and U.n_facets:
+            Vc = K @ pred.Gamma[k] + pred.E(k)  # K(z_k + s̄_k) + c_k − K A_Kᵏx, in c
+            rows_G.append(np.hstack([zeros((U.n_facets, n)), U.A @ Vc]))
+            rows_h.append(U.b - beta[k])
+            rows_p.append(U.A @ K @ pred.Phi[k])
+        if X is not None and X.n_facets:
+            rows_G.append(np.hstack([zeros((X.n_facets, n)), X.A @ pred.Gamma[k + 1]]))
+            rows_h.append(X.b - alpha[k])
+            rows_p.append(X.A @ pred.Phi[k + 1])
+        blocks.append((np.vstack(rows_G), np.concatenate(rows_h), np.vstack(rows_p)))
+    blocks.append((np.hstack([zeros((X_f.n_facets, n)), X_f.A @ pred.Gamma[N]]), X_f.b - gamma,
+                   X_f.A @ pred.Phi[N]))
+    G, h, G_p = stack(*blocks)
+    return ParametricQP(2 * Hf, zeros((nd, n)), G, h, G_p, stage_shift(blocks, 1, N)), Hf
+
+
+class SMPCPRS(FreeInitialState):
+    """Stochastic MPC with a probabilistic reachable set and z₀ free (reconstruction)."""
 
     def __init__(self, design: Design) -> None:
-        super().__init__(design)
-        self.ocp: PRSOCP = design.data["ocp"]
-        self.solver = self.ocp.qp(design.problem)
-        self.K = design.K
-
-    def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence of Generators
-        R = len(X0)
-        self.plans = np.full((R, self.ocp.H.shape[0]), np.nan)
-        self.has_plan = np.zeros(R, dtype=bool)
-
-    def step(self, k: int, X: np.ndarray) -> StepResult:
-        """Solve the QP at each run's x; apply ``u = v₀⁰ + K(x − z₀⁰)``."""
-        X = np.asarray(X, dtype=float)
-        R, n = X.shape
-        ocp = self.ocp
-        U = np.empty((R, ocp.m))
-        Z = np.empty((R, n))
-        status = np.empty(R, dtype=np.int8)
-        value = np.full(R, np.nan)
-        times = np.empty(R)
-        fallbacks = 0
-        for i in range(R):
-            t = time.perf_counter()
-            res = ocp.solve(self.solver, X[i])
-            fallbacks += res.fallbacks
-            status[i] = res.status.code
-            if res.status is SolveStatus.OPTIMAL:
-                y = res.x
-                value[i] = res.value
-            elif self.has_plan[i]:
-                y = ocp.shifted(self.plans[i])
-            else:
-                y = None
-            if y is None:
-                U[i] = self.K @ X[i]
-                Z[i] = np.nan
-            else:
-                self.plans[i] = y
-                self.has_plan[i] = True
-                z0, v0 = y[:n], y[(ocp.N + 1) * n:(ocp.N + 1) * n + ocp.m]
-                U[i] = v0 + self.K @ (X[i] - z0)
-                Z[i] = z0
-            times[i] = time.perf_counter() - t
-        return StepResult(U, Z, status, value, times, fallbacks)
+        qp, self.Hf = build_qp(design)
+        super().__init__(design, qp)
 
 
-register_controller("smpc-prs")(SMPCPRSController)
+register_controller("smpc-prs")(SMPCPRS)
