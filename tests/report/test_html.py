@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from umpc_cli.report.html import _bounds, _plane, build_report, load_bundle
+from umpc_cli.report.html import build_report, load_bundle
+from umpc_cli.report.sections import _bounds, _plane
 
 from . import EX1, ch7_certificate, cli, ex1_artifacts, ex1_comparison
 
