@@ -21,7 +21,10 @@ from umpc_cli.errors import NumericalError
 class Distribution(ABC):
     """A law of w on ℝⁿ."""
 
-    dim: int
+    @property
+    @abstractmethod
+    def dim(self) -> int:
+        """Dimension n of w."""
 
     @property
     def mean(self) -> np.ndarray | None:
@@ -44,7 +47,7 @@ class Gaussian(Distribution):
     sigma: np.ndarray
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.mu.size
 
     @property
@@ -75,7 +78,7 @@ class TruncatedGaussian(Distribution):
     max_tries: int = 1000
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.base.dim
 
     def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
@@ -98,7 +101,7 @@ class UniformOnSet(Distribution):
     support: ConvexSet
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.support.dim
 
     @property
@@ -133,7 +136,7 @@ class VerticesOf(Distribution):
     V: np.ndarray
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.V.shape[1]
 
     @property
@@ -155,7 +158,7 @@ class Empirical(Distribution):
     data: np.ndarray
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.data.shape[1]
 
     @property
@@ -179,7 +182,7 @@ class Moments(Distribution):
     sample_as: Distribution
 
     @property
-    def dim(self) -> int:  # type: ignore[override]
+    def dim(self) -> int:
         return self.mu.size
 
     @property

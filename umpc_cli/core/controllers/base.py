@@ -52,14 +52,6 @@ class Controller(ABC):
     def step(self, k: int, X: np.ndarray) -> StepResult:
         """Inputs for the states ``X`` (shape ``(R, n)``) at time ``k``."""
 
-    def is_feasible(self, x0: np.ndarray) -> bool:
-        """Whether the online problem is feasible at ``x0`` (used before a run starts)."""
-        self.reset(np.atleast_2d(x0), [np.random.default_rng(0)])
-        r = self.step(0, np.atleast_2d(x0))
-        from umpc_cli.core.solvers.status import SolveStatus
-
-        return bool(r.status[0] == SolveStatus.OPTIMAL.code)
-
 
 ControllerFactory = Callable[[Design], Controller]
 _CONTROLLERS: dict[str, ControllerFactory] = {}
