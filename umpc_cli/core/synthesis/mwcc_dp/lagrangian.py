@@ -110,9 +110,15 @@ def safest(model: LagrangianModel) -> LagrangianDP:
     return model.dp(1e9 * scale * model.N)
 
 
-def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-10,
+def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
                      max_passes: int = 200) -> LagrangianResult:
     """Bracket and shrink λ until the mixture of the bracketing policies is optimal.
+
+    λ moves to the crossing point of the two bracketing policies' lines (a 1-D cutting plane
+    on the concave dual); it stops when the mixture's cost is within ``tol`` (relative) of
+    the best dual bound. The default 1e-6 is far below the grid's discretization error
+    (≈1e-3 in the examples) and halves the DP passes of the 2001-state benchmark against
+    1e-10 (6 against 14); the exact occupation LP, where solved, closes the rest.
 
     Raises
     ------
