@@ -1,4 +1,4 @@
-"""Pydantic models of the spec, version 1 (``/work/shared/CONTRACT.md``).
+"""Pydantic models of the spec, version 1 (the contract: ``../shared/CONTRACT.md``).
 
 Every model forbids unknown keys, is frozen and strict (no bool or string where a number
 is expected). Shapes across fields are checked later, in :mod:`umpc_cli.spec.semantic`.
