@@ -83,6 +83,22 @@ def check_initial_state(design: Design, x0: np.ndarray) -> None:
 _ARRAYS = ("x", "u", "w", "z", "status", "value", "solve_time_s")
 
 
+def predicted_plans(design: Design, states: np.ndarray) -> dict[str, np.ndarray]:
+    """Run 1's predicted plans at every step (n = 2: the tube of thesis Fig. 3.2):
+    ``plan_nominal`` and ``plan_centre``, steps × (N+1) × n (NaN where not solved)."""
+    ctrl = build_controller(design)
+    if design.problem.n != 2 or not getattr(ctrl, "has_plan", False):
+        return {}
+    N, n = design.problem.N, design.problem.n
+    nominal = np.full((len(states), N + 1, n), np.nan)
+    centre = np.full_like(nominal, np.nan)
+    for k, x in enumerate(states):
+        plan = ctrl.plan(x)
+        if plan is not None:
+            nominal[k], centre[k] = plan["nominal"], plan["centre"]
+    return {"plan_nominal": nominal, "plan_centre": centre}
+
+
 def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
@@ -171,9 +187,11 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                            None if np.isnan(arrays["z"]).all() else arrays["z"],
                            arrays["status"], arrays["value"], arrays["solve_time_s"], fallbacks)
     summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
+    arrays.update(predicted_plans(design, arrays["x"][0, :-1]))
     timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
     doc = simulation_document(design, summary, timings)
-    write_npz(folder / "trajectories.npz", **{k: arrays[k] for k in _ARRAYS})
+    write_npz(folder / "trajectories.npz",
+              **{k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
     write_json(folder / "simulation.json", validate_document("simulation", doc))
     store.clear()
     return SimulationRun(problem, design, doc, folder)

@@ -50,6 +50,9 @@ def design_document(design: Design) -> dict[str, Any]:
     if design.K_f is not None:
         doc["K_f"] = design.K_f
     doc["horizon"] = p.N
+    doc["system"] = {"A": p.A, "B": p.B}
+    if p.W is not None and p.W.is_polytopic:
+        doc["disturbance_set"] = polytope_doc(p.W.to_hpolytope())
     Y = p.stage_constraints()
     doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}

@@ -219,6 +219,33 @@ def tube_figure(key: str, x: np.ndarray, z: np.ndarray, k: int,
     return render(fig, key, caption)
 
 
+def predicted_tube_figure(key: str, centres: np.ndarray, nominal: np.ndarray,
+                          sections: Sequence[np.ndarray], x_next: np.ndarray | None,
+                          regions: Sequence[Region], title: str, caption: str) -> Figure:
+    """The predicted tube at one step (thesis Fig. 3.2): cross-sections around their
+    centres, the nominal predictions z_k and the state actually reached next."""
+    fig, axes = _new(width=7.2, height=5.0)
+    ax = axes[0, 0]
+    pts = [centres, nominal]
+    for j, (c, V) in enumerate(zip(centres, sections, strict=True)):
+        P = np.vstack([V, V[:1]]) + c
+        ax.fill(P[:, 0], P[:, 1], color="#1f77b4", alpha=0.12, lw=0)
+        ax.plot(P[:, 0], P[:, 1], color="#1f77b4", lw=0.8,
+                label=r"tube $X_k$" if j == 0 else None)
+        pts.append(P)
+    ax.plot(centres[:, 0], centres[:, 1], "-", color="#1f77b4", lw=1, marker=".", ms=4,
+            label=r"centres $z_k + \bar s_k$")
+    ax.plot(nominal[:, 0], nominal[:, 1], "o", color="#d62728", ms=3.5, mfc="none",
+            label=r"nominal $z_k$")
+    if x_next is not None:
+        ax.plot(*x_next, "s", color="k", ms=6, mfc="none", label="next state reached")
+        pts.append(x_next[None, :])
+    box = bounding_box(pts, pad=0.08)
+    _draw_regions(ax, regions)
+    _finish_2d(ax, box, title)
+    return render(fig, key, caption)
+
+
 def domains_figure(key: str, polygons: dict[str, np.ndarray], x0: np.ndarray | None,
                    caption: str) -> Figure:
     """Effective domains C_N of the compared methods (thesis Fig. 3.1)."""

@@ -290,12 +290,72 @@ def _bounds(design: dict[str, Any] | None, kind: str, d: int
     return [tuple(v) for v in out]
 
 
+def cross_sections(design: dict[str, Any], N: int) -> list[np.ndarray] | None:
+    """Vertices of ``S̃_k = ⊕_{j<k} A_Kʲ W`` for k = 0..N (3.11), from design.json's system,
+    K and polytopic W; ``None`` when the artifact lacks them."""
+    from scipy.spatial import ConvexHull
+
+    from umpc_cli.core.sets.polytope import HPolytope
+
+    W, sysm = design.get("disturbance_set"), design.get("system")
+    if W is None or sysm is None or "K" not in design:
+        return None
+    A_K = np.asarray(sysm["A"], float) + np.asarray(sysm["B"], float) @ np.asarray(design["K"])
+    V_W = HPolytope(np.asarray(W["A"], float), np.asarray(W["b"], float)).vertices()
+    out, V, M = [np.zeros((1, 2))], np.zeros((1, 2)), np.eye(2)
+    for _ in range(N):
+        V = (V[:, None, :] + (V_W @ M.T)[None, :, :]).reshape(-1, 2)
+        V = V[ConvexHull(V).vertices]
+        out.append(V)
+        M = M @ A_K
+    return out
+
+
+def _predicted_tube(b: Bundle, plane: Plane, step: int) -> Section | None:
+    from umpc_cli.report.figures import predicted_tube_figure
+
+    t, d = b.trajectories, b.design
+    if d is None or "plan_centre" not in t:
+        return None
+    centres, nominal = t["plan_centre"], t["plan_nominal"]
+    k = min(step, centres.shape[0] - 1)
+    if not np.all(np.isfinite(centres[k])):
+        return None
+    N = centres.shape[1] - 1
+    rigid = "S" in plane.sets
+    if rigid:
+        A, bb = plane.sets["S"]
+        V = _bounded_vertices(A, bb)
+        secs, around = ([V] * (N + 1), nominal[k]) if V is not None else (None, None)
+        what = "rigid cross-sections z_j ⊕ 𝒮 around the nominal predictions"
+    else:
+        secs, around = cross_sections(d, N), centres[k]
+        what = ("time-varying cross-sections S̃_j = ⊕_{i<j} A_Kⁱ𝒲 (3.11) around the centres "
+                "z_j + s̄_j (3.12)")
+    if secs is None:
+        return None
+    s = Section("tube", f"Predicted tube at step {k}")
+    s.notes.append(f"Run 1 at closed-loop step {k}: the {what}; the square is the state the "
+                   "closed loop actually reached one step later (it lies in the tube's next "
+                   "cross-section).")
+    x_next = t["x"][0, k + 1] if t["x"].shape[1] > k + 1 else None
+    regions = _regions(plane, _box(plane, [around, nominal[k]]))
+    s.figures.append(predicted_tube_figure(
+        "tube", around, nominal[k], secs, x_next, regions,
+        rf"Predicted tube $\mathbf{{X}}_{{{N}}}$ at step {k} (thesis Fig. 3.2)",
+        f"Predicted tube at closed-loop step {k}, run 1."))
+    return s
+
+
 def _tube(b: Bundle, plane: Plane, step: int = 5) -> Section | None:
     from umpc_cli.report.figures import polygon, set_label, tube_figure
 
     t = b.trajectories
     if t is None or b.n != 2 or "z" not in t:
         return None
+    exact = _predicted_tube(b, plane, step)
+    if exact is not None:
+        return exact
     x, z = t["x"][0], t["z"][0]
     k = min(step, z.shape[0] - 1)
     s = Section("tube", f"Tube at step {k}")

@@ -53,7 +53,26 @@ def stage_block(design: Design, pred: Prediction) -> np.ndarray:
     return stage_rows(pred, Y.C, Y.D)
 
 
-class FreeInitialState(ParametricController):
+class PlanMixin:
+    """The predicted plan behind one step, for plots of the tube (thesis Fig. 3.2)."""
+
+    has_plan = True  # False where the plan depends on memory the plot cannot replay
+
+    def plan(self, x: np.ndarray) -> dict[str, np.ndarray] | None:
+        """Nominal ``z_0..z_N`` and tube centres ``z_k + s̄_k = z_k + A_Kᵏ(x − z₀)`` at x."""
+        self.reset(x[None, :], [np.random.default_rng(0)])
+        p = self.parameters(x[None, :])[0]
+        res = self.solve_qp(p)
+        if not res.ok:
+            return None
+        z0, c, _ = self.decode(res.x[None, :], p[None, :], x[None, :])
+        pred = prediction_of(self.design)
+        z = pred.Phi @ z0[0] + pred.Gamma @ c[0]
+        centres = z + pred.Phi @ (x - z0[0])
+        return {"nominal": z, "centre": centres}
+
+
+class FreeInitialState(PlanMixin, ParametricController):
     """Methods with ``d = (z₀, c)`` and ``p = x`` (this chapter, [13])."""
 
     Hf: np.ndarray
@@ -67,7 +86,7 @@ class FreeInitialState(ParametricController):
         return D[:, :n], D[:, n:], np.einsum("ri,ij,rj->r", D, self.Hf, D)
 
 
-class FixedInitialState(ParametricController):
+class FixedInitialState(PlanMixin, ParametricController):
     """Methods with ``d = c`` and ``p = z₀`` given ([11] and nominal: z₀ = x; [12]: z₀ = z₁*)."""
 
     Hf: np.ndarray

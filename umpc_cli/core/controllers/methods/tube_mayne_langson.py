@@ -14,6 +14,8 @@ from umpc_cli.core.synthesis.registry import Design
 class TubeMayneLangson(FixedInitialState):
     """Mayne–Langson tube MPC: the nominal system runs on its own predictions."""
 
+    has_plan = False  # z₀ = z₁* of the previous step, not a function of x alone
+
     def __init__(self, design: Design) -> None:
         qp, self.Hf = fixed_start_qp(design, 1.0 - design.tightening["h_S"], design.sets["Z_f"])
         super().__init__(design, qp)
