@@ -59,7 +59,7 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     return DesignRun(problem, design, doc, path)
 
 
-def _initial_state(problem: Problem) -> np.ndarray:
+def initial_state(problem: Problem) -> np.ndarray:
     if problem.x0 is None:
         raise BadInputError("simulation.x0 is not set in the spec")
     return np.asarray(problem.x0, dtype=float)
@@ -169,7 +169,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     design = make_design(problem)
     select_policy(design, policy)
     t_design = time.perf_counter() - t0
-    x0 = _initial_state(problem)
+    x0 = initial_state(problem)
     check_initial_state(design, x0)
     folder = output_dir(out, problem)
     store = ChunkStore(folder, "simulate", {
@@ -203,174 +203,3 @@ def assert_checks(design: Design) -> None:
         if not c.ok:
             raise AssumptionError(f"{design.method}: check '{c.name}' failed: {c.detail}",
                                   check=c.name)
-
-
-@dataclass
-class ComparisonRun:
-    problem: Problem
-    document: dict[str, Any]
-    path: Path
-
-
-def _domain_doc(design: Design) -> dict[str, Any] | None:
-    from umpc_cli.core.controllers.parametric import ParametricController
-    from umpc_cli.core.verification.domain import effective_domain
-
-    ctrl = build_controller(design)
-    if not isinstance(ctrl, ParametricController):
-        return None
-    qp = ctrl.qp
-    D = effective_domain(qp.G_p, qp.G, qp.h)
-    doc: dict[str, Any] = {"support": {"directions": D.directions, "values": D.support}}
-    if D.vertices is not None:
-        doc["vertices"] = D.vertices
-        doc["area"] = D.area
-    return doc
-
-
-def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
-                   steps: int | None, seed: int | None, x0: list[float] | None,
-                   progress=None) -> ComparisonRun:  # noqa: ANN001
-    """``umpc compare``: the same problem and disturbance samples under several methods."""
-    base = load_problem(spec, runs=runs, steps=steps, seed=seed)
-    start = np.asarray(x0, dtype=float) if x0 is not None else _initial_state(base)
-    if start.size != base.n:
-        raise BadInputError(f"--x0: expected {base.n} numbers, got {start.size}")
-    result: dict[str, dict[str, Any]] = {}
-    with progress("comparing methods", len(methods) * base.runs) as advance:
-        for name in methods:
-            problem = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
-            design = make_design(problem)
-            entry: dict[str, Any] = {"qp_size": dict(design.qp_size),
-                                     "domain": _domain_doc(design)}
-            try:
-                check_initial_state(design, start)
-            except InfeasibleStateError as exc:
-                entry.update({"mean_cost_per_step": None, "solve_time_s": None,
-                              "note": exc.message})
-                advance(base.runs)
-                result[name] = entry
-                continue
-            arrays, fallbacks, _ = simulate_chunks(
-                design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-                disturbance=None, store=None, chunk=1000, advance=advance)
-            ok = arrays["status"] == SolveStatus.OPTIMAL.code
-            count = ok.sum(axis=0)
-            total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
-            mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
-            t = arrays["solve_time_s"].ravel()
-            entry.update({"mean_cost_per_step": mean,
-                          "solve_time_s": {"median": float(np.median(t)),
-                                           "p95": float(np.percentile(t, 95))},
-                          "fallbacks": fallbacks,
-                          "infeasible_steps": int((~ok).sum())})
-            result[name] = entry
-    from umpc_cli.report.documents import comparison_document
-
-    doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
-                                             "seed": base.seed, "x0": start})
-    path = write_json(output_dir(out, base) / "comparison.json",
-                      validate_document("comparison", doc))
-    return ComparisonRun(base, doc, path)
-
-
-@dataclass
-class CertificateRun:
-    problem: Problem
-    design: Design
-    document: dict[str, Any]
-    path: Path
-
-
-def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confidence: float,
-                    threshold: float | None, seed: int | None, method: str | None,
-                    length: int | None = None, policy: str | None = None,
-                    chunk: int = 2000, progress=None) -> CertificateRun:  # noqa: ANN001
-    """``umpc verify-mwps``: MWPS estimate and its exact one-sided lower bound."""
-    from umpc_cli.core.verification import mwps
-    from umpc_cli.report.documents import certificate_document
-
-    problem = load_problem(spec, method=method, seed=seed)
-    if not 0.0 < confidence < 1.0:
-        raise BadInputError(f"--confidence must lie in (0, 1), got {confidence}")
-    design = make_design(problem)
-    assert_checks(design)
-    select_policy(design, policy)
-    if problem.X is None:
-        raise BadInputError("verify-mwps needs a safe set: constraints.state")
-    x0 = _initial_state(problem)
-    check_initial_state(design, x0)
-    length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
-    risk = (problem.options.get("mission") or {}).get("risk")
-    guarantee = design.info.get("S", None if risk is None else 1.0 - float(risk))
-    thr = threshold if threshold is not None else guarantee
-    if thr is None:
-        raise BadInputError("--threshold is required: this method states no MWPS guarantee")
-    if missions == "auto":
-        pilot = _missions(design, x0, 1000, length, problem, chunk, None, progress)
-        need = mwps.missions_needed(pilot.estimate, float(thr), confidence)
-        count = need if need is not None else 1000
-    else:
-        try:
-            count = int(missions) if missions is not None else problem.runs
-        except ValueError:
-            raise BadInputError(f"--missions: expected an integer or 'auto', got {missions!r}"
-                                ) from None
-        if count < 1:
-            raise BadInputError("--missions must be ≥ 1")
-    counts = _missions(design, x0, count, length, problem, chunk, out, progress)
-    cert = mwps.certify(counts, confidence, float(thr))
-    extra: dict[str, Any] = {
-        "mission_length": length, "seed": problem.seed,
-        "threshold_source": ("--threshold" if threshold is not None else
-                             "method guarantee (S = S0·Πγ_k)" if "S" in design.info
-                             else "method guarantee (1 − mission.risk)"),
-        "stagewise": mwps.stagewise(counts, float(thr), confidence),
-        "missions_needed": mwps.missions_needed(cert.estimate, float(thr), confidence),
-    }
-    if missions == "auto":
-        extra["missions_auto"] = True
-    doc = certificate_document(design, cert, extra)
-    path = write_json(output_dir(out, problem) / "certificate.json",
-                      validate_document("certificate", doc))
-    return CertificateRun(problem, design, doc, path)
-
-
-def _missions(design: Design, x0: np.ndarray, missions: int, length: int, problem: Problem,
-              chunk: int, out: Path | None, progress):  # noqa: ANN001, ANN202
-    """Missions in resumable chunks (chunk files under the output folder)."""
-    from umpc_cli.core.verification import mwps
-
-    store = None
-    if out is not None or problem.name:
-        store = ChunkStore(output_dir(out, problem), "verify-mwps", {
-            "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
-            "missions": missions, "length": length, "chunk": chunk,
-            "policy": design.data.get("policy"),
-            "version": __import__("umpc_cli").__version__})
-    ctrl = build_controller(design)
-    parts = []
-    n_chunks = math.ceil(missions / chunk)
-    with progress("missions", missions) as advance:
-        try:
-            for i in range(n_chunks):
-                cached = store.load(i) if store is not None else None
-                if cached is None:
-                    c = mwps.run_chunk(design, x0, index=i, chunk=chunk, missions=missions,
-                                       length=length, seed=problem.seed, safe_set=problem.X,
-                                       controller=ctrl)
-                    cached = {"missions": np.array(c.missions), "successes": np.array(c.successes),
-                              "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
-                    if store is not None:
-                        store.save(i, cached)
-                parts.append(mwps.MissionCounts(
-                    int(cached["missions"]), int(cached["successes"]), cached["stage_safe"],
-                    (int(cached["successes"]),), chunk, bool(cached["independent"])))
-                advance(int(cached["missions"]))
-        except KeyboardInterrupt:
-            raise InterruptedRun(
-                f"interrupted after {len(parts)} of {n_chunks} chunks of missions; finished "
-                "chunks are kept: run the same command again to resume") from None
-    if store is not None:
-        store.clear()
-    return mwps.combine(parts)

@@ -7,8 +7,8 @@ from typing import Annotated
 import typer
 
 from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.comparison import run_comparison
 from umpc_cli.cli.console import Output, table
-from umpc_cli.cli.pipeline import run_comparison
 from umpc_cli.errors import BadInputError
 
 

@@ -6,9 +6,9 @@ from typing import Annotated
 
 import typer
 
+from umpc_cli.cli.certify import run_certificate
 from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
 from umpc_cli.cli.console import Output, table
-from umpc_cli.cli.pipeline import run_certificate
 
 
 def register(app: typer.Typer) -> None:

@@ -1,0 +1,93 @@
+"""``umpc compare``: one problem, several methods, the same disturbance samples."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from umpc_cli.artifacts.atomic import write_json
+from umpc_cli.cli.pipeline import (
+    check_initial_state,
+    initial_state,
+    make_design,
+    output_dir,
+    simulate_chunks,
+)
+from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.errors import BadInputError, InfeasibleStateError
+from umpc_cli.report.documents import comparison_document
+from umpc_cli.report.schemas import validate_document
+from umpc_cli.spec import load_problem
+
+
+@dataclass
+class ComparisonRun:
+    problem: Problem
+    document: dict[str, Any]
+    path: Path
+
+
+def _domain_doc(design: Design) -> dict[str, Any] | None:
+    from umpc_cli.core.controllers.parametric import ParametricController
+    from umpc_cli.core.verification.domain import effective_domain
+
+    ctrl = build_controller(design)
+    if not isinstance(ctrl, ParametricController):
+        return None
+    qp = ctrl.qp
+    D = effective_domain(qp.G_p, qp.G, qp.h)
+    doc: dict[str, Any] = {"support": {"directions": D.directions, "values": D.support}}
+    if D.vertices is not None:
+        doc["vertices"] = D.vertices
+        doc["area"] = D.area
+    return doc
+
+
+def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
+                   steps: int | None, seed: int | None, x0: list[float] | None,
+                   progress=None) -> ComparisonRun:  # noqa: ANN001
+    """``umpc compare``: the same problem and disturbance samples under several methods."""
+    base = load_problem(spec, runs=runs, steps=steps, seed=seed)
+    start = np.asarray(x0, dtype=float) if x0 is not None else initial_state(base)
+    if start.size != base.n:
+        raise BadInputError(f"--x0: expected {base.n} numbers, got {start.size}")
+    result: dict[str, dict[str, Any]] = {}
+    with progress("comparing methods", len(methods) * base.runs) as advance:
+        for name in methods:
+            problem = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
+            design = make_design(problem)
+            entry: dict[str, Any] = {"qp_size": dict(design.qp_size),
+                                     "domain": _domain_doc(design)}
+            try:
+                check_initial_state(design, start)
+            except InfeasibleStateError as exc:
+                entry.update({"mean_cost_per_step": None, "solve_time_s": None,
+                              "note": exc.message})
+                advance(base.runs)
+                result[name] = entry
+                continue
+            arrays, fallbacks, _ = simulate_chunks(
+                design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
+                disturbance=None, store=None, chunk=1000, advance=advance)
+            ok = arrays["status"] == SolveStatus.OPTIMAL.code
+            count = ok.sum(axis=0)
+            total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
+            mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
+            t = arrays["solve_time_s"].ravel()
+            entry.update({"mean_cost_per_step": mean,
+                          "solve_time_s": {"median": float(np.median(t)),
+                                           "p95": float(np.percentile(t, 95))},
+                          "fallbacks": fallbacks,
+                          "infeasible_steps": int((~ok).sum())})
+            result[name] = entry
+    doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
+                                             "seed": base.seed, "x0": start})
+    path = write_json(output_dir(out, base) / "comparison.json",
+                      validate_document("comparison", doc))
+    return ComparisonRun(base, doc, path)
