@@ -34,7 +34,7 @@ from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.errors import SpecError, SpecIssue
 from umpc_cli.spec.matrices import describe
 from umpc_cli.spec.models import Spec, all_field_names
-from umpc_cli.spec.semantic import check_spec
+from umpc_cli.spec.semantic import check_spec, raw_shape_issues
 from umpc_cli.spec.to_problem import load_problem
 from umpc_cli.spec.yaml_io import YamlDocument, join_path, parse_yaml, read_text
 
@@ -99,9 +99,11 @@ def validate_document(doc: YamlDocument, source: str = "spec") -> Spec:
     try:
         spec = Spec.model_validate(doc.data)
     except ValidationError as e:
-        raise SpecError(
-            _merge_union_issues([_issue_of(err, doc) for err in e.errors()]), source
-        ) from None
+        issues = _merge_union_issues([_issue_of(err, doc) for err in e.errors()])
+        seen = {i.path for i in issues}
+        issues += [SpecIssue(p, msg, *doc.position(p)) for p, msg in raw_shape_issues(doc.data)
+                   if p not in seen]
+        raise SpecError(issues, source) from None
     issues = [SpecIssue(p, msg, *doc.position(p)) for p, msg in check_spec(spec)]
     if issues:
         raise SpecError(issues, source)

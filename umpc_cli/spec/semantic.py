@@ -6,11 +6,13 @@ eq. (3.3)), and what each distribution needs. Every issue is collected, none rai
 from __future__ import annotations
 
 import numpy as np
+from pydantic_core import PydanticCustomError
 from scipy.spatial import QhullError
 
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
+from umpc_cli.spec.matrices import matrix_of, vector_of
 from umpc_cli.spec.models import (
     ContinuousSystem,
     GaussianDist,
@@ -249,3 +251,54 @@ def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, 
 
 def _polytopic(S: SetSpec) -> bool:
     return S.kind in _POLYTOPIC or (S.kind == "ball" and S.value.norm != 2)
+
+
+def _raw(data: object, *keys: str) -> object | None:
+    for k in keys:
+        if not isinstance(data, dict) or k not in data:
+            return None
+        data = data[k]
+    return data
+
+
+def _raw_matrix(data: object, *keys: str) -> np.ndarray | None:
+    v = _raw(data, *keys)
+    if v is None or isinstance(v, str):
+        return None
+    try:
+        return np.array(matrix_of(v), dtype=float)
+    except (PydanticCustomError, ValueError, TypeError):
+        return None
+
+
+def raw_shape_issues(data: object) -> list[Issue]:
+    """Shape issues found on the raw YAML data, for specs whose models did not validate.
+
+    The full semantic pass needs a valid model; this one reads only the matrices that parse
+    (system, cost, feedback, x0), so a spec with both a model error and a wrong shape
+    reports both at once.
+    """
+    c = _Collector()
+    sysm = _raw(data, "system")
+    ct = isinstance(sysm, dict) and "Ac" in sysm
+    a_name, b_name = ("Ac", "Bc") if ct else ("A", "B")
+    A, B = _raw_matrix(sysm, a_name), _raw_matrix(sysm, b_name)
+    if A is None or A.shape[0] != A.shape[1]:
+        return c.issues
+    n = A.shape[0]
+    m = None
+    if B is not None:
+        c.shape(f"system.{b_name}", B, n, None, f" (A is {n}×{n})")
+        m = B.shape[1]
+    for path, rows, cols in (("cost.Q", n, n), ("cost.R", m, m), ("cost.P", n, n),
+                             ("feedback.K", m, n), ("feedback.K_f", m, n)):
+        M = _raw_matrix(data, *path.split("."))
+        if M is not None and None not in (rows, cols):
+            c.shape(path, M, rows, cols, f" (n = {n}, m = {m})")
+    x0 = _raw(data, "simulation", "x0")
+    if isinstance(x0, list):
+        try:
+            c.length("simulation.x0", np.array(vector_of(x0)), n, f" (n = {n})")
+        except (PydanticCustomError, ValueError, TypeError):
+            pass
+    return c.issues
