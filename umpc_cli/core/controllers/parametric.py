@@ -115,6 +115,10 @@ class ParametricController(Controller):
         R = X.shape[0]
         t0 = time.perf_counter()
         P = self.parameters(X)
+        if R == 1 and self.use_regions:
+            fast = self._single_hit(P, X, t0)
+            if fast is not None:
+                return fast
         times = np.zeros(R)
         previous = list(self.hint)
         if self.use_regions:
@@ -153,6 +157,21 @@ class ParametricController(Controller):
             value[ok] = V
             self.remember(np.flatnonzero(ok), Z0, C)
         return StepResult(U, Z, status, value, times, fallbacks)
+
+    def _single_hit(self, P: np.ndarray, X: np.ndarray, t0: float) -> StepResult | None:
+        """One run whose previous region still holds: the common case of a lone closed loop
+        (the same answer as :meth:`RegionCache.lookup`, without its batch bookkeeping)."""
+        key = self.hint[0] if self.hint else None
+        reg = self.cache.regions.get(key) if key is not None else None
+        if reg is None or not reg.inside(P, self.cache.feas_tol, self.cache.dual_tol)[0]:
+            return None
+        self.cache.hits += 1
+        D = reg.solution(P)
+        Z0, C, V = self.decode(D, P, X)
+        self.remember(np.zeros(1, dtype=int), Z0, C)
+        U = X @ self.K.T + C[:, : self.m]
+        return StepResult(U, Z0, np.full(1, _OPTIMAL, dtype=np.int8), V,
+                          np.full(1, time.perf_counter() - t0), 0)
 
     def _spread(self, i: int, res, P: np.ndarray, D: np.ndarray, todo: list) -> list:  # noqa: ANN001
         """Cache the region of run i's answer and serve the waiting runs that lie in it."""
