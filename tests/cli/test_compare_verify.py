@@ -91,3 +91,17 @@ def test_compare_reports_infeasible_start_per_method(tmp_path: Path,
     assert m["tube-tvcs"]["mean_cost_per_step"] is not None
     assert m["tube-mayne-langson"]["mean_cost_per_step"] is None
     assert "outside the feasible set" in m["tube-mayne-langson"]["note"]
+
+
+def test_simulate_reports_remaining_mwps_estimates(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """smpc-mwps: Ŝ_k of (7.22) and the target S_k = γ_k Ŝ_k ≈ 0.99 (thesis §7.6) per step."""
+    code, out, _ = run(capsys, "simulate", CFG / "ch7_mwps_double_integrator.yaml", "-o",
+                       tmp_path, "--runs", "300", "--json")
+    assert code == 0
+    r = json.loads(out)["solver"]["controller"]["remaining_mwps"]
+    assert r["estimate_mean"][0] is None and r["target_mean"][0] == pytest.approx(0.98)
+    assert all(0.985 <= t <= 0.99 + 1e-12 for t in r["target_mean"][1:])
+    assert all(lo <= m <= hi for lo, m, hi in zip(r["interval_lower_mean"][1:],
+                                                r["estimate_mean"][1:],
+                                                r["interval_upper_mean"][1:], strict=True))

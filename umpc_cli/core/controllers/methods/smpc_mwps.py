@@ -73,12 +73,15 @@ class MwpsController(Controller):
         self.dk = [d_k(self.Nb, k, self.n, self.m, self.opt.d_k) for k in range(self.Nb)]
         self._nk_cache: dict[tuple[float, int], int] = {}
         self.profile = {"estimate_s": 0.0, "scenarios_s": 0.0, "qp_s": 0.0}
+        self._history: list[tuple[np.ndarray, ...]] = []
         self.seed = p.seed
         self._fixed: dict[tuple[int, int, int], np.ndarray] = {}
         self._fixed_est: dict[int, SortedPool] = {}
         self._fixed_tight: dict[int, np.ndarray] = {}
 
     def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence[Generator]
+        if hasattr(self, "S_hat"):  # keep the records of earlier chunks for `stats`
+            self._history.append((self.S_hat, self.S_lo, self.S_hi, self.S_target, self.N_k))
         R, Nb, n = len(X0), self.Nb, self.n
         self.rngs = rngs
         self.sbar = np.full((R, Nb + 1, n), np.nan)
@@ -193,6 +196,30 @@ class MwpsController(Controller):
             for i, a, b in zip(idx, ends - N_k[idx], ends, strict=True):
                 T[i] = Hs[a:b].max(axis=0) + self.c
         return T
+
+    @property
+    def stats(self) -> dict:
+        """Per step k, over all missions run so far: the remaining-MWPS estimate Ŝ_k of
+        (7.22) (mean, 1 % quantile, mean 99 % interval), the target S_k = γ_k Ŝ_k and N_k."""
+        parts = [*self._history]
+        if hasattr(self, "S_hat"):
+            parts.append((self.S_hat, self.S_lo, self.S_hi, self.S_target, self.N_k))
+        if not parts:
+            return {}
+        S_hat, S_lo, S_hi, S_t, N_k = (np.concatenate([p[i] for p in parts]) for i in range(5))
+
+        def per_step(a: np.ndarray, f) -> list:  # noqa: ANN001
+            return [None if np.all(np.isnan(col)) else float(f(col[~np.isnan(col)]))
+                    for col in a.T.astype(float)]
+
+        return {"remaining_mwps": {
+            "estimate_mean": per_step(S_hat, np.mean),
+            "estimate_q01": per_step(S_hat, lambda c: np.quantile(c, 0.01)),
+            "interval_lower_mean": per_step(S_lo, np.mean),
+            "interval_upper_mean": per_step(S_hi, np.mean),
+            "target_mean": per_step(S_t, np.mean),
+            "samples_N_k_median": per_step(N_k, np.median)},
+            "profile_s": dict(self.profile)}
 
     def step(self, k: int, X: np.ndarray) -> StepResult:
         if not 0 <= k < self.Nb:
