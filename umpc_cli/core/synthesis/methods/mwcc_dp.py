@@ -141,6 +141,18 @@ def _errors(model: GridModel) -> dict[str, float]:
             "mwps_bound": float(min(1.0, (N - 1) * tv + N * (trunc + float(np.max(bnd)))))}
 
 
+def policy_table(pol: GridPolicy, tol: float = 1e-9) -> dict:
+    """A grid policy as plain tables for design.json: the most likely input index per
+    (stage, state) on the still-safe layer, its first-stage choice from x₀, the failed-layer
+    indices, and every randomized row in full (``{k, i, probabilities}``; i = −1 is x₀)."""
+    rand = [{"k": int(k), "i": int(i), "probabilities": pol.safe[k, i]}
+            for k, i in zip(*np.nonzero(pol.safe.max(axis=2) < 1 - tol), strict=True)]
+    if pol.x0.max() < 1 - tol:
+        rand.append({"k": 0, "i": -1, "probabilities": pol.x0})
+    return {"safe_action": pol.safe.argmax(axis=2), "x0_action": int(pol.x0.argmax()),
+            "failed_action": pol.failed, "randomized": rand}
+
+
 @register("mwcc-dp")
 def design_mwcc_dp(problem: Problem) -> Design:
     """Unconstrained, Lagrangian and LP-optimal grid policies with their cost and MWPS."""
@@ -270,6 +282,8 @@ def design_mwcc_dp(problem: Problem) -> Design:
         "duality_gap": gap,
         "lp_size": lp.size,
     }
+    dp["tables"] = {"states": g.points, "inputs": model.inputs.points,
+                    **{k: policy_table(pol) for k, pol in pols.items()}}
     data = {"grid": g, "inputs": model.inputs, "policies": pols, "values": vals,
             "p_up": lag.p_up, "policy": "mixture" if lp_is_mixture else "lp",
             "x0": model.x0, "N": N, "S": problem.X}
