@@ -31,8 +31,30 @@ DEFAULT_RISK = 0.2  # the thesis's ε_x = ε_u of §4.5, when the spec gives non
 NORMALS_SEED = 0  # random template directions for n > 2 (fixed: designs are reproducible)
 
 
+class SparseOCP:
+    """Sizes and splitting of a sparse MPC QP over ``y = (z_0, …, z_N, v_0, …, v_{N−1})``
+    (the subclass provides ``H``, ``A_eq``, ``C``, ``n``, ``m``, ``N``)."""
+
+    H: np.ndarray
+    A_eq: np.ndarray
+    C: np.ndarray
+    n: int
+    m: int
+    N: int
+
+    @property
+    def size(self) -> dict[str, int]:
+        return {"variables": self.H.shape[0], "equalities": self.A_eq.shape[0],
+                "inequalities": self.C.shape[0]}
+
+    def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(z (N+1, n), v (N, m))`` from a solution vector."""
+        n, m, N = self.n, self.m, self.N
+        return y[: (N + 1) * n].reshape(N + 1, n), y[(N + 1) * n:].reshape(N, m)
+
+
 @dataclass(frozen=True, eq=False)
-class NominalOCP:
+class NominalOCP(SparseOCP):
     """The QP (4.24) as ``min ½yᵀHy s.t. A_eq y = b(z), C y ≤ u`` over
     ``y = (z_0, …, z_N, v_0, …, v_{N−1})``; ``H`` is twice the thesis cost (4.25), so the
     QP value is ``V_N⁰(z)``."""
@@ -45,21 +67,11 @@ class NominalOCP:
     m: int
     N: int
 
-    @property
-    def size(self) -> dict[str, int]:
-        return {"variables": self.H.shape[0], "equalities": self.A_eq.shape[0],
-                "inequalities": self.C.shape[0]}
-
     def b(self, z: np.ndarray) -> np.ndarray:
         """Equality right-hand side for the nominal state ``z_k``."""
         out = np.zeros(self.A_eq.shape[0])
         out[: self.n] = z
         return out
-
-    def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(z (N+1, n), v (N, m))`` from a solution vector."""
-        n, m, N = self.n, self.m, self.N
-        return y[: (N + 1) * n].reshape(N + 1, n), y[(N + 1) * n:].reshape(N, m)
 
     def qp(self, problem: Problem) -> DenseQP:
         """A fresh solver object (built once per controller)."""

@@ -39,7 +39,12 @@ from umpc_cli.core.synthesis.common import (
     support_sums,
     tightening_checks,
 )
-from umpc_cli.core.synthesis.methods.smpc_ppi import DEFAULT_RISK, cost_hessian, dynamics_rows
+from umpc_cli.core.synthesis.methods.smpc_ppi import (
+    DEFAULT_RISK,
+    SparseOCP,
+    cost_hessian,
+    dynamics_rows,
+)
 from umpc_cli.core.synthesis.registry import Design, register
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError
@@ -48,7 +53,7 @@ METHOD = "smpc-prs"
 
 
 @dataclass(frozen=True, eq=False)
-class PRSOCP:
+class PRSOCP(SparseOCP):
     """The online QP ``min ½yᵀHy s.t. A_eq y = 0, C y ≤ u₀ − G x`` over
     ``y = (z_0, …, z_N, v_0, …, v_{N−1})``: only ``u`` depends on the measured x."""
 
@@ -63,19 +68,9 @@ class PRSOCP:
     m: int
     N: int
 
-    @property
-    def size(self) -> dict[str, int]:
-        return {"variables": self.H.shape[0], "equalities": self.A_eq.shape[0],
-                "inequalities": self.C.shape[0]}
-
     def upper(self, x: np.ndarray) -> np.ndarray:
         """``u(x) = u₀ − G x`` (x a state, or rows of states → rows)."""
         return self.u0 - np.asarray(x, dtype=float) @ self.G.T
-
-    def split(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(z (N+1, n), v (N, m))``."""
-        k = (self.N + 1) * self.n
-        return y[:k].reshape(self.N + 1, self.n), y[k:].reshape(self.N, self.m)
 
     def shifted(self, y: np.ndarray) -> np.ndarray:
         """The candidate of the recursive-feasibility proof at the successor state:
