@@ -105,3 +105,10 @@ def test_simulate_reports_remaining_mwps_estimates(tmp_path: Path,
     assert all(lo <= m <= hi for lo, m, hi in zip(r["interval_lower_mean"][1:],
                                                 r["estimate_mean"][1:],
                                                 r["interval_upper_mean"][1:], strict=True))
+
+
+def test_version(capsys: pytest.CaptureFixture[str]) -> None:
+    from umpc_cli import __version__
+
+    code, out, _ = run(capsys, "--version")
+    assert code == 0 and out.strip() == f"umpc {__version__}"

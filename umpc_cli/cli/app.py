@@ -32,6 +32,20 @@ app = typer.Typer(
 register_all(app)
 
 
+def _version(value: bool) -> None:
+    if value:
+        from umpc_cli import __version__
+
+        sys.stdout.write(f"umpc {__version__}\n")
+        raise typer.Exit(0)
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                       help="Print the version and exit.")) -> None:
+    """Design and verify model predictive control under uncertainty."""
+
+
 def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
     from rich.console import Console
     from rich.markup import escape
