@@ -19,7 +19,7 @@ from umpc_cli.cli.pipeline import (
     output_dir,
     select_policy,
 )
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import Controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps
@@ -51,7 +51,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     if problem.X is None:
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = initial_state(problem)
-    check_initial_state(design, x0)
+    ctrl = check_initial_state(design, x0)
     length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
     risk = (problem.options.get("mission") or {}).get("risk")
     guarantee = design.info.get("S", None if risk is None else 1.0 - float(risk))
@@ -59,7 +59,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     if thr is None:
         raise BadInputError("--threshold is required: this method states no MWPS guarantee")
     if missions == "auto":
-        pilot = _missions(design, x0, 1000, length, problem, chunk, None, progress)
+        pilot = _missions(design, ctrl, x0, 1000, length, problem, chunk, None, progress)
         need = mwps.missions_needed(pilot.estimate, float(thr), confidence)
         count = need if need is not None else 1000
     else:
@@ -70,7 +70,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                                 ) from None
         if count < 1:
             raise BadInputError("--missions must be ≥ 1")
-    counts = _missions(design, x0, count, length, problem, chunk, out, progress)
+    counts = _missions(design, ctrl, x0, count, length, problem, chunk, out, progress)
     cert = mwps.certify(counts, confidence, float(thr))
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed,
@@ -88,31 +88,27 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     return CertificateRun(problem, design, doc, path)
 
 
-def _missions(design: Design, x0: np.ndarray, missions: int, length: int, problem: Problem,
+def _missions(design: Design, ctrl: Controller, x0: np.ndarray, missions: int, length: int,
+              problem: Problem,
               chunk: int, out: Path | None, progress):  # noqa: ANN001, ANN202
     """Missions in resumable chunks (chunk files under the output folder)."""
-    store = None
-    if out is not None or problem.name:
-        store = ChunkStore(output_dir(out, problem), "verify-mwps", {
-            "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
-            "missions": missions, "length": length, "chunk": chunk,
-            "policy": design.data.get("policy"),
-            "version": __import__("umpc_cli").__version__})
-    ctrl = build_controller(design)
+    store = ChunkStore(output_dir(out, problem), "verify-mwps", {
+        "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
+        "missions": missions, "length": length, "chunk": chunk,
+        "policy": design.data.get("policy"), "version": __import__("umpc_cli").__version__})
     parts = []
     n_chunks = math.ceil(missions / chunk)
     with progress("missions", missions) as advance:
         try:
             for i in range(n_chunks):
-                cached = store.load(i) if store is not None else None
+                cached = store.load(i)
                 if cached is None:
                     c = mwps.run_chunk(design, x0, index=i, chunk=chunk, missions=missions,
                                        length=length, seed=problem.seed, safe_set=problem.X,
                                        controller=ctrl)
                     cached = {"missions": np.array(c.missions), "successes": np.array(c.successes),
                               "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
-                    if store is not None:
-                        store.save(i, cached)
+                    store.save(i, cached)
                 parts.append(mwps.MissionCounts(
                     int(cached["missions"]), int(cached["successes"]), cached["stage_safe"],
                     (int(cached["successes"]),), chunk, bool(cached["independent"])))
@@ -121,6 +117,5 @@ def _missions(design: Design, x0: np.ndarray, missions: int, length: int, proble
             raise InterruptedRun(
                 f"interrupted after {len(parts)} of {n_chunks} chunks of missions; finished "
                 "chunks are kept: run the same command again to resume") from None
-    if store is not None:
-        store.clear()
+    store.clear()
     return mwps.combine(parts)

@@ -16,10 +16,9 @@ from umpc_cli.cli.pipeline import (
     output_dir,
     simulate_chunks,
 )
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.solvers.status import SolveStatus
-from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import comparison_document
 from umpc_cli.report.schemas import validate_document
@@ -33,11 +32,10 @@ class ComparisonRun:
     path: Path
 
 
-def _domain_doc(design: Design) -> dict[str, Any] | None:
+def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
     from umpc_cli.core.controllers.parametric import ParametricController
     from umpc_cli.core.verification.domain import effective_domain
 
-    ctrl = build_controller(design)
     if not isinstance(ctrl, ParametricController):
         return None
     qp = ctrl.qp
@@ -62,10 +60,11 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
         for name in methods:
             problem = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
             design = make_design(problem)
+            ctrl = build_controller(design)
             entry: dict[str, Any] = {"qp_size": dict(design.qp_size),
-                                     "domain": _domain_doc(design)}
+                                     "domain": _domain_doc(ctrl)}
             try:
-                check_initial_state(design, start)
+                check_initial_state(design, start, ctrl)
             except InfeasibleStateError as exc:
                 entry.update({"mean_cost_per_step": None, "solve_time_s": None,
                               "note": exc.message})
@@ -74,7 +73,7 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                 continue
             arrays, fallbacks, _ = simulate_chunks(
                 design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-                disturbance=None, store=None, chunk=1000, advance=advance)
+                disturbance=None, store=None, chunk=1000, advance=advance, controller=ctrl)
             ok = arrays["status"] == SolveStatus.OPTIMAL.code
             count = ok.sum(axis=0)
             total = np.where(ok, arrays["value"], 0.0).sum(axis=0)

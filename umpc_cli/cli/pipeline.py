@@ -13,7 +13,7 @@ import numpy as np
 
 from umpc_cli.artifacts.atomic import write_json, write_npz
 from umpc_cli.artifacts.runs import ChunkStore
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from umpc_cli.core.simulation.summary import summarize
@@ -65,9 +65,11 @@ def initial_state(problem: Problem) -> np.ndarray:
     return np.asarray(problem.x0, dtype=float)
 
 
-def check_initial_state(design: Design, x0: np.ndarray) -> None:
-    """Refuse to simulate from an x₀ where the online problem is infeasible (exit 1)."""
-    ctrl = build_controller(design)
+def check_initial_state(design: Design, x0: np.ndarray,
+                        controller: Controller | None = None) -> Controller:
+    """Refuse to simulate from an x₀ where the online problem is infeasible (exit 1);
+    returns the controller it built (or was given), for the runs that follow."""
+    ctrl = controller if controller is not None else build_controller(design)
     rng = np.random.default_rng(0)
     ctrl.reset(x0[None, :], [rng])
     r = ctrl.step(0, x0[None, :])
@@ -78,15 +80,16 @@ def check_initial_state(design: Design, x0: np.ndarray) -> None:
             f"x0 = {np.array2string(x0, precision=4)} is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}); choose another "
             "simulation.x0, a longer horizon, or a method with a larger domain")
+    return ctrl
 
 
 _ARRAYS = ("x", "u", "w", "z", "status", "value", "solve_time_s")
 
 
-def predicted_plans(design: Design, states: np.ndarray) -> dict[str, np.ndarray]:
+def predicted_plans(design: Design, states: np.ndarray, ctrl: Controller
+                    ) -> dict[str, np.ndarray]:
     """Run 1's predicted plans at every step (n = 2: the tube of thesis Fig. 3.2):
     ``plan_nominal`` and ``plan_centre``, steps × (N+1) × n (NaN where not solved)."""
-    ctrl = build_controller(design)
     if design.problem.n != 2 or not getattr(ctrl, "has_plan", False):
         return {}
     N, n = design.problem.N, design.problem.n
@@ -105,9 +108,10 @@ def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
 
 def simulate_chunks(design: Design, x0: np.ndarray, *, runs: int, steps: int, seed: int,
                     disturbance, store: ChunkStore | None, chunk: int,  # noqa: ANN001
-                    advance=None) -> tuple[dict[str, np.ndarray], int, dict]:  # noqa: ANN001
+                    advance=None, controller: Controller | None = None,  # noqa: ANN001
+                    ) -> tuple[dict[str, np.ndarray], int, dict]:
     """All runs in chunks (resumed from ``store``), one controller reused."""
-    ctrl = build_controller(design)
+    ctrl = controller if controller is not None else build_controller(design)
     parts, fallbacks = [], 0
     n_chunks = math.ceil(runs / chunk)
     try:
@@ -170,7 +174,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     select_policy(design, policy)
     t_design = time.perf_counter() - t0
     x0 = initial_state(problem)
-    check_initial_state(design, x0)
+    ctrl = check_initial_state(design, x0)
     folder = output_dir(out, problem)
     store = ChunkStore(folder, "simulate", {
         "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
@@ -181,13 +185,13 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     with progress("simulating runs", problem.runs) as advance:
         arrays, fallbacks, stats = simulate_chunks(
             design, x0, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-            disturbance=None, store=store, chunk=chunk, advance=advance)
+            disturbance=None, store=store, chunk=chunk, advance=advance, controller=ctrl)
     t_sim = time.perf_counter() - t1
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
                            None if np.isnan(arrays["z"]).all() else arrays["z"],
                            arrays["status"], arrays["value"], arrays["solve_time_s"], fallbacks)
     summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
-    arrays.update(predicted_plans(design, arrays["x"][0, :-1]))
+    arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
     timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
     doc = simulation_document(design, summary, timings)
     write_npz(folder / "trajectories.npz",

@@ -12,7 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.basic import Ellipsoid, LinearImage, MinkowskiSum, NormBall
+from umpc_cli.core.sets.basic import (
+    Ellipsoid,
+    LinearImage,
+    MinkowskiSum,
+    NormBall,
+    reachable_set,
+)
 from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope, remove_redundancy
 from umpc_cli.core.solvers.status import SolveStatus
@@ -256,8 +262,7 @@ def mrpi_outer(
         alpha = _contraction_factor(Ai, W)
         Ms = float(acc.max())
         if alpha <= epsilon / (epsilon + Ms):
-            powers = [np.linalg.matrix_power(A_K, i) for i in range(s)]
-            F = MinkowskiSum(tuple(LinearImage(P, W) for P in powers), scale=1.0 / (1.0 - alpha))
+            F = MinkowskiSum(reachable_set(A_K, W, s).terms, scale=1.0 / (1.0 - alpha))
             achieved = alpha / (1.0 - alpha) * Ms
             return MRPIResult(s, alpha, achieved, F)
     raise NotConvergedError(f"mRPI approximation: no s ≤ {max_s} reaches ε = {epsilon:g}")

@@ -415,17 +415,12 @@ class PolytopeLP:
             infeasible (the polyhedron is empty), or not solved to checked optimality.
         """
         Y = np.atleast_2d(np.asarray(Y, dtype=float))
-        V = self._vertices()
-        if V is not None and len(V) and self._vertex_residual(V) <= self.tol.optimality:
-            return (Y @ V.T).max(axis=1)
-        out = np.empty(Y.shape[0])
-        for k, y in enumerate(Y):
-            r = self.maximize(y)
-            if not r.ok:
+        values, statuses = self.maximize_many(Y)
+        for y, st in zip(Y, statuses, strict=True):
+            if st is not SolveStatus.OPTIMAL:
                 raise SolverError(
                     f"{what}: LP in direction {np.array2string(y, precision=4)} "
-                    f"returned {r.status.value} (HiGHS)",
-                    status=r.status.value,
+                    f"returned {st.value} (HiGHS)",
+                    status=st.value,
                 )
-            out[k] = r.value
-        return out
+        return values

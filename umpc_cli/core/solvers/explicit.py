@@ -105,22 +105,21 @@ class RegionCache:
             return None
         if np.max(np.abs(reg.solution(P)[0] - d)) > 1e-6 * (1.0 + np.abs(d).max()):
             return None
-        self.regions[active] = reg
-        self._mru.insert(0, active)
-        if len(self._mru) > self.max_regions:
-            self.regions.pop(self._mru.pop())
-        return reg
+        return self._store(active, reg)
 
     def candidate(self, active: tuple[int, ...], p: np.ndarray) -> Region | None:
         """The region of a guessed active set if it contains p (then it is cached)."""
         reg = self.regions.get(active) or self.build(active)
         if reg is None or not reg.inside(p[None, :], self.feas_tol, self.dual_tol)[0]:
             return None
-        if active not in self.regions:
-            self.regions[active] = reg
-            self._mru.insert(0, active)
-            if len(self._mru) > self.max_regions:
-                self.regions.pop(self._mru.pop())
+        return reg if active in self.regions else self._store(active, reg)
+
+    def _store(self, active: tuple[int, ...], reg: Region) -> Region:
+        """Cache a region as the most recently used; evict the least recently used."""
+        self.regions[active] = reg
+        self._mru.insert(0, active)
+        if len(self._mru) > self.max_regions:
+            self.regions.pop(self._mru.pop())
         return reg
 
     def touch(self, active: tuple[int, ...]) -> None:

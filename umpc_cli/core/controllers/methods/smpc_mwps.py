@@ -218,7 +218,7 @@ class MwpsController(Controller):
             "interval_lower_mean": per_step(S_lo, np.mean),
             "interval_upper_mean": per_step(S_hi, np.mean),
             "target_mean": per_step(S_t, np.mean),
-            "samples_N_k_median": per_step(N_k, np.median)},
+            "samples_N_k_median": per_step(np.where(N_k > 0, N_k, np.nan), np.median)},
             "profile_s": dict(self.profile)}
 
     def step(self, k: int, X: np.ndarray) -> StepResult:
