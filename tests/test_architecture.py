@@ -144,11 +144,13 @@ def test_core_is_pure() -> None:
 
 def test_registries_are_complete() -> None:
     from umpc_cli.core.controllers.base import registered_controllers
+    from umpc_cli.core.synthesis.methods import method_names
     from umpc_cli.core.synthesis.registry import registered_methods
     from umpc_cli.spec.models import METHODS
 
     designs, controllers = registered_methods(), registered_controllers()
     assert designs == controllers
+    assert method_names() == designs  # what --help and completion list, without importing
     assert set(designs) <= set(METHODS)
     missing = sorted(set(METHODS) - set(designs))
     assert missing == [], f"spec methods without an implementation: {missing}"

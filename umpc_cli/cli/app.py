@@ -25,7 +25,7 @@ app = typer.Typer(
     name="umpc",
     help="Design and verify model predictive control under uncertainty "
     "(robust tube MPC, stochastic MPC, mission-wide safety).",
-    add_completion=False,
+    add_completion=True,
     pretty_exceptions_enable=False,
     no_args_is_help=True,
 )
@@ -42,7 +42,7 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                       help="Print the version and exit.")) -> None:
+                                       metavar="", help="Print the version and exit.")) -> None:
     """Design and verify model predictive control under uncertainty."""
 
 

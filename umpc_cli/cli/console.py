@@ -9,10 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
-
-from umpc_cli.artifacts.atomic import dumps
 
 
 @dataclass
@@ -37,6 +34,8 @@ class Output:
     def result(self, doc: dict[str, Any]) -> None:
         """The command's machine-readable summary (``--json``)."""
         if self.json:
+            from umpc_cli.artifacts.atomic import dumps
+
             sys.stdout.write(dumps(doc))
             sys.stdout.flush()
 
@@ -46,6 +45,14 @@ class Output:
         if not self.show:
             yield lambda n=1: None
             return
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
         bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
                        MofNCompleteColumn(), TimeRemainingColumn(), console=self.err,
                        transient=True)

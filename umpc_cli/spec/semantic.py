@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 from pydantic_core import PydanticCustomError
-from scipy.spatial import QhullError
 
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
@@ -199,6 +198,8 @@ def _check_set(
         V = _arr(v)
         if not c.shape(p, V, None, dim, why) or not constraint:
             return
+        from scipy.spatial import QhullError
+
         try:
             P = hull_to_hpolytope(V)
         except (QhullError, ValueError):

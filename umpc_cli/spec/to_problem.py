@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from scipy.linalg import expm
 
 from umpc_cli.core.distributions import (
     Distribution,
@@ -55,6 +54,8 @@ def discretize(
     n, m = Bc.shape
     if method == "euler":
         return np.eye(n) + dt * Ac, dt * Bc
+    from scipy.linalg import expm
+
     M = np.zeros((n + m, n + m))
     M[:n, :n], M[:n, n:] = Ac, Bc
     E = expm(M * dt)

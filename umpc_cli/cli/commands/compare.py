@@ -6,9 +6,18 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, OutOpt, QuietOpt, SpecArg
-from umpc_cli.cli.comparison import run_comparison
+from umpc_cli.cli.commands.options import (
+    DebugOpt,
+    JsonOpt,
+    OutOpt,
+    QuietOpt,
+    RunsOpt,
+    SeedOpt,
+    SpecArg,
+    StepsOpt,
+)
 from umpc_cli.cli.console import Output, table
+from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
 
 
@@ -25,16 +34,19 @@ def register(app: typer.Typer) -> None:
     @app.command("compare")
     def compare(
         spec: SpecArg,
-        methods: Annotated[str, typer.Option("--methods", help="Comma-separated method names.")],
+        methods: Annotated[str, typer.Option(
+            "--methods", metavar="M1,M2,...", autocompletion=lambda: method_names(),
+            help="Comma-separated methods, of: " + ", ".join(method_names()) + ".")],
         out: OutOpt = None,
-        runs: Annotated[int | None, typer.Option("--runs", min=1)] = None,
-        steps: Annotated[int | None, typer.Option("--steps", min=1)] = None,
-        seed: Annotated[int | None, typer.Option("--seed", min=0)] = None,
+        runs: RunsOpt = None, steps: StepsOpt = None, seed: SeedOpt = None,
         x0: Annotated[str | None, typer.Option(
-            "--x0", help="Common initial state, e.g. '48,-7'.")] = None,
+            "--x0", metavar="X0", help="Common initial state, e.g. '48,-7' "
+            "\\[default: simulation.x0 of the spec].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
+        from umpc_cli.cli.comparison import run_comparison
+
         o = Output(json, quiet)
         names = [m for m in methods.replace(" ", "").split(",") if m]
         if not names:

@@ -6,7 +6,6 @@ import typer
 
 from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
 from umpc_cli.cli.console import Output, table
-from umpc_cli.cli.pipeline import run_design
 
 
 def register(app: typer.Typer) -> None:
@@ -14,6 +13,8 @@ def register(app: typer.Typer) -> None:
     def design(spec: SpecArg, out: OutOpt = None, method: MethodOpt = None,
                json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
+        from umpc_cli.cli.pipeline import run_design
+
         o = Output(json, quiet)
         run = run_design(spec, out, method)
         d = run.design

@@ -1,4 +1,8 @@
-"""Options shared by the commands."""
+"""Options shared by the commands.
+
+Help texts say each option's default; rich markup is on, so a literal ``[`` is ``\\[``.
+Plain flags have ``metavar=""``: they take no value, so no ``<bool>`` is shown.
+"""
 
 from __future__ import annotations
 
@@ -7,13 +11,33 @@ from typing import Annotated
 
 import typer
 
+from umpc_cli.core.synthesis.methods import method_names
+
 SpecArg = Annotated[Path, typer.Argument(help="The problem spec (YAML, version 1).",
-                                         show_default=False)]
+                                         show_default=False, metavar="SPEC")]
 OutOpt = Annotated[Path | None, typer.Option(
-    "-o", "--out", help="Output folder [default: ./umpc-out/<spec name>/].")]
+    "-o", "--out", metavar="DIR",
+    help="Output folder \\[default: ./umpc-out/<spec name>/].")]
 JsonOpt = Annotated[bool, typer.Option(
-    "--json", help="Print the artifact summary as JSON on stdout, nothing else.")]
-QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing but errors.")]
-DebugOpt = Annotated[bool, typer.Option("--debug", help="Show a traceback on errors.")]
+    "--json", metavar="", show_default=False,
+    help="Print the artifact summary as JSON on stdout, nothing else.")]
+QuietOpt = Annotated[bool, typer.Option("--quiet", "-q", metavar="", show_default=False,
+                                        help="Print nothing but errors.")]
+DebugOpt = Annotated[bool, typer.Option("--debug", metavar="", show_default=False,
+                                        help="Show a traceback on errors.")]
 MethodOpt = Annotated[str | None, typer.Option(
-    "--method", "-m", help="Override controller.method.")]
+    "--method", "-m", metavar="METHOD",
+    autocompletion=lambda: method_names(),
+    help="Override controller.method: one of " + ", ".join(method_names())
+    + " \\[default: controller.method of the spec].")]
+RunsOpt = Annotated[int | None, typer.Option(
+    "--runs", min=1, metavar="N",
+    help="Monte Carlo runs; time and trajectories.npz grow linearly "
+    "\\[default: simulation.runs of the spec, else 100].")]
+StepsOpt = Annotated[int | None, typer.Option(
+    "--steps", min=1, metavar="T",
+    help="Closed-loop steps per run \\[default: simulation.steps of the spec, else 20].")]
+SeedOpt = Annotated[int | None, typer.Option(
+    "--seed", min=0, metavar="S",
+    help="Root seed of every random draw; the same seed gives the same artifacts "
+    "\\[default: simulation.seed of the spec, else 0].")]

@@ -4,31 +4,41 @@ from __future__ import annotations
 
 from typing import Annotated
 
-import numpy as np
 import typer
 
-from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.commands.options import (
+    DebugOpt,
+    JsonOpt,
+    MethodOpt,
+    OutOpt,
+    QuietOpt,
+    RunsOpt,
+    SeedOpt,
+    SpecArg,
+    StepsOpt,
+)
 from umpc_cli.cli.console import Output, table
-from umpc_cli.cli.pipeline import run_simulation
 
 
 def register(app: typer.Typer) -> None:
     @app.command("simulate")
     def simulate(
         spec: SpecArg, out: OutOpt = None,
-        runs: Annotated[int | None, typer.Option("--runs", min=1, help="Monte Carlo runs.")] = None,
-        steps: Annotated[int | None, typer.Option("--steps", min=1, help="Steps per run.")] = None,
-        seed: Annotated[int | None, typer.Option("--seed", min=0, help="Root seed.")] = None,
+        runs: RunsOpt = None, steps: StepsOpt = None, seed: SeedOpt = None,
         method: MethodOpt = None,
         policy: Annotated[str | None, typer.Option(
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
-            "mixture) [default: lp].")] = None,
+            "mixture) \\[default: lp].")] = None,
         disturbance: Annotated[str | None, typer.Option(
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
-            "moments, samples.")] = None,
+            "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
+        import numpy as np
+
+        from umpc_cli.cli.pipeline import run_simulation
+
         o = Output(json, quiet)
         run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
                              disturbance=disturbance, policy=policy, progress=o.progress)

@@ -6,7 +6,6 @@ import typer
 
 from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, QuietOpt, SpecArg
 from umpc_cli.cli.console import Output, table
-from umpc_cli.spec import load_problem, problem_summary
 
 
 def register(app: typer.Typer) -> None:
@@ -14,6 +13,8 @@ def register(app: typer.Typer) -> None:
     def validate(spec: SpecArg, method: MethodOpt = None, json: JsonOpt = False,
                  quiet: QuietOpt = False, debug: DebugOpt = False) -> None:
         """Parse and validate SPEC; print the normalized problem. Writes nothing."""
+        from umpc_cli.spec import load_problem, problem_summary
+
         out = Output(json, quiet)
         problem = load_problem(spec, method=method)
         rows = problem_summary(problem)

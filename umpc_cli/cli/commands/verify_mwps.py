@@ -6,8 +6,15 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.certify import run_certificate
-from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.commands.options import (
+    DebugOpt,
+    JsonOpt,
+    MethodOpt,
+    OutOpt,
+    QuietOpt,
+    SeedOpt,
+    SpecArg,
+)
 from umpc_cli.cli.console import Output, table
 
 
@@ -17,18 +24,19 @@ def register(app: typer.Typer) -> None:
         spec: SpecArg, out: OutOpt = None,
         missions: Annotated[str | None, typer.Option(
             "--missions", help="Number of missions, or 'auto' (enough to certify the "
-            "threshold if the true rate equals a 1000-mission pilot estimate).")] = None,
+            "threshold if the true rate equals a 1000-mission pilot estimate) "
+            "\\[default: simulation.runs of the spec].")] = None,
         confidence: Annotated[float, typer.Option("--confidence", help="Confidence level.")] = 0.99,
         threshold: Annotated[float | None, typer.Option(
-            "--threshold", help="MWPS to certify [default: the method's own guarantee].")] = None,
+            "--threshold", help="MWPS to certify \\[default: the method's own guarantee].")] = None,
         length: Annotated[int | None, typer.Option(
-            "--length", min=1, help="Mission length [default: controller.mission.length, "
+            "--length", min=1, help="Mission length \\[default: controller.mission.length, "
             "else simulation.steps].")] = None,
-        seed: Annotated[int | None, typer.Option("--seed", min=0)] = None,
+        seed: SeedOpt = None,
         method: MethodOpt = None,
         policy: Annotated[str | None, typer.Option(
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
-            "mixture) [default: lp].")] = None,
+            "mixture) \\[default: lp].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
@@ -36,6 +44,8 @@ def register(app: typer.Typer) -> None:
         Exit 0 when the exact one-sided Clopper–Pearson lower bound is ≥ the threshold,
         1 when it is not.
         """
+        from umpc_cli.cli.certify import run_certificate
+
         o = Output(json, quiet)
         run = run_certificate(spec, out, missions=missions, confidence=confidence,
                               threshold=threshold, seed=seed, method=method, length=length,

@@ -13,13 +13,16 @@ from __future__ import annotations
 import os
 import threading
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
 
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import SolverError
+
+if TYPE_CHECKING:  # scipy.sparse loads on first use: `umpc validate` starts faster
+    import scipy.sparse as sp
 
 _INF = float("inf")
 _banner_lock = threading.Lock()
@@ -92,6 +95,8 @@ class LPResult:
 
 
 def _as_csc(A: np.ndarray | sp.spmatrix | None, n: int) -> sp.csc_matrix:
+    import scipy.sparse as sp
+
     if A is None:
         return sp.csc_matrix((0, n))
     return sp.csc_matrix(A, dtype=float)
@@ -248,6 +253,8 @@ def solve_lp(
     Aub, Aeq = _as_csc(A_ub, n), _as_csc(A_eq, n)
     bub = _bounds(b_ub, Aub.shape[0], _INF)
     beq = _bounds(b_eq, Aeq.shape[0], 0.0)
+    import scipy.sparse as sp
+
     A = sp.vstack([Aub, Aeq], format="csc")
     rl = np.concatenate([np.full(Aub.shape[0], -_INF), beq])
     ru = np.concatenate([bub, beq])
@@ -315,6 +322,8 @@ class PolytopeLP:
     @property
     def _lp(self) -> _HighsLP:
         if self._lp_obj is None:
+            import scipy.sparse as sp
+
             n, b = self.dim, self._b
             lp = _HighsLP(np.zeros(n), sp.csc_matrix(self._A), np.full(b.size, -_INF),
                           b.copy(), np.full(n, -_INF), np.full(n, _INF), True, self.tol)
