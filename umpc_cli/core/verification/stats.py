@@ -1,11 +1,14 @@
-"""Exact binomial confidence bounds (Clopper–Pearson) for Monte Carlo rates."""
+"""Exact binomial confidence bounds (Clopper–Pearson) for Monte Carlo rates.
+
+``scipy.stats`` (over a second to import) loads inside the functions that use it, so
+commands that never compute a bound start fast.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 
 @dataclass(frozen=True, slots=True)
@@ -26,6 +29,8 @@ def clopper_pearson(k: int, n: int, confidence: float = 0.99) -> Interval:
     ``lower = Beta⁻¹(α/2; k, n−k+1)`` and ``upper = Beta⁻¹(1−α/2; k+1, n−k)`` with
     ``α = 1 − confidence`` (0 and 1 at the ends ``k = 0`` and ``k = n``).
     """
+    from scipy import stats
+
     if n <= 0:
         raise ValueError("clopper_pearson needs n ≥ 1")
     a = 1.0 - confidence
@@ -39,6 +44,8 @@ def clopper_pearson_lower(k: int, n: int, confidence: float = 0.99) -> float:
 
     ``Beta⁻¹(1 − confidence; k, n − k + 1)``, and 0 for ``k = 0``.
     """
+    from scipy import stats
+
     if n <= 0:
         raise ValueError("clopper_pearson_lower needs n ≥ 1")
     if k == 0:
@@ -49,6 +56,8 @@ def clopper_pearson_lower(k: int, n: int, confidence: float = 0.99) -> float:
 def clopper_pearson_vec(k: np.ndarray, n: int, confidence: float = 0.99
                         ) -> tuple[np.ndarray, np.ndarray]:
     """Two-sided intervals for many counts at once (per-step violation rates)."""
+    from scipy import stats
+
     k = np.asarray(k, dtype=float)
     a = 1.0 - confidence
     with np.errstate(invalid="ignore"):
