@@ -2,7 +2,8 @@
 
 * imports point inward: ``core`` → only ``core`` and ``errors``; ``spec`` → no ``cli``,
   ``report``, ``artifacts``; ``artifacts`` and ``report`` → no ``cli``; only ``cli`` and
-  ``__main__`` import ``cli``;
+  ``__main__`` import ``cli``; the public API package ``umpc`` is the outermost layer (it may
+  import any of ``umpc_cli``, and nothing in ``umpc_cli`` imports it);
 * the core is pure: no ``print``, no ``open``, no global numpy RNG;
 * every method has both a design function and a controller, and the spec knows it.
 """
@@ -15,10 +16,11 @@ from pathlib import Path
 import pytest
 
 PKG = Path(__file__).resolve().parents[1] / "umpc_cli"
+API = PKG.parent / "umpc"
 
 
-def modules(sub: str = "") -> list[Path]:
-    return sorted(p for p in (PKG / sub).rglob("*.py") if "__pycache__" not in p.parts)
+def modules(sub: str = "", root: Path = PKG) -> list[Path]:
+    return sorted(p for p in (root / sub).rglob("*.py") if "__pycache__" not in p.parts)
 
 
 def module_name(path: Path) -> str:
@@ -29,8 +31,8 @@ def module_name(path: Path) -> str:
     return ".".join(parts)
 
 
-def imported(path: Path) -> list[tuple[int, str]]:
-    """Absolute names of the ``umpc_cli`` modules a file imports (relative ones resolved)."""
+def imported(path: Path, prefix: str = "umpc_cli") -> list[tuple[int, str]]:
+    """Absolute names of the ``prefix`` modules a file imports (relative ones resolved)."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     package = module_name(path).split(".")
     if path.name != "__init__.py":
@@ -47,8 +49,8 @@ def imported(path: Path) -> list[tuple[int, str]]:
                 name = node.module or ""
             out.append((node.lineno, name))
             # `from umpc_cli import cli` imports the subpackage
-            out += [(node.lineno, f"{name}.{a.name}") for a in node.names if name == "umpc_cli"]
-    return [(line, n) for line, n in out if n == "umpc_cli" or n.startswith("umpc_cli.")]
+            out += [(node.lineno, f"{name}.{a.name}") for a in node.names if name == prefix]
+    return [(line, n) for line, n in out if n == prefix or n.startswith(prefix + ".")]
 
 
 def violations(sub: str, allowed: tuple[str, ...] | None = None,
@@ -70,6 +72,18 @@ def test_the_checker_sees_imports() -> None:
     assert "umpc_cli.core.sets.polytope" in names and "umpc_cli.errors" in names
     rel = {n for _, n in imported(PKG / "core" / "sets" / "__init__.py")}
     assert all(n.startswith("umpc_cli.") for n in rel)
+
+
+def test_the_api_is_the_outermost_layer() -> None:
+    """``umpc`` (the public API) may import anything of ``umpc_cli``; no module of
+    ``umpc_cli`` imports ``umpc`` (the CLI and the core stay usable without it)."""
+    used = {n for p in modules(root=API) for _, n in imported(p)}
+    assert "umpc_cli.core.synthesis.registry" in used  # the checker sees the API's imports
+    bad = [f"{p.relative_to(PKG.parent)}:{line} imports {n}"
+           for p in modules() for line, n in imported(p, "umpc")]
+    assert bad == []
+    seen = {n for _, n in imported(API / "__init__.py", "umpc")}
+    assert {"umpc.sets", "umpc._design"} <= seen  # the detector sees imports of umpc
 
 
 def test_core_imports_only_core_and_errors() -> None:

@@ -1,0 +1,181 @@
+"""``umpc.design``: the offline design of a spec, and its online controller."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from umpc import sets as _sets
+from umpc._spec import Spec, load_spec
+from umpc_cli.artifacts.atomic import dumps, to_jsonable, write_json
+from umpc_cli.core.controllers.base import Controller as CoreController
+from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.simulation.seeding import CONTROLLER_STREAM, RunStreams
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.synthesis.registry import Design as CoreDesign
+from umpc_cli.core.synthesis.registry import design_function
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import BadInputError
+from umpc_cli.report.documents import design_document
+from umpc_cli.report.schemas import validate_document
+
+_STATUS_NAMES = [s.value for s in SolveStatus]
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """The offline ingredients of one method for one spec (what ``design.json`` holds).
+
+    ``K``, ``P``, ``K_f`` (``None`` where the method has none), ``sets`` (thesis name →
+    :class:`umpc.sets.Polytope`), ``checks`` (every assumption, computed), ``ok`` (all
+    checks pass). ``core`` is the underlying :class:`umpc_cli` design.
+    """
+
+    core: CoreDesign
+    spec: Spec
+
+    @property
+    def method(self) -> str:
+        """The method's name, e.g. ``"tube-tvcs"``."""
+        return self.core.method
+
+    @property
+    def K(self) -> np.ndarray | None:  # noqa: N802 - thesis name
+        """The feedback gain of ``u = v + K(x − z)``."""
+        return self.core.K
+
+    @property
+    def P(self) -> np.ndarray | None:  # noqa: N802 - thesis name
+        """The terminal cost weight."""
+        return self.core.P
+
+    @property
+    def K_f(self) -> np.ndarray | None:  # noqa: N802 - thesis name
+        """The terminal feedback, where the method has one."""
+        return self.core.K_f
+
+    @property
+    def sets(self) -> dict[str, _sets.Polytope]:
+        """The design's sets by thesis name (``X_f``, ``X_O``, ``S``, ``Z_f``, ...)."""
+        return {k: _sets.Polytope._wrap(v) for k, v in self.core.sets.items()}
+
+    @property
+    def checks(self) -> list[Check]:
+        """Every checked assumption: ``name``, ``ok``, ``value``, ``detail``."""
+        return list(self.core.checks)
+
+    @property
+    def ok(self) -> bool:
+        """Whether every check passed."""
+        return self.core.ok
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``design.json`` document (validated against its schema), as plain JSON values."""
+        return to_jsonable(validate_document("design", design_document(self.core)))
+
+    def to_json(self) -> str:
+        """``design.json`` as JSON text."""
+        return dumps(self.to_dict())
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``folder/design.json`` atomically; returns its path."""
+        return write_json(Path(folder) / "design.json", self.to_dict())
+
+    def controller(self, seed: int = 0) -> Controller:
+        """A fresh online controller (``seed`` drives methods that sample online)."""
+        return Controller(self, seed)
+
+    def __repr__(self) -> str:
+        return (f"Design(method={self.method!r}, spec={self.spec.name!r}, ok={self.ok}, "
+                f"sets={sorted(self.core.sets)})")
+
+
+class Controller:
+    """The closed-loop policy of a design: ``reset(x0)``, then ``u = ctrl(x)`` each step,
+    or ``U = ctrl.step(X)`` for a batch of runs (one row per run).
+
+    After each step, ``status`` holds the online problem's outcome per run (``"optimal"``
+    or the reason the method's fallback law was applied) and ``value`` its optimal value.
+    """
+
+    def __init__(self, design: Design, seed: int = 0) -> None:
+        self.design = design
+        self.seed = int(seed)
+        self._core: CoreController = build_controller(design.core)
+        self._k: int | None = None
+        self._runs = 0
+        self.status: list[str] = []
+        self.value: np.ndarray = np.zeros(0)
+
+    @property
+    def k(self) -> int:
+        """Steps taken since the last :meth:`reset`."""
+        return 0 if self._k is None else self._k
+
+    def reset(self, x0: np.ndarray) -> None:
+        """Start from ``x0``: one state ``(n,)`` or a batch ``(R, n)`` of runs."""
+        X0 = self._states(x0)
+        self._core.reset(X0, RunStreams(self.seed, 0, len(X0), CONTROLLER_STREAM))
+        self._runs, self._k = len(X0), 0
+
+    def step(self, X: np.ndarray) -> np.ndarray:
+        """Inputs ``(R, m)`` for the states ``X`` ``(R, n)`` of the R runs started by
+        :meth:`reset` (a first call without reset starts from ``X``)."""
+        X = self._states(X)
+        if self._k is None:
+            self.reset(X)
+        if len(X) != self._runs:
+            raise BadInputError(f"step: {len(X)} states given, but reset started "
+                                f"{self._runs} run(s)")
+        r = self._core.step(self._k, X)
+        self._k += 1
+        self.status = [_STATUS_NAMES[int(c)] for c in r.status]
+        self.value = np.asarray(r.value)
+        return np.asarray(r.u, dtype=float)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """The input ``(m,)`` at state ``x`` ``(n,)`` (one run)."""
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 1:
+            raise BadInputError(f"ctrl(x): expected one state of shape (n,), got {x.shape}; "
+                                "use ctrl.step(X) for a batch")
+        return self.step(x[None, :])[0]
+
+    def _states(self, X: np.ndarray) -> np.ndarray:
+        n = self.design.core.problem.n
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.ndim != 2 or X.shape[1] != n:
+            raise BadInputError(f"expected states with {n} entries, got shape {X.shape}")
+        if not np.all(np.isfinite(X)):
+            raise BadInputError("states must be finite numbers")
+        return X
+
+
+def design(spec: Spec | str | Path, method: str | None = None) -> Design:
+    """The offline design of ``spec`` (a :class:`Spec` or a YAML path) under its method or
+    ``method``: gains, invariant sets, tightenings and every assumption check.
+
+    A failed check does not raise: it is reported in ``checks`` and ``ok`` is False
+    (``umpc.verify_mwps`` and export refuse such designs).
+
+    Raises
+    ------
+    umpc.errors.BadInputError
+        Unknown method, or a bad spec.
+    umpc.errors.NegativeResultError
+        The method's design is impossible for this problem (e.g. an empty terminal set).
+    umpc.errors.NumericalError
+        A solver failed, or an iteration did not converge within its budget.
+    """
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec)
+    problem = spec.problem(method)
+    fn = design_function(problem.method)
+    t = time.perf_counter()
+    core = fn(problem)
+    core.timings_s["total"] = time.perf_counter() - t
+    return Design(core, spec)

@@ -1,0 +1,165 @@
+"""``umpc.simulate``, ``umpc.verify_mwps`` and ``umpc.report``: the closed loop, the
+mission-wide certificate and the HTML report, as the commands of the same names compute
+them (same seeds, same artifacts)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from umpc._design import Design
+from umpc_cli.artifacts.atomic import to_jsonable, write_json, write_npz
+from umpc_cli.cli.pipeline import assert_checks, check_initial_state
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from umpc_cli.core.simulation.summary import summarize
+from umpc_cli.core.verification import mwps
+from umpc_cli.errors import BadInputError
+from umpc_cli.report.documents import certificate_document, simulation_document
+from umpc_cli.report.html import build_report
+from umpc_cli.report.schemas import validate_document
+from umpc_cli.spec.to_problem import override_distribution
+
+CHUNK = 1000
+"""Runs per batch (as ``umpc simulate``): results do not depend on it."""
+
+
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """Closed-loop Monte Carlo: ``x`` (runs × (steps+1) × n, ``x[:, 0] = x₀``), ``u``
+    (runs × steps × m), ``w`` (runs × steps × n), ``z`` (nominal states, or ``None``),
+    ``status`` (runs × steps, codes with the legend in ``summary["solver"]``), ``value``
+    (online optimal values), and ``summary``: the ``simulation.json`` document."""
+
+    x: np.ndarray
+    u: np.ndarray
+    w: np.ndarray
+    z: np.ndarray | None
+    status: np.ndarray
+    value: np.ndarray
+    summary: dict[str, Any] = field(repr=False)
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``folder/simulation.json`` and ``folder/trajectories.npz``; returns the
+        JSON's path."""
+        arrays = {"x": self.x, "u": self.u, "w": self.w, "status": self.status,
+                  "value": self.value}
+        if self.z is not None:
+            arrays["z"] = self.z
+        write_npz(Path(folder) / "trajectories.npz", **arrays)
+        return write_json(Path(folder) / "simulation.json", self.summary)
+
+
+def _x0(design: Design, x0: np.ndarray | None) -> np.ndarray:
+    x = design.core.problem.x0 if x0 is None else np.asarray(x0, dtype=float)
+    if x is None:
+        raise BadInputError("x0: not given and simulation.x0 is not set in the spec")
+    if x.shape != (design.core.problem.n,) or not np.all(np.isfinite(x)):
+        raise BadInputError(f"x0: expected {design.core.problem.n} finite numbers, got {x}")
+    return x
+
+
+def _count(value: int | None, default: int, name: str, minimum: int = 1) -> int:
+    v = default if value is None else value
+    if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < minimum:
+        raise BadInputError(f"{name}: expected an integer ≥ {minimum}, got {v!r}")
+    return int(v)
+
+
+def simulate(design: Design, runs: int | None = None, steps: int | None = None,
+             seed: int | None = None, *, x0: np.ndarray | None = None,
+             disturbance: str | None = None) -> Simulation:
+    """``runs`` closed-loop runs of ``steps`` steps from ``x0`` (defaults: the spec's
+    ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``:
+    the same numbers as ``umpc simulate`` with the same options. ``disturbance`` draws w
+    another way (``"vertices"``: from the vertices of the bounded set, the worst case).
+
+    Raises
+    ------
+    umpc.errors.InfeasibleStateError
+        ``x0`` is outside the feasible set of the online problem.
+    umpc.errors.BadInputError
+        A bad option.
+    """
+    p = design.core.problem
+    runs = _count(runs, p.runs, "runs")
+    steps = _count(steps, p.steps, "steps")
+    seed = _count(seed, p.seed, "seed", 0)
+    x = _x0(design, x0)
+    dist = None if disturbance is None else override_distribution(disturbance, p.distribution,
+                                                                  p.W)
+    t0 = time.perf_counter()
+    ctrl = check_initial_state(design.core, x)
+    parts = [run_closed_loop(design.core, x, steps=steps, runs=min(CHUNK, runs - first),
+                             seed=seed, disturbance=dist, first_run=first, controller=ctrl)
+             for first in range(0, runs, CHUNK)]
+
+    def cat(name: str) -> np.ndarray | None:
+        vals = [getattr(r, name) for r in parts]
+        return None if any(v is None for v in vals) else np.concatenate(vals)
+
+    res = ClosedLoopResult(cat("x"), cat("u"), cat("w"), cat("z"), cat("status"),
+                           cat("value"), cat("solve_time_s"), sum(r.fallbacks for r in parts))
+    stats = getattr(ctrl, "stats", None)
+    summary = summarize(design.core, res, seed=seed, x0=x,
+                        controller_stats=stats if isinstance(stats, dict) else {})
+    doc = simulation_document(design.core, summary,
+                              {"simulation": time.perf_counter() - t0,
+                               "design": float(design.core.timings_s.get("total", 0.0))})
+    doc = to_jsonable(validate_document("simulation", doc))
+    return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
+
+
+def verify_mwps(design: Design, missions: int | None = None, confidence: float = 0.99,
+                threshold: float | None = None, *, length: int | None = None,
+                seed: int | None = None) -> dict[str, Any]:
+    """The mission-wide probability of safety of ``design``'s closed loop: ``missions``
+    independent missions (default: the spec's ``simulation.runs``) of ``length`` steps,
+    their success estimate and the exact one-sided Clopper–Pearson lower bound at
+    ``confidence``, certified iff it is ≥ ``threshold`` (default: the method's own
+    guarantee). Returns the ``certificate.json`` document; a certificate that does not
+    hold is a result (``certified: False``), not an exception.
+
+    Raises
+    ------
+    umpc.errors.AssumptionError
+        The design's checks failed, or the missions are not independent.
+    umpc.errors.BadInputError
+        No safe set (``constraints.state``), no threshold, or a bad option.
+    """
+    p = design.core.problem
+    if not 0.0 < confidence < 1.0:
+        raise BadInputError(f"confidence must lie in (0, 1), got {confidence}")
+    assert_checks(design.core)
+    if p.X is None:
+        raise BadInputError("verify_mwps needs a safe set: constraints.state")
+    count = _count(missions, p.runs, "missions")
+    seed = _count(seed, p.seed, "seed", 0)
+    mission = p.options.get("mission") or {}
+    length = _count(length, int(mission.get("length") or p.steps), "length")
+    risk = mission.get("risk")
+    guarantee = design.core.info.get("S", None if risk is None else 1.0 - float(risk))
+    thr = threshold if threshold is not None else guarantee
+    if thr is None:
+        raise BadInputError("threshold is required: this method states no MWPS guarantee")
+    x = _x0(design, None)
+    ctrl = check_initial_state(design.core, x)
+    parts = [mwps.run_chunk(design.core, x, index=i, chunk=CHUNK, missions=count,
+                            length=length, seed=seed, safe_set=p.X, controller=ctrl)
+             for i in range(-(-count // CHUNK))]
+    counts = mwps.combine(parts)
+    cert = mwps.certify(counts, confidence, float(thr))
+    extra = {"mission_length": length, "seed": seed,
+             "threshold_source": "threshold" if threshold is not None else "method guarantee",
+             "stagewise": mwps.stagewise(counts, float(thr), confidence),
+             "missions_needed": mwps.missions_needed(cert.estimate, float(thr), confidence)}
+    doc = certificate_document(design.core, cert, extra)
+    return to_jsonable(validate_document("certificate", doc))
+
+
+def report(folder: str | Path) -> Path:
+    """Write ``folder/report.html`` from the artifacts in ``folder``; returns its path."""
+    return build_report(folder).path

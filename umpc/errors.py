@@ -1,0 +1,43 @@
+"""The exceptions of :mod:`umpc`: the same hierarchy (and exit codes) as the command line.
+
+``UmpcError`` is the base; each class carries the ``exit_code`` the CLI exits with:
+``BadInputError``/``SpecError``/``ArtifactError`` (2), ``NegativeResultError``/
+``AssumptionError``/``EmptySetError``/``InfeasibleStateError`` (1), ``NumericalError``/
+``SolverError``/``NotConvergedError`` (3), ``InterruptedRun`` (130).
+"""
+
+from __future__ import annotations
+
+from umpc_cli.errors import (
+    ArtifactError,
+    AssumptionError,
+    BadInputError,
+    EmptySetError,
+    ExitCode,
+    InfeasibleStateError,
+    InterruptedRun,
+    NegativeResultError,
+    NotConvergedError,
+    NumericalError,
+    SolverError,
+    SpecError,
+    SpecIssue,
+    UmpcError,
+)
+
+__all__ = [
+    "ArtifactError",
+    "AssumptionError",
+    "BadInputError",
+    "EmptySetError",
+    "ExitCode",
+    "InfeasibleStateError",
+    "InterruptedRun",
+    "NegativeResultError",
+    "NotConvergedError",
+    "NumericalError",
+    "SolverError",
+    "SpecError",
+    "SpecIssue",
+    "UmpcError",
+]
