@@ -18,6 +18,7 @@ from umpc_cli.cli.pipeline import (
 )
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
+from umpc_cli.core.simulation.summary import trajectory_stage_costs
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.errors import BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import comparison_document
@@ -79,7 +80,10 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
             total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
             mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
             t = arrays["solve_time_s"].ravel()
+            ell = trajectory_stage_costs(base, arrays["x"], arrays["u"])  # runs × steps
             entry.update({"mean_cost_per_step": mean,
+                          "closed_loop_cost": {"mean": float(ell.sum(axis=1).mean()),
+                                               "per_step": ell.mean(axis=0).tolist()},
                           "solve_time_s": {"median": float(np.median(t)),
                                            "p95": float(np.percentile(t, 95))},
                           "fallbacks": fallbacks,

@@ -9,7 +9,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
 
 @dataclass
@@ -63,9 +65,10 @@ class Output:
 
 def table(title: str, columns: list[str], rows: list[list[Any]]) -> Table:
     """A simple rich table."""
-    t = Table(title=title, title_justify="left", show_lines=False)
-    for c in columns:
-        t.add_column(c)
+    t = Table(title=escape(title), title_justify="left", show_lines=False)
+    first = max((Text.from_markup(str(r[0])).cell_len for r in rows), default=0)
+    for i, c in enumerate(columns):  # the first column names the row: never cut it
+        t.add_column(escape(c), no_wrap=i == 0, min_width=first if i == 0 else None)
     for r in rows:
         t.add_row(*[str(v) for v in r])
     return t

@@ -183,6 +183,14 @@ class MethodTimes(_Open):
     p95: float = Field(ge=0.0)
 
 
+class ClosedLoopCost(_Open):
+    """The spec's stage cost ℓ(x, u) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu along the simulated
+    trajectories: the same cost for every method, so the methods can be ranked by it."""
+
+    mean: float = Field(ge=0.0, description="Mean over runs of Σ_{k=0}^{T−1} ℓ(x_k, u_k).")
+    per_step: list[float] = Field(description="Mean over runs of ℓ(x_k, u_k), per step k.")
+
+
 class MethodResult(_Open):
     """One method of a comparison (``None`` where x0 is outside its domain; see ``note``)."""
 
@@ -190,6 +198,7 @@ class MethodResult(_Open):
     mean_cost_per_step: list[float | None] | None
     qp_size: QPSize
     solve_time_s: MethodTimes | None
+    closed_loop_cost: ClosedLoopCost | None = None
 
 
 class ComparisonDoc(Header):

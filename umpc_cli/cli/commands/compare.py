@@ -53,18 +53,28 @@ def register(app: typer.Typer) -> None:
             raise BadInputError("--methods: give at least one method")
         run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
                              x0=_floats(x0), progress=o.progress)
-        rows = []
+        rows, notes = [], []
         for name, e in run.document["methods"].items():
             dom = e.get("domain") or {}
             mc = e.get("mean_cost_per_step")
             total = sum(v for v in mc if v is not None) if mc else None
+            ell = (e.get("closed_loop_cost") or {}).get("mean")
             st = e.get("solve_time_s") or {}
             rows.append([name, f"{dom['area']:.3f}" if dom.get("area") is not None else "—",
+                         "—" if ell is None else f"{ell:.6g}",
                          "—" if total is None else f"{total:.6g}",
                          e["qp_size"].get("variables"), e["qp_size"].get("inequalities"),
-                         f"{1e6 * st['median']:.1f}" if st else "—", e.get("note", "")])
+                         f"{1e6 * st['median']:.1f}" if st else "—"])
+            if e.get("note"):
+                notes.append(f"{name}: {e['note']}")
         o.print(table(f"{run.problem.name}: comparison", [
-            "method", "area of C_N", "Σ_k mean V(x_k)", "QP vars", "QP ineqs",
-            "median solve [µs]", "note"], rows))
+            "method", "area of C_N", "common cost Σ ℓ", "own value Σ V",
+            "QP vars", "QP ineqs", "median solve [µs]"], rows))
+        o.print("common cost: mean over runs of Σ_k ℓ(x_k, u_k) with the spec's "
+                "ℓ = xᵀQx + uᵀRu, the same for every method (compare methods by it). "
+                "Own value: Σ_k of the mean of each method's optimal value V(x_k), whose cost "
+                "definitions differ (terminal weights, tube or nominal states).")
+        for line in notes:
+            o.print(f"note — {line}")
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)

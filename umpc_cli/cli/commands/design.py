@@ -8,6 +8,16 @@ from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, 
 from umpc_cli.cli.console import Output, table
 
 
+def _matrix(M) -> str:  # noqa: ANN001 - a numpy array
+    """A gain as rows of 6 significant digits: ``[[-0.6, -1.2]]``."""
+    rows = [", ".join(f"{float(v):.6g}" for v in row) for row in M.reshape(M.shape[0], -1)]
+    return "[" + ", ".join(f"[{r}]" for r in rows) + "]"
+
+
+def _same(A, B) -> bool:  # noqa: ANN001
+    return A.shape == B.shape and bool((A == B).all())
+
+
 def register(app: typer.Typer) -> None:
     @app.command("design")
     def design(spec: SpecArg, out: OutOpt = None, method: MethodOpt = None,
@@ -21,6 +31,10 @@ def register(app: typer.Typer) -> None:
         o.print(table(f"{run.problem.name} · {d.method}: checks", ["", "check", "value", "detail"],
                       [["[green]✓[/green]" if c.ok else "[red]✗[/red]", c.name,
                         "" if c.value is None else f"{c.value:.6g}", c.detail] for c in d.checks]))
+        if d.K is not None:
+            o.print(f"K = {_matrix(d.K)}")
+        if d.K_f is not None and not (d.K is not None and _same(d.K_f, d.K)):
+            o.print(f"K_f = {_matrix(d.K_f)}")
         o.print(table("sets", ["set", "inequalities", "dimension"],
                       [[k, S.n_facets, S.dim] for k, S in d.sets.items()]))
         o.print(table("online problem (thesis Table 3.2)",

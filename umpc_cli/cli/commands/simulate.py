@@ -56,13 +56,18 @@ def register(app: typer.Typer) -> None:
             ["fallbacks", str(sol["fallbacks"])],
             ["solve time median / p95 [µs]", f"{1e6 * sol['solve_time_s']['median']:.1f} / "
                                              f"{1e6 * sol['solve_time_s']['p95']:.1f}"],
-            ["wall time [s]", f"{doc['timings_s']['total']:.3f}"],
+            ["wall time \\[s]", f"{doc['timings_s']['total']:.3f}"],
         ]))
         for name, v in doc["chance_constraints"].items():
             if name != "mission":
                 o.print(f"chance constraint ({name}): risk {v['risk']} — "
                         + ("[green]met[/green]" if v["met"] else
                            f"[red]violated at steps {v['failed_steps']}[/red]"))
+        ctl = sol.get("controller") or {}
+        if ctl.get("fallback_by"):
+            by = ", ".join(f"{k} {v}" for k, v in ctl["fallback_by"].items())
+            o.print(f"online solves: {ctl.get('solves', '?')}, fallbacks {ctl.get('fallbacks', 0)}"
+                    f" ({by})")
         for c in doc["closed_loop_checks"]:
             mark = "[green]✓[/green]" if c["ok"] else "[red]✗[/red]"
             o.print(f"{mark} {c['name']}: {c['detail']}")

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.solvers.status import STATUS_LEGEND, SolveStatus
 from umpc_cli.core.synthesis.registry import Design
@@ -62,10 +63,15 @@ def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dic
 
 def stage_costs(design: Design, res: ClosedLoopResult) -> np.ndarray:
     """``ℓ(x_k, u_k) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu`` per run and step."""
-    p = design.problem
-    dx = res.x[:, :-1] - (p.x_ref if p.x_ref is not None else 0.0)
-    return (np.einsum("rti,ij,rtj->rt", dx, p.Q, dx)
-            + np.einsum("rti,ij,rtj->rt", res.u, p.R, res.u))
+    return trajectory_stage_costs(design.problem, res.x, res.u)
+
+
+def trajectory_stage_costs(p: Problem, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The spec's stage cost ``ℓ(x_k, u_k) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu`` of trajectories
+    ``x`` (runs × (T+1) × n) and ``u`` (runs × T × m), per run and step k = 0..T−1: one
+    cost for every method, unlike each method's own value function."""
+    dx = x[:, :-1] - (p.x_ref if p.x_ref is not None else 0.0)
+    return np.einsum("rti,ij,rtj->rt", dx, p.Q, dx) + np.einsum("rti,ij,rtj->rt", u, p.R, u)
 
 
 def solver_stats(res: ClosedLoopResult, controller_stats: dict | None) -> dict[str, Any]:
