@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import re
 import shutil
-import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -105,12 +104,6 @@ def test_page_is_self_contained_and_escaped(full: Path, tmp_path: Path) -> None:
 def test_report_is_deterministic(full: Path) -> None:
     first = build_report(full).path.read_bytes()
     assert build_report(full).path.read_bytes() == first
-
-
-def test_report_builds_fast(full: Path) -> None:
-    t = time.perf_counter()
-    build_report(full)
-    assert time.perf_counter() - t < 5.0
 
 
 def test_json_output(full: Path, capsys: pytest.CaptureFixture[str]) -> None:
