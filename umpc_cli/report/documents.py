@@ -56,6 +56,8 @@ def design_document(design: Design) -> dict[str, Any]:
     Y = p.stage_constraints()
     doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
+    doc["sets_info"] = {name: {"facets": S.n_facets, **design.sets_info.get(name, {})}
+                        for name, S in design.sets.items()}
     doc["tightening"] = {k: np.asarray(v) for k, v in design.tightening.items()}
     doc["checks"] = [c.as_dict() for c in design.checks]
     doc["qp_size"] = dict(design.qp_size)

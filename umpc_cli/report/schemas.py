@@ -89,6 +89,18 @@ class StageRows(_Open):
     labels: list[str] | None = None
 
 
+class SetInfo(BaseModel):
+    """``sets_info[name]``: facet count, the margin of the certificate behind the set
+    (RPI/PI: worst facet margin; outer approximations: ``min_i b_i − h(F, a_i)``), and for
+    an ε-outer minimal RPI set the ε it achieves."""
+
+    model_config = ConfigDict(extra="allow")
+
+    facets: int = Field(ge=0)
+    certified_margin: float | None = None
+    epsilon_achieved: float | None = None
+
+
 class DesignDoc(Header):
     """``design.json``."""
 
@@ -106,6 +118,7 @@ class DesignDoc(Header):
     checks: list[CheckDoc]
     qp_size: QPSize
     timings_s: dict[str, float]
+    sets_info: dict[str, SetInfo] | None = None
     dp: DPDoc | None = None
     constraints: StageRows | None = None
 

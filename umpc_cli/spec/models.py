@@ -318,6 +318,12 @@ class GridOptions(_Model):
     max_error: Annotated[float, Field(gt=0, le=1)] | None = None
 
 
+class GeneralOptions(_Model):
+    """``controller.options``: settings shared by methods."""
+
+    max_facets: Annotated[int, Field(ge=2)] | None = None  # template sets (default 100)
+
+
 class Controller(_Model):
     """The method and its options (absent blocks mean the method's defaults)."""
 
@@ -328,6 +334,7 @@ class Controller(_Model):
     grid: GridOptions | None = None
     mrpi_epsilon: Positive = 1e-4
     max_iterations: Annotated[int, Field(ge=1)] = 200
+    options: GeneralOptions | None = None
 
 
 class Simulation(_Model):

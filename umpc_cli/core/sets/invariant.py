@@ -134,8 +134,9 @@ class MRPIResult:
 
     s: int
     alpha: float
-    epsilon: float
+    epsilon: float  # the ε achieved: α(1 − α)⁻¹ M(s) ≤ the ε asked for
     set: MinkowskiSum
+    requested: float = float("nan")  # the ε asked for
 
     def excess(self, P: HPolytope, directions: int = 3600) -> float:
         """``max_d h(P, d) − h(F(α, s), d)`` over unit directions (n = 2): how much an
@@ -264,7 +265,7 @@ def mrpi_outer(
         if alpha <= epsilon / (epsilon + Ms):
             F = MinkowskiSum(reachable_set(A_K, W, s).terms, scale=1.0 / (1.0 - alpha))
             achieved = alpha / (1.0 - alpha) * Ms
-            return MRPIResult(s, alpha, achieved, F)
+            return MRPIResult(s, alpha, achieved, F, float(epsilon))
     raise NotConvergedError(f"mRPI approximation: no s ≤ {max_s} reaches ε = {epsilon:g}")
 
 

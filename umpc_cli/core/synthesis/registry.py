@@ -37,6 +37,7 @@ class Design:
     checks: list[Check] = field(default_factory=list)
     qp_size: dict[str, int] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
+    sets_info: dict[str, dict[str, Any]] = field(default_factory=dict)  # facets, margins, ε
     info: dict[str, Any] = field(default_factory=dict)  # exported scalars (s, α, iterations)
     data: dict[str, Any] = field(default_factory=dict)  # controller-only ingredients
 

@@ -26,25 +26,40 @@ from umpc_cli.core.synthesis.common import (
     tightening_checks,
 )
 from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.synthesis.template import DEFAULT_MAX_FACETS, base_normals, template_rpi
 from umpc_cli.core.verification.checks import Check
-from umpc_cli.errors import AssumptionError, UmpcError
 
 
 @dataclass(frozen=True, eq=False)
 class RobustBase:
-    """What every robust method needs: gains, W, Y, ``η_i = c_i + Kᵀd_i``, ``X_O``."""
+    """What every robust method needs: gains, W, Y, ``η_i = c_i + Kᵀd_i``, the ε-outer
+    minimal RPI set ``F(α, s)`` (implicit: support functions only) and an explicit outer
+    polytope ``X_O`` of bounded complexity for the artifact and figures."""
 
     gains: Gains
     W: ConvexSet
     Y: StageConstraints
     eta: np.ndarray
     mrpi: MRPIResult
-    X_O: HPolytope | None
+    X_O: HPolytope
+    X_O_info: dict
     checks: list[Check]
 
 
+def max_facets(problem: Problem) -> int:
+    """``controller.options.max_facets``: the facet budget of template sets."""
+    return int(problem.options.get("max_facets", DEFAULT_MAX_FACETS))
+
+
 def robust_base(problem: Problem, method: str, timer: Timer) -> RobustBase:
-    """Gains, W and the minimal-RPI test (3.16) ``h(X_O, η_i) < 1``, checked in order."""
+    """Gains, W and the minimal-RPI test (3.16) ``h(X_O, η_i) < 1``, checked in order.
+
+    (3.16) needs only ``h(F, η) = (1 − α)⁻¹ Σ_{j<s} h(W, (A_Kʲ)ᵀη)``: no H-representation.
+    The explicit ``X_O`` (design.json, figures) is, for n = 2, the edge-normal polygon of
+    F (near-parallel normals merged; the ε it achieves is reported), and for n > 2 the
+    template outer polytope ``{x : p_iᵀx ≤ h(F, p_i)}`` on :func:`base_normals` — at most
+    ``max_facets`` rows, each a support value of F, so ``F ⊆ X_O``.
+    """
     with timer("gains"):
         g = gains(problem)
     checks = list(g.checks)
@@ -65,13 +80,48 @@ def robust_base(problem: Problem, method: str, timer: Timer) -> RobustBase:
                         f"(outer approximation, ε = {mrpi.epsilon:.1e}, s = {mrpi.s})",
                         "constraints"))
     raise_on_failure(checks, method)
-    X_O = None
-    with timer("X_O H-representation"):
-        try:
-            X_O = mrpi.to_hpolytope() if problem.n <= 4 else None
-        except UmpcError:
-            X_O = None
-    return RobustBase(g, W, Y, eta, mrpi, X_O, checks)
+    with timer("X_O outer polytope"):
+        X_O, info = explicit_outer(mrpi, eta, W, max_facets(problem))
+    return RobustBase(g, W, Y, eta, mrpi, X_O, info, checks)
+
+
+def explicit_outer(mrpi: MRPIResult, eta: np.ndarray, W: ConvexSet, budget: int
+                   ) -> tuple[HPolytope, dict]:
+    """An explicit polytope ``⊇ F(α, s) ⊇`` minimal RPI set, with its ``sets_info`` entry.
+
+    n = 2 with polytopic W: the edge-normal polygon (exact up to merged near-parallel
+    normals); ``epsilon_achieved`` = ε of F plus the merge excess, so that the polygon is
+    inside ``X_O ⊕ B∞(epsilon_achieved)``. Otherwise the template outer polytope.
+    """
+    F = mrpi.set
+    n = F.dim
+    if n == 2 and W.is_polytopic:
+        P = mrpi.to_hpolytope()
+        excess = max(merge_excess(mrpi, P), 0.0)
+        return P, {"facets": P.n_facets, "certified_margin": containment_margin(F, P),
+                   "epsilon_requested": mrpi.requested, "epsilon_achieved": mrpi.epsilon + excess}
+    normals = base_normals(n, eta, W, budget)
+    P = HPolytope(normals, F.support(normals))
+    return P, {"facets": P.n_facets, "certified_margin": containment_margin(F, P),
+               "epsilon_requested": mrpi.requested, "epsilon_of_F": mrpi.epsilon}
+
+
+def containment_margin(F: ConvexSet, P: HPolytope) -> float:
+    """``min_i b_i − h(F, a_i)``: ≥ 0 certifies ``F ⊆ P`` (each row is a support value)."""
+    return float(np.min(P.b - F.support(P.A)))
+
+
+def merge_excess(mrpi: MRPIResult, P: HPolytope) -> float:
+    """n = 2: the least e with ``P ⊆ F ⊕ B∞(e)``.
+
+    In the plane the facets of ``F ⊕ B∞(e)`` have the edge normals of F and ``±e_i``; so
+    ``e = max_d (h(P, d) − h(F, d)) / ‖d‖₁`` over exactly those normals (exact, no sampling).
+    """
+    from umpc_cli.core.sets.invariant import _edge_normals_2d
+
+    D = np.vstack([np.eye(2), -np.eye(2)] + [_edge_normals_2d(t) for t in mrpi.set.terms])
+    D = D / np.linalg.norm(D, axis=1, keepdims=True)
+    return float(np.max((P.support(D) - mrpi.set.support(D)) / np.abs(D).sum(axis=1)))
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,6 +133,7 @@ class TimeVaryingTube:
     g: np.ndarray
     iterations: int
     checks: list[Check]
+    margin: float
 
 
 def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Timer
@@ -118,41 +169,57 @@ def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Ti
     checks.append(tightening_checks("terminal tightening nonempty: g_i < 1 (3.20)", 1 - g,
                                     lambda i: f"X_f facet {i}"))
     raise_on_failure(checks, method)
-    return TimeVaryingTube(X_f, f, g, res.iterations, checks)
+    return TimeVaryingTube(X_f, f, g, res.iterations, checks, cert.worst)
 
 
 @dataclass(frozen=True, eq=False)
 class RigidTube:
-    """``S`` (ε-outer mRPI, explicit), ``h(S, η_i)`` and ``Z_f`` (nominal terminal set)."""
+    """``S`` (outer RPI, certified), ``h(S, η_i)`` and ``Z_f`` (nominal terminal set)."""
 
     S: HPolytope
     hS: np.ndarray
     Z_f: HPolytope
     iterations: int
     checks: list[Check]
+    sets_info: dict
+
+
+def cross_section(problem: Problem, base: RobustBase, timer: Timer) -> tuple[HPolytope, dict]:
+    """The rigid cross-section S: an RPI outer approximation of the minimal RPI set.
+
+    n = 2 with polytopic W and ≤ max_facets edges: the explicit ε-outer set (thesis
+    numbers). Otherwise the template RPI set of :func:`template_rpi` (≤ max_facets facets).
+    """
+    A_K = problem.A + problem.B @ base.gains.K
+    budget = max_facets(problem)
+    if problem.n == 2 and base.W.is_polytopic and base.X_O.n_facets <= budget:
+        return base.X_O, dict(base.X_O_info)
+    with timer("S (template RPI, Trodden LP)"):
+        t = template_rpi(A_K, base.W, base.mrpi.set, base.eta, max_facets=budget,
+                         tol=problem.tolerances, name="S")
+    return t.set, {"facets": t.set.n_facets, "certified_margin": t.margin,
+                   "excess_over_F": t.excess, "refinement_rounds": t.rounds}
 
 
 def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) -> RigidTube:
     """S and Z_f of [12], [13] (thesis §3.5.1 "Tubes Terminal Constraints").
 
     ``Z_f`` is the maximal PI set of ``z⁺ = (A + BK_f) z`` under
-    ``(c_i + K_fᵀd_i)ᵀz ≤ 1 − h(S, η_i)``.
+    ``(c_i + K_fᵀd_i)ᵀz ≤ 1 − h(S, η_i)``; ``h(S, η_i)`` is S's own support (by LP), the
+    set the online problem uses, so ``h(S, η_i) ≥ h(X_O, η_i)``.
 
     Raises
     ------
     AssumptionError
-        If S has no explicit H-representation (needs polytopic W, n ≤ 4) or the
-        tightened set or Z_f is empty.
+        If the tightened set or Z_f is empty, or S fails its certificate.
     """
-    if base.X_O is None:
-        raise AssumptionError(f"{method} needs an explicit tube cross-section S: W must be "
-                              "polytopic and n ≤ 4", check="S explicit", field="disturbance.set")
     A_K = problem.A + problem.B @ base.gains.K
-    S = base.X_O
-    hS = base.mrpi.set.support(base.eta)
+    S, s_info = cross_section(problem, base, timer)
     checks = []
     with timer("S certificate"):
         cert = certify_rpi(A_K, S, base.W)
+        hS = S.support(base.eta)
+    s_info["certified_margin"] = cert.worst
     checks.append(Check("S robustly positively invariant (certificate)",
                         cert.worst >= -1e-7 * max(1.0, float(np.abs(S.b).max())), cert.worst,
                         f"worst facet margin {cert.worst:.3g} over {S.n_facets} facets"))
@@ -162,14 +229,19 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     K_f = base.gains.K_f
     rows = (base.Y.C + base.Y.D @ K_f) / (1 - hS)[:, None]
     budget = int(problem.options.get("max_iterations", 200))
+    A_Kf = problem.A + problem.B @ K_f
     with timer("Z_f (maximal PI)"):
-        res = max_pi(problem.A + problem.B @ K_f, HPolytope(rows, np.ones(rows.shape[0])),
+        res = max_pi(A_Kf, HPolytope(rows, np.ones(rows.shape[0])),
                      max_iter=budget, name="Z_f")
     Z_f = res.set
+    with timer("Z_f certificate"):
+        zc = certify_rpi(A_Kf, Z_f, None).worst
     checks.append(Check("Z_f finitely determined, 0 ∈ int Z_f", bool(np.all(Z_f.b > 0)),
                         res.iterations, f"{res.iterations} iterations, {Z_f.n_facets} facets"))
     raise_on_failure(checks, method)
-    return RigidTube(S, hS, Z_f, res.iterations, checks)
+    info = {"S": s_info, "X_O": dict(base.X_O_info),
+            "Z_f": {"facets": Z_f.n_facets, "certified_margin": zc}}
+    return RigidTube(S, hS, Z_f, res.iterations, checks, info)
 
 
 from collections.abc import Callable  # noqa: E402
@@ -182,14 +254,14 @@ def design_time_varying(problem: Problem, method: str, qp_size: QPSize) -> Desig
     timer = Timer()
     base = robust_base(problem, method, timer)
     tube = time_varying_tube(problem, base, method, timer)
-    sets = {"X_f": tube.X_f}
-    if base.X_O is not None:
-        sets["X_O"] = base.X_O
+    sets = {"X_f": tube.X_f, "X_O": base.X_O}
+    sets_info = {"X_f": {"facets": tube.X_f.n_facets, "certified_margin": tube.margin},
+                 "X_O": dict(base.X_O_info)}
     return Design(
         method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=None,
         sets=sets, tightening={"f": tube.f, "g": tube.g},
         checks=base.checks + tube.checks, qp_size=qp_size(tube.X_f.n_facets, base.Y.n_rows),
-        timings_s=timer.timings,
+        timings_s=timer.timings, sets_info=sets_info,
         info={"X_f_iterations": tube.iterations, "X_f_facets": tube.X_f.n_facets,
               "mrpi_s": base.mrpi.s, "mrpi_alpha": base.mrpi.alpha,
               "mrpi_epsilon": base.mrpi.epsilon},
@@ -204,7 +276,7 @@ def design_rigid(problem: Problem, method: str, qp_size: QPSize) -> Design:
     tube = rigid_tube(problem, base, method, timer)
     return Design(
         method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=base.gains.K_f,
-        sets={"S": tube.S, "X_O": tube.S, "Z_f": tube.Z_f},
+        sets={"S": tube.S, "X_O": base.X_O, "Z_f": tube.Z_f}, sets_info=tube.sets_info,
         tightening={"h_S": tube.hS},
         checks=base.checks + tube.checks,
         qp_size=qp_size(tube.S.n_facets, tube.Z_f.n_facets, base.Y.n_rows),
