@@ -197,6 +197,35 @@ class Moments(Distribution):
         return self.sample_as.sample(rng, size)
 
 
+@dataclass(frozen=True, eq=False)
+class LinearMap(Distribution):
+    """The law of ``w = E d`` (``disturbance.input``): d drawn from ``inner``.
+
+    ``mean = E μ_d``, ``cov = E Σ_d Eᵀ`` (singular when ``q < n``: never inverted here;
+    the methods that need a confidence set build it on d, see ``inner``).
+    """
+
+    E: np.ndarray
+    inner: Distribution
+
+    @property
+    def dim(self) -> int:
+        return self.E.shape[0]
+
+    @property
+    def mean(self) -> np.ndarray | None:
+        mu = self.inner.mean
+        return None if mu is None else self.E @ mu
+
+    @property
+    def cov(self) -> np.ndarray | None:
+        S = self.inner.cov
+        return None if S is None else self.E @ S @ self.E.T
+
+    def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
+        return self.inner.sample(rng, size) @ self.E.T
+
+
 def contains(S: ConvexSet, X: np.ndarray, tol: float = 0.0) -> np.ndarray:
     """Vectorized membership of rows of X in S (boxes, balls, ellipsoids, polytopes)."""
     X = np.atleast_2d(X)

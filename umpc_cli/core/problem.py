@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.core.distributions import Distribution
+from umpc_cli.core.distributions import Distribution, LinearMap
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
@@ -44,6 +44,13 @@ class Problem:
 
     ``P``, ``K``, ``K_f`` are ``None`` where the spec says ``lqr``. ``options`` holds the
     validated method options (plain values). Simulation defaults live here too.
+
+    ``W`` and ``distribution`` are always those of the n-dimensional ``w``. With a
+    disturbance input ``E`` (``disturbance.input``, ``w = E d``) they are
+    ``LinearImage(E, D)`` and ``LinearMap(E, law of d)``: W may then be flat, and the
+    assumptions on the disturbance are checked on d (:attr:`d_set`, :attr:`d_distribution`).
+    ``names``/``units`` label states and inputs (``x1``…, ``u1``… and ``""`` by default);
+    ``dt`` is the sampling period in seconds when the spec gives one.
     """
 
     name: str
@@ -69,6 +76,10 @@ class Problem:
     seed: int = 0
     tolerances: Tolerances = DEFAULT_TOLERANCES
     spec_sha256: str = ""
+    E: np.ndarray | None = None
+    names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+    dt: float | None = None
 
     @property
     def n(self) -> int:
@@ -79,6 +90,52 @@ class Problem:
     def m(self) -> int:
         """Input dimension."""
         return self.B.shape[1]
+
+    @property
+    def q(self) -> int:
+        """Dimension of d (``= n`` without a disturbance input)."""
+        return self.n if self.E is None else self.E.shape[1]
+
+    @property
+    def d_set(self) -> ConvexSet | None:
+        """The bounded set of d (``= W`` without a disturbance input)."""
+        return self.W.inner if self.E is not None and self.W is not None else self.W
+
+    @property
+    def d_distribution(self) -> Distribution | None:
+        """The law of d (``= distribution`` without a disturbance input)."""
+        D = self.distribution
+        return D.inner if self.E is not None and isinstance(D, LinearMap) else D
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """``names.states`` or ``x1, …, xn``."""
+        return tuple(self.names.get("states") or (f"x{i + 1}" for i in range(self.n)))
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """``names.inputs`` or ``u1, …, um``."""
+        return tuple(self.names.get("inputs") or (f"u{i + 1}" for i in range(self.m)))
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """``units.states`` or empty strings."""
+        return tuple(self.units.get("states") or ("",) * self.n)
+
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        """``units.inputs`` or empty strings."""
+        return tuple(self.units.get("inputs") or ("",) * self.m)
+
+    def state_label(self, i: int) -> str:
+        """``name [unit]`` of state i (``name`` alone without a unit)."""
+        u = self.state_units[i]
+        return f"{self.state_names[i]} [{u}]" if u else self.state_names[i]
+
+    def input_label(self, i: int) -> str:
+        """``name [unit]`` of input i."""
+        u = self.input_units[i]
+        return f"{self.input_names[i]} [{u}]" if u else self.input_names[i]
 
     def stage_constraints(self) -> StageConstraints:
         """All constraints as normalized rows ``c_iᵀx + d_iᵀu ≤ 1`` (3.3).

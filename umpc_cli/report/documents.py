@@ -30,6 +30,18 @@ def polytope_doc(P: HPolytope) -> dict[str, Any]:
     return {"A": P.A, "b": P.b}
 
 
+def labels_doc(problem: Problem) -> dict[str, Any]:
+    """``names``, ``units`` of states and inputs (defaults filled in) and ``dt`` [s] when
+    the spec gives a sampling period (time axis ``k·dt`` seconds)."""
+    doc: dict[str, Any] = {
+        "names": {"states": list(problem.state_names), "inputs": list(problem.input_names)},
+        "units": {"states": list(problem.state_units), "inputs": list(problem.input_units)},
+    }
+    if problem.dt is not None:
+        doc["dt"] = float(problem.dt)
+    return doc
+
+
 def _finite_info(info: dict[str, Any]) -> dict[str, Any]:
     out = {}
     for k, v in info.items():
@@ -51,8 +63,14 @@ def design_document(design: Design) -> dict[str, Any]:
         doc["K_f"] = design.K_f
     doc["horizon"] = p.N
     doc["system"] = {"A": p.A, "B": p.B}
+    doc.update(labels_doc(p))
     if p.W is not None and p.W.is_polytopic:
         doc["disturbance_set"] = polytope_doc(p.W.to_hpolytope())
+    if p.E is not None:  # w = E d: W = E D may be flat; the set given is that of d
+        D = p.d_set
+        doc["disturbance_input"] = {"E": p.E}
+        if D is not None and D.is_polytopic:
+            doc["disturbance_input"]["set"] = polytope_doc(D.to_hpolytope())
     Y = p.stage_constraints()
     doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
@@ -65,6 +83,8 @@ def design_document(design: Design) -> dict[str, Any]:
     info = _finite_info(design.info)
     if "dp" in info:
         doc["dp"] = info.pop("dp")
+    if "chance" in info:
+        doc["chance"] = info.pop("chance")
     doc["info"] = info
     return doc
 
@@ -90,6 +110,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         "solver": s.solver,
         "timings_s": timings,
     })
+    doc.update(labels_doc(design.problem))
     return doc
 
 

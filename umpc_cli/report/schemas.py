@@ -101,6 +101,22 @@ class SetInfo(BaseModel):
     epsilon_achieved: float | None = None
 
 
+class Labels(_Open):
+    """Names (or units) of the states and inputs, in order."""
+
+    states: list[str]
+    inputs: list[str]
+
+
+class ChanceGroup(_Open):
+    """One constraint group: ``hard`` or ``chance`` with its risk; ``source`` says whether
+    the spec gave it or it is the documented default."""
+
+    kind: Literal["hard", "chance"]
+    risk: float | None = Field(default=None, gt=0.0, lt=1.0)
+    source: Literal["spec", "default"]
+
+
 class DesignDoc(Header):
     """``design.json``."""
 
@@ -121,6 +137,10 @@ class DesignDoc(Header):
     sets_info: dict[str, SetInfo] | None = None
     dp: DPDoc | None = None
     constraints: StageRows | None = None
+    names: Labels | None = None
+    units: Labels | None = None
+    dt: float | None = Field(default=None, gt=0.0)
+    chance: dict[str, ChanceGroup] | None = None
 
     @model_validator(mode="after")
     def _dp_for_mwcc(self) -> DesignDoc:
@@ -171,6 +191,9 @@ class SimulationDoc(Header):
     closed_loop_checks: list[CheckDoc] | None = None
     solver: SolverDoc
     timings_s: dict[str, float]
+    names: Labels | None = None
+    units: Labels | None = None
+    dt: float | None = Field(default=None, gt=0.0)
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:

@@ -225,8 +225,13 @@ DistributionSpec = Annotated[
 
 
 class Disturbance(_Model):
-    """Bounded support (when there is one) and how w is drawn."""
+    """Bounded support (when there is one) and how w is drawn.
 
+    With ``input`` (a matrix E, n × q) the disturbance is ``w = E d``: ``set`` and
+    ``distribution`` then describe the q-dimensional d, and W = E D may be flat.
+    """
+
+    input: Matrix | None = None
     set: SetSpec | None = None
     distribution: DistributionSpec | None = None
 
@@ -346,6 +351,26 @@ class Simulation(_Model):
     seed: Annotated[int, Field(ge=0)] = 0
 
 
+# --- names and units -------------------------------------------------------------------
+
+Name = Annotated[str, Field(min_length=1, max_length=64)]
+Unit = Annotated[str, Field(max_length=32)]
+
+
+class Names(_Model):
+    """Names of the states and inputs (defaults ``x1…xn``, ``u1…um``)."""
+
+    states: list[Name] | None = None
+    inputs: list[Name] | None = None
+
+
+class Units(_Model):
+    """Units of the states and inputs (default: none)."""
+
+    states: list[Unit] | None = None
+    inputs: list[Unit] | None = None
+
+
 # --- root --------------------------------------------------------------------------------
 
 
@@ -364,6 +389,8 @@ class Spec(_Model):
     horizon: Annotated[int, Field(ge=1)]
     controller: Controller
     simulation: Simulation = Simulation()
+    names: Names | None = None
+    units: Units | None = None
 
     @field_validator("version", mode="after")
     @classmethod

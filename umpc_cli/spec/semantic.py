@@ -100,6 +100,7 @@ def check_spec(spec: Spec) -> list[Issue]:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
     _check_constraints(c, spec, n, m)
     _check_disturbance(c, spec, n)
+    _check_labels(c, spec, n, m)
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
@@ -220,16 +221,44 @@ _POLYTOPIC = ("box", "polytope", "vertices")
 
 
 def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
+    """Shapes of the disturbance; with ``input`` (E, n × q) the set and law are of d ∈ ℝ^q."""
     dist = spec.disturbance
     if dist is None:
         return
+    q, dim_name = n, "n"
+    if dist.input is not None:
+        E = _arr(dist.input)
+        if not c.shape("disturbance.input", E, n, None, f" (E is n×q, n = {n})"):
+            return
+        q, dim_name = E.shape[1], "q"
+        for j in np.flatnonzero(~np.any(E != 0, axis=0)):
+            c.add("disturbance.input", f"column {j} of E is zero (d[{j}] would have no effect)")
     if dist.set is not None:
-        _check_set(c, "disturbance.set", dist.set, n, "n", constraint=False)
+        _check_set(c, "disturbance.set", dist.set, q, dim_name, constraint=False)
     if dist.distribution is not None:
-        _check_distribution(c, "disturbance.distribution", dist.distribution, dist.set, n)
+        _check_distribution(c, "disturbance.distribution", dist.distribution, dist.set, q,
+                            dim_name)
 
 
-def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, n: int) -> None:
+def _check_labels(c: _Collector, spec: Spec, n: int, m: int) -> None:
+    """``names``/``units``: one entry per state (n) and per input (m); names distinct."""
+    for key, block in (("names", spec.names), ("units", spec.units)):
+        if block is None:
+            continue
+        for group, size, dim in (("states", n, "n"), ("inputs", m, "m")):
+            v = getattr(block, group)
+            if v is None:
+                continue
+            path = f"{key}.{group}"
+            if len(v) != size:
+                c.add(path, f"expected {size} entries ({dim} = {size}), got {len(v)}")
+            elif key == "names" and len(set(v)) != len(v):
+                dup = next(x for x in v if v.count(x) > 1)
+                c.add(path, f"names must be distinct; '{dup}' appears {v.count(dup)} times")
+
+
+def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, n: int,
+                        dim_name: str = "n") -> None:
     kind = d.type  # type: ignore[attr-defined]
     if kind in ("uniform", "vertices", "truncated_gaussian") and S is None:
         c.add(f"{path}.type", f"type {kind} needs disturbance.set (the support)")
@@ -240,14 +269,14 @@ def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, 
             + (" with norm 2" if S.kind == "ball" else ""),
         )
     if isinstance(d, GaussianDist | TruncatedGaussianDist | MomentsDist):
-        c.length(f"{path}.mean", _arr(d.mean), n, f" (n = {n})")
+        c.length(f"{path}.mean", _arr(d.mean), n, f" ({dim_name} = {n})")
         cov = _arr(d.cov)
-        if c.shape(f"{path}.cov", cov, n, n, f" (n = {n})") and c.symmetric(
+        if c.shape(f"{path}.cov", cov, n, n, f" ({dim_name} = {n})") and c.symmetric(
             f"{path}.cov", cov, "cov"
         ):
             c.definite(f"{path}.cov", cov, False, "cov")
     if isinstance(d, MomentsDist):
-        _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n)
+        _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n, dim_name)
 
 
 def _polytopic(S: SetSpec) -> bool:

@@ -18,6 +18,7 @@ from umpc_cli.core.distributions import (
     Distribution,
     Empirical,
     Gaussian,
+    LinearMap,
     Moments,
     TruncatedGaussian,
     UniformOnSet,
@@ -25,7 +26,7 @@ from umpc_cli.core.distributions import (
 )
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall, VPolytope
+from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
 from umpc_cli.errors import BadInputError, SpecError
 from umpc_cli.spec.models import (
@@ -230,12 +231,16 @@ def to_problem(loaded: LoadedSpec) -> Problem:
     mixed = None
     if con.mixed is not None:
         mixed = tuple(np.array(a) for a in (con.mixed.C, con.mixed.D, con.mixed.b))
-    W, D = None, None
+    W, D, E = None, None, None
     if spec.disturbance is not None:
-        if spec.disturbance.set is not None:
-            W = core_set(spec.disturbance.set, n)
-        d = spec.disturbance.distribution
-        D = core_distribution(d, W, n, loaded) if d is not None else UniformOnSet(W)
+        dist = spec.disturbance
+        E = None if dist.input is None else np.array(dist.input, dtype=float)
+        q = n if E is None else E.shape[1]
+        if dist.set is not None:
+            W = core_set(dist.set, q)
+        d = dist.distribution
+        D = core_distribution(d, W, q, loaded) if d is not None else UniformOnSet(W)
+        W, D = with_input(E, W, D)
 
     def gain(v: Any) -> np.ndarray | None:  # noqa: ANN401
         return None if isinstance(v, str) else np.array(v)
@@ -265,7 +270,25 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         runs=sim.runs,
         seed=sim.seed,
         spec_sha256=loaded.sha256,
+        E=E,
+        names=_labels(spec.names),
+        units=_labels(spec.units),
+        dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
     )
+
+
+def with_input(E: np.ndarray | None, W: ConvexSet | None, D: Distribution | None
+               ) -> tuple[ConvexSet | None, Distribution | None]:
+    """The set and law of ``w = E d`` from those of d (unchanged without an input E)."""
+    if E is None:
+        return W, D
+    return (None if W is None else LinearImage(E, W)), (None if D is None else LinearMap(E, D))
+
+
+def _labels(block: Any) -> dict[str, tuple[str, ...]]:  # noqa: ANN401
+    if block is None:
+        return {}
+    return {k: tuple(v) for k, v in block.model_dump(exclude_none=True).items()}
 
 
 def load_problem(
@@ -306,8 +329,7 @@ def load_problem(
     changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
     if method is not None:
         changes["method"] = method
-    if disturbance is not None:
-        changes["distribution"] = override_distribution(
-            disturbance, problem.distribution, problem.W
-        )
+    if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
+        law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
+        changes["distribution"] = with_input(problem.E, None, law)[1]
     return replace(problem, **changes) if changes else problem

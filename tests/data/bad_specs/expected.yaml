@@ -20,3 +20,6 @@ uniform_without_set.yaml: {exit: 2, contains: ["disturbance.distribution.type (l
 asymmetric_q.yaml: {exit: 2, contains: ["cost.Q (line 9, col 6)", "must be symmetric", "‖Q − Qᵀ‖_F = 0.707"]}
 bad_distribution_type.yaml: {exit: 2, contains: ["disturbance.distribution.type (line 10, col 24)", "did you mean 'gaussian'"]}
 missing_samples_file.yaml: {exit: 2, contains: ["disturbance.distribution.file (line 9, col 39)", "does not exist"]}
+disturbance_input_rows.yaml: {exit: 2, contains: ["disturbance.input (line 7, col 10)", "expected 2 rows (E is n×q, n = 2), got 1"]}
+disturbance_input_set_dim.yaml: {exit: 2, contains: ["disturbance.set.box.lower (line 8, col 22)", "expected 1 entries (q = 1), got 2"]}
+names_length.yaml: {exit: 2, contains: ["names.states (line 9, col 17)", "expected 2 entries (n = 2), got 1", "units.inputs (line 10, col 35)"]}

@@ -181,6 +181,10 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int, x0: np.ndarra
     costs = stage_costs(design, res)
     chance = {}
     risks = p.options.get("chance") or {}
+    block = design.info.get("chance")
+    if block:  # the design's own reading: each group hard (risk 0) or with its risk
+        risks = {f"{g}_risk": (0.0 if v["kind"] == "hard" else v["risk"])
+                 for g, v in block.items()}
     if risks:
         chance["state"] = chance_verdicts(ks / R, s_lo, s_hi, risks.get("state_risk"), R,
                                           confidence)

@@ -95,26 +95,41 @@ def lyapunov_check(A_K: np.ndarray, P: np.ndarray, L: np.ndarray, name: str,
 def disturbance_set(problem: Problem, method: str) -> tuple[ConvexSet, list[Check]]:
     """W, which must be a proper C-set (compact, 0 in its interior; Assumption 3.1).
 
+    With a disturbance input (``w = E d``) the assumption is checked on d: D compact with
+    ``0 ∈ int D``, so that ``W = E D`` is compact with ``0 ∈ relint W`` (W may be flat).
+
     Raises
     ------
     AssumptionError
-        If the spec has no bounded disturbance set, or 0 ∉ int W.
+        If the spec has no bounded disturbance set, or 0 ∉ int W (resp. int D).
     """
     W = problem.W
     if W is None:
         raise AssumptionError(f"{method} needs a bounded disturbance set disturbance.set",
                               check="W given", field="disturbance.set")
-    n = W.dim
-    E = np.vstack([np.eye(n), -np.eye(n)])
-    h = W.support(E)
+    D = problem.d_set
+    q = D.dim
+    E = np.vstack([np.eye(q), -np.eye(q)])
+    h = D.support(E)
     bounded = bool(np.all(np.isfinite(h)))
     interior = float(h.min())
-    checks = [
-        Check("W bounded (Assumption 3.1)", bounded, None, "finite support on ±e_i",
-              "disturbance.set"),
-        Check("0 ∈ int W (Assumption 3.1)", interior > 0 and W.contains_origin_in_interior(),
-              interior, f"min_i h(W, ±e_i) = {interior:.4g}", "disturbance.set"),
-    ]
+    ok = interior > 0 and D.contains_origin_in_interior()
+    if problem.E is None:
+        checks = [
+            Check("W bounded (Assumption 3.1)", bounded, None, "finite support on ±e_i",
+                  "disturbance.set"),
+            Check("0 ∈ int W (Assumption 3.1)", ok, interior,
+                  f"min_i h(W, ±e_i) = {interior:.4g}", "disturbance.set"),
+        ]
+    else:
+        checks = [
+            Check("D bounded, W = E D (Assumption 3.1)", bounded, None,
+                  "finite support of d's set on ±e_i", "disturbance.set"),
+            Check("0 ∈ int D, so 0 ∈ relint W (Assumption 3.1 on d)", ok, interior,
+                  f"min_i h(D, ±e_i) = {interior:.4g}; W = E D is "
+                  f"{np.linalg.matrix_rank(problem.E)}-dimensional in ℝ^{problem.n}",
+                  "disturbance.set"),
+        ]
     return W, checks
 
 

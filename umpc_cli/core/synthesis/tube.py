@@ -14,7 +14,8 @@ import numpy as np
 
 from umpc_cli.core.problem import Problem, StageConstraints
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.invariant import MRPIResult, certify_rpi, max_pi, max_rpi, mrpi_outer
+from umpc_cli.core.sets.flat import mrpi_outer_relint
+from umpc_cli.core.sets.invariant import MRPIResult, certify_rpi, max_pi, max_rpi
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.synthesis.common import (
     Gains,
@@ -72,7 +73,7 @@ def robust_base(problem: Problem, method: str, timer: Timer) -> RobustBase:
     A_K = problem.A + problem.B @ g.K
     eps = float(problem.options.get("mrpi_epsilon", 1e-4))
     with timer("X_O (ε-outer mRPI)"):
-        mrpi = mrpi_outer(A_K, W, eps)
+        mrpi = mrpi_outer_relint(A_K, W, eps)
     h = mrpi.set.support(eta)
     worst = int(np.argmax(h))
     checks.append(Check("X_O ⊆ int X_0 (3.16)", bool(h.max() < 1.0), float(h.max()),

@@ -83,6 +83,11 @@ def _opt(problem: Problem, group: str, key: str, default: Any) -> Any:
 def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> GridModel:
     """Grid, kernel and costs from the problem and its ``grid``/``mission`` options."""
     n, m = problem.n, problem.m
+    if problem.E is not None:
+        raise BadInputError(
+            "disturbance.input: mwcc-dp integrates a full-dimensional law of w over grid "
+            "cells and does not take a disturbance input w = E d; give the law of w "
+            "itself (a Gaussian or a uniform box in ℝⁿ), or use smpc-mwps")
     if n > 2 or m > 2:
         raise AssumptionError(f"mwcc-dp grids n ≤ 2 states and m ≤ 2 inputs (n = {n}, m = {m})",
                               check="n ≤ 2")

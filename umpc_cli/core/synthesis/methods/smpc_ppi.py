@@ -16,8 +16,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from umpc_cli.core.distributions import Distribution, Gaussian, Moments
 from umpc_cli.core.linalg import min_eig_sym
 from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.basic import LinearImage
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.synthesis import ppi
@@ -139,8 +142,9 @@ def nominal_ocp(problem: Problem, P: np.ndarray, Z: HPolytope, V: HPolytope,
 
 
 def moments(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """``(μ_ω, Σ_ω)`` (Assumption 4.1-3); nothing else of the law is used."""
-    d = problem.distribution
+    """``(μ, Σ)`` of d (Assumption 4.1-3; ``d = w`` without a disturbance input);
+    nothing else of the law is used."""
+    d = problem.d_distribution
     if d is None or d.mean is None or d.cov is None:
         raise AssumptionError(
             f"{METHOD} needs the mean and covariance of w (Assumption 4.1-3): give "
@@ -149,22 +153,48 @@ def moments(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(d.mean, dtype=float), np.atleast_2d(np.asarray(d.cov, dtype=float))
 
 
-def risks(problem: Problem) -> tuple[float, float]:
-    """``(ε_x, ε_u)`` from ``controller.chance`` (default 0.2 each, the thesis example)."""
+def risks(problem: Problem) -> tuple[float, float | None]:
+    """``(ε_x, ε_u)`` from ``controller.chance``: ``ε_x`` defaults to 0.2 (the thesis's
+    §4.5); ``ε_u = None`` (no ``input_risk``) means hard input constraints."""
     chance = problem.options.get("chance") or {}
     eps_x = chance.get("state_risk")
     eps_u = chance.get("input_risk")
     return (float(DEFAULT_RISK if eps_x is None else eps_x),
-            float(DEFAULT_RISK if eps_u is None else eps_u))
+            None if eps_u is None else float(eps_u))
 
 
-def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float, normals: np.ndarray,
-         label: str, problem: Problem, checks: list[Check]) -> ppi.TroddenResult:
-    """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked."""
-    E = ppi.chebyshev_ellipsoid(mu, Sigma, eps)
-    om = ppi.origin_margin(E)
-    checks.append(Check(f"0 ∈ int E(Σ_ω, μ_ω, n/ε_{label}) (Assumption 4.3)", om > 0, om,
-                        f"1 − μᵀΣ⁻¹μ ε/n = {om:.4g}", "disturbance.distribution"))
+def confidence_set(problem: Problem, mu: np.ndarray, Sigma: np.ndarray, eps: float
+                   ) -> tuple[ConvexSet, float]:
+    """``Pr(w ∈ C) ≥ 1 − ε`` from the moments alone, and ``1 − μᵀΣ⁻¹μ ε/q`` (> 0 iff
+    0 ∈ int of the ellipsoid, Assumption 4.3).
+
+    ``C = E(Σ_ω, μ_ω, n/ε)`` (4.12); with ``w = E d`` the Chebyshev ellipsoid is built on d,
+    ``C = E·E(Σ_d, μ_d, q/ε)`` (support ``μ_dᵀEᵀy + √(q yᵀEΣ_dEᵀy/ε)``): no inverse of the
+    singular ``Cov[w] = EΣ_dEᵀ`` is taken, and the bound is the exact Chebyshev bound for d.
+    """
+    Ed = ppi.chebyshev_ellipsoid(mu, Sigma, eps)
+    om = ppi.origin_margin(Ed)
+    return (Ed if problem.E is None else LinearImage(problem.E, Ed)), om
+
+
+def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
+         normals: np.ndarray, label: str, problem: Problem, checks: list[Check]
+         ) -> ppi.TroddenResult:
+    """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked.
+
+    ``eps = None`` (hard constraints): R is RPI for every ``w ∈ W`` (the same LP with
+    ``d_i = h(W, p_i)``), so the constraint holds with probability one.
+    """
+    sym = "q" if problem.E is not None else "n"
+    if eps is None:
+        E = hard_support_set(problem)
+        what = f"R_{label} RPI for every w ∈ W (hard constraints)"
+    else:
+        E, om = confidence_set(problem, mu, Sigma, eps)
+        on_d = " on d" if problem.E is not None else ""
+        checks.append(Check(f"0 ∈ int E(Σ, μ, {sym}/ε_{label}){on_d} (Assumption 4.3)", om > 0,
+                            om, f"1 − μᵀΣ⁻¹μ ε/{sym} = {om:.4g}", "disturbance.distribution"))
+        what = (f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)")
     try:
         res = ppi.trodden_lp(A_K, normals, E.support(normals), tol=problem.tolerances,
                              name=f"R_{label}")
@@ -179,15 +209,62 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float, normals
     margins = ppi.ppi_margins(A_K, res.R, E)
     worst = float(margins.min())
     ok = worst >= -problem.tolerances.containment * max(1.0, float(np.abs(res.q).max()))
+    why = ("w ∈ W almost surely" if eps is None
+           else "Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)")
     checks.append(Check(
-        f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)", ok, worst,
+        what, ok, worst,
         f"min_j q_j − h(R, A_Kᵀp_j) − h(E, p_j) = {worst:.3g} over {len(margins)} normals "
-        f"(A_K R ⊕ E ⊆ R, (4.17)); Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)"))
+        f"(A_K R ⊕ E ⊆ R, (4.17)); {why}"))
     bounded = res.R.is_bounded()
     checks.append(Check(f"R_{label} bounded", bounded, None,
                         "finite support on ±e_i (the normals span ℝⁿ positively)",
                         "controller.normals"))
     return res
+
+
+def hard_support_set(problem: Problem) -> ConvexSet:
+    """W, for constraints that must hold for every disturbance (no risk given).
+
+    Raises
+    ------
+    AssumptionError
+        Without a bounded ``disturbance.set``, or when w is drawn from a Gaussian (whose
+        support is unbounded, so no constraint on ``u = v + K s`` can be hard).
+    """
+    fix = "give controller.chance.input_risk (a chance constraint on u)"
+    if problem.W is None:
+        raise AssumptionError(
+            f"{METHOD}: input constraints are hard unless controller.chance.input_risk is "
+            f"given, and a hard constraint needs a bounded disturbance.set; {fix} or the set",
+            check="hard input constraints", field="controller.chance.input_risk")
+    if not bounded_law(problem.d_distribution):
+        raise AssumptionError(
+            f"{METHOD}: input constraints are hard unless controller.chance.input_risk is "
+            f"given, but w is drawn from a law with unbounded support (Gaussian); {fix}",
+            check="hard input constraints", field="controller.chance.input_risk")
+    return problem.W
+
+
+def bounded_law(d: Distribution | None) -> bool:
+    """The law draws from a bounded set (not a Gaussian, nor moments sampled as one)."""
+    if isinstance(d, Moments):
+        return bounded_law(d.sample_as)
+    return not isinstance(d, Gaussian)
+
+
+def chance_block(eps_x: float | None, eps_u: float | None, has_x: bool, has_u: bool,
+                 explicit: dict) -> dict:
+    """design.json's ``chance``: each constraint group as hard or with its risk, and
+    whether the value was given or is the default."""
+    out = {}
+    for group, eps, has, key in (("state", eps_x, has_x, "state_risk"),
+                                 ("input", eps_u, has_u, "input_risk")):
+        if not has:
+            continue
+        src = "spec" if explicit.get(key) is not None else "default"
+        out[group] = ({"kind": "hard", "source": src} if eps is None
+                      else {"kind": "chance", "risk": eps, "source": src})
+    return out
 
 
 def _nonempty_check(name: str, S: HPolytope, field: str) -> Check:
@@ -226,7 +303,8 @@ def design(problem: Problem) -> Design:
     checks = [
         schur_check("A_K Schur (Assumption 4.2)", A_K, problem, "feedback.K"),
         schur_check("A_K_f Schur (Assumption 4.5)", A_Kf, problem, "feedback.K_f"),
-        Check("Σ_ω ≻ 0 (Assumption 4.1-3)", min_eig_sym(Sigma) > 0, min_eig_sym(Sigma),
+        Check("Σ_d ≻ 0 (Assumption 4.1-3, on d)" if problem.E is not None else
+              "Σ_ω ≻ 0 (Assumption 4.1-3)", min_eig_sym(Sigma) > 0, min_eig_sym(Sigma),
               f"min eigenvalue {min_eig_sym(Sigma):.3g}", "disturbance.distribution"),
         Check("Q ≻ 0, R ≻ 0 (4.25)", min(min_eig_sym(problem.Q), min_eig_sym(problem.R)) > 0,
               min(min_eig_sym(problem.Q), min_eig_sym(problem.R)),
@@ -261,6 +339,8 @@ def design(problem: Problem) -> Design:
     with timer("QP (4.24) build"):
         ocp = nominal_ocp(problem, P, Z, V, Z_f)
     info: dict = {"normals": int(normals.shape[0]), "eps_x": eps_x, "eps_u": eps_u,
+                  "chance": chance_block(eps_x, eps_u, problem.X is not None, True,
+                                         problem.options.get("chance") or {}),
                   "trodden_lp_iterations_x": res_x.lp_iterations,
                   "trodden_lp_iterations_u": res_u.lp_iterations,
                   "Z_f_iterations": zf.iterations, "Z_f_inequalities": Z_f.n_facets,

@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from umpc_cli.core.distributions import Distribution, Gaussian, TruncatedGaussian
+from umpc_cli.core.distributions import Distribution, Gaussian, LinearMap, TruncatedGaussian
 from umpc_cli.core.linalg import min_eig_sym
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall
+from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall
 from umpc_cli.core.sets.invariant import max_rpi
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
@@ -42,12 +42,13 @@ from umpc_cli.core.synthesis.common import (
 from umpc_cli.core.synthesis.methods.smpc_ppi import (
     DEFAULT_RISK,
     SparseOCP,
+    chance_block,
     cost_hessian,
     dynamics_rows,
 )
 from umpc_cli.core.synthesis.registry import Design, register
 from umpc_cli.core.verification.checks import Check
-from umpc_cli.errors import AssumptionError
+from umpc_cli.errors import AssumptionError, BadInputError
 
 METHOD = "smpc-prs"
 
@@ -135,15 +136,20 @@ def _symmetric_about(S: ConvexSet, c: np.ndarray) -> bool:
     return False
 
 
-def prs_ellipsoid(dist: Distribution, W: ConvexSet, eps: float) -> tuple[Ellipsoid | None, str]:
+def prs_ellipsoid(dist: Distribution, W: ConvexSet, eps: float) -> tuple[ConvexSet | None, str]:
     """An ellipsoid E with ``Pr(w ∈ E) ≥ 1 − ε`` and how that is known (None: use W).
 
     * truncated Gaussian on a set symmetric about its mean: the Gaussian quantile
       ellipsoid ``E(Σ, μ, χ²_n(1−ε))``; ``Pr_trunc(E) = Pr(E ∩ S)/Pr(S) ≥ Pr(E)`` by the
       Gaussian correlation inequality (Royen 2014; both sets symmetric convex about μ);
     * a law with known mean and covariance: the Chebyshev ellipsoid (4.12);
-    * otherwise none (``R_p = W``: the tightening becomes fully robust).
+    * otherwise none (``R_p = W``: the tightening becomes fully robust);
+    * ``w = E d`` (``disturbance.input``): the ellipsoid of d, mapped by E (flat; its
+      support ``h(E·E_d, y) = h(E_d, Eᵀy)`` needs no inverse of ``Cov[w]``).
     """
+    if isinstance(dist, LinearMap):
+        inner, basis = prs_ellipsoid(dist.inner, W.inner, eps)
+        return (None if inner is None else LinearImage(dist.E, inner)), f"{basis}, on d (w = E d)"
     n = W.dim
     if isinstance(dist, TruncatedGaussian):
         mu, S = dist.base.mean, dist.base.cov
@@ -160,7 +166,7 @@ def prs_ellipsoid(dist: Distribution, W: ConvexSet, eps: float) -> tuple[Ellipso
     return None, "worst case (no moments known)"
 
 
-def prs_support(E: Ellipsoid | None, W: ConvexSet, Y: np.ndarray) -> np.ndarray:
+def prs_support(E: ConvexSet | None, W: ConvexSet, Y: np.ndarray) -> np.ndarray:
     """``h̄(R_p, y) = min(h(E, y), h(W, y)) ≥ h(E ∩ W, y)`` with ``R_p = E ∩ W``."""
     hW = W.support(Y)
     return hW if E is None else np.minimum(E.support(Y), hW)
@@ -197,6 +203,9 @@ def design(problem: Problem) -> Design:
     X, U = _stage_sets(problem)
     A, B, N = problem.A, problem.B, problem.N
     chance = problem.options.get("chance") or {}
+    if chance.get("input_risk") is not None:
+        raise BadInputError(f"controller.chance.input_risk: {METHOD} keeps the input "
+                            "constraints hard (ch. 5); remove input_risk or use smpc-ppi")
     eps = float(chance.get("state_risk") or DEFAULT_RISK)
     with timer("gains"):
         g = gains(problem)
@@ -236,7 +245,9 @@ def design(problem: Problem) -> Design:
                                     lambda i: f"X_f row {i}"))
     with timer("QP build"):
         ocp = prs_ocp(problem, K, P, X, U, X_f, alpha, beta, gamma)
-    info = {"eps_x": eps, "prs_basis": basis, "X_f_iterations": xf.iterations,
+    info = {"eps_x": eps, "prs_basis": basis,
+            "chance": chance_block(eps, None, problem.X is not None, problem.U is not None,
+                                   chance), "X_f_iterations": xf.iterations,
             "X_f_inequalities": X_f.n_facets, "initial_set": "S = X_f"}
     if problem.x0 is not None:
         checks.append(_x0_check(problem, ocp, info))
