@@ -17,7 +17,7 @@ reported ε is then ``inf``: no accuracy relative to X_O(W) is claimed).
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -128,4 +128,4 @@ def mrpi_outer_relint(A_K: np.ndarray, W: ConvexSet, epsilon: float) -> MRPIResu
         raise AssumptionError("W = E D must contain the origin", check="0 ∈ relint W")
     res = mrpi_outer(A_K, cover, 0.5 * epsilon)
     eps = res.epsilon + delta * M_B if exact else float("inf")
-    return MRPIResult(res.s, res.alpha, eps, res.set)
+    return replace(res, epsilon=eps, requested=epsilon)
