@@ -30,11 +30,18 @@ def test_verify_mwps_exit_codes_and_certificate(tmp_path: Path,
         assert key in doc
     assert doc["kind"] == "mwps-certificate" and doc["certified"] is True
     assert doc["successes"] == 300 and 0.95 < doc["lower_bound"] < 1.0
+    assert doc["procedure"] == "clopper-pearson" and doc["decision"] == "certified"
+    assert doc["upper_bound"] == 1.0 and "fixed before the data" in doc["guarantee"]
+    assert "missions_needed" not in doc and doc["method_guarantee"] is None
     assert json.loads((tmp_path / "a" / "certificate.json").read_text()) == doc
     code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path / "b", "--missions", "300",
                        "--threshold", "0.9999", "--json")
-    assert code == 1 and json.loads(out)["certified"] is False
+    doc = json.loads(out)
+    assert code == 1 and doc["certified"] is False and doc["decision"] == "undecided"
     assert (tmp_path / "b" / "certificate.json").exists()
+    code, _, err = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "30",
+                       "--max-missions", "100", "--threshold", "0.9")
+    assert code == 2 and "--max-missions" in err
 
 
 def test_verify_mwps_needs_a_threshold_for_methods_without_guarantee(
@@ -47,8 +54,20 @@ def test_verify_mwps_missions_auto(tmp_path: Path, capsys: pytest.CaptureFixture
     code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "auto",
                        "--threshold", "0.99", "--json")
     doc = json.loads(out)
-    assert code == 0 and doc["missions_auto"] is True
-    assert doc["missions"] == 459  # all successes: 0.01^(1/M) ≤ 0.99 ⇔ M ≥ 459
+    assert code == 0 and doc["decision"] == "certified"
+    assert doc["procedure"] == "beta-binomial-mixture-cs"
+    # all successes, prior Beta(99, 1), checks every 50: M(0.99) = 99/(99 + S)/0.99^S ≥ 100
+    # first holds at S = 700 (4.947 ≥ ln 100 = 4.605; S = 650 gives 4.509)
+    assert doc["missions"] == 700 and doc["sequential"]["missions_per_check"] == 50
+    assert 0.99 <= doc["lower_bound"] < 0.991 and doc["upper_bound"] == 1.0
+    assert doc["certifies"]["x0"] == [48.5, -8.4] and doc["certifies"]["mission_seed"] == 0
+    assert doc["certifies"]["length"] == 20 and doc["certifies"]["inputs_sha256"] == {}
+    assert doc["certifies"]["disturbance"]["distribution"] == {"type": "uniform"}
+    code, out, _ = run(capsys, "verify-mwps", EX31, "-o", tmp_path, "--missions", "auto",
+                       "--threshold", "0.99", "--max-missions", "100", "--json")
+    doc = json.loads(out)
+    assert code == 1 and doc["decision"] == "undecided" and doc["missions"] == 100
+    assert doc["lower_bound"] < 0.99 <= doc["upper_bound"]
 
 
 def test_bad_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 from scipy import stats
@@ -49,16 +47,23 @@ def test_certificate_all_successes_closed_form() -> None:
         certificate(1, 4, 1.0, 0.5)
 
 
-def test_clopper_pearson_one_sided_coverage() -> None:
-    """P(lower ≤ p) ≥ 99 % on simulated Bernoulli(p) data (seeded), within binomial error."""
-    rng = np.random.default_rng(0)
-    p, n, reps = 0.93, 150, 4000
-    k = rng.binomial(n, p, reps)
-    lower = np.where(k > 0, stats.beta.ppf(0.01, np.maximum(k, 1), n - k + 1), 0.0)
-    assert lower[0] == pytest.approx(clopper_pearson_lower(int(k[0]), n, 0.99))
-    cover = float(np.mean(lower <= p))
-    assert cover >= 0.99 - 3 * math.sqrt(0.99 * 0.01 / reps)
-    assert cover < 1.0  # the bound is not trivially low
+def test_clopper_pearson_one_sided_against_scipy() -> None:
+    """The lower bound equals scipy's exact one-sided binomial-test interval."""
+    for k, n in [(0, 10), (1, 10), (7, 10), (10, 10), (140, 150), (9990, 10000)]:
+        ci = stats.binomtest(k, n, alternative="greater").proportion_ci(
+            confidence_level=0.99, method="exact")
+        assert clopper_pearson_lower(k, n, 0.99) == pytest.approx(ci.low, abs=1e-12)
+        assert ci.high == 1.0
+
+
+@pytest.mark.parametrize("p", [0.5, 0.9, 0.93, 0.99, 0.999])
+def test_clopper_pearson_one_sided_coverage(p: float) -> None:
+    """Exact coverage Σ_k Binom(k; n, p)·1[lower(k) ≤ p] ≥ 99 % (no simulation)."""
+    n = 150
+    k = np.arange(n + 1)
+    lower = np.array([clopper_pearson_lower(int(j), n, 0.99) for j in k])
+    cover = float(stats.binom.pmf(k, n, p)[lower <= p].sum())
+    assert cover >= 0.99 - 1e-12
 
 
 def test_stagewise_bound_7_8() -> None:

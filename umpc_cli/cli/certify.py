@@ -1,8 +1,10 @@
-"""``umpc verify-mwps``: mission-wide probability of safety with an exact lower bound."""
+"""``umpc verify-mwps``: mission-wide probability of safety: exact fixed-n bounds, or an
+anytime-valid sequential certificate (``--missions auto``)."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,11 +24,11 @@ from umpc_cli.cli.pipeline import (
 from umpc_cli.core.controllers.base import Controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.registry import Design
-from umpc_cli.core.verification import mwps
+from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.errors import BadInputError, InterruptedRun
 from umpc_cli.report.documents import certificate_document
 from umpc_cli.report.schemas import validate_document
-from umpc_cli.spec import load_problem
+from umpc_cli.spec import inputs, load_document, load_problem
 
 
 @dataclass
@@ -37,14 +39,85 @@ class CertificateRun:
     path: Path
 
 
+DEFAULT_MAX_MISSIONS = 1_000_000
+"""``--max-missions`` default of ``--missions auto``."""
+
+
+def design_target(design: Design, problem: Problem) -> tuple[float | None, str]:
+    """The default threshold: the MWPS the design is built for, and where it comes from.
+
+    smpc-mwps: S = S₀·Πγ_k (7.16); mwcc-dp: 1 − controller.mission.risk. Other methods
+    state no MWPS target (``--threshold`` is then required).
+    """
+    if "S" in design.info:
+        return float(design.info["S"]), "design target S = S0·Πγ_k"
+    risk = (problem.options.get("mission") or {}).get("risk")
+    if risk is not None:
+        return 1.0 - float(risk), "design target 1 − controller.mission.risk"
+    return None, ""
+
+
+def method_guarantee(design: Design) -> dict[str, Any] | None:
+    """The method's a-priori MWPS guarantee, as what it is (a statement about the design,
+    not the empirical certificate): smpc-mwps's S over the scenario draws at 1 − β."""
+    g = design.info.get("mwps_guarantee")
+    if g is not None:
+        return dict(g)
+    if "S" in design.info:
+        beta = float(design.info.get("beta", 0.0))
+        return {"mwps": float(design.info["S"]), "confidence": 1.0 - beta,
+                "statement": "MWPS ≥ S = S0·Πγ_k (7.16, Corollary 7.1) with probability "
+                             f"≥ 1 − β = {1.0 - beta:.10g} over the scenario samples the "
+                             "controller draws, if every assumption of the method holds"}
+    return None
+
+
+def certifies(problem: Problem, design: Design, spec: Path, length: int) -> dict[str, Any]:
+    """The probability space the certificate is about, in data (contract ``certifies``)."""
+    loaded = load_document(spec)
+    pools = design.info.get("pools")
+    out: dict[str, Any] = {
+        "method": design.method, "design_seed": problem.seed,
+        "x0": inputs.initial_state_law(loaded), "length": length,
+        "disturbance": inputs.disturbance_law(loaded),
+        "inputs_sha256": inputs.input_hashes(loaded), "mission_seed": problem.seed,
+    }
+    if design.data.get("policy") is not None:
+        out["policy"] = design.data.get("policy")
+    if pools is not None:
+        out["pool_seed"] = problem.seed
+        out["pools"] = pools
+        if pools == "fixed":
+            out["note"] = ("fixed sample pools are drawn from the seed: each seed is a "
+                           "different controller, and this certificate is about this one")
+    return out
+
+
 def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confidence: float,
                     threshold: float | None, seed: int | None, method: str | None,
                     length: int | None = None, policy: str | None = None,
-                    chunk: int = 2000, progress=None) -> CertificateRun:  # noqa: ANN001
-    """``umpc verify-mwps``: MWPS estimate and its exact one-sided lower bound."""
+                    max_missions: int | None = None, chunk: int = 2000,
+                    progress=None) -> CertificateRun:  # noqa: ANN001
+    """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure."""
     problem = load_problem(spec, method=method, seed=seed)
     if not 0.0 < confidence < 1.0:
         raise BadInputError(f"--confidence must lie in (0, 1), got {confidence}")
+    auto = missions == "auto"
+    count = 0
+    if not auto:
+        try:
+            count = int(missions) if missions is not None else problem.runs
+        except ValueError:
+            raise BadInputError(f"--missions: expected an integer or 'auto', got {missions!r}"
+                                ) from None
+        if count < 1:
+            raise BadInputError("--missions must be ≥ 1")
+        if max_missions is not None:
+            raise BadInputError("--max-missions goes with --missions auto")
+    elif max_missions is not None and max_missions < 1:
+        raise BadInputError("--max-missions must be ≥ 1")
+    if threshold is not None and not 0.0 < threshold < 1.0:
+        raise BadInputError(f"--threshold must lie in (0, 1), got {threshold}")
     design = make_design(problem)
     assert_checks(design)
     select_policy(design, policy)
@@ -53,35 +126,38 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     x0 = initial_state(problem)
     ctrl = check_initial_state(design, x0)
     length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
-    risk = (problem.options.get("mission") or {}).get("risk")
-    guarantee = design.info.get("S", None if risk is None else 1.0 - float(risk))
-    thr = threshold if threshold is not None else guarantee
+    target, source = design_target(design, problem)
+    thr = threshold if threshold is not None else target
     if thr is None:
-        raise BadInputError("--threshold is required: this method states no MWPS guarantee")
-    if missions == "auto":
-        pilot = _missions(design, ctrl, x0, 1000, length, problem, chunk, None, progress)
-        need = mwps.missions_needed(pilot.estimate, float(thr), confidence)
-        count = need if need is not None else 1000
+        raise BadInputError("--threshold is required: this method states no MWPS target")
+    if threshold is not None:
+        source = "--threshold"
+    if auto:
+        state = sequential.start(float(thr), confidence, max_missions or DEFAULT_MAX_MISSIONS)
+        size = sequential.check_size(float(thr), largest=chunk)
+
+        def stop(part: mwps.MissionCounts) -> bool:
+            nonlocal state
+            state = sequential.update(state, part.successes, part.missions)
+            return state.done
+
+        counts = _missions(design, ctrl, x0, state.max_missions, length, problem, size, out,
+                           progress, stop=stop, key={"procedure": sequential.PROCEDURE})
+        mwps.require_independent(counts)
+        cert = mwps.sequential_certificate(state)
     else:
-        try:
-            count = int(missions) if missions is not None else problem.runs
-        except ValueError:
-            raise BadInputError(f"--missions: expected an integer or 'auto', got {missions!r}"
-                                ) from None
-        if count < 1:
-            raise BadInputError("--missions must be ≥ 1")
-    counts = _missions(design, ctrl, x0, count, length, problem, chunk, out, progress)
-    cert = mwps.certify(counts, confidence, float(thr))
+        counts = _missions(design, ctrl, x0, count, length, problem, chunk, out, progress)
+        cert = mwps.certify(counts, confidence, float(thr))
     extra: dict[str, Any] = {
-        "mission_length": length, "seed": problem.seed,
-        "threshold_source": ("--threshold" if threshold is not None else
-                             "method guarantee (S = S0·Πγ_k)" if "S" in design.info
-                             else "method guarantee (1 − mission.risk)"),
+        "mission_length": length, "seed": problem.seed, "threshold_source": source,
         "stagewise": mwps.stagewise(counts, float(thr), confidence),
-        "missions_needed": mwps.missions_needed(cert.estimate, float(thr), confidence),
+        "certifies": certifies(problem, design, spec, length),
+        "method_guarantee": method_guarantee(design),
     }
-    if missions == "auto":
-        extra["missions_auto"] = True
+    if auto:
+        extra["sequential"] = {k: v for k, v in state.as_dict().items()
+                               if k in ("prior", "checks", "max_missions")} | {
+            "missions_per_check": size}
     doc = certificate_document(design, cert, extra)
     path = write_json(output_dir(out, problem) / "certificate.json",
                       validate_document("certificate", doc))
@@ -89,13 +165,16 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
 
 
 def _missions(design: Design, ctrl: Controller, x0: np.ndarray, missions: int, length: int,
-              problem: Problem,
-              chunk: int, out: Path | None, progress):  # noqa: ANN001, ANN202
-    """Missions in resumable chunks (chunk files under the output folder)."""
+              problem: Problem, chunk: int, out: Path | None, progress,  # noqa: ANN001
+              stop: Callable[[mwps.MissionCounts], bool] | None = None,
+              key: dict[str, Any] | None = None):  # noqa: ANN202
+    """Missions in resumable chunks (chunk files under the output folder), in chunk order;
+    ``stop(chunk counts)`` after each chunk ends the run early when it returns True."""
     store = ChunkStore(output_dir(out, problem), "verify-mwps", {
         "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
         "missions": missions, "length": length, "chunk": chunk,
-        "policy": design.data.get("policy"), "version": __import__("umpc_cli").__version__})
+        "policy": design.data.get("policy"), "version": __import__("umpc_cli").__version__,
+        **(key or {})})
     parts = []
     n_chunks = math.ceil(missions / chunk)
     with progress("missions", missions) as advance:
@@ -113,6 +192,8 @@ def _missions(design: Design, ctrl: Controller, x0: np.ndarray, missions: int, l
                     int(cached["missions"]), int(cached["successes"]), cached["stage_safe"],
                     (int(cached["successes"]),), chunk, bool(cached["independent"])))
                 advance(int(cached["missions"]))
+                if stop is not None and stop(parts[-1]):
+                    break
         except KeyboardInterrupt:
             raise InterruptedRun(
                 f"interrupted after {len(parts)} of {n_chunks} chunks of missions; finished "

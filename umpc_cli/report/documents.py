@@ -129,9 +129,7 @@ def certificate_document(design: Design, cert: Any, extra: dict[str, Any]  # noq
     """``certificate.json`` (kind ``mwps-certificate``)."""
     doc = header("mwps-certificate", design.problem, design.method)
     doc.update({
-        "missions": cert.missions, "successes": cert.successes, "estimate": cert.estimate,
-        "confidence": cert.confidence, "lower_bound": cert.lower_bound,
-        "threshold": cert.threshold, "certified": bool(cert.certified),
+        **cert.as_dict(), "certified": bool(cert.certified),
         "design": {"method": design.method, "horizon": design.problem.N,
                    "checks_ok": bool(design.ok), "info": _finite_info(design.info)},
     })

@@ -260,8 +260,20 @@ class CertificateDoc(Header):
     threshold: float = Probability
     certified: bool
     design: dict[str, Any]
+    procedure: str = Field(description='"clopper-pearson" (missions fixed in advance) or the '
+                           "name of the sequential procedure (--missions auto)")
+    upper_bound: float = Probability
+    decision: Literal["certified", "refuted", "undecided"] = Field(
+        description="certified: lower_bound ≥ threshold; refuted: upper_bound < threshold; "
+                    "undecided: neither")
+    guarantee: str = Field(description="what the bounds mean, with the error probabilities")
+    certifies: dict[str, Any] = Field(
+        description="the probability space certified: method, design_seed, pool_seed?, x0 "
+                    "(or its distribution), length, disturbance, inputs_sha256, mission_seed")
+    method_guarantee: dict[str, Any] | None = Field(
+        None, description="the method's a-priori MWPS guarantee, where it has one (not the "
+                          "empirical bound)")
     stagewise: dict[str, Any] | None = None
-    missions_needed: int | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> CertificateDoc:
@@ -269,6 +281,10 @@ class CertificateDoc(Header):
             raise ValueError(f"successes ({self.successes}) > missions ({self.missions})")
         if self.certified != (self.lower_bound >= self.threshold):
             raise ValueError("certified must equal (lower_bound ≥ threshold)")
+        expect = ("certified" if self.certified else
+                  "refuted" if self.upper_bound < self.threshold else "undecided")
+        if self.decision != expect:
+            raise ValueError(f"decision must be {expect!r} for these bounds")
         return self
 
 

@@ -498,14 +498,26 @@ def _certificate(b: Bundle) -> Section | None:
     if c is None:
         return None
     s = Section("certificate", "Mission-wide probability of safety")
-    s.verdict = ("certified: lower bound ≥ threshold" if c["certified"] else
-                 "NOT certified: lower bound < threshold", bool(c["certified"]))
+    decision = c.get("decision", "certified" if c["certified"] else "undecided")
+    s.verdict = ({"certified": "certified: lower bound ≥ threshold",
+                  "refuted": "refuted: upper bound < threshold"}.get(
+                      decision, "undecided: lower bound < threshold ≤ upper bound"),
+                 bool(c["certified"]))
     s.tables.append(_kv("certificate", [
+        ("procedure", c.get("procedure")),
         ("missions", c["missions"]), ("successes", c["successes"]),
         ("estimate", c["estimate"]), ("confidence", c["confidence"]),
-        ("lower bound (exact one-sided Clopper–Pearson)", c["lower_bound"]),
-        ("threshold", c["threshold"]), ("certified", _ok(c["certified"])),
-        ("missions needed at this estimate", c.get("missions_needed"))]))
+        ("lower bound", c["lower_bound"]), ("upper bound", c.get("upper_bound")),
+        ("threshold", c["threshold"]), ("decision", decision),
+        ("certified", _ok(c["certified"])), ("guarantee", c.get("guarantee"))]))
+    what = c.get("certifies") or {}
+    if what:
+        s.tables.append(_kv("what is certified", [(k.replace("_", " "), v)
+                                                  for k, v in what.items()]))
+    g = c.get("method_guarantee")
+    if g:
+        s.tables.append(_kv("method's a-priori guarantee (not the empirical bound)",
+                            list(g.items())))
     sw = c.get("stagewise") or {}
     if sw.get("stage_probabilities"):
         p = np.asarray(sw["stage_probabilities"], float)

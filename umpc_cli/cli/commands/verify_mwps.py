@@ -23,12 +23,18 @@ def register(app: typer.Typer) -> None:
     def verify_mwps(
         spec: SpecArg, out: OutOpt = None,
         missions: Annotated[str | None, typer.Option(
-            "--missions", help="Number of missions, or 'auto' (enough to certify the "
-            "threshold if the true rate equals a 1000-mission pilot estimate) "
-            "\\[default: simulation.runs of the spec].")] = None,
+            "--missions", help="Number of missions fixed in advance (exact one-sided "
+            "Clopper–Pearson), or 'auto': an anytime-valid sequential certificate checked "
+            "after every chunk, stopping once certified or refuted \\[default: "
+            "simulation.runs].")] = None,
+        max_missions: Annotated[int | None, typer.Option(
+            "--max-missions", min=1, help="Budget of --missions auto; 'undecided' (exit 1) "
+            "when spent \\[default: 1000000].")] = None,
         confidence: Annotated[float, typer.Option("--confidence", help="Confidence level.")] = 0.99,
         threshold: Annotated[float | None, typer.Option(
-            "--threshold", help="MWPS to certify \\[default: the method's own guarantee].")] = None,
+            "--threshold", help="MWPS to certify \\[default: the design's MWPS target: "
+            "S = S0·Πγ_k for smpc-mwps, 1 − controller.mission.risk for mwcc-dp; required "
+            "for other methods].")] = None,
         length: Annotated[int | None, typer.Option(
             "--length", min=1, help="Mission length \\[default: controller.mission.length, "
             "else simulation.steps].")] = None,
@@ -41,29 +47,51 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
 
-        Exit 0 when the exact one-sided Clopper–Pearson lower bound is ≥ the threshold,
-        1 when it is not.
+        Exit 0 when the lower bound is ≥ the threshold (certified), 1 when it is not
+        (refuted: the upper bound is below it; undecided: neither). A fixed --missions N
+        is exact one-sided Clopper–Pearson; --missions auto is a beta-binomial mixture
+        confidence sequence, valid whenever it stops.
         """
         from umpc_cli.cli.certify import run_certificate
 
         o = Output(json, quiet)
         run = run_certificate(spec, out, missions=missions, confidence=confidence,
                               threshold=threshold, seed=seed, method=method, length=length,
-                              policy=policy, progress=o.progress)
+                              policy=policy, max_missions=max_missions, progress=o.progress)
         d = run.document
-        o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
-                      ["quantity", "value"], [
+        what = d["certifies"]
+        rows = [
+            ["procedure", d["procedure"]],
             ["missions (length)", f"{d['missions']} ({d['mission_length']})"],
             ["successes", d["successes"]],
             ["estimate", f"{d['estimate']:.6f}"],
-            [f"lower bound ({d['confidence']:.0%}, exact one-sided)", f"{d['lower_bound']:.6f}"],
+            [f"bounds ({d['confidence']:.6g} each)",
+             f"[{d['lower_bound']:.6f}, {d['upper_bound']:.6f}]"],
             ["threshold", f"{d['threshold']:.6g} ({d['threshold_source']})"],
             ["stage-wise bound (7.8) needs per stage",
              f"{d['stagewise']['stagewise_level_needed']:.6f}"],
             ["smallest stage-wise probability", f"{d['stagewise']['min_stage_probability']:.6f}"],
-            ["missions needed at this estimate", str(d["missions_needed"])],
-        ]))
-        verdict = "[green]certified[/green]" if d["certified"] else "[red]NOT certified[/red]"
+            ["certifies", f"{what['method']}, design seed {what['design_seed']}"
+             + (f", pool seed {what['pool_seed']} ({what['pools']})" if "pool_seed" in what
+                else "") + f", mission seed {what['mission_seed']}"],
+            ["  initial state", str(what["x0"])],
+            ["  disturbance", str(what["disturbance"])],
+        ]
+        rows += [[f"  {f} sha256", h] for f, h in what["inputs_sha256"].items()]
+        g = d.get("method_guarantee")
+        if g:
+            rows.append(["method's a-priori guarantee",
+                         f"MWPS ≥ {g['mwps']:.6g} at confidence {g['confidence']:.10g}"])
+        o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
+                      ["quantity", "value"], rows))
+        verdict = {"certified": "[green]certified[/green]",
+                   "refuted": "[red]refuted[/red] (upper bound < threshold)"}.get(
+            d["decision"], "[yellow]undecided[/yellow] (lower bound < threshold ≤ upper "
+            "bound): " + (
+                "raise --max-missions (the sequence is valid whenever it stops, so "
+                "continuing it is allowed)" if d["procedure"] != "clopper-pearson" else
+                "use --missions auto, which may go on until it decides; a fixed-n rerun "
+                "with more missions of this seed re-uses these missions and voids its bound"))
         o.print(f"{verdict}: wrote [bold]{run.path}[/bold]")
         o.result(d)
         if not d["certified"]:

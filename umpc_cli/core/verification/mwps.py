@@ -5,7 +5,9 @@ the disturbance stream ``SeedSequence(seed, spawn_key=(j, 0))`` and the controll
 ``(j, 1)``, so a chunk's counts depend only on (seed, chunk index, chunk size) and a run
 can be resumed chunk by chunk). A mission succeeds when x₁..x_N̄ all lie in the safe set.
 ``certificate`` turns (successes, missions) into the exact one-sided Clopper–Pearson
-lower bound; ``stagewise`` reports the per-stage probabilities and the bound (7.8).
+bounds (a number of missions fixed in advance), ``sequential_certificate`` reports the
+anytime-valid procedure of :mod:`.sequential` (``--missions auto``); ``stagewise`` reports
+the per-stage probabilities and the bound (7.8).
 """
 
 from __future__ import annotations
@@ -21,7 +23,12 @@ from umpc_cli.core.distributions import contains
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
 from umpc_cli.core.synthesis.registry import Design
-from umpc_cli.core.verification.stats import clopper_pearson_lower, clopper_pearson_vec
+from umpc_cli.core.verification.sequential import SequentialState
+from umpc_cli.core.verification.stats import (
+    clopper_pearson_lower,
+    clopper_pearson_upper,
+    clopper_pearson_vec,
+)
 from umpc_cli.errors import AssumptionError, BadInputError
 
 
@@ -48,9 +55,15 @@ class MissionCounts:
         return self.stage_safe / self.missions
 
 
+CLOPPER_PEARSON = "clopper-pearson"
+
+
 @dataclass(frozen=True, slots=True)
 class Certificate:
-    """``lower_bound`` ≤ MWPS with probability ≥ ``confidence``; certified iff ≥ threshold."""
+    """``lower_bound`` ≤ MWPS ≤ ``upper_bound``, each with probability ≥ ``confidence``;
+    ``decision`` is "certified" (lower ≥ threshold), "refuted" (upper < threshold) or
+    "undecided"; ``procedure`` names how the bounds were computed and ``guarantee`` says
+    what they mean."""
 
     missions: int
     successes: int
@@ -59,12 +72,18 @@ class Certificate:
     lower_bound: float
     threshold: float
     certified: bool
+    upper_bound: float = 1.0
+    decision: str = "undecided"
+    procedure: str = CLOPPER_PEARSON
+    guarantee: str = ""
 
     def as_dict(self) -> dict:
         return {"missions": self.missions, "successes": self.successes,
                 "estimate": self.estimate, "confidence": self.confidence,
-                "lower_bound": self.lower_bound, "threshold": self.threshold,
-                "certified": self.certified}
+                "lower_bound": self.lower_bound, "upper_bound": self.upper_bound,
+                "threshold": self.threshold, "certified": self.certified,
+                "decision": self.decision, "procedure": self.procedure,
+                "guarantee": self.guarantee}
 
 
 def mission_outcomes(x: np.ndarray, safe_set: ConvexSet) -> tuple[np.ndarray, np.ndarray]:
@@ -118,19 +137,45 @@ def run_missions(design: Design, x0: np.ndarray, *, missions: int, length: int, 
 
 def certificate(successes: int, missions: int, confidence: float, threshold: float
                 ) -> Certificate:
-    """Exact one-sided Clopper–Pearson certificate of MWPS ≥ threshold (independent missions)."""
+    """Exact one-sided Clopper–Pearson certificate of MWPS ≥ threshold (independent missions,
+    their number fixed before the data): lower and upper bound each at ``confidence``."""
     if not 0 <= successes <= missions or missions < 1:
         raise BadInputError(f"need 0 ≤ successes ≤ missions, missions ≥ 1 "
                             f"(got {successes}, {missions})")
     if not 0.0 < confidence < 1.0:
         raise BadInputError(f"confidence must lie in (0, 1), got {confidence}")
     lo = clopper_pearson_lower(successes, missions, confidence)
-    return Certificate(missions, successes, successes / missions, confidence, lo, threshold,
-                       lo >= threshold)
+    hi = clopper_pearson_upper(successes, missions, confidence)
+    a = 1.0 - confidence
+    return Certificate(
+        missions, successes, successes / missions, confidence, lo, threshold, lo >= threshold,
+        hi, _decision(lo, hi, threshold), CLOPPER_PEARSON,
+        f"exact one-sided Clopper–Pearson for a number of missions fixed before the data: "
+        f"P(MWPS ≥ lower_bound) ≥ {confidence:g} and P(MWPS ≤ upper_bound) ≥ {confidence:g}, "
+        f"so P(certified | MWPS < threshold) ≤ {a:.3g}; valid only if the number of missions "
+        "and the seed were not chosen after seeing missions of the same seed")
+
+
+def sequential_certificate(state: SequentialState) -> Certificate:
+    """The :class:`Certificate` of a finished (or budget-spent) sequential procedure."""
+    if state.missions < 1:
+        raise BadInputError("the sequential certificate saw no missions")
+    d = state.as_dict()
+    return Certificate(state.missions, state.successes, state.successes / state.missions,
+                       state.confidence, state.lower, state.threshold,
+                       state.lower >= state.threshold, state.upper,
+                       _decision(state.lower, state.upper, state.threshold), d["procedure"],
+                       d["guarantee"])
+
+
+def _decision(lower: float, upper: float, threshold: float) -> str:
+    return ("certified" if lower >= threshold else "refuted" if upper < threshold
+            else "undecided")
 
 
 def certify(counts: MissionCounts, confidence: float, threshold: float) -> Certificate:
-    """:func:`certificate` of ``counts``, refused when the missions are not independent.
+    """:func:`certificate` of ``counts``, refused when the missions are not independent
+    (:func:`require_independent`).
 
     Raises
     ------
@@ -138,12 +183,17 @@ def certify(counts: MissionCounts, confidence: float, threshold: float) -> Certi
         If the controller couples missions (e.g. smpc-mwps with shared sample pools): the
         binomial model behind Clopper–Pearson does not hold.
     """
+    require_independent(counts)
+    return certificate(counts.successes, counts.missions, confidence, threshold)
+
+
+def require_independent(counts: MissionCounts) -> None:
+    """Refuse counts of coupled missions: no binomial model, no certificate (exit 1)."""
     if not counts.independent:
         raise AssumptionError("missions of a batch share random sample pools, so they are "
                               "not independent and Clopper–Pearson does not apply; use "
                               "controller.mission.pools: per-mission",
                               check="independent missions")
-    return certificate(counts.successes, counts.missions, confidence, threshold)
 
 
 def stagewise_level(S: float, N: int) -> float:
@@ -167,7 +217,9 @@ def missions_needed(estimate: float, threshold: float, confidence: float,
                     max_missions: int = 10**12) -> int | None:
     """Smallest M with ``lower(round(estimate·M), M) ≥ threshold``; None if estimate ≤ threshold.
 
-    The missions a certificate would need if the true MWPS equalled ``estimate``.
+    The fixed-n Clopper–Pearson count an oracle knowing the MWPS would pick (the yardstick of
+    ``benchmarks/certify.py``). Not a hint for a rerun: choosing M from missions of the same
+    seed is data-dependent stopping and voids the fixed-n guarantee.
     """
     if estimate <= threshold:
         return None

@@ -53,6 +53,20 @@ def clopper_pearson_lower(k: int, n: int, confidence: float = 0.99) -> float:
     return float(stats.beta.ppf(1.0 - confidence, k, n - k + 1))
 
 
+def clopper_pearson_upper(k: int, n: int, confidence: float = 0.99) -> float:
+    """Exact one-sided upper confidence bound: ``P(p ≤ bound) ≥ confidence``.
+
+    ``Beta⁻¹(confidence; k + 1, n − k)``, and 1 for ``k = n``.
+    """
+    if n <= 0:
+        raise ValueError("clopper_pearson_upper needs n ≥ 1")
+    from scipy import stats
+
+    if k == n:
+        return 1.0
+    return float(stats.beta.ppf(confidence, k + 1, n - k))
+
+
 def clopper_pearson_vec(k: np.ndarray, n: int, confidence: float = 0.99
                         ) -> tuple[np.ndarray, np.ndarray]:
     """Two-sided intervals for many counts at once (per-step violation rates)."""
