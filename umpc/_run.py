@@ -5,7 +5,7 @@ them (same seeds, same artifacts)."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ import numpy as np
 
 from umpc._design import Design
 from umpc_cli.artifacts.atomic import to_jsonable, write_json, write_npz
+from umpc_cli.cli.certify import certifies, design_target, method_guarantee
 from umpc_cli.cli.pipeline import assert_checks, check_initial_state
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
 from umpc_cli.core.simulation.summary import summarize
@@ -119,8 +120,8 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
     """The mission-wide probability of safety of ``design``'s closed loop: ``missions``
     independent missions (default: the spec's ``simulation.runs``) of ``length`` steps,
     their success estimate and the exact one-sided Clopper–Pearson lower bound at
-    ``confidence``, certified iff it is ≥ ``threshold`` (default: the method's own
-    guarantee). Returns the ``certificate.json`` document; a certificate that does not
+    ``confidence``, certified iff it is ≥ ``threshold`` (default: the design's MWPS
+    target, S or 1 − risk). Returns the ``certificate.json`` document; a certificate that does not
     hold is a result (``certified: False``), not an exception.
 
     Raises
@@ -140,11 +141,10 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
     seed = _count(seed, p.seed, "seed", 0)
     mission = p.options.get("mission") or {}
     length = _count(length, int(mission.get("length") or p.steps), "length")
-    risk = mission.get("risk")
-    guarantee = design.core.info.get("S", None if risk is None else 1.0 - float(risk))
-    thr = threshold if threshold is not None else guarantee
+    target, source = design_target(design.core, p)
+    thr = threshold if threshold is not None else target
     if thr is None:
-        raise BadInputError("threshold is required: this method states no MWPS guarantee")
+        raise BadInputError("threshold is required: this method states no MWPS target")
     x = _x0(design, None)
     ctrl = check_initial_state(design.core, x)
     parts = [mwps.run_chunk(design.core, x, index=i, chunk=CHUNK, missions=count,
@@ -153,9 +153,11 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
     counts = mwps.combine(parts)
     cert = mwps.certify(counts, confidence, float(thr))
     extra = {"mission_length": length, "seed": seed,
-             "threshold_source": "threshold" if threshold is not None else "method guarantee",
+             "threshold_source": "threshold" if threshold is not None else source,
              "stagewise": mwps.stagewise(counts, float(thr), confidence),
-             "missions_needed": mwps.missions_needed(cert.estimate, float(thr), confidence)}
+             "certifies": certifies(replace(p, seed=seed), design.core, design.spec.data,
+                                    design.spec.folder, length),
+             "method_guarantee": method_guarantee(design.core)}
     doc = certificate_document(design.core, cert, extra)
     return to_jsonable(validate_document("certificate", doc))
 

@@ -72,15 +72,16 @@ def method_guarantee(design: Design) -> dict[str, Any] | None:
     return None
 
 
-def certifies(problem: Problem, design: Design, spec: Path, length: int) -> dict[str, Any]:
-    """The probability space the certificate is about, in data (contract ``certifies``)."""
-    loaded = load_document(spec)
+def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Path,
+              length: int) -> dict[str, Any]:
+    """The probability space the certificate is about, in data (contract ``certifies``):
+    ``data``/``folder`` are the spec's plain mapping and the folder its files are in."""
     pools = design.info.get("pools")
     out: dict[str, Any] = {
         "method": design.method, "design_seed": problem.seed,
-        "x0": inputs.initial_state_law(loaded), "length": length,
-        "disturbance": inputs.disturbance_law(loaded),
-        "inputs_sha256": inputs.input_hashes(loaded), "mission_seed": problem.seed,
+        "x0": inputs.initial_state_law(data), "length": length,
+        "disturbance": inputs.disturbance_law(data),
+        "inputs_sha256": inputs.input_hashes(data, folder), "mission_seed": problem.seed,
     }
     if design.data.get("policy") is not None:
         out["policy"] = design.data.get("policy")
@@ -100,6 +101,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     progress=None) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure."""
     problem = load_problem(spec, method=method, seed=seed)
+    loaded = load_document(spec)
     if not 0.0 < confidence < 1.0:
         raise BadInputError(f"--confidence must lie in (0, 1), got {confidence}")
     auto = missions == "auto"
@@ -151,7 +153,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed, "threshold_source": source,
         "stagewise": mwps.stagewise(counts, float(thr), confidence),
-        "certifies": certifies(problem, design, spec, length),
+        "certifies": certifies(problem, design, loaded.doc.data, loaded.folder, length),
         "method_guarantee": method_guarantee(design),
     }
     if auto:
