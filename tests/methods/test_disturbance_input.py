@@ -254,3 +254,17 @@ def test_prs_refuses_an_input_risk(tmp_path):
         design(tmp_path, data)
     d = design(tmp_path, spec(controller={"method": "smpc-prs"}))
     assert d.info["chance"]["input"] == {"kind": "hard", "source": "default"}
+
+
+CART = Path(__file__).resolve().parents[2] / "configs" / "examples" / "cart3_force.yaml"
+
+
+@pytest.mark.parametrize("method", ["tube-tvcs", "tube-chisci", "tube-rigid",
+                                    "tube-mayne-langson", "smpc-prs", "nominal"])
+def test_the_cart_with_a_force_disturbance_designs(method):
+    p = load_problem(CART, method=method)
+    assert np.linalg.matrix_rank(p.E) == 1 and not p.W.contains_origin_in_interior()
+    d = design_function(method)(p)
+    assert d.ok, [c for c in d.checks if not c.ok]
+    if method.startswith("tube"):
+        assert 0 < d.info["mrpi_epsilon"] <= 1e-4

@@ -77,7 +77,8 @@ def check_initial_state(design: Design, x0: np.ndarray,
     if code != SolveStatus.OPTIMAL.code:
         name = list(SolveStatus)[code].value
         raise InfeasibleStateError(
-            f"x0 = {np.array2string(x0, precision=4)} is outside the feasible set of the "
+            f"x0 = {np.array2string(x0, precision=4)} "
+            f"({design.problem.describe_state(x0)}) is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}); choose another "
             "simulation.x0, a longer horizon, or a method with a larger domain")
     return ctrl

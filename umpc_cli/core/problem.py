@@ -137,6 +137,13 @@ class Problem:
         u = self.input_units[i]
         return f"{self.input_names[i]} [{u}]" if u else self.input_names[i]
 
+    def describe_state(self, x: np.ndarray, precision: int = 4) -> str:
+        """``position = 0.6 m, velocity = 0 m/s`` (names and units of :attr:`state_names`)."""
+        parts = []
+        for name, unit, v in zip(self.state_names, self.state_units, np.ravel(x), strict=True):
+            parts.append(f"{name} = {float(v):.{precision}g}" + (f" {unit}" if unit else ""))
+        return ", ".join(parts)
+
     def stage_constraints(self) -> StageConstraints:
         """All constraints as normalized rows ``c_iᵀx + d_iᵀu ≤ 1`` (3.3).
 

@@ -228,6 +228,19 @@ def _fmt(M: np.ndarray | None) -> str:
     ).replace("\n", "")
 
 
+def _disturbance_rows(problem: Problem) -> list[tuple[str, str]]:
+    """W and its law; with ``disturbance.input`` those of d and the matrix E."""
+    if problem.E is None:
+        return [("W", _set_text(problem.W)), ("distribution", _dist_text(problem.distribution))]
+    rank = int(np.linalg.matrix_rank(problem.E))
+    return [
+        ("disturbance input E", f"{_fmt(problem.E)}  (w = E d, d ∈ ℝ^{problem.q}; "
+                                f"W = E D is {rank}-dimensional in ℝ^{problem.n})"),
+        ("D (set of d)", _set_text(problem.d_set)),
+        ("distribution of d", _dist_text(problem.d_distribution)),
+    ]
+
+
 def _set_text(S: ConvexSet | None) -> str:
     if S is None:
         return "none"
@@ -271,9 +284,19 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
         return "none" if P is None else f"{P.n_facets} rows"
 
     mixed = "none" if problem.mixed is None else f"{problem.mixed[2].size} rows"
+    n_, m_ = problem.n, problem.m
+    states = ", ".join(problem.state_label(i) for i in range(n_))
+    inputs = ", ".join(problem.input_label(i) for i in range(m_))
+    period = ("discrete time (no dt: time in steps)" if problem.dt is None
+              else f"dt = {problem.dt:g} s ({1 / problem.dt:.4g} Hz)")
+    x0 = _fmt(problem.x0) if problem.x0 is None else (
+        f"{_fmt(problem.x0)}  ({problem.describe_state(problem.x0)})")
     return [
         ("name", problem.name),
-        ("system", f"n = {problem.n} states, m = {problem.m} inputs"),
+        ("system", f"n = {n_} states, m = {m_} inputs"),
+        ("states", states),
+        ("inputs", inputs),
+        ("sampling", period),
         ("A", _fmt(problem.A)),
         ("B", _fmt(problem.B)),
         ("eigenvalues of A", f"{eig_text}  (spectral radius {np.max(np.abs(eig)):.4g})"),
@@ -281,8 +304,7 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
         ("input constraints", rows(problem.U)),
         ("mixed constraints", mixed),
         ("stage constraint rows", str(problem.stage_constraints().n_rows)),
-        ("W", _set_text(problem.W)),
-        ("distribution", _dist_text(problem.distribution)),
+        *_disturbance_rows(problem),
         ("Q", _fmt(problem.Q)),
         ("R", _fmt(problem.R)),
         ("P", "lqr" if problem.P is None else _fmt(problem.P)),
@@ -292,6 +314,6 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
         ("method", problem.method),
         ("horizon", str(problem.N)),
         ("options", json.dumps(dict(problem.options), sort_keys=True)),
-        ("x0", _fmt(problem.x0)),
+        ("x0", x0),
         ("simulation", f"{problem.steps} steps, {problem.runs} runs, seed {problem.seed}"),
     ]

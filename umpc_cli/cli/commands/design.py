@@ -31,10 +31,18 @@ def register(app: typer.Typer) -> None:
         o.print(table(f"{run.problem.name} · {d.method}: checks", ["", "check", "value", "detail"],
                       [["[green]✓[/green]" if c.ok else "[red]✗[/red]", c.name,
                         "" if c.value is None else f"{c.value:.6g}", c.detail] for c in d.checks]))
+        p = run.problem
         if d.K is not None:
-            o.print(f"K = {_matrix(d.K)}")
+            o.print(f"K = {_matrix(d.K)}  (u = K x; rows {', '.join(p.input_names)}, "
+                    f"columns {', '.join(p.state_names)})")
         if d.K_f is not None and not (d.K is not None and _same(d.K_f, d.K)):
             o.print(f"K_f = {_matrix(d.K_f)}")
+        chance = d.info.get("chance")
+        if chance:
+            o.print("constraints: " + "; ".join(
+                f"{g} " + ("hard" if v["kind"] == "hard" else f"chance, risk {v['risk']:g}")
+                + f" ({'spec' if v['source'] == 'spec' else 'default'})"
+                for g, v in chance.items()))
         o.print(table("sets", ["set", "inequalities", "dimension"],
                       [[k, S.n_facets, S.dim] for k, S in d.sets.items()]))
         o.print(table("online problem (thesis Table 3.2)",

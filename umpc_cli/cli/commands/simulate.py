@@ -56,11 +56,15 @@ def register(app: typer.Typer) -> None:
             ["fallbacks", str(sol["fallbacks"])],
             ["solve time median / p95 [µs]", f"{1e6 * sol['solve_time_s']['median']:.1f} / "
                                              f"{1e6 * sol['solve_time_s']['p95']:.1f}"],
+            *([["simulated time \\[s]", f"{doc['steps'] * doc['dt']:g} (dt = {doc['dt']:g} s)"]]
+              if doc.get("dt") else []),
             ["wall time \\[s]", f"{doc['timings_s']['total']:.3f}"],
         ]))
         for name, v in doc["chance_constraints"].items():
             if name != "mission":
-                o.print(f"chance constraint ({name}): risk {v['risk']} — "
+                kind = ("hard constraint (no violation allowed)" if v["risk"] == 0
+                        else f"chance constraint, risk {v['risk']}")
+                o.print(f"{name} constraints: {kind} — "
                         + ("[green]met[/green]" if v["met"] else
                            f"[red]violated at steps {v['failed_steps']}[/red]"))
         ctl = sol.get("controller") or {}

@@ -18,6 +18,9 @@ def register(app: typer.Typer) -> None:
         out = Output(json, quiet)
         problem = load_problem(spec, method=method)
         rows = problem_summary(problem)
-        out.print(table(f"{problem.name}: valid spec", ["field", "value"], [list(r) for r in rows]))
+        from rich.markup import escape  # units such as "[m/s]" are not markup
+
+        out.print(table(f"{problem.name}: valid spec", ["field", "value"],
+                        [[k, escape(v)] for k, v in rows]))
         out.result({"valid": True, "spec_name": problem.name, "spec_sha256": problem.spec_sha256,
                     "method": problem.method, "summary": dict(rows)})
