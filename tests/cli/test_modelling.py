@@ -62,7 +62,7 @@ def test_cart_designs_with_names_in_design_json(tmp_path, capsys):
     assert np.allclose(doc["disturbance_input"]["E"], [[0.00123913], [0.04933904], [0]])
     assert "disturbance_set" not in doc  # W = E D is flat: the set given is d's
     assert all(c["ok"] for c in doc["checks"])
-    assert "columns position, velocity, actuator force" in err
+    assert "columns: states position, velocity, actuator force" in err
 
 
 def test_cart_smpc_simulates_with_hard_inputs_and_labels(tmp_path, capsys):

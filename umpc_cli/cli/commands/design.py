@@ -33,8 +33,9 @@ def register(app: typer.Typer) -> None:
                         "" if c.value is None else f"{c.value:.6g}", c.detail] for c in d.checks]))
         p = run.problem
         if d.K is not None:
-            o.print(f"K = {_matrix(d.K)}  (u = K x; rows {', '.join(p.input_names)}, "
-                    f"columns {', '.join(p.state_names)})")
+            o.print(f"K = {_matrix(d.K)}")
+            o.print(f"    (rows: inputs {', '.join(p.input_names)}; "
+                    f"columns: states {', '.join(p.state_names)})")
         if d.K_f is not None and not (d.K is not None and _same(d.K_f, d.K)):
             o.print(f"K_f = {_matrix(d.K_f)}")
         chance = d.info.get("chance")
