@@ -28,6 +28,7 @@ import numpy as np
 
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.invariant import certify_rpi
+from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
 from umpc_cli.core.synthesis.ppi import trodden_lp
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
@@ -125,11 +126,17 @@ def template_rpi(
     ``F`` is any outer approximation of the minimal RPI set with a cheap support function
     (the ε-outer set ``F(α, s)``, kept implicit); it only steers the refinement.
 
+    The least solution of Trodden's fixed point ``q = T(q)``, ``T(q)_i = h(R(q), A_Kᵀp_i) +
+    h(W, p_i)`` (what the LP (4.23) computes) is found by min-policy iteration
+    (:func:`policy_iteration`) from the RPI start ``cΩ`` (:func:`contractive_normals`):
+    every iterate is itself RPI, so stopping early is safe. Falls back to the LP (4.23)
+    when Ω has more than ``max_facets`` facets.
+
     Raises
     ------
     AssumptionError
-        ``check=f"{name} template within max_facets"`` if no RPI set exists on any template
-        of ``max_facets`` normals that this procedure tries (the LP stays unbounded).
+        ``check=f"{name} template within max_facets"`` if no RPI set is found on
+        ``max_facets`` normals.
     """
     n = A_K.shape[0]
     if max_facets < 2 * n:
@@ -137,30 +144,23 @@ def template_rpi(
                               "template needs at least ±e_i", check=f"{name} template within "
                               "max_facets", field="controller.options.max_facets")
     P = base_normals(n, rows, W, max_facets, A_K)
-    layer = P
-    res = None
-    while res is None:
-        try:
-            res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
-        except AssumptionError:
-            layer = unit_rows(layer @ A_K)
-            grown = add_new(P, layer)
-            if grown.shape[0] == P.shape[0] or P.shape[0] >= max_facets:
-                raise AssumptionError(
-                    f"{name}: no RPI template set on ≤ {max_facets} normals was found (the "
-                    "Trodden LP stays unbounded); raise controller.options.max_facets",
-                    check=f"{name} template within max_facets",
-                    field="controller.options.max_facets") from None
-            P = grown[:max_facets]
-            if progress is not None:
-                progress(f"{name}: template unbounded, {P.shape[0]} normals")
-    R = res.R
+    try:
+        omega, c = contractive_start(A_K, W, F, rows, P, max_facets, name)
+    except AssumptionError:
+        if progress is not None:
+            progress(f"{name}: λ-contractive start too large; Trodden LP on {len(P)} normals")
+        res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
+        P, q = res.R.A, res.q
+    else:
+        P = add_new(omega.A, P)[:max_facets]
+        q = c * PolytopeLP(omega.A, omega.b, tol=tol).support(P, what=f"{name} start")
+        q = policy_iteration(A_K, P, q, W.support(P), tol=tol)
+    R = HPolytope(P, q)
     excess, rounds = np.inf, 0
     pairs = pair_directions(n)
     for rounds in range(1, max_rounds + 1):
         cand = add_new(np.zeros((0, n)), np.vstack([R.A @ A_K, -(R.A @ A_K), pairs]))
-        fresh = np.max(cand @ R.A.T, axis=1) < 1.0 - 1e-6
-        cand = cand[fresh]
+        cand = cand[np.max(cand @ R.A.T, axis=1) < 1.0 - 1e-6]
         if not cand.size:
             excess = 0.0
             break
@@ -171,18 +171,118 @@ def template_rpi(
         room = max_facets - R.n_facets
         if excess <= rtol or room <= 0:
             break
-        order = np.argsort(-rel)
-        pick = order[: min(room, max(n, room // 2))]
+        pick = np.argsort(-rel)[:room]
         pick = pick[rel[pick] > rtol]
-        P = add_new(R.A, cand[pick])[:max_facets]
-        res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
-        R = res.R
+        # the set is unchanged by rows at its own support values: still RPI, then tightened
+        P = np.vstack([R.A, cand[pick]])
+        q = policy_iteration(A_K, P, np.concatenate([R.b, hR[pick]]), W.support(P), tol=tol)
+        R = HPolytope(P, q)
         if progress is not None:
             progress(f"{name}: refinement round {rounds}, {R.n_facets} normals, "
                      f"excess {excess:.3g}")
     R = remove_redundancy(R, tol)
     R, margin = certified(A_K, R, W, tol)
     return TemplateRPI(R, margin, excess, rounds, int(P.shape[0]))
+
+
+def policy_iteration(A_K: np.ndarray, P: np.ndarray, q: np.ndarray, d: np.ndarray, *,
+                     tol: Tolerances = DEFAULT_TOLERANCES, max_iter: int = 50,
+                     rtol: float = 1e-6) -> np.ndarray:
+    """Min-policy iteration for ``q = T(q)``, ``T(q)_i = h(R(q), A_Kᵀp_i) + d_i``, from an
+    RPI start (``T(q) ≤ q``).
+
+    By LP duality ``h(R(q), y) = min {λᵀq : λ ≥ 0, Pᵀλ = y}``, so T is a minimum of affine
+    maps. With the optimal multipliers ``Λ`` at q (rows ``λ_i``), the policy's fixed point
+    ``q⁺ = (I − Λ)⁻¹ d`` satisfies ``T(q⁺) ≤ Λq⁺ + d = q⁺``: every iterate is RPI, and
+    ``q⁺ ≤ q`` (``ρ(Λ) < 1`` because ``Λq < q`` with ``q > 0``). Stops when a step gains less
+    than ``rtol`` (relative) or the new point fails to improve; returns the last RPI point.
+    """
+    PA = P @ A_K
+    r = P.shape[0]
+    lp = PolytopeLP(P, q, tol=tol)
+    for _ in range(max_iter):
+        Lam = np.zeros((r, r))
+        for i in range(r):
+            res = lp.maximize(PA[i])
+            if not res.ok:
+                return q
+            Lam[i] = _multipliers(P, q, res, PA[i])
+        try:
+            new = np.linalg.solve(np.eye(r) - Lam, d)
+        except np.linalg.LinAlgError:
+            return q
+        if not np.all(np.isfinite(new)) or np.any(new <= 0):
+            return q
+        new = np.minimum(new, q)
+        if np.max((q - new) / np.maximum(np.abs(q), 1e-300)) <= rtol:
+            return new
+        q = new
+        for i in range(r):  # same rows, new right-hand sides: HiGHS keeps its basis
+            lp.set_upper(i, float(q[i]))
+    return q
+
+
+def _multipliers(P: np.ndarray, q: np.ndarray, res, y: np.ndarray) -> np.ndarray:  # noqa: ANN001
+    """Nonnegative ``λ`` with ``Pᵀλ = y`` supported on the rows active at ``res.x``."""
+    if res.row_dual is not None and res.row_dual.size == P.shape[0]:
+        return np.maximum(res.row_dual, 0.0)
+    from scipy.optimize import nnls
+
+    act = np.flatnonzero(P @ res.x >= q - 1e-9 * (1.0 + np.abs(q)))
+    lam = np.zeros(P.shape[0])
+    lam[act] = nnls(P[act].T, y)[0]
+    return lam
+
+
+def contractive_start(A_K: np.ndarray, W: ConvexSet, F: ConvexSet, rows: np.ndarray,
+                      P: np.ndarray, max_facets: int, name: str
+                      ) -> tuple[HPolytope, float]:
+    """A λ-contractive polytope Ω (:func:`contractive_normals`) and ``c`` with ``cΩ`` RPI:
+    ``A_K cΩ ⊕ W ⊆ λcΩ ⊕ W ⊆ cΩ`` when ``c(1 − λ) q_i ≥ h(W, p_i)`` for Ω's rows."""
+    hP = F.support(P)
+    if rows.size:  # the constraints' shape, bounded by a wide hull of F
+        hP = hP * 10.0 / max(float(F.support(rows).max()), 1e-300)
+        X0 = HPolytope(np.vstack([rows, P]), np.concatenate([np.ones(len(rows)), hP]))
+    else:
+        X0 = HPolytope(P, hP)
+    omega, lam = contractive_normals(A_K, X0, max_facets, name)
+    c = float(np.max(W.support(omega.A) / ((1.0 - lam) * omega.b)))
+    return omega, c * (1.0 + 1e-9)
+
+
+def contractive_normals(A_K: np.ndarray, X0: HPolytope, max_facets: int, name: str
+                        ) -> tuple[HPolytope, float]:
+    """Facet normals of a λ-contractive polytope ``Ω`` (``A_K Ω ⊆ λΩ``, λ = (1 + ρ(A_K))/2):
+    the maximal PI set of ``A_K/λ`` in ``X0`` (finitely determined since ``A_K/λ`` is
+    Schur and X0 is bounded with 0 inside).
+
+    On these normals an RPI set exists (``cΩ`` with ``c ≥ max_i h(W, p_i)/((1 − λ) q_i)``),
+    so Trodden's LP on any template containing them is bounded.
+
+    Raises
+    ------
+    AssumptionError
+        If Ω has more than ``max_facets`` facets or is not found within the iteration budget.
+    """
+    from umpc_cli.core.linalg import spectral_radius
+    from umpc_cli.core.sets.invariant import max_pi
+    from umpc_cli.errors import NotConvergedError
+
+    rho = spectral_radius(A_K)
+    lam = (1.0 + rho) / 2.0
+    why = f"a λ-contractive set (λ = {lam:.4g})"
+    try:
+        omega = max_pi(A_K / lam, X0, max_iter=500, name=f"{name} template")
+    except NotConvergedError:
+        omega = None
+    if omega is None or omega.set.n_facets > max_facets:
+        have = "not finitely determined" if omega is None else f"{omega.set.n_facets} facets"
+        raise AssumptionError(
+            f"{name}: no RPI template set on ≤ {max_facets} normals was found: the Trodden LP "
+            f"is unbounded on the default normals and {why} has {have}; raise "
+            "controller.options.max_facets", check=f"{name} template within max_facets",
+            field="controller.options.max_facets")
+    return omega.set, lam
 
 
 def certified(A_K: np.ndarray, R: HPolytope, W: ConvexSet | None,

@@ -1,0 +1,35 @@
+# A user's own 3-state system (issue #10): a mass-spring-damper cart driven through a
+# first-order actuator lag, ZOH-discretized at 20 Hz.
+#   states: position p [m], velocity v [m/s], actuator force F [N];  input: commanded force u [N]
+#   m = 1 kg, spring k = 2 N/m, damper c = 0.5 N s/m, actuator time constant τ = 0.1 s:
+#   ṗ = v,  v̇ = (−k p − c v + F)/m,  Ḟ = (u − F)/τ
+# Gaussian variant for smpc-ppi (ch. 4): w ~ N(0, diag(σ²)), σ = the box's half-widths / √10.
+version: 1
+name: cart3-gaussian
+system:
+  Ac: [[0, 1, 0], [-2, -0.5, 1], [0, 0, -10]]
+  Bc: [[0], [0], [10]]
+  dt: 0.05
+  discretization: zoh
+constraints:
+  state:                     # |p| <= 1, |v| <= 1.5 (F is not constrained)
+    polytope: {A: [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], b: [1, 1, 1.5, 1.5]}
+  input: {box: {lower: [-5], upper: [5]}}
+disturbance:
+
+  distribution: {type: gaussian, mean: [0, 0, 0], cov: {diag: [2.5e-6, 1.0e-5, 2.5e-4]}}
+cost:
+  Q: {diag: [10, 1, 0.01]}
+  R: 0.1
+  P: lqr
+feedback:
+  K: lqr
+horizon: 10
+controller:
+  method: smpc-ppi
+  chance: {state_risk: 0.2, input_risk: 0.2}
+simulation:
+  x0: [0.6, 0, 0]
+  steps: 100
+  runs: 500
+  seed: 0
