@@ -160,7 +160,8 @@ def design(spec: Spec | str | Path, method: str | None = None) -> Design:
     ``method``: gains, invariant sets, tightenings and every assumption check.
 
     A failed check does not raise: it is reported in ``checks`` and ``ok`` is False
-    (``umpc.verify_mwps`` and export refuse such designs).
+    (``umpc.verify_mwps`` and export refuse such designs). The spec's x₀ is checked too
+    (in the state constraints, online problem feasible there).
 
     Raises
     ------
@@ -178,4 +179,7 @@ def design(spec: Spec | str | Path, method: str | None = None) -> Design:
     t = time.perf_counter()
     core = fn(problem)
     core.timings_s["total"] = time.perf_counter() - t
+    from umpc_cli.cli.pipeline import initial_state_checks
+
+    core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
     return Design(core, spec)

@@ -152,3 +152,36 @@ def test_highs_lp_rejects_answer_checked_against_another_cost() -> None:
     lp.c = np.array([3.0, 6.0])  # tamper with the checker's copy only
     r = lp.solve()
     assert r.status is SolveStatus.INACCURATE and r.x is None
+
+
+def test_lps_work_after_the_host_process_used_highs() -> None:
+    """HiGHS's thread scheduler is process-wide: started by a default-threads solve of the
+    host (a notebook, cvxpy), it refuses umpc's one-thread instances unless handled. A
+    fresh process, so that the host's solve really comes first."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    spec = Path(__file__).resolve().parents[2] / "configs/thesis/ch3_ex1_double_integrator.yaml"
+    script = f"""
+import highspy, numpy as np
+h = highspy.Highs(); h.setOptionValue("output_flag", False)
+h.passModel(highspy.HighsLp()); h.run()
+from umpc_cli.core.sets.lp import solve_lp
+from umpc_cli.core.solvers.highs_qp import HighsQP
+from umpc_cli.spec import load_problem
+from umpc_cli.core.synthesis.registry import design_function
+d = design_function("tube-tvcs")(load_problem({str(spec)!r}))
+assert d.ok, [c for c in d.checks if not c.ok]
+r = solve_lp(np.array([1.0, 1.0]), A_ub=np.eye(2), b_ub=np.ones(2),
+             lower=np.full(2, -2.0), upper=np.full(2, 2.0))
+assert r.status.value == "optimal", r.status
+qp = HighsQP(np.eye(2), np.zeros((0, 2)), np.eye(2))
+a = qp.solve(np.array([1.0, -1.0]), np.zeros(0), np.full(2, -np.inf), np.full(2, 0.5))
+assert a.status.value == "optimal", a.status
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("ok")

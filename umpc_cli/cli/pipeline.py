@@ -19,6 +19,7 @@ from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_lo
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
+from umpc_cli.core.verification.checks import Check, initial_state_in_constraints
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError, InterruptedRun
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
@@ -54,9 +55,32 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     """``umpc design``: design.json, written atomically."""
     problem = load_problem(spec, method=method)
     design = make_design(problem)
+    design.checks.extend(initial_state_checks(design))
     doc = design_document(design)
     path = write_json(output_dir(out, problem) / "design.json", validate_document("design", doc))
     return DesignRun(problem, design, doc, path)
+
+
+def initial_state_checks(design: Design) -> list[Check]:
+    """The spec's x₀, checked by ``design``: inside the state constraints (unless the method
+    constrains only t ≥ 1, ``info["x0_outside_X_allowed"]``, as smpc-ppi's (4.24)) and
+    feasible for the online problem (unless the method checks that on simulation.x0)."""
+    problem = design.problem
+    if problem.x0 is None:
+        return []
+    x0 = np.asarray(problem.x0, dtype=float)
+    out = ([initial_state_in_constraints(problem.X, x0)]
+           if problem.X is not None and not design.info.get("x0_outside_X_allowed") else [])
+    if not any(c.field == "simulation.x0" for c in design.checks):
+        try:
+            check_initial_state(design, x0)
+            out.append(Check("online problem feasible at x₀", True, None,
+                             f"the {design.method} online problem is feasible at the spec's "
+                             "x₀", "simulation.x0"))
+        except InfeasibleStateError as exc:
+            out.append(Check("online problem feasible at x₀", False, None, str(exc),
+                             "simulation.x0"))
+    return out
 
 
 def initial_state(problem: Problem) -> np.ndarray:

@@ -23,7 +23,7 @@ def register(app: typer.Typer) -> None:
     def design(spec: SpecArg, out: OutOpt = None, method: MethodOpt = None,
                json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
-        from umpc_cli.cli.pipeline import run_design
+        from umpc_cli.cli.pipeline import assert_checks, run_design
 
         o = Output(json, quiet)
         run = run_design(spec, out, method)
@@ -54,3 +54,4 @@ def register(app: typer.Typer) -> None:
                       [[k, f"{1e3 * v:.2f}"] for k, v in d.timings_s.items()]))
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)
+        assert_checks(d)  # a ✗ is a negative answer: exit 1, after design.json is written

@@ -29,8 +29,13 @@ _banner_lock = threading.Lock()
 _banner_done = False
 
 
-def new_highs(threads: int = 1):  # noqa: ANN201 - highspy has no stubs
-    """A silent HiGHS instance with a fixed thread count.
+_threads: list[int] = [1]
+"""Threads asked of new HiGHS instances: 1, or 0 ("whatever the process's HiGHS scheduler
+has") once :func:`run_highs` found the scheduler started with another count."""
+
+
+def new_highs(threads: int | None = None):  # noqa: ANN201 - highspy has no stubs
+    """A silent HiGHS instance with a fixed thread count (default: one).
 
     HiGHS prints a banner to file descriptor 1 the first time an instance is built in a
     process; that would corrupt ``--json`` output, so the first construction runs with
@@ -39,6 +44,8 @@ def new_highs(threads: int = 1):  # noqa: ANN201 - highspy has no stubs
     """
     import highspy
 
+    if threads is None:
+        threads = _threads[0]
     global _banner_done
     with _banner_lock:
         if _banner_done:
@@ -57,6 +64,26 @@ def new_highs(threads: int = 1):  # noqa: ANN201 - highspy has no stubs
     h.setOptionValue("output_flag", False)
     h.setOptionValue("threads", threads)
     return h
+
+
+def run_highs(h) -> None:  # noqa: ANN001 - highspy has no stubs
+    """``h.run()``, robust to HiGHS's process-wide thread scheduler.
+
+    HiGHS starts one scheduler per process, with the thread count of the first solve; an
+    instance that then asks for a different count is refused (``run`` returns an error
+    before solving, model status ``kNotset``). When the host process used HiGHS first (a
+    notebook, cvxpy's HiGHS backend), every umpc LP would fail; instead the run is repeated
+    with ``threads = 0`` (use the running scheduler), and so are later instances.
+    """
+    import highspy
+
+    status = h.run()
+    if (status == highspy.HighsStatus.kError
+            and h.getModelStatus() == highspy.HighsModelStatus.kNotset
+            and h.getOptionValue("threads") != 0):
+        h.setOptionValue("threads", 0)
+        _threads[0] = 0
+        h.run()
 
 
 _STATUS_NAMES = {
@@ -214,7 +241,7 @@ class _HighsLP:
 
     def solve(self) -> LPResult:
         h = self.h
-        h.run()
+        run_highs(h)
         status = map_highs_status(h.getModelStatus().name)
         iters = int(h.getInfo().simplex_iteration_count)
         if status is not SolveStatus.OPTIMAL:
@@ -396,7 +423,7 @@ class PolytopeLP:
             return LPResult(SolveStatus.OPTIMAL, V[k], float(V[k] @ c), None, (primal, 0.0, 0.0))
         h = self._lp.h
         h.changeColsCost(self.dim, self._lp._idx, c)
-        h.run()
+        run_highs(h)
         status = map_highs_status(h.getModelStatus().name)
         if status is not SolveStatus.OPTIMAL:
             return LPResult(status, None, None)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from umpc_cli.core.sets.lp import map_highs_status, new_highs
+from umpc_cli.core.sets.lp import map_highs_status, new_highs, run_highs
 from umpc_cli.core.solvers.proxsuite_qp import RawAnswer
 from umpc_cli.core.solvers.status import SolveStatus
 
@@ -72,7 +72,7 @@ class HighsQP:
             lo = np.concatenate((b, np.where(l > -np.inf, l, -inf)))
             up = np.concatenate((b, np.where(u < np.inf, u, inf)))
             h.changeRowsBounds(self._rows.size, self._rows, lo, up)
-        h.run()
+        run_highs(h)
         name = h.getModelStatus().name
         status = map_highs_status(name)
         iters = int(h.getInfo().qp_iteration_count)

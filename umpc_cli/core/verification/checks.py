@@ -28,3 +28,17 @@ class Check:
 def first_failure(checks: list[Check]) -> Check | None:
     """The first failed check, if any."""
     return next((c for c in checks if not c.ok), None)
+
+
+def initial_state_in_constraints(X, x0) -> Check:  # noqa: ANN001 - HPolytope, array
+    """``x₀ ∈ 𝕏``: the spec's initial state satisfies the state constraints. The value is
+    the margin ``min_i (b_i − a_iᵀx₀)``; it passes on a margin ≥ 0, never a tolerance."""
+    import numpy as np
+
+    x0 = np.asarray(x0, dtype=float)
+    slack = X.b - X.A @ x0
+    i = int(np.argmin(slack))
+    margin = float(slack[i])
+    detail = (f"margin min_i (b_i − a_iᵀx₀) = {margin:.6g}" if margin >= 0 else
+              f"row {i} of constraints.state is violated by {-margin:.6g}")
+    return Check("x₀ ∈ 𝕏 (state constraints)", margin >= 0.0, margin, detail, "simulation.x0")

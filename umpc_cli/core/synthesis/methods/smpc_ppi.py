@@ -344,7 +344,7 @@ def design(problem: Problem) -> Design:
                   "trodden_lp_iterations_x": res_x.lp_iterations,
                   "trodden_lp_iterations_u": res_u.lp_iterations,
                   "Z_f_iterations": zf.iterations, "Z_f_inequalities": Z_f.n_facets,
-                  "decrease_margin": dm}
+                  "decrease_margin": dm, "x0_outside_X_allowed": True}
     if problem.x0 is not None:
         with timer("V_N0(z0)"):
             checks.append(_x0_check(problem, ocp, X, info))
