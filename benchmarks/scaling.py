@@ -67,11 +67,13 @@ def random_spec(n: int, m: int, seed: int) -> dict:
 
 
 def gaussian_variant(spec: dict) -> dict:
-    """The same system with w ~ N(0, diag((half/3)²)) (for smpc-ppi)."""
+    """The same system with w ~ N(0, diag((half/3)²)) and risks 0.2 (for smpc-ppi)."""
     out = dict(spec)
     half = np.asarray(spec["disturbance"]["set"]["box"]["upper"])
     out["disturbance"] = {"distribution": {"type": "gaussian", "mean": [0.0] * half.size,
                                            "cov": np.diag((half / 3) ** 2).tolist()}}
+    out["controller"] = {"method": "smpc-ppi",
+                         "chance": {"state_risk": 0.2, "input_risk": 0.2}}  # thesis §4.5
     return out
 
 

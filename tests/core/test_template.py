@@ -109,3 +109,35 @@ def test_ex31_reports_the_epsilon_the_polygon_achieves() -> None:
     exact = reachable_set(problem.A + problem.B @ d.K, problem.W, 200).support(D)
     excess = (d.sets["S"].support(D) - exact) / np.abs(D).sum(axis=1)
     assert excess.max() <= info["epsilon_achieved"] + 1e-12
+
+
+CART_G = ROOT / "configs" / "examples" / "cart3_gaussian.yaml"
+
+
+def test_smpc_ppi_cart_designs_with_default_normals_and_holds_in_monte_carlo() -> None:
+    """Issue #10: the default failed ('try more normals'); now adaptive normals, bounded
+    by construction; Pr(s_k ∈ R_x) ≥ 1 − ε_x checked by simulating s⁺ = A_K s + w."""
+    problem = load_problem(CART_G)
+    d = design_function("smpc-ppi")(problem)
+    assert d.ok, [c.name for c in d.checks if not c.ok]
+    R = d.sets["R_x"]
+    assert R.n_facets <= 100
+    A_K = problem.A + problem.B @ d.K
+    rng = np.random.default_rng(3)
+    cov = problem.distribution.cov
+    s = np.zeros((4000, 3))
+    for _ in range(120):
+        s = s @ A_K.T + rng.multivariate_normal(np.zeros(3), cov, size=len(s))
+    inside = np.all(s @ R.A.T <= R.b, axis=1).mean()
+    assert inside >= 1 - d.info["eps_x"]
+
+
+def test_smpc_ppi_given_normals_still_exact_and_failure_named(tmp_path: Path) -> None:
+    text = CART_G.read_text().replace("  method: smpc-ppi\n", "  method: smpc-ppi\n  normals: 6\n")
+    spec = tmp_path / "g.yaml"
+    spec.write_text(text)
+    problem = load_problem(spec)
+    from umpc_cli.errors import AssumptionError
+
+    with pytest.raises(AssumptionError, match="Trodden LP"):
+        design_function("smpc-ppi")(problem)

@@ -138,7 +138,8 @@ def trodden_lp(
         # c = 0, ξ = 0 is feasible whenever d ≥ 0, so "infeasible or unbounded" is unbounded
         rho = spectral_radius(A_K)
         why = ("A_K not stable" if rho >= 1.0 else
-               "no RPI polytope with these normals (try more normals)")
+               "no RPI polytope on these normals (leave controller.normals unset: "
+               "the default normals are chosen adaptively)")
         raise AssumptionError(
             f"Trodden LP unbounded: {why} (ρ(A_K) = {rho:.4g}) while computing {name}",
             check="Trodden LP bounded", rho=rho,

@@ -30,7 +30,7 @@ from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.invariant import certify_rpi
 from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
-from umpc_cli.core.synthesis.ppi import trodden_lp
+from umpc_cli.core.synthesis.ppi import TroddenResult, trodden_lp
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError
 
@@ -304,3 +304,28 @@ def certified(A_K: np.ndarray, R: HPolytope, W: ConvexSet | None,
     theta = float(np.max(d / (d - tau)))
     R2 = HPolytope(R.A, theta * R.b)
     return R2, certify_rpi(A_K, R2, W).worst
+
+
+def adaptive_ppi(A_K: np.ndarray, E: ConvexSet, rows: np.ndarray, *,
+                 max_facets: int = DEFAULT_MAX_FACETS, rtol: float = DEFAULT_RTOL,
+                 max_rounds: int = 4, tol: Tolerances = DEFAULT_TOLERANCES, name: str = "R",
+                 progress: Progress | None = None) -> tuple[TroddenResult, TemplateRPI]:
+    """The PPI polytope ``R^ε(q*)`` of ch. 4 (RPI for ``w ∈ E``, the Chebyshev ellipsoid)
+    on normals chosen adaptively (:func:`template_rpi`): bounded by construction, refined
+    until its support exceeds that of the minimal RPI set of E by at most ``rtol``
+    (relative, on the candidate directions) or ``max_facets`` is reached.
+
+    The minimal RPI set of E is steered by ``⊕_{j<s} A_Kʲ E`` with ``‖A_Kˢ‖₂ ≤ 10⁻³`` (an
+    inner approximation: the excess it reports is, if anything, overstated).
+    """
+    from umpc_cli.core.sets.basic import reachable_set
+
+    s, M = 1, A_K.copy()
+    while s < 500 and np.linalg.norm(M, 2) > 1e-3:
+        M = M @ A_K
+        s += 1
+    F = reachable_set(A_K, E, s)
+    t = template_rpi(A_K, E, F, rows, max_facets=max_facets, rtol=rtol,
+                     max_rounds=max_rounds, tol=tol, name=name, progress=progress)
+    d = E.support(t.set.A)
+    return TroddenResult(t.set, t.set.b, t.set.b - d, d, 0), t

@@ -178,8 +178,8 @@ def confidence_set(problem: Problem, mu: np.ndarray, Sigma: np.ndarray, eps: flo
 
 
 def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
-         normals: np.ndarray, label: str, problem: Problem, checks: list[Check]
-         ) -> ppi.TroddenResult:
+         normals: np.ndarray | None, label: str, problem: Problem, checks: list[Check],
+         rows: np.ndarray | None = None) -> ppi.TroddenResult:
     """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked.
 
     ``eps = None`` (hard constraints): R is RPI for every ``w ∈ W`` (the same LP with
@@ -196,8 +196,7 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
                             om, f"1 − μᵀΣ⁻¹μ ε/{sym} = {om:.4g}", "disturbance.distribution"))
         what = (f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)")
     try:
-        res = ppi.trodden_lp(A_K, normals, E.support(normals), tol=problem.tolerances,
-                             name=f"R_{label}")
+        res = _r_set(A_K, E, normals, label, problem, rows)
     except AssumptionError as exc:
         checks.append(Check(f"Trodden LP (4.23) for R_{label} bounded", False, None,
                             exc.message, "feedback.K"))
@@ -205,7 +204,10 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
                               field="feedback.K", checks=checks,
                               rho=exc.context.get("rho")) from exc
     checks.append(Check(f"Trodden LP (4.23) for R_{label} optimal", True, float(res.c.sum()),
-                        f"Σc* = {res.c.sum():.6g}, {res.lp_iterations} simplex iterations"))
+                        f"Σc* = {res.c.sum():.6g}, {res.lp_iterations} simplex iterations"
+                        if res.lp_iterations else f"Σc* = {res.c.sum():.6g} on "
+                        f"{res.R.n_facets} adaptive normals (fixed point of (4.23) by policy "
+                        "iteration)"))
     margins = ppi.ppi_margins(A_K, res.R, E)
     worst = float(margins.min())
     ok = worst >= -problem.tolerances.containment * max(1.0, float(np.abs(res.q).max()))
@@ -219,6 +221,28 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
     checks.append(Check(f"R_{label} bounded", bounded, None,
                         "finite support on ±e_i (the normals span ℝⁿ positively)",
                         "controller.normals"))
+    return res
+
+
+def _r_set(A_K: np.ndarray, E: ConvexSet, normals: np.ndarray | None, label: str,
+           problem: Problem, rows: np.ndarray | None) -> ppi.TroddenResult:
+    """R on the given normals by the LP (4.23); with ``normals = None`` (the default for
+    n > 2), or when the 2-D default of 66 normals admits no RPI set, on adaptive normals
+    (:func:`umpc_cli.core.synthesis.template.adaptive_ppi`: bounded, within 5 % of the
+    ellipsoid's minimal RPI bound or ``controller.options.max_facets`` facets); ``rows``
+    are the directions the tightenings (4.26) use."""
+    from umpc_cli.core.synthesis.template import DEFAULT_MAX_FACETS, adaptive_ppi, unit_rows
+
+    if normals is not None:
+        try:
+            return ppi.trodden_lp(A_K, normals, E.support(normals), tol=problem.tolerances,
+                                  name=f"R_{label}")
+        except AssumptionError:
+            if problem.options.get("normals") is not None:
+                raise
+    rows = unit_rows(rows) if rows is not None and rows.size else np.zeros((0, problem.n))
+    res, _ = adaptive_ppi(A_K, E, rows, tol=problem.tolerances, name=f"R_{label}",
+                          max_facets=int(problem.options.get("max_facets", DEFAULT_MAX_FACETS)))
     return res
 
 
@@ -313,12 +337,14 @@ def design(problem: Problem) -> Design:
               f"min eigenvalue {min_eig_sym(P):.6g}", "cost.P"),
     ]
     r_opt = problem.options.get("normals")
-    r = r_opt if r_opt is not None else (66 if n == 2 else 12 * n)
-    normals = ppi.template_normals(n, r, np.random.default_rng(NORMALS_SEED))
+    r = r_opt if r_opt is not None else (66 if n == 2 else None)  # None: adaptive normals
+    normals = (None if r is None else
+               ppi.template_normals(n, r, np.random.default_rng(NORMALS_SEED)))
     with timer("R_x, R_u (Trodden LP + PPI check)"):
-        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks)
+        rows = np.vstack([X.A, problem.U.A @ K])  # directions of the tightenings (4.26)
+        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks, rows)
         res_u = res_x if eps_u == eps_x else _ppi(A_K, mu, Sigma, eps_u, normals, "u",
-                                                  problem, checks)
+                                                  problem, checks, rows)
     with timer("Z, V (4.26)"):
         Z, V = ppi.tightened_sets(X, problem.U, K, res_x.R, res_u.R)
     checks.append(_nonempty_check("Z nonempty, 0 ∈ int Z (Assumption 4.4)", Z, "constraints.state"))
@@ -338,7 +364,8 @@ def design(problem: Problem) -> Design:
         f"{'; holds only up to rounding' if -dtol <= dm < 0 else ''})", "cost.P"))
     with timer("QP (4.24) build"):
         ocp = nominal_ocp(problem, P, Z, V, Z_f)
-    info: dict = {"normals": int(normals.shape[0]), "eps_x": eps_x, "eps_u": eps_u,
+    info: dict = {"normals": int(res_x.R.n_facets if normals is None else normals.shape[0]),
+                  "eps_x": eps_x, "eps_u": eps_u,
                   "chance": chance_block(eps_x, eps_u, problem.X is not None, True,
                                          problem.options.get("chance") or {}),
                   "trodden_lp_iterations_x": res_x.lp_iterations,
