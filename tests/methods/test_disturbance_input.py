@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from umpc_cli.core.distributions import LinearMap
-from umpc_cli.core.sets.basic import Box, LinearImage, MinkowskiSum
-from umpc_cli.core.sets.flat import Zonotope, box_cover, mrpi_outer_relint
+from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, MinkowskiSum, VPolytope
+from umpc_cli.core.sets.flat import Zonotope, cover, mrpi_outer_relint
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.errors import AssumptionError, BadInputError, SpecError
@@ -102,12 +102,27 @@ def test_flat_W_refused_without_E_and_accepted_with_it(tmp_path):
 
 def test_zonotope_cover_and_its_facets():
     W = LinearImage(np.array([[0.0], [1.0]]), Box([-1.0], [1.0]))
-    Z, exact = box_cover(W, 0.01)
-    assert exact and isinstance(Z, Zonotope)
+    Z = cover(W, 0.01)
+    assert isinstance(Z, Zonotope)
     P = Z.to_hpolytope()
     Y = np.random.default_rng(1).standard_normal((50, 2))
     np.testing.assert_allclose(P.support(Y), Z.support(Y), rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(Z.support(Y), W.support(Y) + 0.01 * np.abs(Y).sum(axis=1))
+
+
+@pytest.mark.parametrize("D", [Box([-1.0, -2.0], [1.0, 2.0]),
+                               Ellipsoid(np.diag([1.0, 4.0]), np.zeros(2), 0.5),
+                               VPolytope(np.array([[1.0, 0], [0, 1], [-1, -1]]))])
+def test_every_cover_lies_between_W_and_W_plus_delta_box(D):
+    """W ⊆ W⁺ ⊆ W ⊕ δB∞ in 50 random directions, for W = E D flat in ℝ³."""
+    E = np.array([[1.0, 0.0], [0.5, 1.0], [0.0, 0.2]])
+    W = LinearImage(E, D)
+    Wp = cover(W, 0.01)
+    Y = np.random.default_rng(3).standard_normal((50, 3))
+    hW, hP = W.support(Y), Wp.support(Y)
+    assert np.all(hP >= hW - 1e-9)
+    assert np.all(hP <= hW + 0.01 * np.abs(Y).sum(axis=1) + 1e-9)
+    assert Wp.contains_origin_in_interior()
 
 
 def test_flat_mrpi_is_outer_rpi_and_within_epsilon(tmp_path):
@@ -268,3 +283,12 @@ def test_the_cart_with_a_force_disturbance_designs(method):
     assert d.ok, [c for c in d.checks if not c.ok]
     if method.startswith("tube"):
         assert 0 < d.info["mrpi_epsilon"] <= 1e-4
+
+
+@pytest.mark.parametrize("E", [[[0, 0.5], [1, 0]], [[0.5, 0.5], [1, 1]]])
+def test_ellipsoidal_d_full_rank_and_flat(tmp_path, E):
+    """E invertible: W = E D is the ellipsoid E(EMEᵀ); E of rank 1: flat, via the cover."""
+    data = spec(disturbance={"input": E,
+                             "set": {"ellipsoid": {"shape": [[0.01, 0], [0, 0.01]]}}})
+    d = design(tmp_path, data, "tube-rigid")
+    assert d.ok and 0 < d.info["mrpi_epsilon"] <= 1e-4
