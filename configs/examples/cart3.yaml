@@ -24,6 +24,8 @@ cost:
   P: lqr
 feedback:
   K: lqr
+names: {states: [p, v, F], inputs: [u]}
+units: {states: [m, m/s, N], inputs: [N]}
 horizon: 10
 controller:
   method: tube-tvcs

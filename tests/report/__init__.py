@@ -12,6 +12,7 @@ from umpc_cli.cli.app import main
 CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "thesis"
 EX1 = CONFIGS / "ch3_ex1_double_integrator.yaml"
 CH7 = CONFIGS / "ch7_mwps_double_integrator.yaml"
+CART3 = CONFIGS.parent / "examples" / "cart3.yaml"
 
 
 def cli(*args: str | Path) -> int:
@@ -37,4 +38,13 @@ def ex1_comparison(folder: Path, runs: int = 10) -> Path:
 def ch7_certificate(folder: Path, missions: int = 200) -> Path:
     """certificate.json of the chapter-7 double integrator."""
     assert cli("verify-mwps", CH7, "-o", folder, "--missions", missions, "--quiet") == 0
+    return folder
+
+
+def cart3_artifacts(folder: Path, runs: int = 30, steps: int = 40) -> Path:
+    """design.json, simulation.json and trajectories.npz of the 3-state cart (names, units,
+    dt = 0.05 s)."""
+    assert cli("design", CART3, "-o", folder, "--quiet") == 0
+    assert cli("simulate", CART3, "-o", folder, "--runs", runs, "--steps", steps,
+               "--quiet") == 0
     return folder

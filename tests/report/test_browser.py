@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from . import ch7_certificate, cli, ex1_artifacts, ex1_comparison
+from . import cart3_artifacts, ch7_certificate, cli, ex1_artifacts, ex1_comparison
 
 FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
@@ -50,10 +50,11 @@ def reports(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     design_only = tmp_path_factory.mktemp("design")
     shutil.copy(full / "design.json", design_only / "design.json")
     cert = ch7_certificate(tmp_path_factory.mktemp("ch7"))
-    for folder in (full, design_only, cert):
+    cart3 = cart3_artifacts(tmp_path_factory.mktemp("cart3"))
+    for folder in (full, design_only, cert, cart3):
         assert cli("report", folder, "--quiet") == 0
     return {"full": full / "report.html", "design-only": design_only / "report.html",
-            "certificate": cert / "report.html"}
+            "certificate": cert / "report.html", "cart3": cart3 / "report.html"}
 
 
 def _run(chromium: str, tmp: Path, *args: str) -> subprocess.CompletedProcess:
@@ -63,10 +64,12 @@ def _run(chromium: str, tmp: Path, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=120, check=False)
 
 
-SECTIONS = {"full": ["summary", "checks", "sets", "trajectories", "tube", "domains",
-                     "violations", "value", "solver"],
-            "design-only": ["summary", "checks", "sets", "solver"],
-            "certificate": ["summary", "certificate"]}
+SECTIONS = {"full": ["overview", "summary", "checks", "sets", "trajectories", "tube",
+                     "domains", "violations", "value", "solver"],
+            "design-only": ["overview", "summary", "checks", "sets", "solver"],
+            "certificate": ["overview", "summary", "certificate"],
+            "cart3": ["overview", "summary", "checks", "sets", "trajectories", "tube",
+                      "violations", "value", "solver"]}
 
 
 @pytest.mark.slow
@@ -91,3 +94,72 @@ def test_report_renders_in_chromium(chromium: str, reports: dict[str, Path], nam
     keep = os.environ.get("UMPC_KEEP_SCREENSHOTS")
     if keep:
         shutil.copy(shot, Path(keep) / shot.name)
+
+
+def _section(dom: str, key: str) -> str:
+    m = re.search(rf'<section id="{key}".*?</section>', dom, flags=re.S)
+    assert m, f"no section {key}"
+    return m.group(0)
+
+
+def _figure(dom: str, key: str) -> str:
+    m = re.search(rf'<figure id="fig-{key}".*?</figure>', dom, flags=re.S)
+    assert m, f"no figure {key}"
+    return m.group(0)
+
+
+def _texts(svg: str) -> list[str]:
+    """The text matplotlib drew (it keeps each string as a comment beside its glyph paths)."""
+    return [t.strip() for t in re.findall(r"<!-- (.*?) -->", svg, flags=re.S)]
+
+
+@pytest.mark.slow
+def test_report_reads_for_a_manager(chromium: str, reports: dict[str, Path],
+                                    tmp_path: Path) -> None:
+    """What issue #15 asked of the rendered page, checked in the browser's DOM, with a
+    screenshot of each page (kept with UMPC_KEEP_SCREENSHOTS=DIR)."""
+    doms = {}
+    for name, path in reports.items():
+        res = _run(chromium, tmp_path, "--dump-dom", path.as_uri())
+        assert res.returncode == 0
+        doms[name] = res.stdout
+        shot = tmp_path / f"manager-{name}.png"
+        _run(chromium, tmp_path, f"--screenshot={shot}", "--window-size=1280,1400",
+             path.as_uri())
+        assert shot.exists() and shot.stat().st_size > 20_000
+        keep = os.environ.get("UMPC_KEEP_SCREENSHOTS")
+        if keep:
+            shutil.copy(shot, Path(keep) / shot.name)
+        # a summary first: the verdict and prose, then the key numbers
+        first = re.findall(r'<section id="([a-z-]+)"', res.stdout)[0]
+        assert first == "overview"
+        over = _section(res.stdout, "overview")
+        assert re.search(r'class="verdict (pass|fail)"', over)
+        assert over.count('class="lead"') >= 1
+        # no raw field names anywhere on the page
+        text = re.sub(r"<(svg|style).*?</\1>", "", res.stdout, flags=re.S)
+        for raw in ("boole_mwps", "boole mwps", "timings_s", "stagewise_level", "solve_time_s"):
+            assert raw not in text, raw
+    full, cert, cart = doms["full"], doms["certificate"], doms["cart3"]
+    assert "Designed:" in full and "Simulated:" in full and "common closed-loop cost" in full
+    cover = _section(cert, "overview")
+    assert "mission-wide probability of safety" in cover and "at least" in cover
+    assert "the decision is: certified" in cover
+    # violation plot: the Clopper–Pearson upper bound as a line, the legend below the axes
+    viol = _texts(_figure(full, "violations"))
+    assert any("Clopper–Pearson upper bound" in t for t in viol)
+    # (that the legend sits outside the axes: tests/report/test_figures.py)
+    # the two averaged-value-function plots say from which x₀
+    for key in ("value", "value-compare"):
+        assert any("x₀ = (" in t for t in _texts(_figure(full, key))), key
+    # Ex. 3.1's tightened sets: a zoom panel where the tightening is visible
+    assert "zoom" in _texts(_figure(full, "tightened"))
+    # timings that add up: the steps, what no step covers, and what the total holds
+    solver = _section(full, "solver")
+    assert "other (not in the steps above)" in solver and "total: wall time" in solver
+    # n = 3: names, units, time in seconds, projections of the sets and of the tube
+    labels = _texts(_figure(cart, "sets-projections"))
+    assert {"p [m]", "v [m/s]", "F [N]"} <= set(labels)
+    assert "time t [s]" in _texts(_figure(cart, "states"))
+    assert "projected" in _section(cart, "tube")
+    assert "p [m] = 0.6" in _section(cart, "overview")

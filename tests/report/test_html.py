@@ -45,14 +45,15 @@ def _figures(html: str) -> dict[str, str]:
 
 
 @pytest.mark.parametrize(("names", "expected"), [
-    (("design.json",), ["summary", "checks", "sets", "solver"]),
-    (("simulation.json",), ["summary", "checks", "violations", "value", "solver"]),
+    (("design.json",), ["overview", "summary", "checks", "sets", "solver"]),
+    (("simulation.json",), ["overview", "summary", "checks", "violations", "value", "solver"]),
     (("simulation.json", "trajectories.npz"),
-     ["summary", "checks", "trajectories", "tube", "violations", "value", "solver"]),
-    (("comparison.json",), ["summary", "domains", "value"]),
-    (("design.json", "simulation.json", "trajectories.npz", "comparison.json"),
-     ["summary", "checks", "sets", "trajectories", "tube", "domains", "violations", "value",
+     ["overview", "summary", "checks", "trajectories", "tube", "violations", "value",
       "solver"]),
+    (("comparison.json",), ["overview", "summary", "domains", "value"]),
+    (("design.json", "simulation.json", "trajectories.npz", "comparison.json"),
+     ["overview", "summary", "checks", "sets", "trajectories", "tube", "domains", "violations",
+      "value", "solver"]),
 ])
 def test_sections_follow_the_folder(full: Path, tmp_path: Path, names: tuple[str, ...],
                                     expected: list[str]) -> None:
@@ -67,7 +68,7 @@ def test_sections_follow_the_folder(full: Path, tmp_path: Path, names: tuple[str
 def test_certificate_section(cert: Path) -> None:
     res = build_report(_subset(cert, cert / "only", "certificate.json"))
     html = res.path.read_text()
-    assert res.sections == ["summary", "certificate"]
+    assert res.sections == ["overview", "summary", "certificate"]
     doc = json.loads((cert / "certificate.json").read_text())
     assert f"{doc['lower_bound']:.6g}" in html and f"{doc['threshold']:.6g}" in html
     assert ("certified: lower bound ≥ threshold" if doc["certified"] else "NOT certified") in html

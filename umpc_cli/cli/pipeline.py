@@ -113,9 +113,9 @@ _ARRAYS = ("x", "u", "w", "z", "status", "value", "solve_time_s")
 
 def predicted_plans(design: Design, states: np.ndarray, ctrl: Controller
                     ) -> dict[str, np.ndarray]:
-    """Run 1's predicted plans at every step (n = 2: the tube of thesis Fig. 3.2):
+    """Run 1's predicted plans at every step (the tube of thesis Fig. 3.2; projected for n ≥ 3):
     ``plan_nominal`` and ``plan_centre``, steps × (N+1) × n (NaN where not solved)."""
-    if design.problem.n != 2 or not getattr(ctrl, "has_plan", False):
+    if design.problem.n < 2 or not getattr(ctrl, "has_plan", False):
         return {}
     N, n = design.problem.N, design.problem.n
     nominal = np.full((len(states), N + 1, n), np.nan)

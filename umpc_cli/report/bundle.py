@@ -50,6 +50,7 @@ class Section:
     figures: list[Figure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     verdict: tuple[str, bool] | None = None
+    paragraphs: list[str] = field(default_factory=list)  # plain prose (the summary)
 
 
 @dataclass(frozen=True)

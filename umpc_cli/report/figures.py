@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib as mpl  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure as MplFigure  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from umpc_cli.core.sets.polytope import HPolytope  # noqa: E402
 from umpc_cli.errors import UmpcError  # noqa: E402
@@ -53,6 +54,7 @@ class Region:
     label: str
     filled: bool = True
     dashed: bool = False
+    color: str | None = None  # default: by position in the drawn list
 
 
 def set_label(name: str) -> str:
@@ -123,7 +125,7 @@ def bounding_box(points: Sequence[np.ndarray], pad: float = 0.06
 
 def _draw_regions(ax, regions: Sequence[Region]) -> None:  # noqa: ANN001
     for i, r in enumerate(regions):
-        color = PALETTE[i % len(PALETTE)]
+        color = r.color or PALETTE[i % len(PALETTE)]
         V = np.vstack([r.vertices, r.vertices[:1]])
         if r.filled:
             ax.fill(V[:, 0], V[:, 1], color=color, alpha=0.12, lw=0)
@@ -131,49 +133,82 @@ def _draw_regions(ax, regions: Sequence[Region]) -> None:  # noqa: ANN001
                 label=r.label)
 
 
-def _finish_2d(ax, box, title: str) -> None:  # noqa: ANN001
+def _finish_2d(ax, box, title: str, labels: tuple[str, str] | None = None,  # noqa: ANN001
+               legend: bool = True) -> None:
     ax.set_xlim(box[0][0], box[1][0])
     ax.set_ylim(box[0][1], box[1][1])
-    ax.set_xlabel(r"$x_1$")
-    ax.set_ylabel(r"$x_2$")
+    xl, yl = labels or (r"$x_1$", r"$x_2$")
+    ax.set_xlabel(xl)
+    ax.set_ylabel(yl)
     ax.set_title(title)
-    ax.legend(loc="best")
+    if legend:
+        ax.legend(loc="best")
+
+
+def _legend_outside(fig, ax, ncol: int = 2) -> None:  # noqa: ANN001
+    """The legend below the axes, where it cannot cover data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, frameon=False)
 
 
 # --- n = 2 -----------------------------------------------------------------------------
 
 
 def sets_figure(key: str, regions: Sequence[Region], box, title: str, caption: str,  # noqa: ANN001
-                point: np.ndarray | None = None) -> Figure:
+                point: np.ndarray | None = None, labels: tuple[str, str] | None = None
+                ) -> Figure:
     """The design's sets in the plane (thesis Fig. 3.1 without trajectories)."""
     fig, axes = _new()
     ax = axes[0, 0]
     _draw_regions(ax, regions)
     if point is not None:
         ax.plot(*point, "k*", ms=9, label=r"$x_0$")
-    _finish_2d(ax, box, title)
+    _finish_2d(ax, box, title, labels)
+    return render(fig, key, caption)
+
+
+def projections_figure(key: str, panels: Sequence[tuple[Sequence[Region], tuple, tuple[str, str]]],
+                       title: str, caption: str) -> Figure:
+    """Sets of n ≥ 3 states: one panel per coordinate pair (regions, box, axis labels)."""
+    fig, axes = _new(width=max(4.0 * len(panels), 6.0), height=4.2, ncols=len(panels))
+    for ax, (regions, box, labels) in zip(axes.flat, panels, strict=True):
+        _draw_regions(ax, regions)
+        _finish_2d(ax, box, f"{labels[0]} – {labels[1]}", labels, legend=False)
+    _legend_outside(fig, axes.flat[0], ncol=6)
+    fig.suptitle(title)
     return render(fig, key, caption)
 
 
 def tightened_figure(key: str, base: Region | None, layers: Sequence[tuple[int, np.ndarray]],
-                     box, title: str, caption: str) -> Figure:  # noqa: ANN001
-    """Nested tightened sets 𝒳_k (one outline per prediction step k, light → dark)."""
-    fig, axes = _new()
-    ax = axes[0, 0]
-    if base is not None:
-        _draw_regions(ax, [base])
+                     box, title: str, caption: str, zoom=None,  # noqa: ANN001
+                     labels: tuple[str, str] | None = None) -> Figure:
+    """Nested tightened sets 𝒳_k (one outline per prediction step k, light → dark); with
+    ``zoom`` (a box) a second panel magnifies where the tightening is visible."""
+    fig, axes = _new(width=9.6 if zoom is not None else 7.2,
+                     ncols=2 if zoom is not None else 1)
     cmap = mpl.colormaps["viridis"]
     K = max(len(layers) - 1, 1)
-    for j, (k, V) in enumerate(layers):
-        V = np.vstack([V, V[:1]])
-        label = rf"$\mathcal{{X}}_{{{k}}}$ (tightened)" if j in (0, len(layers) - 1) else None
-        ax.plot(V[:, 0], V[:, 1], color=cmap(0.9 * j / K), lw=1.0, label=label)
-    _finish_2d(ax, box, title)
+    for ax, b, t in ((axes[0, 0], box, title), *(((axes[0, 1], zoom, "zoom"),)
+                                                  if zoom is not None else ())):
+        if base is not None:
+            _draw_regions(ax, [base])
+        for j, (k, V) in enumerate(layers):
+            V = np.vstack([V, V[:1]])
+            label = (rf"$\mathcal{{X}}_{{{k}}}$ (tightened)" if j in (0, len(layers) - 1)
+                     else None)
+            ax.plot(V[:, 0], V[:, 1], color=cmap(0.9 * j / K), lw=1.0, label=label)
+        _finish_2d(ax, b, t, labels, legend=False)
+    if zoom is not None:
+        lo, hi = zoom
+        axes[0, 0].add_patch(Rectangle(lo, *(hi - lo), fill=False, ec="k", lw=0.8))
+    _legend_outside(fig, axes[0, 0], ncol=3)
     return render(fig, key, caption)
 
 
 def trajectories_figure(key: str, regions: Sequence[Region], x: np.ndarray,
-                        z: np.ndarray | None, box, title: str, caption: str) -> Figure:  # noqa: ANN001
+                        z: np.ndarray | None, box, title: str, caption: str,  # noqa: ANN001
+                        labels: tuple[str, str] | None = None) -> Figure:
     """Sampled closed-loop trajectories over the sets (thesis Figs. 3.1, 4.1, 7.2)."""
     fig, axes = _new()
     ax = axes[0, 0]
@@ -185,7 +220,7 @@ def trajectories_figure(key: str, regions: Sequence[Region], x: np.ndarray,
         zz = z[: min(8, z.shape[0])].reshape(-1, 2)
         ax.plot(zz[:, 0], zz[:, 1], "o", color="#d62728", ms=2.5, label=r"nominal $z_0^0(x_k)$")
     ax.plot(*x[0, 0], "k*", ms=9, label=r"$x_0$")
-    _finish_2d(ax, box, title)
+    _finish_2d(ax, box, title, labels)
     return render(fig, key, caption)
 
 
@@ -221,7 +256,8 @@ def tube_figure(key: str, x: np.ndarray, z: np.ndarray, k: int,
 
 def predicted_tube_figure(key: str, centres: np.ndarray, nominal: np.ndarray,
                           sections: Sequence[np.ndarray], x_next: np.ndarray | None,
-                          regions: Sequence[Region], title: str, caption: str) -> Figure:
+                          regions: Sequence[Region], title: str, caption: str,
+                          labels: tuple[str, str] | None = None) -> Figure:
     """The predicted tube at one step (thesis Fig. 3.2): cross-sections around their
     centres, the nominal predictions z_k and the state actually reached next."""
     fig, axes = _new(width=7.2, height=5.0)
@@ -242,7 +278,7 @@ def predicted_tube_figure(key: str, centres: np.ndarray, nominal: np.ndarray,
         pts.append(x_next[None, :])
     box = bounding_box(pts, pad=0.08)
     _draw_regions(ax, regions)
-    _finish_2d(ax, box, title)
+    _finish_2d(ax, box, title, labels)
     return render(fig, key, caption)
 
 
@@ -260,14 +296,16 @@ def domains_figure(key: str, polygons: dict[str, np.ndarray], x0: np.ndarray | N
 
 def series_grid(key: str, data: np.ndarray, symbol: str,
                 bounds: Sequence[tuple[float | None, float | None]], caption: str,
-                ncols: int = 4, start: int = 0) -> Figure:
-    """Per-component trajectories (runs × steps × d) against their bounds, small multiples."""
+                ncols: int = 4, start: int = 0, names: Sequence[str] | None = None,
+                dt: float | None = None) -> Figure:
+    """Per-component trajectories (runs × steps × d) against their bounds, small multiples;
+    panels titled by ``names`` (with units), time in seconds when ``dt`` is given."""
     d = data.shape[2]
     ncols = min(ncols, d)
     nrows = -(-d // ncols)
     fig, axes = _new(width=max(2.6 * ncols, 6.0), height=max(1.9 * nrows + 0.4, 2.8),
                      ncols=ncols, nrows=nrows)
-    t = np.arange(start, start + data.shape[1])
+    t = np.arange(start, start + data.shape[1]) * (dt if dt else 1)
     for i in range(nrows * ncols):
         ax = axes.flat[i]
         if i >= d:
@@ -277,23 +315,24 @@ def series_grid(key: str, data: np.ndarray, symbol: str,
         for v in bounds[i]:
             if v is not None:
                 ax.axhline(v, color="#d62728", ls="--", lw=1)
-        ax.set_title(rf"${symbol}_{{{i + 1}}}$", fontsize=9)
-        ax.set_xlabel(r"$k$")
+        ax.set_title(names[i] if names else rf"${symbol}_{{{i + 1}}}$", fontsize=9)
+        ax.set_xlabel("time t [s]" if dt else r"step $k$")
     fig.suptitle(rf"${symbol}_k$ ({data.shape[0]} runs; dashed: bounds)")
     return render(fig, key, caption)
 
 
-def norms_figure(key: str, z: np.ndarray, x: np.ndarray, caption: str) -> Figure:
-    """‖z₀⁰(x_k)‖ and ‖x_k‖ per step (thesis Fig. 3.4), log scale."""
+def norms_figure(key: str, z: np.ndarray, x: np.ndarray, caption: str,
+                 dt: float | None = None) -> Figure:
+    """‖z₀⁰(x_k)‖ and ‖x_k‖ per step (thesis Fig. 3.4), log scale; time in s with ``dt``."""
     fig, axes = _new(height=3.8)
     ax = axes[0, 0]
-    kz, kx = np.arange(z.shape[1]), np.arange(x.shape[1])
+    kz, kx = np.arange(z.shape[1]) * (dt or 1), np.arange(x.shape[1]) * (dt or 1)
     nz, nx = np.linalg.norm(z, axis=2), np.linalg.norm(x, axis=2)
     ax.semilogy(kx, nx.T, color="0.5", lw=0.7, alpha=0.5)
     ax.semilogy(kz, nz.T, color="#d62728", lw=0.9, alpha=0.6)
     ax.semilogy([], [], color="0.5", label=r"$\|x_k\|_2$")
     ax.semilogy([], [], color="#d62728", label=r"$\|z_0^0(x_k)\|_2$")
-    ax.set_xlabel(r"$k$")
+    ax.set_xlabel("time t [s]" if dt else r"step $k$")
     ax.set_ylabel("norm")
     ax.set_title(r"$\|z_0^0(x_k)\|$ and $\|x_k\|$")
     ax.legend()
@@ -305,32 +344,42 @@ def violation_figure(key: str, series: Sequence[tuple[str, np.ndarray, np.ndarra
                      caption: str) -> Figure:
     """Per-step violation rates with Clopper–Pearson intervals against the risk level.
 
-    ``series`` rows: (label, rate, lower, upper, risk).
+    ``series`` rows: (label, rate, lower, upper, risk). The interval is a light band with
+    its upper end as a line (what the runs can resolve: with no violation it is the bound
+    a zero count allows, not a measured rate); the legend sits below the axes.
     """
-    fig, axes = _new(height=3.8)
+    fig = violation_mpl(series, confidence)
+    return render(fig, key, caption)
+
+
+def violation_mpl(series: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray,
+                                         float | None]], confidence: float | None) -> MplFigure:
+    """The matplotlib figure of :func:`violation_figure` (for tests of its layout)."""
+    fig, axes = _new(height=4.2)
     ax = axes[0, 0]
     level = f"{confidence:.0%} " if confidence is not None else ""
     for i, (label, rate, lo, hi, risk) in enumerate(series):
         c = PALETTE[i]
-        k = np.arange(1, rate.size + 1) + (i - 0.5 * (len(series) - 1)) * 0.12
-        ax.vlines(k, lo, hi, color=c, lw=3, alpha=0.35,
-                  label=f"{label}: {level}Clopper–Pearson interval")
-        ax.plot(k, rate, "o", color=c, ms=4, label=f"{label} violation rate")
+        k = np.arange(1, rate.size + 1)
+        ax.fill_between(k, lo, hi, step="mid", color=c, alpha=0.07, lw=0)
+        ax.step(k, hi, where="mid", color=c, lw=1.2, ls=":",
+                label=f"{label}: {level}Clopper–Pearson upper bound")
+        ax.plot(k, rate, "o-", color=c, ms=3.5, lw=1.0, label=f"{label}: violation rate")
         if risk is not None:
             ax.axhline(risk, color=c, ls="--", lw=1.2,
-                       label=rf"{label} risk $\varepsilon$ = {risk:g}")
+                       label=rf"{label}: risk $\varepsilon$ = {risk:g}")
     ax.set_xlabel(r"step $k$")
-    ax.set_ylabel("violation rate (fraction of runs)")
+    ax.set_ylabel("fraction of runs")
     ax.set_ylim(bottom=0)
     ax.xaxis.get_major_locator().set_params(integer=True)
     ax.set_title("Per-step constraint violation rates")
-    ax.legend()
-    return render(fig, key, caption)
+    _legend_outside(fig, ax, ncol=2)
+    return fig
 
 
 def value_figure(key: str, curves: dict[str, Sequence[float | None]], ylabel: str,
-                 caption: str) -> Figure:
-    """Averaged value function per step (thesis Fig. 3.3)."""
+                 caption: str, subtitle: str | None = None) -> Figure:
+    """Averaged value function per step (thesis Fig. 3.3); ``subtitle`` says from which x₀."""
     fig, axes = _new(height=3.8)
     ax = axes[0, 0]
     values = []
@@ -347,7 +396,7 @@ def value_figure(key: str, curves: dict[str, Sequence[float | None]], ylabel: st
             ax.set_yscale("symlog", linthresh=max(small, 1e-9 * y.max()))
     ax.set_xlabel(r"step $k$")
     ax.set_ylabel(ylabel)
-    ax.set_title(f"Averaged value function {ylabel}")
+    ax.set_title(f"Averaged value function {ylabel}" + (f" — {subtitle}" if subtitle else ""))
     ax.legend()
     return render(fig, key, caption)
 

@@ -40,6 +40,40 @@ def _kv(caption: str, rows: list[tuple[str, Any]], collapsed: bool = False) -> T
                  collapsed)
 
 
+def _label(name: str, unit: str, symbol: str, i: int) -> str:
+    """``p [m]``; a default name ``x3`` reads as the mathtext ``$x_3$``."""
+    text = rf"${symbol}_{{{i + 1}}}$" if name in ("", f"{symbol}{i + 1}") else name
+    return f"{text} [{unit}]" if unit else text
+
+
+def labels(b: Bundle, kind: str) -> list[str]:
+    """Axis labels of the states (``kind="states"``) or inputs, with units, from the
+    ``names``/``units`` design.json or simulation.json carries (else x₁…, u₁…)."""
+    symbol = "x" if kind == "states" else "u"
+    doc = next((d for d in (b.design, b.simulation) if d and d.get("names")), None)
+    if doc is not None:
+        names = list(doc["names"].get(kind) or [])
+        units = list((doc.get("units") or {}).get(kind) or [""] * len(names))
+        return [_label(nm, un, symbol, i) for i, (nm, un) in enumerate(zip(
+            names, units + [""] * (len(names) - len(units)), strict=False))]
+    d = b.n if kind == "states" else (b.trajectories["u"].shape[2] if b.trajectories is not None
+                                      and "u" in b.trajectories else 0)
+    return [_label("", "", symbol, i) for i in range(d or 0)]
+
+
+def dt_of(b: Bundle) -> float | None:
+    """The sampling time in seconds, where the spec gave one (``system.dt``)."""
+    for d in (b.design, b.simulation):
+        if d and d.get("dt"):
+            return float(d["dt"])
+    return None
+
+
+def _pair(b: Bundle, i: int = 0, j: int = 1) -> tuple[str, str] | None:
+    lab = labels(b, "states")
+    return (lab[i], lab[j]) if len(lab) > max(i, j) else None
+
+
 # --- plane geometry (n = 2) ------------------------------------------------------------
 
 
@@ -143,7 +177,7 @@ def _subsample(a: np.ndarray, limit: int = MAX_DRAWN_RUNS) -> np.ndarray:
 
 
 def _summary(b: Bundle) -> Section:
-    s = Section("summary", "Problem summary")
+    s = Section("summary", "Problem and settings")
     head = next(d for d in (b.design, b.simulation, b.comparison, b.certificate) if d)
     rows: list[tuple[str, Any]] = [("spec name", head["spec_name"]), ("method", head["method"]),
                                    ("spec SHA-256", Cell(head["spec_sha256"], "mono")),
@@ -209,7 +243,7 @@ def _sets(b: Bundle, plane: Plane) -> Section | None:
     names = ", ".join(plane.sets)
     s.figures.append(sets_figure("sets", _regions(plane, box), box, "Design sets",
                                  f"Design sets ({names}); unbounded sets are clipped to the "
-                                 "plotting box."))
+                                 "plotting box.", labels=_pair(b)))
     if plane.layers:
         from umpc_cli.report.figures import polygon
 
@@ -219,10 +253,14 @@ def _sets(b: Bundle, plane: Plane) -> Section | None:
                       if (V := polygon(A, bb, Xbox)) is not None]
             XV = polygon(*plane.X, Xbox)
             base = Region("X", XV, r"$\mathcal{X}$", filled=False) if XV is not None else None
+            zoom = _tightening_zoom(plane, XV)
             s.figures.append(tightened_figure(
                 "tightened", base, layers, Xbox, r"Tightened state constraints $\mathcal{X}_k$",
                 "𝒳_k = {x : c_iᵀx ≤ 1 − f_(k,i)} for the state rows, k = 0 … N−1 (3.18); "
-                "rows that involve u are tightened too but have no picture in the x-plane."))
+                "rows that involve u are tightened too but have no picture in the x-plane."
+                + (" Right: zoom on the corner of 𝒳 nearest the origin (the framed box on the "
+                   "left), where the margins f_(k,i) become visible." if zoom is not None
+                   else ""), zoom=zoom, labels=_pair(b)))
     rows = []
     for name, (A, bb) in plane.sets.items():
         V = _bounded_vertices(A, bb)
@@ -231,6 +269,88 @@ def _sets(b: Bundle, plane: Plane) -> Section | None:
         rows.append([Cell(name), Cell(str(A.shape[0]), "num"), Cell(_fmt(area), "num")])
     s.tables.append(Table("sets in design.json", ["set", "inequalities", "area"], rows))
     return s
+
+
+def _tightening_zoom(plane: Plane, XV: np.ndarray | None):  # noqa: ANN202
+    """A box around the vertex of 𝒳 nearest the origin, 4× the largest tightening wide,
+    when the tightening is too thin to see at the scale of 𝒳 (< 2 % of its size)."""
+    if XV is None or not plane.layers:
+        return None
+    C, _ = plane.X
+    f = 1.0 - plane.layers[-1][2]  # the last (largest) tightening of each state row
+    depth = float(np.max(f / np.maximum(np.linalg.norm(C, axis=1), 1e-300)))
+    span = float(np.max(XV.max(axis=0) - XV.min(axis=0)))
+    if not 0 < depth < 0.02 * span:
+        return None
+    v = XV[np.argmin(np.linalg.norm(XV, axis=1))]
+    inward = np.where(XV.mean(axis=0) >= v, 1.0, -1.0)  # the vertex sits near a box corner
+    ends = np.array([v - 2.0 * depth * inward, v + 6.0 * depth * inward])
+    return ends.min(axis=0), ends.max(axis=0)
+
+
+def _sets_projected(b: Bundle) -> Section | None:
+    """Sets of n ≥ 3 states: projections onto pairs of coordinates."""
+    from umpc_cli.report.figures import (
+        Region,
+        bounding_box,
+        polygon,
+        projections_figure,
+        set_label,
+    )
+    from umpc_cli.report.projections import pairs, project
+
+    d = b.design
+    if d is None or not b.n or b.n < 3:
+        return None
+    sets = {k: (np.asarray(S["A"], float), np.asarray(S["b"], float))
+            for k, S in d["sets"].items() if S["A"] and len(S["A"][0]) == b.n}
+    X = _state_rows(d, b.n)
+    if not sets and X is None:
+        return None
+    from umpc_cli.report.figures import PALETTE
+
+    lab = labels(b, "states")
+    color = {k: PALETTE[i % len(PALETTE)] for i, k in enumerate(["X", *sets])}
+    panels = []
+    for i, j in pairs(b.n):
+        proj = {k: project(A, bb, i, j) for k, (A, bb) in sets.items()}
+        pX = project(*X, i, j, box=1e6) if X is not None else None
+        far = (np.full(2, -1e6), np.full(2, 1e6))
+        pts = [V for v in [*proj.values(), pX] if v is not None
+               and (V := polygon(*v, far)) is not None and np.abs(V).max() < 1e5]
+        if not pts:
+            continue
+        box = bounding_box(pts)
+        regions = []
+        if pX is not None and (V := polygon(*pX, box)) is not None:
+            regions.append(Region("X", V, set_label("X"), filled=False, color=color["X"]))
+        for k, v in proj.items():
+            if v is not None and (V := polygon(*v, box)) is not None:
+                regions.append(Region(k, V, set_label(k), dashed=k in ("R_u", "Z"),
+                                      color=color[k]))
+        panels.append((regions, box, (lab[i], lab[j])))
+    if not panels:
+        return None
+    s = Section("sets", "Sets")
+    s.figures.append(projections_figure(
+        "sets-projections", panels, f"Design sets of the {b.n} states, projected",
+        f"Projections of 𝒳 and of the design sets ({', '.join(sets)}) onto pairs of state "
+        "coordinates (each drawn by its support function in 64 directions, so it contains the "
+        "exact projection); a point inside every projection need not lie in the set."))
+    s.tables.append(Table("sets in design.json", ["set", "inequalities"], [
+        [Cell(k), Cell(str(A.shape[0]), "num")] for k, (A, _) in sets.items()]))
+    return s
+
+
+def _state_rows(d: dict[str, Any], n: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """𝒳 = {x : c_iᵀx ≤ 1} from design.json's normalized rows that involve x only."""
+    rows = d.get("constraints")
+    if not isinstance(rows, dict) or "C" not in rows:
+        return None
+    C = np.asarray(rows["C"], float).reshape(-1, n)
+    D = np.asarray(rows.get("D") or np.zeros((C.shape[0], 0)), float).reshape(C.shape[0], -1)
+    state = np.all(D == 0, axis=1) & np.any(C != 0, axis=1)
+    return (C[state], np.ones(int(state.sum()))) if state.any() else None
 
 
 def _trajectories(b: Bundle, plane: Plane) -> Section | None:
@@ -248,21 +368,23 @@ def _trajectories(b: Bundle, plane: Plane) -> Section | None:
             "trajectories", _regions(plane, box), x, z, box, "Closed-loop state trajectories",
             f"Sampled closed-loop trajectories x_k over the sets ({drawn})"
             + ("; red dots: nominal z₀⁰(x_k) of up to 8 runs" if z is not None else "")
-            + " (thesis Figs. 3.1, 4.1, 7.2)."))
+            + " (thesis Figs. 3.1, 4.1, 7.2).", labels=_pair(b)))
         if plane.X is None:
             s.notes.append("The constraint set 𝒳 is not drawn: design.json carries no "
                            "constraint rows (field constraints: {C, D}).")
     else:
         sb = _bounds(b.design, "state", b.n or x.shape[2])
         s.figures.append(series_grid("states", x, "x", sb, f"State trajectories ({drawn}).",
-                                     ncols=5))
+                                     ncols=5, names=labels(b, "states"), dt=dt_of(b)))
         if z is not None:
             s.figures.append(norms_figure("z-norm", z, x, "‖z₀⁰(x_k)‖₂ of the nominal initial "
-                                          f"state and ‖x_k‖₂ per step ({drawn}; thesis Fig. 3.4)."))
+                                          f"state and ‖x_k‖₂ per step ({drawn}; thesis Fig. 3.4).",
+                                          dt=dt_of(b)))
     if "u" in t and t["u"].shape[2] > 0:
         u = _subsample(t["u"])
         s.figures.append(series_grid("inputs", u, "u", _bounds(b.design, "input", u.shape[2]),
-                                     f"Input trajectories ({drawn}).", ncols=4))
+                                     f"Input trajectories ({drawn}).", ncols=4,
+                                     names=labels(b, "inputs") or None, dt=dt_of(b)))
     if b.design is None or "constraints" not in b.design:
         s.notes.append("Bounds are drawn only when design.json carries the constraint rows.")
     return s
@@ -317,6 +439,8 @@ def _predicted_tube(b: Bundle, plane: Plane, step: int) -> Section | None:
     t, d = b.trajectories, b.design
     if d is None or "plan_centre" not in t:
         return None
+    if (b.n or 0) >= 3:
+        return _predicted_tube_projected(b, step)
     centres, nominal = t["plan_centre"], t["plan_nominal"]
     k = min(step, centres.shape[0] - 1)
     if not np.all(np.isfinite(centres[k])):
@@ -343,7 +467,49 @@ def _predicted_tube(b: Bundle, plane: Plane, step: int) -> Section | None:
     s.figures.append(predicted_tube_figure(
         "tube", around, nominal[k], secs, x_next, regions,
         rf"Predicted tube $\mathbf{{X}}_{{{N}}}$ at step {k} (thesis Fig. 3.2)",
-        f"Predicted tube at closed-loop step {k}, run 1."))
+        f"Predicted tube at closed-loop step {k}, run 1.", labels=_pair(b)))
+    return s
+
+
+def _predicted_tube_projected(b: Bundle, step: int, i: int = 0, j: int = 1
+                              ) -> Section | None:
+    """n ≥ 3: the predicted tube projected onto (x_i, x_j) — centres, nominal predictions
+    and the exact projections of the cross-sections S̃_k (3.11)."""
+    from umpc_cli.report.figures import Region, polygon, predicted_tube_figure, set_label
+    from umpc_cli.report.projections import project, projected_sections
+
+    t, d = b.trajectories, b.design
+    centres, nominal = t["plan_centre"], t["plan_nominal"]
+    k = min(step, centres.shape[0] - 1)
+    if not np.all(np.isfinite(centres[k])) or "S" in d["sets"]:
+        return None
+    N = centres.shape[1] - 1
+    secs = projected_sections(d, N, i, j)
+    if secs is None:
+        return None
+    c2, z2 = centres[k][:, [i, j]], nominal[k][:, [i, j]]
+    x_next = t["x"][0, k + 1, [i, j]] if t["x"].shape[1] > k + 1 else None
+    regions = []
+    X = _state_rows(d, b.n)
+    span = float(np.abs(c2).max()) * 10 + 1.0
+    far = (np.full(2, -span), np.full(2, span))
+    for name, (A, bb) in ([("X", X)] if X is not None else []) + [
+            (k_, (np.asarray(S["A"], float), np.asarray(S["b"], float)))
+            for k_, S in d["sets"].items() if S["A"] and len(S["A"][0]) == b.n]:
+        pr = project(A, bb, i, j, box=1e6)
+        if pr is not None and (V := polygon(*pr, far)) is not None:
+            regions.append(Region(name, V, set_label(name), filled=name != "X"))
+    lab = labels(b, "states")
+    s = Section("tube", f"Predicted tube at step {k}")
+    s.notes.append(f"Run 1 at closed-loop step {k}, projected onto ({lab[i]}, {lab[j]}): the "
+                   "time-varying cross-sections S̃_j = ⊕_{l<j} A_Kˡ𝒲 (3.11) around the centres "
+                   "z_j + s̄_j (3.12), projected exactly; the square is the state reached one "
+                   "step later. The other coordinates are not shown.")
+    s.figures.append(predicted_tube_figure(
+        "tube", c2, z2, secs, x_next, regions,
+        rf"Predicted tube $\mathbf{{X}}_{{{N}}}$ at step {k}, projected",
+        f"Predicted tube at closed-loop step {k}, run 1, projected onto the first two states.",
+        labels=(lab[i], lab[j])))
     return s
 
 
@@ -351,6 +517,8 @@ def _tube(b: Bundle, plane: Plane, step: int = 5) -> Section | None:
     from umpc_cli.report.figures import polygon, set_label, tube_figure
 
     t = b.trajectories
+    if t is not None and (b.n or 0) >= 3:
+        return _predicted_tube(b, plane, step)
     if t is None or b.n != 2 or "z" not in t:
         return None
     exact = _predicted_tube(b, plane, step)
@@ -409,11 +577,17 @@ def _domains(b: Bundle) -> Section | None:
                      Cell(_fmt(None if sup is None else max(sup)), "num"),
                      Cell(f"{q['variables']} / {q['equalities']} / {q['inequalities']}", "num"),
                      Cell(_fmt(1e6 * st["median"] if st else None), "num"),
-                     Cell(_fmt(1e6 * st["p95"] if st else None), "num"), Cell(m.get("note", ""))])
+                     Cell(_fmt(1e6 * st["p95"] if st else None), "num"),
+                     Cell(_fmt((m.get("closed_loop_cost") or {}).get("mean")), "num"),
+                     Cell(m.get("note", ""))])
     s.tables.append(Table(f"{c['runs']} runs × {c['steps']} steps, seed {c['seed']}, same "
                           "disturbance samples", ["method", "area of 𝒞_N", "max_i h(𝒞_N, ±e_i)",
                                                   "QP vars / eqs / ineqs", "median solve [µs]",
-                                                  "p95 solve [µs]", "note"], rows))
+                                                  "p95 solve [µs]",
+                                                  "common cost Σ_k ℓ(x_k, u_k)", "note"], rows))
+    s.notes.append("Common cost: the mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage "
+                   "cost ℓ = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu, computed from the trajectories: the "
+                   "same for every method, unlike each method's own value function.")
     return s
 
 
@@ -433,8 +607,14 @@ def _violations(b: Bundle) -> Section | None:
                        (cc.get(key) or {}).get("risk")))
     conf = next((v.get("confidence") for v in cc.values() if v.get("confidence")), None)
     s.figures.append(violation_figure("violations", series, conf,
-                                      "Per-step fraction of runs outside the constraint set, "
-                                      "with Clopper–Pearson intervals, against the risk level ε."))
+                                      "Per-step fraction of runs outside the constraint set "
+                                      "(dots), the exact Clopper–Pearson interval (band) and "
+                                      "its upper bound (dotted), against the risk level ε."))
+    if all(not np.any(r[1]) for r in series):
+        s.notes.append(f"No run violated a constraint at any step. The dotted line is not a "
+                       f"measured rate: it is the largest violation probability that "
+                       f"{m['runs']} runs without a violation cannot rule out (the upper end "
+                       "of the exact interval); more runs lower it.")
     rows = []
     for name, v in cc.items():
         if name == "mission":
@@ -478,17 +658,35 @@ def _value(b: Bundle) -> Section | None:
     label = rf"$\bar V_{{{N}}}^0(x_k)$"
     s = Section("value", "Averaged value function")
     if b.simulation is not None and b.simulation.get("mean_value_per_step"):
+        x0 = _vec(b.simulation["x0"])
         s.figures.append(value_figure("value", {b.simulation["method"]: b.simulation[
-            "mean_value_per_step"]}, label, f"Mean over runs of the optimal value V_{N}⁰(x_k) "
-            "per closed-loop step (thesis Fig. 3.3)."))
+            "mean_value_per_step"]}, label, f"Mean over the {b.simulation['runs']} simulated "
+            f"runs from x₀ = {x0} of the optimal value V_{N}⁰(x_k) per closed-loop step "
+            "(thesis Fig. 3.3).", subtitle=f"simulate, x₀ = {x0}"))
     if b.comparison is not None:
         curves = {k: m["mean_cost_per_step"] for k, m in b.comparison["methods"].items()
                   if m.get("mean_cost_per_step")}
         if curves:
-            s.figures.append(value_figure("value-compare", curves, label,
-                                          "Averaged value function per step of each compared "
-                                          "method, same disturbance samples (thesis Fig. 3.3)."))
+            x0 = _vec(b.comparison["x0"])
+            s.figures.append(value_figure(
+                "value-compare", curves, label, f"Averaged value function per step of each "
+                f"compared method from x₀ = {x0}, {b.comparison['runs']} runs with the same "
+                "disturbance samples (thesis Fig. 3.3). Each method's own value: their cost "
+                "definitions differ; comparison.json's closed_loop_cost ranks them by one "
+                "stage cost.", subtitle=f"compare, x₀ = {x0}"))
     return s if s.figures else None
+
+
+def _vec(v: Any) -> str:  # noqa: ANN401
+    return "(" + ", ".join(f"{float(e):.4g}" for e in np.ravel(v)) + ")"
+
+
+STAGEWISE_LABELS = {
+    "boole_mwps_bound": "lower bound on the MWPS from the stage probabilities (Boole: "
+                        "1 − Σ_t (1 − P_t))",
+    "stagewise_level_needed": "per-stage probability a stage-wise guarantee needs (7.8)",
+    "min_stage_probability": "smallest per-stage probability of safety",
+}
 
 
 def _certificate(b: Bundle) -> Section | None:
@@ -527,8 +725,8 @@ def _certificate(b: Bundle) -> Section | None:
                                           sw.get("stagewise_level_needed"),
                                           "Per-stage probability of safety with intervals "
                                           "and the stage-wise level of bound (7.8)."))
-        s.tables.append(_kv("stage-wise", [(k.replace("_", " "), v) for k, v in sw.items()
-                                           if not isinstance(v, list)]))
+        s.tables.append(_kv("stage-wise", [(STAGEWISE_LABELS.get(k, k.replace("_", " ")), v)
+                                           for k, v in sw.items() if not isinstance(v, list)]))
     return s
 
 
@@ -541,17 +739,33 @@ def _solver(b: Bundle) -> Section | None:
             *[(f"status: {k}", v) for k, v in sol["status_counts"].items()],
             ("fallbacks", sol["fallbacks"]), ("solve time median [µs]", 1e6 * st["median"]),
             ("solve time p95 [µs]", 1e6 * st["p95"]), ("solve time max [µs]", 1e6 * st["max"])]))
-        s.tables.append(_kv("simulation timings [s]", list(b.simulation["timings_s"].items())))
+        s.tables.append(_kv("simulate: wall time [s]",
+                            _timings(b.simulation["timings_s"], 1.0)))
     if b.design is not None:
-        s.tables.append(_kv("offline design timings [ms]",
-                            [(k, 1e3 * v) for k, v in b.design["timings_s"].items()]))
+        s.tables.append(_kv("design: offline steps [ms]",
+                            _timings(b.design["timings_s"], 1e3)))
     return s if s.tables else None
+
+
+def _timings(t: dict[str, float], scale: float) -> list[tuple[str, Any]]:
+    """The steps, then what the total holds: the steps plus ``other`` (loading, checks,
+    writing: the part of the wall time no step covers), so the rows add up."""
+    steps = [(k, scale * v) for k, v in t.items() if k != "total"]
+    if "total" not in t:
+        return steps
+    other = scale * t["total"] - sum(v for _, v in steps)
+    rows = steps + ([("other (not in the steps above)", other)] if other > 0 else [])
+    return rows + [("total: wall time of the command" if other > 0 else
+                    "total (steps overlap: less than their sum)", scale * t["total"])]
 
 
 def build_sections(b: Bundle) -> list[Section]:
     """Every section the folder's artifacts support, in reading order."""
     plane = _plane(b.design) if b.n == 2 else Plane({}, None, [], [])
-    parts = [_summary(b), _checks(b), _sets(b, plane), _trajectories(b, plane),
+    from umpc_cli.report.overview import overview
+
+    sets = _sets(b, plane) if b.n == 2 else _sets_projected(b)
+    parts = [overview(b), _summary(b), _checks(b), sets, _trajectories(b, plane),
              _tube(b, plane), _domains(b), _violations(b), _value(b), _certificate(b),
              _solver(b)]
     return [p for p in parts if p is not None]
