@@ -292,3 +292,11 @@ def test_ellipsoidal_d_full_rank_and_flat(tmp_path, E):
                              "set": {"ellipsoid": {"shape": [[0.01, 0], [0, 0.01]]}}})
     d = design(tmp_path, data, "tube-rigid")
     assert d.ok and 0 < d.info["mrpi_epsilon"] <= 1e-4
+
+
+def test_the_cart_under_smpc_ppi_with_a_singular_covariance():
+    p = load_problem(CART.with_name("cart3_force_ppi.yaml"))
+    assert np.linalg.matrix_rank(p.distribution.cov) == 1
+    d = design_function("smpc-ppi")(p)
+    assert d.ok, [c for c in d.checks if not c.ok]
+    assert d.info["chance"]["input"] == {"kind": "hard", "source": "default"}
