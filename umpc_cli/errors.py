@@ -118,6 +118,10 @@ class NotConvergedError(NumericalError):
     """An iteration did not converge within its budget (never returned as a result)."""
 
 
+class TimeLimitError(NumericalError):
+    """``--time-limit`` spent (or memory exhausted): names the stage and the budget."""
+
+
 class InterruptedRun(UmpcError):
     """Ctrl-C during a long run; finished chunks are kept and the run can be resumed."""
 

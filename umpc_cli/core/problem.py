@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc_cli.core.budget import Budget
 from umpc_cli.core.distributions import Distribution, LinearMap
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.polytope import HPolytope
@@ -76,6 +77,7 @@ class Problem:
     seed: int = 0
     tolerances: Tolerances = DEFAULT_TOLERANCES
     spec_sha256: str = ""
+    budget: Budget = field(default_factory=Budget)  # time limit, progress (set by the edge)
     E: np.ndarray | None = None
     names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from umpc_cli.core.budget import Budget
 from umpc_cli.core.linalg import min_eig_sym, spectral_radius
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
@@ -22,18 +23,24 @@ from umpc_cli.errors import AssumptionError
 
 
 class Timer:
-    """Collects ``timings_s`` of named offline steps."""
+    """Collects ``timings_s`` of named offline steps; each step is a stage of ``budget``
+    (progress shown by the edge, time limit checked on entry and exit)."""
 
-    def __init__(self) -> None:
+    def __init__(self, budget: Budget | None = None) -> None:
         self.timings: dict[str, float] = {}
+        self.budget = budget
 
     @contextmanager
     def __call__(self, name: str) -> Iterator[None]:
+        if self.budget is not None:
+            self.budget.enter(name)
         t = time.perf_counter()
         try:
             yield
         finally:
             self.timings[name] = self.timings.get(name, 0.0) + time.perf_counter() - t
+        if self.budget is not None:
+            self.budget.check()
 
 
 @dataclass(frozen=True, slots=True)

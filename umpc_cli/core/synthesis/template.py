@@ -154,7 +154,7 @@ def template_rpi(
     else:
         P = add_new(omega.A, P)[:max_facets]
         q = c * PolytopeLP(omega.A, omega.b, tol=tol).support(P, what=f"{name} start")
-        q = policy_iteration(A_K, P, q, W.support(P), tol=tol)
+        q = policy_iteration(A_K, P, q, W.support(P), tol=tol, progress=progress, name=name)
     R = HPolytope(P, q)
     excess, rounds = np.inf, 0
     pairs = pair_directions(n)
@@ -175,7 +175,8 @@ def template_rpi(
         pick = pick[rel[pick] > rtol]
         # the set is unchanged by rows at its own support values: still RPI, then tightened
         P = np.vstack([R.A, cand[pick]])
-        q = policy_iteration(A_K, P, np.concatenate([R.b, hR[pick]]), W.support(P), tol=tol)
+        q = policy_iteration(A_K, P, np.concatenate([R.b, hR[pick]]), W.support(P), tol=tol,
+                             progress=progress, name=name)
         R = HPolytope(P, q)
         if progress is not None:
             progress(f"{name}: refinement round {rounds}, {R.n_facets} normals, "
@@ -187,7 +188,8 @@ def template_rpi(
 
 def policy_iteration(A_K: np.ndarray, P: np.ndarray, q: np.ndarray, d: np.ndarray, *,
                      tol: Tolerances = DEFAULT_TOLERANCES, max_iter: int = 50,
-                     rtol: float = 1e-6) -> np.ndarray:
+                     rtol: float = 1e-6, progress: Progress | None = None, name: str = "S",
+                     ) -> np.ndarray:
     """Min-policy iteration for ``q = T(q)``, ``T(q)_i = h(R(q), A_Kᵀp_i) + d_i``, from an
     RPI start (``T(q) ≤ q``).
 
@@ -200,7 +202,9 @@ def policy_iteration(A_K: np.ndarray, P: np.ndarray, q: np.ndarray, d: np.ndarra
     PA = P @ A_K
     r = P.shape[0]
     lp = PolytopeLP(P, q, tol=tol)
-    for _ in range(max_iter):
+    for k in range(max_iter):
+        if progress is not None:
+            progress(f"{name}: policy iteration {k + 1}, {r} normals, Σq = {q.sum():.6g}")
         Lam = np.zeros((r, r))
         for i in range(r):
             res = lp.maximize(PA[i])

@@ -197,7 +197,7 @@ def cross_section(problem: Problem, base: RobustBase, timer: Timer) -> tuple[HPo
         return base.X_O, dict(base.X_O_info)
     with timer("S (template RPI, Trodden LP)"):
         t = template_rpi(A_K, base.W, base.mrpi.set, base.eta, max_facets=budget,
-                         tol=problem.tolerances, name="S")
+                         tol=problem.tolerances, name="S", progress=problem.budget.tick)
     return t.set, {"facets": t.set.n_facets, "certified_margin": t.margin,
                    "excess_over_F": t.excess, "refinement_rounds": t.rounds}
 
@@ -252,7 +252,7 @@ QPSize = Callable[..., dict[str, int]]
 
 def design_time_varying(problem: Problem, method: str, qp_size: QPSize) -> Design:
     """Design of a time-varying-cross-section method (this chapter, [11])."""
-    timer = Timer()
+    timer = Timer(problem.budget)
     base = robust_base(problem, method, timer)
     tube = time_varying_tube(problem, base, method, timer)
     sets = {"X_f": tube.X_f, "X_O": base.X_O}
@@ -272,7 +272,7 @@ def design_time_varying(problem: Problem, method: str, qp_size: QPSize) -> Desig
 
 def design_rigid(problem: Problem, method: str, qp_size: QPSize) -> Design:
     """Design of a rigid-cross-section method ([12], [13])."""
-    timer = Timer()
+    timer = Timer(problem.budget)
     base = robust_base(problem, method, timer)
     tube = rigid_tube(problem, base, method, timer)
     return Design(

@@ -20,7 +20,7 @@ METHOD = "nominal"
 @register(METHOD)
 def design(problem: Problem) -> Design:
     """K, P and the terminal set (2.3e); no tightening."""
-    timer = Timer()
+    timer = Timer(problem.budget)
     with timer("gains"):
         g = gains(problem)
     checks = list(g.checks)

@@ -171,7 +171,7 @@ def sample_size_tables(opt: MissionOptions, n: int, m: int, S: float) -> dict[st
 @register(METHOD)
 def design(problem: Problem) -> Design:
     """Gains, schedule S₀, γ_k, β, S (7.16), N_k tables, QP (7.26) per horizon."""
-    timer = Timer()
+    timer = Timer(problem.budget)
     opt = mission_options(problem)
     with timer("gains"):
         lqr = dlqr(problem.A, problem.B, problem.Q, problem.R, problem.tolerances) \

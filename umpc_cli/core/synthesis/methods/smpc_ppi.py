@@ -242,6 +242,7 @@ def _r_set(A_K: np.ndarray, E: ConvexSet, normals: np.ndarray | None, label: str
                 raise
     rows = unit_rows(rows) if rows is not None and rows.size else np.zeros((0, problem.n))
     res, _ = adaptive_ppi(A_K, E, rows, tol=problem.tolerances, name=f"R_{label}",
+                          progress=problem.budget.tick,
                           max_facets=int(problem.options.get("max_facets", DEFAULT_MAX_FACETS)))
     return res
 
@@ -308,7 +309,7 @@ def design(problem: Problem) -> Design:
         No moments of w, mixed constraints or no U (outside ch. 4), an unbounded Trodden
         LP (``A_K`` not stable), or an empty ``Z_f`` (:class:`EmptySetError`).
     """
-    timer = Timer()
+    timer = Timer(problem.budget)
     mu, Sigma = moments(problem)
     if problem.mixed is not None:
         raise AssumptionError(f"{METHOD} handles state and input constraints only (ch. 4); "

@@ -190,7 +190,7 @@ def design(problem: Problem) -> Design:
         No bounded W or no distribution, mixed constraints, a failed check (first one),
         or an empty ``X_f`` (:class:`EmptySetError`).
     """
-    timer = Timer()
+    timer = Timer(problem.budget)
     W, checks = disturbance_set(problem, METHOD)
     dist = problem.distribution
     if dist is None:
