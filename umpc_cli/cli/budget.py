@@ -31,11 +31,14 @@ def current() -> Budget | None:
     return _current.get()
 
 
-def enter(stage: str) -> None:
-    """Mark the start of an edge-side stage (e.g. a Monte Carlo loop)."""
+def enter(stage: str, *, has_bar: bool = False) -> None:
+    """Mark the start of an edge-side stage (e.g. a Monte Carlo loop); ``has_bar``: it
+    shows its own progress bar, so no stage lines for it."""
     b = _current.get()
     if b is not None:
         b.enter(stage)
+        if has_bar and isinstance(b.report, _Reporter):
+            b.report.silence(stage)
 
 
 class _Reporter:
@@ -54,6 +57,11 @@ class _Reporter:
             if stage != self.stage:
                 self.stage, self.since, self.shown = stage, time.monotonic(), 0.0
             self.detail = detail
+
+    def silence(self, stage: str) -> None:
+        with self.lock:
+            if stage == self.stage:
+                self.stage = ""
 
     def _loop(self) -> None:
         while not self.stop.wait(0.25):

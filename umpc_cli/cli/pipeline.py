@@ -37,9 +37,20 @@ def make_design(problem: Problem) -> Design:
         fn = design_function(problem.method)
     except KeyError as exc:
         raise BadInputError(str(exc.args[0])) from None
+    from dataclasses import replace
+
+    from umpc_cli.cli.budget import current
+
+    budget = current()
+    outer = budget.stage if budget is not None else None
+    if budget is not None:  # the command's time limit and progress reach the core
+        problem = replace(problem, budget=budget)
+        budget.enter(f"{problem.method} design")
     t = time.perf_counter()
     design = fn(problem)
     design.timings_s["total"] = time.perf_counter() - t
+    if budget is not None:
+        budget.stage = outer  # back in the caller's stage (e.g. compare's Monte Carlo)
     return design
 
 

@@ -28,7 +28,7 @@ class Budget:
         self.report = report
         self.clock = clock
         self.start = clock()
-        self.stage = "start-up"
+        self.stage = "reading the spec"
 
     @property
     def elapsed(self) -> float:

@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -15,6 +16,7 @@ from umpc_cli.cli.commands.options import (
     SeedOpt,
     SpecArg,
     StepsOpt,
+    TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, table
 from umpc_cli.core.synthesis.methods import method_names
@@ -43,6 +45,7 @@ def register(app: typer.Typer) -> None:
             "--x0", metavar="X0", help="Common initial state, e.g. '48,-7' "
             "\\[default: simulation.x0 of the spec].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+        time_limit: TimeLimitOpt = None,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
         from umpc_cli.cli.comparison import run_comparison
@@ -51,8 +54,9 @@ def register(app: typer.Typer) -> None:
         names = [m for m in methods.replace(" ", "").split(",") if m]
         if not names:
             raise BadInputError("--methods: give at least one method")
-        run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
-                             x0=_floats(x0), progress=o.progress)
+        with run_budget(o, time_limit):
+            run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
+                                 x0=_floats(x0), progress=o.progress)
         rows, notes = [], []
         for name, e in run.document["methods"].items():
             dom = e.get("domain") or {}

@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import typer
 
-from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, MethodOpt, OutOpt, QuietOpt, SpecArg
+from umpc_cli.cli.budget import run_budget
+from umpc_cli.cli.commands.options import (
+    DebugOpt,
+    JsonOpt,
+    MethodOpt,
+    OutOpt,
+    QuietOpt,
+    SpecArg,
+    TimeLimitOpt,
+)
 from umpc_cli.cli.console import Output, table
 
 
@@ -21,12 +30,14 @@ def _same(A, B) -> bool:  # noqa: ANN001
 def register(app: typer.Typer) -> None:
     @app.command("design")
     def design(spec: SpecArg, out: OutOpt = None, method: MethodOpt = None,
-               json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False) -> None:
+               json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+               time_limit: TimeLimitOpt = None) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
         from umpc_cli.cli.pipeline import assert_checks, run_design
 
         o = Output(json, quiet)
-        run = run_design(spec, out, method)
+        with run_budget(o, time_limit):
+            run = run_design(spec, out, method)
         d = run.design
         o.print(table(f"{run.problem.name} · {d.method}: checks", ["", "check", "value", "detail"],
                       [["[green]✓[/green]" if c.ok else "[red]✗[/red]", c.name,

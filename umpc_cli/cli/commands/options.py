@@ -41,3 +41,7 @@ SeedOpt = Annotated[int | None, typer.Option(
     "--seed", min=0, metavar="S",
     help="Root seed of every random draw; the same seed gives the same artifacts "
     "\\[default: simulation.seed of the spec, else 0].")]
+TimeLimitOpt = Annotated[float | None, typer.Option(
+    "--time-limit", metavar="SECONDS",
+    help="Stop with exit 3, naming the stage, once this much wall time is spent "
+    "\\[default: no limit].")]

@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -16,6 +17,7 @@ from umpc_cli.cli.commands.options import (
     SeedOpt,
     SpecArg,
     StepsOpt,
+    TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, table
 
@@ -33,6 +35,7 @@ def register(app: typer.Typer) -> None:
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
             "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+        time_limit: TimeLimitOpt = None,
     ) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         import numpy as np
@@ -40,8 +43,9 @@ def register(app: typer.Typer) -> None:
         from umpc_cli.cli.pipeline import run_simulation
 
         o = Output(json, quiet)
-        run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
-                             disturbance=disturbance, policy=policy, progress=o.progress)
+        with run_budget(o, time_limit):
+            run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
+                                 disturbance=disturbance, policy=policy, progress=o.progress)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

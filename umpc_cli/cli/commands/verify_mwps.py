@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -14,6 +15,7 @@ from umpc_cli.cli.commands.options import (
     QuietOpt,
     SeedOpt,
     SpecArg,
+    TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, table
 
@@ -44,6 +46,7 @@ def register(app: typer.Typer) -> None:
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
             "mixture) \\[default: lp].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+        time_limit: TimeLimitOpt = None,
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
 
@@ -55,9 +58,10 @@ def register(app: typer.Typer) -> None:
         from umpc_cli.cli.certify import run_certificate
 
         o = Output(json, quiet)
-        run = run_certificate(spec, out, missions=missions, confidence=confidence,
-                              threshold=threshold, seed=seed, method=method, length=length,
-                              policy=policy, max_missions=max_missions, progress=o.progress)
+        with run_budget(o, time_limit):
+            run = run_certificate(spec, out, missions=missions, confidence=confidence,
+                                  threshold=threshold, seed=seed, method=method, length=length,
+                                  policy=policy, max_missions=max_missions, progress=o.progress)
         d = run.document
         what = d["certifies"]
         rows = [

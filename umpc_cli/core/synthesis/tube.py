@@ -195,7 +195,7 @@ def cross_section(problem: Problem, base: RobustBase, timer: Timer) -> tuple[HPo
     budget = max_facets(problem)
     if problem.n == 2 and base.W.is_polytopic and base.X_O.n_facets <= budget:
         return base.X_O, dict(base.X_O_info)
-    with timer("S (template RPI, Trodden LP)"):
+    with timer("S (template RPI)"):
         t = template_rpi(A_K, base.W, base.mrpi.set, base.eta, max_facets=budget,
                          tol=problem.tolerances, name="S", progress=problem.budget.tick)
     return t.set, {"facets": t.set.n_facets, "certified_margin": t.margin,

@@ -1,0 +1,76 @@
+"""``--time-limit`` (exit 3 naming the stage) and stage progress on stderr (issue #10)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+
+from umpc_cli.cli import budget as cli_budget
+from umpc_cli.cli.app import main
+from umpc_cli.core.budget import Budget
+from umpc_cli.errors import TimeLimitError
+
+ROOT = Path(__file__).resolve().parents[2]
+CART = ROOT / "configs" / "examples" / "cart3.yaml"
+EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.t = 0.0
+
+    def __call__(self) -> float:
+        return self.t
+
+
+def test_budget_names_the_stage_it_ran_out_in() -> None:
+    clock = FakeClock()
+    seen = []
+    b = Budget(2.0, lambda stage, detail: seen.append((stage, detail)), clock=clock)
+    b.enter("X_f (maximal RPI)")
+    b.tick("iteration 1")
+    clock.t = 2.5
+    with pytest.raises(TimeLimitError, match="'X_f \\(maximal RPI\\)'") as exc:
+        b.tick("iteration 2")
+    assert exc.value.exit_code == 3
+    assert seen == [("X_f (maximal RPI)", None), ("X_f (maximal RPI)", "iteration 1")]
+    Budget().enter("anything")  # no limit: never raises
+
+
+@pytest.mark.parametrize("command", ["design", "simulate", "compare"])
+def test_time_limit_exit_3_names_the_stage(capsys, tmp_path: Path, command: str) -> None:  # noqa: ANN001
+    extra = ["--methods", "tube-tvcs,tube-rigid"] if command == "compare" else []
+    code = main([command, str(CART), "-o", str(tmp_path), "--time-limit", "0.01", "--json",
+                 *extra])
+    out, err = capsys.readouterr()
+    assert code == 3
+    doc = json.loads(out)
+    assert doc["error"]["type"] == "TimeLimitError"
+    assert "time limit of 0.01 s spent in stage '" in doc["error"]["message"]
+    assert "Traceback" not in err
+    assert not (tmp_path / "design.json").exists()
+
+
+def test_time_limit_generous_changes_nothing(capsys, tmp_path: Path) -> None:  # noqa: ANN001
+    assert main(["design", str(EX31), "-o", str(tmp_path), "--time-limit", "600", "-q"]) == 0
+    assert main(["design", str(EX31), "-o", str(tmp_path), "--time-limit", "-1", "-q"]) == 2
+
+
+def test_stage_lines_on_stderr_unless_quiet(capsys, tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
+    monkeypatch.setattr(cli_budget, "SHOW_AFTER_S", 0.0)
+    slow = cli_budget.Budget.enter
+
+    def enter(self, stage: str) -> None:  # every stage lasts long enough to be shown
+        slow(self, stage)
+        time.sleep(0.3)
+
+    monkeypatch.setattr(cli_budget.Budget, "enter", enter)
+    assert main(["design", str(CART), "-o", str(tmp_path), "--method", "tube-rigid"]) == 0
+    err = capsys.readouterr().err
+    assert "… S (template RPI)" in err
+    assert main(["design", str(CART), "-o", str(tmp_path), "--method", "tube-rigid",
+                 "--quiet"]) == 0
+    assert "…" not in capsys.readouterr().err
