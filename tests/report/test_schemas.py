@@ -145,3 +145,73 @@ def test_mwcc_dp_design_needs_dp(written: dict[str, dict]) -> None:
 def test_files_map_every_kind() -> None:
     assert set(schemas.FILES) == set(schemas.KINDS)
     assert all(Path(f).suffix == ".json" for f in schemas.FILES.values())
+
+
+def _undocumented(node: object, path: str) -> list[str]:
+    """Paths of schema properties without a description (recursing into nested objects)."""
+    out: list[str] = []
+    if isinstance(node, dict):
+        for name, sub in (node.get("properties") or {}).items():
+            if not (isinstance(sub, dict) and sub.get("description")):
+                out.append(f"{path}.{name}")
+            out += _undocumented(sub, f"{path}.{name}")
+        for key in ("items", "additionalProperties"):
+            out += _undocumented(node.get(key), f"{path}[]")
+        for key in ("anyOf", "allOf", "oneOf"):
+            for sub in node.get(key) or []:
+                out += _undocumented(sub, path)
+        for name, sub in (node.get("$defs") or {}).items():
+            out += _undocumented(sub, f"$defs.{name}")
+    return out
+
+
+@pytest.mark.parametrize("name", schemas.SCHEMA_NAMES)
+def test_every_artifact_field_is_described(name: str) -> None:
+    schema = schemas.artifact_schema(name)
+    assert schema["$id"].endswith(f":{name}:v{schemas.SCHEMA_VERSION}")
+    assert _undocumented(schema, name) == []
+
+
+def test_the_check_finds_an_undocumented_field() -> None:
+    schema = schemas.artifact_schema("design")
+    del schema["properties"]["K"]["description"]
+    assert _undocumented(schema, "design") == ["design.K"]
+
+
+def test_trajectories_npz_matches_its_schema(tmp_path: Path) -> None:
+    folder = ex1_artifacts(tmp_path, runs=5)
+    schema = schemas.artifact_schema("trajectories")
+    props = schema["properties"]
+    with np.load(folder / "trajectories.npz") as data:
+        files = set(data.files)
+        assert set(schema["required"]) <= files <= set(props)
+        R, T1, n = data["x"].shape
+        sizes = {"R": R, "T+1": T1, "T": T1 - 1, "n": n, "m": data["u"].shape[2],
+                 "N+1": 11}
+        for name in files:
+            arr, spec = data[name], props[name]
+            assert arr.dtype == np.dtype(spec["x-dtype"]), name
+            assert list(arr.shape) == [sizes[a] for a in spec["x-shape"]], name
+
+
+def test_spec_schema_has_an_id(capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli("schema") == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert schema["$id"] == "urn:umpc:spec:v1"
+    jsonschema.Draft202012Validator.check_schema(schema)
+
+
+def test_every_config_passes_the_spec_schema_a_typo_does_not() -> None:
+    """What an editor with the yaml-language-server does (docs/schemas.md)."""
+    import yaml
+
+    from umpc_cli.spec import spec_json_schema
+
+    validator = jsonschema.Draft202012Validator(spec_json_schema())
+    configs = sorted((EX1.parents[1]).rglob("*.yaml"))
+    assert len(configs) >= 10
+    for path in configs:
+        assert list(validator.iter_errors(yaml.safe_load(path.read_text()))) == [], path
+    bad = yaml.safe_load(EX1.read_text())
+    bad["horizn"] = bad.pop("horizon")
+    assert list(validator.iter_errors(bad))

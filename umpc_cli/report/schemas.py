@@ -27,19 +27,26 @@ Probability = Field(ge=0.0, le=1.0)
 
 
 class _Open(BaseModel):
-    """Typed fields plus any others (methods add their own)."""
+    """Typed fields plus any others (methods add their own). Each field's docstring is
+    its description in the published schema."""
 
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", use_attribute_docstrings=True)
 
 
 class Header(_Open):
     """Fields every artifact has (contract: ``umpc_version`` … ``created``)."""
 
     umpc_version: str
+    """Version of umpc that wrote the artifact."""
     kind: str
+    """Artifact kind: design, simulation, comparison or mwps-certificate."""
     spec_name: str
+    """The spec's `name` (also names the default output folder)."""
     spec_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    """SHA-256 of the spec file's bytes: artifacts with the same hash come from the same spec."""
     method: str
+    """The controller method (controller.method or --method); a comparison lists its
+    methods comma-separated."""
     created: str = Field(description="ISO 8601 time of writing")
 
 
@@ -47,7 +54,9 @@ class Polytope(_Open):
     """``{x : A x ≤ b}``."""
 
     A: Matrix
+    """Rows of the inequalities A x ≤ b (one row per facet)."""
     b: Vector
+    """Right-hand sides b, one per row of A."""
 
     @model_validator(mode="after")
     def _rows_match(self) -> Polytope:
@@ -60,33 +69,47 @@ class CheckDoc(_Open):
     """One checked assumption."""
 
     name: str
+    """The assumption or property checked, with its thesis reference."""
     ok: bool
+    """Whether the check passed (a tolerance may only err on the safe side)."""
     value: float | None = None
+    """The computed quantity the check compares (e.g. a spectral radius or a margin),
+    where it has one."""
     detail: str
+    """What was computed and compared, in words."""
 
 
 class QPSize(_Open):
     """Size of the online problem (thesis Table 3.2)."""
 
     variables: int = Field(ge=0)
+    """Decision variables of the online problem."""
     equalities: int = Field(ge=0)
+    """Equality constraints of the online problem."""
     inequalities: int = Field(ge=0)
+    """Inequality constraints of the online problem."""
 
 
 class DPDoc(_Open):
     """``mwcc-dp`` grid results: expected cost and MWPS of each policy."""
 
     grid: dict[str, Any]
+    """Grid sizes: {states, inputs} points per dimension."""
     discretization_error: Numeric | dict[str, Any]
+    """Bound on the error of the grid discretization."""
     policies: dict[str, dict[str, Any]]
+    """Per policy (lp, lagrangian, unconstrained): expected cost and MWPS on the grid."""
 
 
 class StageRows(_Open):
     """Normalized constraint rows ``c_iᵀx + d_iᵀu ≤ 1`` (3.3), one per column of ``f``."""
 
     C: Matrix
+    """State coefficients c_iᵀ of the normalized rows c_iᵀx + d_iᵀu ≤ 1 (3.3)."""
     D: Matrix
+    """Input coefficients d_iᵀ of the same rows."""
     labels: list[str] | None = None
+    """Which spec constraint each row comes from (e.g. state[0], input[1])."""
 
 
 class SetInfo(BaseModel):
@@ -94,18 +117,23 @@ class SetInfo(BaseModel):
     (RPI/PI: worst facet margin; outer approximations: ``min_i b_i − h(F, a_i)``), and for
     an ε-outer minimal RPI set the ε it achieves."""
 
-    model_config = ConfigDict(extra="allow")
+    model_config = ConfigDict(extra="allow", use_attribute_docstrings=True)
 
     facets: int = Field(ge=0)
+    """Number of inequalities of the set."""
     certified_margin: float | None = None
+    """Margin of the certificate behind the set (≥ 0 certifies; RPI/PI sets: worst facet margin)."""
     epsilon_achieved: float | None = None
+    """For an ε-outer minimal RPI set: the ε it achieves."""
 
 
 class Labels(_Open):
     """Names (or units) of the states and inputs, in order."""
 
     states: list[str]
+    """One entry per state, in order."""
     inputs: list[str]
+    """One entry per input, in order."""
 
 
 class ChanceGroup(_Open):
@@ -113,8 +141,11 @@ class ChanceGroup(_Open):
     the spec gave it or it is the documented default."""
 
     kind: Literal["hard", "chance"]
+    """hard (never violated) or chance (violated with probability ≤ risk)."""
     risk: float | None = Field(default=None, gt=0.0, lt=1.0)
+    """Allowed violation probability ε of a chance constraint."""
     source: Literal["spec", "default"]
+    """spec: given in the spec; default: the documented default."""
 
 
 class DesignDoc(Header):
@@ -125,22 +156,39 @@ class DesignDoc(Header):
         "then": {"required": ["dp"]}})
 
     kind: Literal["design"]
+    """Always ``design``."""
     K: Matrix | None = None
+    """Feedback gain of u = v + K(x − z) (m × n)."""
     P: Matrix | None = None
+    """Terminal cost weight P (n × n)."""
     K_f: Matrix | None = None
+    """Terminal feedback gain, where the method has one."""
     horizon: int | None = Field(default=None, ge=1)
+    """Prediction horizon N."""
     sets: dict[str, Polytope]
+    """Sets by thesis name (X_f, X_O, S, Z_f, R_x, R_u, Z, V, ...), each {x : A x ≤ b}."""
     tightening: dict[str, Numeric]
+    """Constants the online problem uses, e.g. f (horizon × rows) and g (ch. 3)."""
     checks: list[CheckDoc]
+    """Every assumption of the method, each checked."""
     qp_size: QPSize
+    """Size of the online problem (compare thesis Table 3.2)."""
     timings_s: dict[str, float]
+    """Seconds per offline step; total is the wall time of the whole design."""
     sets_info: dict[str, SetInfo] | None = None
+    """Per set: facets, certified margin and, for ε-outer sets, the ε achieved."""
     dp: DPDoc | None = None
+    """mwcc-dp only: grid, discretization error and the policies' cost and MWPS."""
     constraints: StageRows | None = None
+    """The normalized stage constraint rows the tightenings refer to."""
     names: Labels | None = None
+    """Names of the states and inputs (spec `names`, else x1…, u1…)."""
     units: Labels | None = None
+    """Units of the states and inputs (spec `units`, else empty)."""
     dt: float | None = Field(default=None, gt=0.0)
+    """Sampling time in seconds, when the spec gave a continuous-time system."""
     chance: dict[str, ChanceGroup] | None = None
+    """smpc-*: per constraint group, hard or chance with its risk."""
 
     @model_validator(mode="after")
     def _dp_for_mwcc(self) -> DesignDoc:
@@ -153,47 +201,77 @@ class Interval(_Open):
     """Per-step Clopper–Pearson interval."""
 
     lower: list[float]
+    """Lower end of the exact two-sided Clopper–Pearson interval, per step."""
     upper: list[float]
+    """Upper end of the interval, per step."""
 
 
 class SolveTimes(_Open):
     median: float = Field(ge=0.0)
+    """Median seconds per online step."""
     p95: float = Field(ge=0.0)
+    """95th percentile, seconds."""
     max: float = Field(ge=0.0)
+    """Largest, seconds."""
 
 
 class SolverDoc(_Open):
     """Online solver outcomes over all steps of all runs."""
 
     status_counts: dict[str, int]
+    """Number of online steps per solver outcome (optimal, infeasible, ...)."""
     fallbacks: int = Field(ge=0)
+    """Steps where the first solver failed and a fallback solved the problem."""
     solve_time_s: SolveTimes
+    """Seconds per online step: the online problem's solve and its checks."""
 
 
 class SimulationDoc(Header):
     """``simulation.json``."""
 
     kind: Literal["simulation"]
+    """Always ``simulation``."""
     runs: int = Field(ge=1)
+    """Monte Carlo runs."""
     steps: int = Field(ge=1)
+    """Closed-loop steps per run."""
     seed: int = Field(ge=0)
+    """Root seed: the same seed gives the same disturbances and artifacts."""
     x0: Vector
+    """Initial state of every run."""
     state_violation_rate: list[float]
+    """Per step k = 1..T: fraction of runs with x_k outside the state constraints."""
     input_violation_rate: list[float]
+    """Per step k = 0..T−1: fraction of runs with u_k outside the input constraints."""
     state_violation_interval: Interval | None = None
+    """Exact Clopper–Pearson interval of each per-step state violation rate."""
     input_violation_interval: Interval | None = None
+    """Exact Clopper–Pearson interval of each per-step input violation rate."""
     mission_success_rate: float = Probability
+    """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set."""
     mean_cost: float
+    """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost."""
     mean_value_per_step: list[float | None] | None = None
+    """Mean over runs of the online problem's optimal value per step (null where no run solved)."""
     entry_step: dict[str, int | None]
+    """Per design set: the first step by which every run had entered it, or null."""
     entry_fraction: dict[str, list[float]] | None = None
+    """Per design set: the fraction of runs inside it at each step."""
     chance_constraints: dict[str, dict[str, Any]] | None = None
+    """Per chance constraint: risk, confidence, met, failed steps; mission: successes
+    and interval."""
     closed_loop_checks: list[CheckDoc] | None = None
+    """Properties checked along the simulated trajectories (e.g. cost decrease 3.39)."""
     solver: SolverDoc
+    """Online solver outcomes, fallbacks and solve times."""
     timings_s: dict[str, float]
+    """Seconds of design, simulation and the whole command (total)."""
     names: Labels | None = None
+    """Names of the states and inputs."""
     units: Labels | None = None
+    """Units of the states and inputs."""
     dt: float | None = Field(default=None, gt=0.0)
+    """Sampling time in seconds, when the spec gave one."""
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:
@@ -210,13 +288,17 @@ class Domain(_Open):
     """Effective domain C_N: support on ±e_i; for n = 2 the polygon and its area."""
 
     vertices: Matrix | None = None
+    """n = 2: the polygon C_N (counter-clockwise vertices)."""
     area: float | None = Field(default=None, ge=0.0)
+    """n = 2: area of C_N."""
     support: dict[str, Any] = Field(description="{directions: [[...]], values: [...]}")
 
 
 class MethodTimes(_Open):
     median: float = Field(ge=0.0)
+    """Median seconds per online step."""
     p95: float = Field(ge=0.0)
+    """95th percentile, seconds."""
 
 
 class ClosedLoopCost(_Open):
@@ -231,38 +313,60 @@ class MethodResult(_Open):
     """One method of a comparison (``None`` where x0 is outside its domain; see ``note``)."""
 
     domain: Domain | None
+    """Effective domain C_N: the states where the online problem is feasible."""
     mean_cost_per_step: list[float | None] | None
+    """Mean over runs of the method's own optimal value per step (definitions differ
+    between methods)."""
     qp_size: QPSize
+    """Size of the method's online problem."""
     solve_time_s: MethodTimes | None
+    """Seconds per online step (null where x0 is outside the domain)."""
     closed_loop_cost: ClosedLoopCost | None = None
+    """The common stage cost along the trajectories: comparable across methods."""
 
 
 class ComparisonDoc(Header):
     """``comparison.json``."""
 
     kind: Literal["comparison"]
+    """Always ``comparison``."""
     methods: dict[str, MethodResult] = Field(min_length=1)
+    """Per method: domain, value per step, QP size, solve times, common cost."""
     runs: int = Field(ge=1)
+    """Monte Carlo runs per method (the same disturbance samples for all)."""
     steps: int = Field(ge=1)
+    """Closed-loop steps per run."""
     seed: int = Field(ge=0)
+    """Root seed of the shared disturbances."""
     x0: Vector
+    """Common initial state."""
 
 
 class CertificateDoc(Header):
     """``certificate.json`` (kind ``mwps-certificate``)."""
 
     kind: Literal["mwps-certificate"]
+    """Always ``mwps-certificate``."""
     missions: int = Field(ge=1)
+    """Missions simulated."""
     successes: int = Field(ge=0)
+    """Missions whose states all stayed in the constraint set."""
     estimate: float = Probability
+    """successes / missions."""
     confidence: float = Field(gt=0.0, lt=1.0)
+    """Confidence level of the bounds."""
     lower_bound: float = Probability
+    """Lower confidence bound on the MWPS."""
     threshold: float = Probability
+    """MWPS to certify."""
     certified: bool
+    """lower_bound ≥ threshold."""
     design: dict[str, Any]
+    """The design certified: method, horizon, checks_ok and its scalars."""
     procedure: str = Field(description='"clopper-pearson" (missions fixed in advance) or the '
                            "name of the sequential procedure (--missions auto)")
     upper_bound: float = Probability
+    """Upper confidence bound on the MWPS."""
     decision: Literal["certified", "refuted", "undecided"] = Field(
         description="certified: lower_bound ≥ threshold; refuted: upper_bound < threshold; "
                     "undecided: neither")
@@ -274,6 +378,7 @@ class CertificateDoc(Header):
         None, description="the method's a-priori MWPS guarantee, where it has one (not the "
                           "empirical bound)")
     stagewise: dict[str, Any] | None = None
+    """Per-stage probabilities of safety with intervals, and the stage-wise bound (7.8)."""
 
     @model_validator(mode="after")
     def _consistent(self) -> CertificateDoc:
@@ -303,6 +408,47 @@ FILES = {"design": "design.json", "simulation": "simulation.json",
 """The file each kind is written to."""
 
 
+def _array(shape: list[str], dtype: str, description: str) -> dict[str, Any]:
+    return {"type": "array", "x-shape": shape, "x-dtype": dtype, "description": description}
+
+
+TRAJECTORIES_SCHEMA: dict[str, Any] = {
+    "title": "trajectories.npz",
+    "description": "The closed-loop trajectories of `umpc simulate`: a NumPy .npz archive "
+                   "(numpy.load) of named arrays, not JSON. Each property is one array; "
+                   "x-shape names its axes (R runs, T steps, n states, m inputs, N horizon) "
+                   "and x-dtype its element type. simulation.json describes the same runs.",
+    "type": "object",
+    "properties": {
+        "x": _array(["R", "T+1", "n"], "float64",
+                    "States: x[r, k] is x_k of run r; x[:, 0] = x₀."),
+        "u": _array(["R", "T", "m"], "float64", "Applied inputs u_k."),
+        "w": _array(["R", "T", "n"], "float64",
+                    "Disturbances applied: x_{k+1} = A x_k + B u_k + w_k."),
+        "z": _array(["R", "T", "n"], "float64",
+                    "Nominal states z₀⁰(x_k) where the method has them (NaN elsewhere)."),
+        "status": _array(["R", "T"], "int8",
+                         "Solver outcome of each step as a small integer; the legend is "
+                         "simulation.json solver.status_legend (0 = optimal)."),
+        "value": _array(["R", "T"], "float64",
+                        "Optimal value of the online problem at each step (where solved)."),
+        "solve_time_s": _array(["R", "T"], "float64",
+                               "Seconds of each step's online solve and its checks."),
+        "plan_nominal": _array(["T", "N+1", "n"], "float64",
+                               "Run 1 only: the nominal predictions z_0..z_N planned at each "
+                               "step (tube methods; NaN where not solved)."),
+        "plan_centre": _array(["T", "N+1", "n"], "float64",
+                              "Run 1 only: the tube centres z_j + s̄_j (3.12) planned at each "
+                              "step."),
+    },
+    "required": ["x", "u", "w", "status"],
+}
+"""The documented layout of ``trajectories.npz`` (``umpc schema --artifact trajectories``)."""
+
+SCHEMA_NAMES: tuple[str, ...] = (*KINDS, "trajectories")
+"""Everything ``umpc schema --artifact NAME`` documents: the JSON kinds and the archive."""
+
+
 def _model(name: str) -> type[Header]:
     key = ALIASES.get(name, name)
     if key not in MODELS:
@@ -316,9 +462,14 @@ def artifact_schema(name: str) -> dict[str, Any]:
     Raises
     ------
     KeyError
-        For a name that is neither in :data:`KINDS` nor an alias (``mwps-certificate``).
+        For a name that is neither in :data:`SCHEMA_NAMES` nor an alias
+        (``mwps-certificate``).
     """
     key = ALIASES.get(name, name)
+    if key == "trajectories":
+        return {"$schema": JSON_SCHEMA_DIALECT,
+                "$id": f"urn:umpc:artifact:trajectories:v{SCHEMA_VERSION}",
+                "x-umpc-schema-version": SCHEMA_VERSION, **TRAJECTORIES_SCHEMA}
     schema = _model(key).model_json_schema()
     return {"$schema": JSON_SCHEMA_DIALECT,
             "$id": f"urn:umpc:artifact:{key}:v{SCHEMA_VERSION}",

@@ -214,10 +214,15 @@ def _issue_of(err: dict[str, Any], doc: YamlDocument) -> SpecIssue:
 # --- schema and summary ------------------------------------------------------------------
 
 
+SPEC_SCHEMA_ID = "urn:umpc:spec:v1"
+"""``$id`` of the spec schema: the spec format's version 1 (``version: 1``)."""
+
+
 def spec_json_schema() -> dict[str, Any]:
     """JSON Schema (draft 2020-12) of the spec, for editors and CI linting."""
     schema = Spec.model_json_schema()
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", "$id": SPEC_SCHEMA_ID,
+            **schema}
 
 
 def _fmt(M: np.ndarray | None) -> str:

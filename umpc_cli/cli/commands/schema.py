@@ -16,8 +16,9 @@ def register(app: typer.Typer) -> None:
     @app.command("schema")
     def schema(
         artifact: Annotated[str | None, typer.Option(
-            "--artifact", help="Print the schema of an artifact kind instead "
-            "(design, simulation, comparison, certificate).")] = None,
+            "--artifact", metavar="KIND",
+            help="Print the schema of an artifact instead: design, simulation, comparison, "
+            "certificate, or trajectories (the arrays of trajectories.npz).")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Print the JSON Schema of the spec (or of an artifact) on stdout."""
@@ -32,5 +33,5 @@ def register(app: typer.Typer) -> None:
                 doc = schemas.artifact_schema(artifact)
             except KeyError:
                 raise BadInputError(f"--artifact: unknown kind {artifact!r}; choose one of "
-                                    f"{', '.join(schemas.KINDS)}") from None
+                                    f"{', '.join(schemas.SCHEMA_NAMES)}") from None
         sys.stdout.write(_json.dumps(doc, indent=2) + "\n")
