@@ -9,6 +9,7 @@ The Python API of the ``umpc`` command line, with the same results::
     sim = umpc.simulate(design, runs=1000, steps=20, seed=0)
     cert = umpc.verify_mwps(design, missions=10_000, confidence=0.99, threshold=0.99)
     umpc.report("umpc-out/my-system")
+    design.export("out", format="c")            # controller.json, umpc_controller.h/.c
 
 Errors are :mod:`umpc.errors` (one hierarchy, the CLI's exit codes); the set library is
 :mod:`umpc.sets`. See ``docs/api.md``.
@@ -17,7 +18,7 @@ Errors are :mod:`umpc.errors` (one hierarchy, the CLI's exit codes); the set lib
 from __future__ import annotations
 
 from umpc import errors, sets
-from umpc._design import Controller, Design, design
+from umpc._design import Controller, Design, design, load_controller
 from umpc._run import Simulation, report, simulate, verify_mwps
 from umpc._spec import Spec, load_spec
 from umpc_cli import __version__
@@ -30,6 +31,7 @@ __all__ = [
     "__version__",
     "design",
     "errors",
+    "load_controller",
     "load_spec",
     "report",
     "sets",

@@ -14,6 +14,7 @@ from umpc._spec import Spec, load_spec
 from umpc_cli.artifacts.atomic import dumps, to_jsonable, write_json
 from umpc_cli.core.controllers.base import Controller as CoreController
 from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.export import ReferenceController
 from umpc_cli.core.simulation.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design as CoreDesign
@@ -75,7 +76,10 @@ class Design:
 
     def to_dict(self) -> dict[str, Any]:
         """The ``design.json`` document (validated against its schema), as plain JSON values."""
-        return to_jsonable(validate_document("design", design_document(self.core)))
+        doc = design_document(self.core)
+        if self.spec.path is not None:
+            doc["spec_file"] = str(self.spec.path)  # as `umpc design` records it
+        return to_jsonable(validate_document("design", doc))
 
     def to_json(self) -> str:
         """``design.json`` as JSON text."""
@@ -88,6 +92,32 @@ class Design:
     def controller(self, seed: int = 0) -> Controller:
         """A fresh online controller (``seed`` drives methods that sample online)."""
         return Controller(self, seed)
+
+    def export(self, folder: str | Path, format: str = "json", *,  # noqa: A002
+               max_regions: int = 5000, max_seconds: float = 120.0) -> list[Path]:
+        """Write ``design.json`` and ``controller.json`` into ``folder`` (as ``umpc export``):
+        the online QP, the explicit law where it is enumerated within the budget, and with
+        ``format="c"`` the C99 evaluator ``umpc_controller.h/.c``. Returns the paths.
+
+        Raises
+        ------
+        umpc.errors.AssumptionError
+            The design's checks failed.
+        umpc.errors.BadInputError
+            The method has no stationary law to export (smpc-mwps), or a bad option.
+        """
+        import hashlib
+
+        from umpc_cli.cli.export import export_design, export_tables
+
+        path = self.save(folder)
+        if self.method == "mwcc-dp":
+            run = export_tables(Path(folder), self.to_dict(), Path(folder), format)
+        else:
+            sha = hashlib.sha256(path.read_bytes()).hexdigest()
+            run = export_design(self.core, sha, Path(folder), format, max_regions=max_regions,
+                                max_seconds=max_seconds)
+        return [path, *run.paths]
 
     def __repr__(self) -> str:
         return (f"Design(method={self.method!r}, spec={self.spec.name!r}, ok={self.ok}, "
@@ -183,3 +213,24 @@ def design(spec: Spec | str | Path, method: str | None = None) -> Design:
 
     core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
     return Design(core, spec)
+
+
+def load_controller(path: str | Path) -> ReferenceController:
+    """The Python reference evaluator of an exported ``controller.json``: ``reset(x0)``,
+    then ``u, region = ref.step(x)`` (region −1: the fallback law). It evaluates the
+    explicit law where one was exported, else solves the exported QP exactly.
+
+    Raises
+    ------
+    umpc.errors.ArtifactError
+        Not a readable controller.json.
+    umpc.errors.BadInputError
+        A controller of gridded tables (mwcc-dp): it has no parametric law.
+    """
+    from umpc_cli.artifacts.atomic import read_json
+    from umpc_cli.core.controllers.export import from_document
+
+    doc = validate_document("controller", read_json(path, kind="controller"), source=str(path))
+    if doc.get("qp") is None:
+        raise BadInputError(f"{path}: holds gridded policy tables, not a parametric law")
+    return ReferenceController(*from_document(doc))

@@ -69,6 +69,7 @@ class Spec:
     sha256: str
     source: str
     doc: YamlDocument | None = None  # node positions, for messages (YAML files only)
+    path: Path | None = None  # the YAML file, where the spec came from one
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any], *, folder: str | Path = ".") -> Spec:
@@ -134,4 +135,4 @@ def load_spec(path: str | Path) -> Spec:
     """
     loaded = load_document(path)
     return Spec(loaded.doc.data, loaded.spec, loaded.folder, loaded.sha256, loaded.source,
-                loaded.doc)
+                loaded.doc, Path(path).resolve())

@@ -166,3 +166,20 @@ def test_verify_mwps_and_report(ex31: umpc.Design, tmp_path: Path) -> None:
     umpc.simulate(ex31, runs=20, steps=10).save(tmp_path)
     page = umpc.report(tmp_path)
     assert page == tmp_path / "report.html" and page.stat().st_size > 1000
+
+
+def test_export_from_a_dict_spec_and_the_reference(tmp_path: Path) -> None:
+    d = umpc.design(umpc.Spec.from_dict(ex31_dict()))
+    paths = d.export(tmp_path, max_regions=1)  # budget of one region: the QP alone
+    assert [p.name for p in paths] == ["design.json", "controller.json"]
+    doc = json.loads(paths[1].read_text(encoding="utf-8"))
+    assert doc["explicit"] is None and "region budget of 1" in doc["explicit_omitted"]
+    ref = umpc.load_controller(paths[1])
+    sim = umpc.simulate(d, runs=3, steps=10, seed=2)
+    for r in range(3):
+        ref.reset(sim.x[r, 0])
+        for k in range(10):
+            u, region = ref.step(sim.x[r, k])
+            assert region == 0 and np.abs(u - sim.u[r, k]).max() <= 1e-9
+    with pytest.raises(umpc.errors.ArtifactError):
+        umpc.load_controller(paths[0])  # design.json is not a controller

@@ -28,6 +28,8 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
     ch7 = ch7_certificate(tmp_path_factory.mktemp("ch7"), missions=200)
     docs = {k: json.loads((ex1 / f).read_text()) for k, f in FILES.items() if k != "certificate"}
     docs["certificate"] = json.loads((ch7 / "certificate.json").read_text())
+    assert cli("export", ex1, "--max-regions", "1", "--quiet") == 0  # the QP only: fast
+    docs["controller"] = json.loads((ex1 / "controller.json").read_text())
     return docs
 
 
@@ -61,7 +63,8 @@ def test_schema_is_versioned_and_names_the_kind() -> None:
         assert s["$id"] == f"urn:umpc:artifact:{kind}:v{schemas.SCHEMA_VERSION}"
         assert s["x-umpc-schema-version"] == schemas.SCHEMA_VERSION
     assert schemas.artifact_schema("mwps-certificate") == schemas.artifact_schema("certificate")
-    assert set(schemas.KINDS) == {"design", "simulation", "comparison", "certificate"}
+    assert set(schemas.KINDS) == {"design", "simulation", "comparison", "certificate",
+                                  "controller"}
     with pytest.raises(KeyError):
         schemas.artifact_schema("spec")
 

@@ -68,6 +68,7 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     design = make_design(problem)
     design.checks.extend(initial_state_checks(design))
     doc = design_document(design)
+    doc["spec_file"] = str(Path(spec).resolve())  # lets `umpc export` rebuild the online QP
     path = write_json(output_dir(out, problem) / "design.json", validate_document("design", doc))
     return DesignRun(problem, design, doc, path)
 

@@ -19,7 +19,7 @@ from umpc_cli.report import schemas
 from umpc_cli.report.figures import Figure
 
 DOC_KINDS = {"design": "design", "simulation": "simulation", "comparison": "comparison",
-             "certificate": "mwps-certificate"}
+             "certificate": "mwps-certificate", "controller": "controller"}
 TRAJECTORY_KEYS = ("x", "u", "z", "status", "plan_nominal", "plan_centre")
 MAX_DRAWN_RUNS = 50
 

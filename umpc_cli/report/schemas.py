@@ -393,18 +393,68 @@ class CertificateDoc(Header):
         return self
 
 
+class ControllerQPDoc(_Open):
+    """``min ½dᵀHd + (Fp + f)ᵀd s.t. Gd ≤ g + Ep``, ``u = Ud + Vp + u0``."""
+
+    H: Matrix
+    F: Matrix
+    f: Vector
+    G: Matrix
+    g: Vector
+    E: Matrix
+    U: Matrix
+    V: Matrix
+    u0: Vector
+
+
+class RegionDoc(_Open):
+    """A critical region ``{p : Sp ≤ s}`` with the law ``u = Dp + e``."""
+
+    S: Matrix
+    s: Vector
+    D: Matrix
+    e: Vector
+
+
+class ExplicitDoc(_Open):
+    """The enumerated explicit law: regions in point-location order."""
+
+    regions: list[RegionDoc]
+    order: str
+    complete: bool
+
+
+class ControllerDoc(Header):
+    """``controller.json`` (kind ``controller``, written by ``umpc export``)."""
+
+    kind: Literal["controller"]
+    design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    parameter: str
+    qp: ControllerQPDoc | None = None
+    explicit: ExplicitDoc | None = None
+    tables: dict[str, Any] | None = None
+
+    @model_validator(mode="after")
+    def _law(self) -> ControllerDoc:
+        if self.qp is None and self.tables is None:
+            raise ValueError("a controller needs qp (or, for gridded policies, tables)")
+        return self
+
+
 MODELS: dict[str, type[Header]] = {
     "design": DesignDoc,
     "simulation": SimulationDoc,
     "comparison": ComparisonDoc,
     "certificate": CertificateDoc,
+    "controller": ControllerDoc,
 }
 KINDS: tuple[str, ...] = tuple(MODELS)
 """Names accepted by ``umpc schema --artifact NAME``."""
 
 ALIASES = {"mwps-certificate": "certificate"}
 FILES = {"design": "design.json", "simulation": "simulation.json",
-         "comparison": "comparison.json", "certificate": "certificate.json"}
+         "comparison": "comparison.json", "certificate": "certificate.json",
+         "controller": "controller.json"}
 """The file each kind is written to."""
 
 

@@ -10,6 +10,7 @@ def register_all(app: typer.Typer) -> None:
     from umpc_cli.cli.commands import (
         compare,
         design,
+        export,
         report,
         schema,
         simulate,
@@ -17,5 +18,5 @@ def register_all(app: typer.Typer) -> None:
         verify_mwps,
     )
 
-    for mod in (validate, schema, design, simulate, compare, verify_mwps, report):
+    for mod in (validate, schema, design, simulate, compare, verify_mwps, report, export):
         mod.register(app)

@@ -1,0 +1,62 @@
+"""``umpc export DIR``: the designed controller as data (controller.json) and as C code."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, QuietOpt
+
+DirArg = Annotated[Path, typer.Argument(
+    help="Output folder of umpc design (holds design.json).", show_default=False,
+    metavar="DIR")]
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("export")
+    def export(
+        folder: DirArg,
+        fmt: Annotated[str, typer.Option(
+            "--format", metavar="json|c",
+            help="json: controller.json; c: also umpc_controller.h/.c (C99, no allocation) "
+            "\\[default: json].")] = "json",
+        out: Annotated[Path | None, typer.Option(
+            "-o", "--out", metavar="OUT", help="Where to write \\[default: DIR].")] = None,
+        spec: Annotated[Path | None, typer.Option(
+            "--spec", metavar="SPEC",
+            help="The spec design.json was made from \\[default: the file it records]; "
+            "its sha256 must match.")] = None,
+        max_regions: Annotated[int, typer.Option(
+            "--max-regions", metavar="N", help="Budget of the explicit law's regions "
+            "\\[default: 5000].")] = 5000,
+        max_seconds: Annotated[float, typer.Option(
+            "--max-seconds", metavar="S", help="Time budget of the enumeration "
+            "\\[default: 120].")] = 120.0,
+        json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+    ) -> None:
+        """Export the online controller: its parametric QP, the explicit law where it can
+        be enumerated exactly within the budget, and a C evaluator of that law.
+
+        A design whose checks failed is refused (exit 1).
+        """
+        from umpc_cli.cli.console import Output
+        from umpc_cli.cli.export import run_export
+
+        o = Output(json, quiet)
+        run = run_export(folder, fmt, out, spec=spec, max_regions=max_regions,
+                         max_seconds=max_seconds)
+        ex = run.document.get("explicit")
+        if ex:
+            en = ex["enumeration"]
+            o.print(f"explicit law: {ex['count']} critical regions in {en['seconds']:.2f} s "
+                    f"({en['facets_to_neighbours']} facets to neighbours, "
+                    f"{en['facets_on_boundary']} on the feasible set's boundary)")
+        for note in run.notes:
+            o.print(f"[yellow]note:[/yellow] {note}")
+        for p in run.paths:
+            o.print(f"wrote [bold]{p}[/bold]")
+        o.result({"controller": str(run.paths[0]), "files": [str(p) for p in run.paths],
+                  "method": run.document["method"],
+                  "regions": ex["count"] if ex else None, "notes": run.notes})

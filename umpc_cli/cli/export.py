@@ -1,0 +1,179 @@
+"""``umpc export DIR``: the designed controller of ``DIR/design.json`` as data and code.
+
+design.json holds the design's results (K, P, sets, tightenings) but not everything the
+online QP is built from (the cost Q, R and the method's internal rows), so the design is
+rebuilt from its spec: the file recorded in design.json (``spec_file``) or ``--spec``,
+accepted only if its sha256 is the one design.json records, and the rebuilt design must
+reproduce design.json's K, P, sets and tightenings (else the artifact is refused).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from umpc_cli.artifacts.atomic import read_json, to_jsonable, write_json
+from umpc_cli.cli.pipeline import make_design
+from umpc_cli.core.controllers.export import (
+    NO_STATIONARY_LAW,
+    ExplicitLaw,
+    ExportedQP,
+    explicit_law,
+    export_qp,
+)
+from umpc_cli.core.solvers.mpqp import Enumeration, enumerate_regions
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError
+from umpc_cli.report.controller import controller_document
+from umpc_cli.report.documents import design_document
+from umpc_cli.report.schemas import validate_document
+from umpc_cli.spec import load_problem
+
+FORMATS = ("json", "c")
+
+
+@dataclass
+class ExportRun:
+    design: Design | None
+    document: dict[str, Any]
+    paths: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+
+def _close(a: Any, b: Any) -> bool:  # noqa: ANN401
+    a, b = to_jsonable(a), to_jsonable(b)
+    if a is None or b is None:
+        return a is b
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_close(a[k], b[k]) for k in a)
+    try:
+        x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    except (TypeError, ValueError):
+        return a == b
+    return x.shape == y.shape and bool(np.all(np.abs(x - y) <= 1e-9 * (1.0 + np.abs(y))))
+
+
+def rebuild_design(folder: Path, spec: Path | None) -> tuple[Design, dict[str, Any], str]:
+    """The design behind ``folder/design.json``, rebuilt from its spec and checked against
+    it; returns ``(design, design.json, sha256 of design.json)``."""
+    path = folder / "design.json"
+    doc = read_json(path, kind="design")
+    validate_document("design", doc, source=str(path))
+    raw = path.read_bytes()
+    failed = [c for c in doc["checks"] if not c["ok"]]
+    if failed:
+        raise AssumptionError(f"{path}: refusing to export a design whose checks failed: "
+                              f"'{failed[0]['name']}' ({failed[0]['detail']})",
+                              check=failed[0]["name"])
+    where = spec if spec is not None else doc.get("spec_file")
+    if where is None:
+        raise BadInputError(f"{path} does not record its spec file; pass --spec SPEC")
+    problem = load_problem(Path(where), method=doc["method"])
+    if problem.spec_sha256 != doc["spec_sha256"]:
+        raise BadInputError(f"spec '{where}' is not the one {path} was designed from (sha256 "
+                            f"{problem.spec_sha256[:12]}… ≠ {doc['spec_sha256'][:12]}…); run "
+                            "umpc design again or pass --spec with the original file")
+    design = make_design(problem)
+    again = design_document(design)
+    for key in ("K", "P", "K_f", "sets", "tightening"):
+        if not _close(again.get(key), doc.get(key)):
+            raise ArtifactError(f"{path}: its '{key}' differs from the design rebuilt from "
+                                f"'{where}' (written by umpc {doc['umpc_version']}); run umpc "
+                                "design again")
+    return design, doc, hashlib.sha256(raw).hexdigest()
+
+
+def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float
+                  ) -> tuple[ExplicitLaw | None, Enumeration, str | None]:
+    """The explicit law within the budget, or ``None`` with the reason."""
+    cols = qp.qp_columns()
+    en = enumerate_regions(qp.H, qp.F[:, cols], qp.G, qp.g, -qp.E[:, cols],
+                           max_regions=max_regions, max_seconds=max_seconds)
+    if en.stopped is not None:
+        return None, en, (f"explicit law not exported: enumeration stopped at the "
+                          f"{en.stopped} ({len(en.regions)} regions found in "
+                          f"{en.seconds:.1f} s, parameter dimension {cols.size}); the QP is "
+                          "exported alone (raise --max-regions / --max-seconds to try more)")
+    if not en.complete:
+        return None, en, (f"explicit law not exported: {en.unresolved_facets} facet(s) could "
+                          "not be resolved (degenerate active sets), so the partition is not "
+                          "certified complete; the QP is exported alone")
+    return explicit_law(qp, en.regions), en, None
+
+
+def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = None,
+               max_regions: int = 5000, max_seconds: float = 120.0) -> ExportRun:
+    """``umpc export``: controller.json (and, with ``--format c``, the C evaluator)."""
+    if fmt not in FORMATS:
+        raise BadInputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    if max_regions < 1 or not max_seconds > 0:
+        raise BadInputError("--max-regions must be ≥ 1 and --max-seconds > 0")
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise BadInputError(f"{folder}: no such directory (give the output folder of "
+                            "umpc design)")
+    target = Path(out) if out is not None else folder
+    doc = read_json(folder / "design.json", kind="design")
+    if doc["method"] == "mwcc-dp":
+        return export_tables(folder, doc, target, fmt)
+    if doc["method"] in NO_STATIONARY_LAW:
+        raise BadInputError(f"export: {NO_STATIONARY_LAW[doc['method']]}")
+    design, _, sha = rebuild_design(folder, spec)
+    return export_design(design, sha, target, fmt, max_regions=max_regions,
+                         max_seconds=max_seconds)
+
+
+def export_design(design: Design, sha: str, target: Path, fmt: str, *,
+                  max_regions: int = 5000, max_seconds: float = 120.0) -> ExportRun:
+    """controller.json (and the C pair) of a design whose design.json has sha256 ``sha``."""
+    if fmt not in FORMATS:
+        raise BadInputError(f"format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    if not design.ok:
+        bad = next(c for c in design.checks if not c.ok)
+        raise AssumptionError(f"refusing to export a design whose checks failed: "
+                              f"'{bad.name}' ({bad.detail})", check=bad.name)
+    qp = export_qp(design)
+    law, en, omitted = enumerate_law(qp, max_regions, max_seconds)
+    cdoc = controller_document(design, sha, qp=qp, law=law, enumeration=en, omitted=omitted)
+    run = ExportRun(design, cdoc)
+    if omitted:
+        run.notes.append(omitted)
+    if fmt == "c":
+        if law is None:
+            run.notes.append("no C evaluator written: it evaluates the explicit law, which "
+                             "was not enumerated")
+        else:
+            from umpc_cli.artifacts.controller_code import write_c
+
+            run.paths += write_c(target, qp, law, design.method, sha, design.problem.name)
+    run.paths.insert(0, write_json(target / "controller.json",
+                                   validate_document("controller", cdoc)))
+    return run
+
+
+def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> ExportRun:
+    """mwcc-dp: no parametric law; its (randomized) policy tables are exported instead."""
+    path = folder / "design.json"
+    failed = [c for c in doc["checks"] if not c["ok"]]
+    if failed:
+        raise AssumptionError(f"{path}: refusing to export a design whose checks failed: "
+                              f"'{failed[0]['name']}'", check=failed[0]["name"])
+    tables = (doc.get("dp") or {}).get("tables")
+    if tables is None:
+        raise ArtifactError(f"{path}: holds no dp.tables to export")
+    note = ("mwcc-dp has no parametric QP: exported its gridded policy tables instead "
+            "(per stage and grid state, the input index of each policy, randomized rows with "
+            "their probabilities; nearest grid point, flag b of the binary augmentation)")
+    cdoc = {k: doc[k] for k in ("umpc_version", "spec_name", "spec_sha256", "method")}
+    cdoc.update({"kind": "controller", "created": doc["created"],
+                 "design_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                 "parameter": "x", "law": "table", "tables": tables, "note": note})
+    run = ExportRun(None, cdoc, notes=[note])
+    if fmt == "c":
+        run.notes.append("no C evaluator for gridded tables")
+    run.paths.append(write_json(target / "controller.json", validate_document("controller", cdoc)))
+    return run

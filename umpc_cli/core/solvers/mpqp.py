@@ -1,0 +1,291 @@
+"""Exact enumeration of the critical regions of a parametric QP (explicit MPC).
+
+For ``min ½dᵀHd + (Fθ)ᵀd s.t. G d ≤ h − G_θ θ`` (H ≻ 0) the optimizer is piecewise affine
+on a polyhedral partition of the feasible parameters: on the critical region of an active
+set 𝒜 (linearly independent rows), ``d = Dθ + e`` with the region
+``{θ : G d − h + G_θ θ ≤ 0 (inactive rows), λ_𝒜 = Lθ + l ≥ 0}`` (formulas in
+:mod:`umpc_cli.core.solvers.explicit`, which builds each region).
+
+The partition is explored region by region across facets (Bemporad et al. 2002; Tøndel,
+Johansen & Bemporad 2003): for every irredundant facet of a region (one LP per row gives
+both irredundancy and the facet's Chebyshev centre), a point just across it is either
+
+* inside a region already found (a neighbour),
+* in the region of the guessed neighbour active set (row added for a primal facet, removed
+  for a dual one), checked, or else of the active set of a checked QP solution there, or
+* infeasible (the facet lies on the boundary of the feasible parameter set).
+
+Every facet of every region is accounted for; a facet whose neighbour could not be
+resolved (degenerate active sets at all tried points) is counted, and the result says
+whether the enumeration is complete. Regions thinner than the crossing step can be missed;
+the step is ``1e-7 (1 + |θ|)``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from umpc_cli.core.sets.lp import polygon_vertices, solve_lp
+from umpc_cli.core.solvers.explicit import Region, RegionCache, active_set
+from umpc_cli.core.solvers.qp import DenseQP
+from umpc_cli.core.solvers.status import SolveStatus
+
+
+@dataclass(frozen=True, eq=False)
+class CriticalRegion:
+    """One region ``{θ : A θ ≤ b}`` (irredundant rows) with ``d = Dθ + e``; ``centre`` and
+    ``radius`` of its Chebyshev ball."""
+
+    active: tuple[int, ...]
+    A: np.ndarray
+    b: np.ndarray
+    D: np.ndarray
+    e: np.ndarray
+    centre: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True, eq=False)
+class Enumeration:
+    """The regions found and how the partition was certified.
+
+    ``complete``: every facet led to a known region or to infeasibility, within the
+    budget; ``stopped`` names the budget that ran out (``None`` if none did).
+    """
+
+    regions: list[CriticalRegion]
+    facets_to_neighbours: int
+    facets_on_boundary: int
+    unresolved_facets: int
+    qp_solves: int
+    seconds: float
+    stopped: str | None
+
+    @property
+    def complete(self) -> bool:
+        return self.stopped is None and self.unresolved_facets == 0
+
+
+def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
+               b_eq: np.ndarray | None = None, cap: float = 1e6
+               ) -> tuple[np.ndarray, float] | None:
+    """Centre and radius of the largest ball in ``{Aθ ≤ b}`` (within ``A_eq θ = b_eq``);
+    ``None`` if empty."""
+    n = A.shape[1]
+    norms = np.linalg.norm(A, axis=1)
+    c = np.zeros(n + 1)
+    c[-1] = 1.0
+    Aeq = None if A_eq is None else np.hstack([A_eq, np.zeros((A_eq.shape[0], 1))])
+    res = solve_lp(c, np.hstack([A, norms[:, None]]), b, Aeq, b_eq,
+                   lower=np.r_[np.full(n, -np.inf), -1.0], upper=np.r_[np.full(n, np.inf), cap],
+                   maximize=True)
+    if res.status is not SolveStatus.OPTIMAL:
+        return None
+    return res.x[:n], float(res.x[n])
+
+
+class MPQP:
+    """The parametric QP and its region builder (see module docstring)."""
+
+    def __init__(self, H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray,
+                 G_p: np.ndarray) -> None:
+        self.H, self.F, self.G, self.h, self.G_p = H, F, G, h, G_p
+        self.cache = RegionCache(H, F, G, h, G_p)
+        self.solver = DenseQP(H, np.zeros((0, H.shape[0])), G)
+        self._l = np.full(G.shape[0], -np.inf)
+        self.solves = 0
+
+    def solve(self, theta: np.ndarray):  # noqa: ANN201 - QPResult
+        self.solves += 1
+        return self.solver.solve(self.F @ theta, np.zeros(0), self._l,
+                                 self.h - self.G_p @ theta)
+
+    def halfspaces(self, reg: Region) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Region rows ``A θ ≤ b`` and their kind: row index i ≥ 0 of G for a primal row,
+        ``−1 − j`` for the multiplier of the j-th active row."""
+        inactive = np.setdiff1d(np.arange(self.G.shape[0]), reg.active)
+        A = np.vstack([reg.S[inactive], -reg.L])
+        b = np.concatenate([-reg.s[inactive], reg.l])
+        kind = np.concatenate([inactive, -1 - np.arange(len(reg.active))])
+        norms = np.linalg.norm(A, axis=1)
+        keep = norms > 1e-12 * (1.0 + np.abs(b))
+        return A[keep] / norms[keep, None], b[keep] / norms[keep], kind[keep]
+
+    def region(self, active: tuple[int, ...], theta: np.ndarray) -> CriticalRegion | None:
+        """The full-dimensional critical region of ``active`` if it contains θ."""
+        reg = self.cache.build(active)
+        if reg is None or not reg.inside(theta[None, :], self.cache.feas_tol,
+                                         self.cache.dual_tol)[0]:
+            return None
+        A, b, _ = self.halfspaces(reg)
+        ball = _chebyshev(A, b)
+        if ball is None or ball[1] <= 1e-9 * (1.0 + np.abs(theta).max()):
+            return None
+        return CriticalRegion(tuple(active), A, b, reg.D, reg.e, ball[0], ball[1])
+
+    def region_at(self, theta: np.ndarray, rng: np.random.Generator, scale: float,
+                  guess: tuple[int, ...] | None = None) -> CriticalRegion | str:
+        """The region at θ (tried: ``guess``, the QP's active set, nearby points);
+        ``"infeasible"`` or ``"unresolved"`` otherwise."""
+        if guess is not None:
+            r = self.region(guess, theta)
+            if r is not None:
+                return r
+        for attempt in range(6):
+            pt = theta if attempt == 0 else theta + rng.uniform(-1, 1, theta.size) * scale * (
+                4.0 ** attempt)
+            res = self.solve(pt)
+            if res.status in (SolveStatus.INFEASIBLE, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+                if attempt == 0:
+                    return "infeasible"
+                continue
+            if not res.ok:
+                continue
+            slack = self.G @ res.x - (self.h - self.G_p @ pt)
+            r = self.region(active_set(res.z, slack), pt)
+            if r is not None:
+                return r
+        return "unresolved"
+
+
+def _facets(reg: CriticalRegion) -> list[tuple[int, np.ndarray]]:
+    """Irredundant rows of a region with the Chebyshev centre of each facet (one LP each)."""
+    A, b = reg.A, reg.b
+    if A.shape[1] == 1:  # an interval: the binding lower and upper rows
+        out = []
+        for sign in (1.0, -1.0):
+            idx = np.flatnonzero(np.sign(A[:, 0]) == sign)
+            if idx.size:
+                i = idx[np.argmin(b[idx] / np.abs(A[idx, 0]))]
+                out.append((int(i), np.array([b[i] / A[i, 0]])))
+        return out
+    if A.shape[1] == 2:
+        edges = _polygon_facets(A, b)
+        if edges is not None:
+            return edges
+    out = []
+    for i in range(A.shape[0]):
+        others = np.delete(np.arange(A.shape[0]), i)
+        ball = _chebyshev(A[others], b[others], A[i:i + 1], b[i:i + 1])
+        if ball is not None and ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
+            out.append((i, ball[0]))
+    return out
+
+
+def _polygon_facets(A: np.ndarray, b: np.ndarray) -> list[tuple[int, np.ndarray]] | None:
+    """2-D: the edges of a bounded polygon from its vertices (exact pairwise intersections),
+    each with its midpoint; ``None`` if unbounded (then the LPs are used)."""
+    V = polygon_vertices(A, b)
+    if V is None or len(V) < 3:
+        return None
+    on = np.abs(V @ A.T - b) <= 1e-9 * (1.0 + np.abs(b))  # (vertices, rows)
+    out, seen = [], set()
+    for i in np.flatnonzero(on.sum(axis=0) >= 2):
+        P = V[on[:, i]]
+        t = P @ np.array([-A[i, 1], A[i, 0]])
+        lo, hi = P[np.argmin(t)], P[np.argmax(t)]
+        if np.linalg.norm(hi - lo) <= 1e-10 * (1.0 + np.abs(P).max()):
+            continue
+        key = tuple(np.round(np.r_[A[i], b[i]], 9))
+        if key in seen:  # the same facet written by two rows: cross it once
+            continue
+        seen.add(key)
+        out.append((int(i), 0.5 * (lo + hi)))
+    return out
+
+
+def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray,
+                      G_p: np.ndarray, *, max_regions: int = 5000, max_seconds: float = 60.0,
+                      seed: int = 0) -> Enumeration:
+    """All critical regions of the parametric QP (module docstring), explored from the
+    Chebyshev centre of its feasible set in (d, θ); stops at ``max_regions`` regions or
+    ``max_seconds`` (then ``complete`` is False and ``stopped`` says which)."""
+    t0 = time.perf_counter()
+    mp = MPQP(H, F, G, h, G_p)
+    rng = np.random.default_rng(seed)
+    nd, nt = F.shape
+    start = _chebyshev(np.hstack([G, G_p]), h)
+    if start is None:
+        return Enumeration([], 0, 0, 0, mp.solves, time.perf_counter() - t0, None)
+    theta0 = start[0][nd:]
+    first = mp.region_at(theta0, rng, 1e-6 * (1.0 + np.abs(theta0).max()))
+    if isinstance(first, str):
+        return Enumeration([], 0, 0, 1, mp.solves, time.perf_counter() - t0, None)
+    regions = [first]
+    known = {first.active}
+    queue = deque([0])
+    neighbours = boundary = unresolved = 0
+    stopped = None
+    while queue:
+        if time.perf_counter() - t0 > max_seconds:
+            stopped = f"time budget of {max_seconds:g} s"
+            break
+        idx = queue.popleft()
+        reg = regions[idx]
+        facets = _facets(reg)
+        for i, c in facets:
+            a = reg.A[i]
+            step = 1e-7 * (1.0 + np.abs(c).max())
+            theta = c + step * a
+            if _locate(regions, theta) is not None:
+                neighbours += 1
+                continue
+            guess = _neighbour_guess(reg, i, mp)
+            found = mp.region_at(theta, rng, step, guess)
+            for far in (1e2, 1e4):  # a degenerate point across: step further out
+                if found != "unresolved":
+                    break
+                theta = c + far * step * a
+                if _locate(regions, theta) is not None:
+                    found = "known"
+                    break
+                found = mp.region_at(theta, rng, step, guess)
+            if found == "known":
+                neighbours += 1
+                continue
+            if found == "infeasible":
+                boundary += 1
+            elif found == "unresolved":
+                unresolved += 1
+            else:
+                neighbours += 1
+                if found.active not in known:
+                    known.add(found.active)
+                    regions.append(found)
+                    queue.append(len(regions) - 1)
+                    if len(regions) >= max_regions:
+                        stopped = f"region budget of {max_regions}"
+                        break
+        rows = [i for i, _ in facets]  # the irredundant rows define the region exactly
+        regions[idx] = CriticalRegion(reg.active, reg.A[rows], reg.b[rows], reg.D, reg.e,
+                                      reg.centre, reg.radius)
+        if stopped:
+            break
+    return Enumeration(regions, neighbours, boundary, unresolved, mp.solves,
+                       time.perf_counter() - t0, stopped)
+
+
+def _neighbour_guess(reg: CriticalRegion, i: int, mp: MPQP) -> tuple[int, ...] | None:
+    """Across a primal facet (row j of G becomes active): 𝒜 ∪ {j}; across a dual facet
+    (λ_j reaches 0): 𝒜 \\ {j}."""
+    full = mp.cache.build(reg.active)
+    if full is None:
+        return None
+    _, _, kind = mp.halfspaces(full)
+    k = int(kind[i])
+    if k >= 0:
+        return tuple(sorted((*reg.active, k)))
+    j = reg.active[-1 - k]
+    return tuple(a for a in reg.active if a != j)
+
+
+def _locate(regions: list[CriticalRegion], theta: np.ndarray, tol: float = 0.0) -> int | None:
+    """Index of a region containing θ (slack ``tol``), or None."""
+    for k, r in enumerate(regions):
+        if np.all(r.A @ theta <= r.b + tol):
+            return k
+    return None

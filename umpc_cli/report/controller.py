@@ -1,0 +1,81 @@
+"""``controller.json`` (kind ``controller``): the online controller of a design as data."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from umpc_cli.core.controllers.export import (
+    INSIDE_TOL,
+    NEAREST_TOL,
+    ExplicitLaw,
+    ExportedQP,
+)
+from umpc_cli.core.solvers.mpqp import Enumeration
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.report.documents import header
+
+ORDER = ("sequential in the stored order (decreasing Chebyshev radius), the previous step's "
+         "region first; inside iff S p <= s + {inside} (1 + |s|) row-wise; a point in no "
+         "region by at most {nearest} (1 + |p|_inf) takes the nearest region, farther out the "
+         "fallback")
+
+
+def qp_doc(qp: ExportedQP) -> dict[str, Any]:
+    """The ``qp`` block."""
+    return {"H": qp.H, "F": qp.F, "f": qp.f, "G": qp.G, "g": qp.g, "E": qp.E, "U": qp.U,
+            "V": qp.V, "u0": qp.u0}
+
+
+def explicit_doc(law: ExplicitLaw, en: Enumeration) -> dict[str, Any]:
+    """The ``explicit`` block: regions in point-location order and how they were found."""
+    regions = []
+    for k in range(law.count):
+        r: dict[str, Any] = {"S": law.S[k], "s": law.s[k], "D": law.D[k], "e": law.e[k],
+                             "chebyshev_radius": float(law.radius[k])}
+        if law.Dz is not None:
+            r["Dz"], r["ez"] = law.Dz[k], law.ez[k]
+        regions.append(r)
+    return {"regions": regions, "count": law.count,
+            "order": ORDER.format(inside=INSIDE_TOL, nearest=NEAREST_TOL),
+            "tolerances": {"inside": INSIDE_TOL, "nearest": NEAREST_TOL},
+            "complete": en.complete,
+            "enumeration": {"method": "exact critical regions, explored across every facet",
+                            "facets_to_neighbours": en.facets_to_neighbours,
+                            "facets_on_boundary": en.facets_on_boundary,
+                            "unresolved_facets": en.unresolved_facets,
+                            "qp_solves": en.qp_solves, "seconds": en.seconds}}
+
+
+def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | None = None,
+                        law: ExplicitLaw | None = None, enumeration: Enumeration | None = None,
+                        omitted: str | None = None, tables: dict[str, Any] | None = None
+                        ) -> dict[str, Any]:
+    """``controller.json``: the QP (or, for gridded policies, the tables), the parameter's
+    definition, the fallback, the design's identity and, where enumerated, the explicit law."""
+    p = design.problem
+    doc = header("controller", p, design.method)
+    doc["design_sha256"] = design_sha256
+    doc["n_x"], doc["n_u"] = p.n, p.m
+    if qp is None:
+        doc["parameter"] = "x"
+        doc["law"] = "table"
+        doc["tables"] = tables
+        doc["note"] = omitted
+        return doc
+    doc["law"] = "parametric-qp"
+    doc["parameter"] = qp.parameter[0] if len(qp.parameter) == 1 else f"({', '.join(qp.parameter)})"
+    doc["parameter_blocks"] = list(qp.parameter)
+    doc["parameter_definition"] = qp.definition
+    doc["n_p"] = qp.n_p
+    doc["qp"] = qp_doc(qp)
+    doc["fallback"] = {"description": qp.fallback, "V": qp.fallback_V}
+    if qp.memory is not None:
+        doc["nominal"] = {"M_d": qp.memory.M_d, "M_p": qp.memory.M_p,
+                          "fallback": qp.memory.fallback, "initial": "z0 = x0",
+                          "update": "z+ = M_d d + M_p p (explicit: z+ = Dz p + ez per region)"}
+    if law is not None and enumeration is not None:
+        doc["explicit"] = explicit_doc(law, enumeration)
+    else:
+        doc["explicit"] = None
+        doc["explicit_omitted"] = omitted
+    return doc
