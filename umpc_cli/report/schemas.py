@@ -397,42 +397,65 @@ class ControllerQPDoc(_Open):
     """``min ½dᵀHd + (Fp + f)ᵀd s.t. Gd ≤ g + Ep``, ``u = Ud + Vp + u0``."""
 
     H: Matrix
+    """Hessian of the QP (positive definite), variables × variables."""
     F: Matrix
+    """Linear cost term on the parameter, variables × parameter size."""
     f: Vector
+    """Constant linear cost term."""
     G: Matrix
+    """Constraint rows on the decision vector d."""
     g: Vector
+    """Constant right-hand sides of the constraints."""
     E: Matrix
+    """Parameter part of the right-hand sides, rows × parameter size."""
     U: Matrix
+    """Input map from d: u = U d + V p + u0."""
     V: Matrix
+    """Input map from the parameter p."""
     u0: Vector
+    """Constant input offset."""
 
 
 class RegionDoc(_Open):
     """A critical region ``{p : Sp ≤ s}`` with the law ``u = Dp + e``."""
 
     S: Matrix
+    """Irredundant rows of the region (unit-norm), rows × parameter size."""
     s: Vector
+    """Right-hand sides of the region's rows."""
     D: Matrix
+    """Affine law in the region: u = D p + e, inputs × parameter size."""
     e: Vector
+    """Offset of the affine law."""
 
 
 class ExplicitDoc(_Open):
     """The enumerated explicit law: regions in point-location order."""
 
     regions: list[RegionDoc]
+    """Every critical region, in the order a point is located (first containing one wins)."""
     order: str
+    """How a point is located: the order, tolerances and what happens outside every region."""
     complete: bool
+    """Whether every facet of every region led to a known region or to infeasibility."""
 
 
 class ControllerDoc(Header):
     """``controller.json`` (kind ``controller``, written by ``umpc export``)."""
 
     kind: Literal["controller"]
+    """Always ``controller``."""
     design_sha256: str = Field(pattern=r"^[0-9a-f]{64}$")
+    """sha256 of the design.json this controller was exported from."""
     parameter: str
+    """What the QP parameter p is, e.g. ``x`` or ``(x, z)`` (state and stored nominal)."""
     qp: ControllerQPDoc | None = None
+    """The online parametric QP exactly as the controller solves it (absent for tables)."""
     explicit: ExplicitDoc | None = None
+    """The explicit law where it was enumerated within the budget (else null, and
+    ``explicit_omitted`` says why)."""
     tables: dict[str, Any] | None = None
+    """Gridded policy tables (mwcc-dp, which has no parametric QP)."""
 
     @model_validator(mode="after")
     def _law(self) -> ControllerDoc:
