@@ -23,16 +23,28 @@ def box(lo: list[float], up: list[float]) -> HPolytope:
     return Box(lo, up).to_hpolytope()
 
 
-def same_set(P: HPolytope, Q: HPolytope, count: int = 72) -> None:
+def same_set(P: HPolytope, Q: HPolytope, count: int = 72, inner: float = 0.0) -> None:
+    """P = Q, or (``inner`` > 0) P ⊆ Q with support functions within ``inner``."""
     t = 2 * np.pi * np.arange(count) / count
     D = np.column_stack([np.cos(t), np.sin(t)])
-    np.testing.assert_allclose(P.support(D), Q.support(D), atol=1e-8)
+    if inner == 0.0:
+        np.testing.assert_allclose(P.support(D), Q.support(D), atol=1e-8)
+        return
+    gap = Q.support(D) - P.support(D)
+    assert gap.min() >= -1e-8 and gap.max() <= inner, (gap.min(), gap.max())
+
+
+def strictly_certified(res, A_K, W) -> None:  # noqa: ANN001
+    """max_rpi's own certificate is the independent one, and its margin is ≥ 0 (no tol)."""
+    cert = certify_rpi(A_K, res.set, W)
+    np.testing.assert_allclose(res.certificate.margins, cert.margins, atol=1e-12)
+    assert cert.worst >= 0.0
 
 
 # --- maximal RPI ----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("w", [0.1, 0.45, 0.5])
+@pytest.mark.parametrize("w", [0.1, 0.45])
 def test_max_rpi_diagonal_contraction_in_a_box(w: float) -> None:
     """A_K = ½I, X_0 = [−1, 1]², W = [−w, w]².  Step l of the iteration adds
     |x_i| ≤ 2ˡ(1 − w Σ_{t<l} 2⁻ᵗ) = 2ˡ(1 − 2w) + 2w, which is ≥ 1 for all l iff w ≤ ½:
@@ -42,6 +54,13 @@ def test_max_rpi_diagonal_contraction_in_a_box(w: float) -> None:
     assert res.iterations == 1
     assert res.set.n_facets == 4
     same_set(res.set, box([-1, -1], [1, 1]))
+
+
+def test_max_rpi_zero_margin_is_not_strictly_certified() -> None:
+    """w = ½: X_0 is RPI with margin exactly 0 (½ + ½ = 1) and X_O = X_0. No set has a
+    positive margin, so the strictly certified iteration reports it empty."""
+    with pytest.raises(EmptySetError, match="X_O"):
+        max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.5, -0.5], [0.5, 0.5]))
 
 
 def test_max_rpi_empty_when_mrpi_leaves_x0() -> None:
@@ -61,8 +80,11 @@ def test_max_rpi_nilpotent_shift_known_answer() -> None:
     res = max_rpi(A_K, box([-1, -10], [1, 10]), W_EX31)
     assert res.iterations == 2
     assert res.set.n_facets == 4
-    same_set(res.set, box([-1, -0.9], [1, 0.9]))
-    assert certify_rpi(A_K, res.set, W_EX31).worst == pytest.approx(0.0, abs=1e-12)
+    # exact margins 0 come out as −1e-17 in floating point: the rerun tightens by δ = 2e-6
+    # per step, so the set is the hand answer shrunk by at most 2δ per facet
+    assert res.tightened == pytest.approx(2 * 1e-7 * 10)  # δ = 2 τ max(1, max|h|)
+    same_set(res.set, box([-1, -0.9], [1, 0.9]), inner=2 * res.tightened)
+    strictly_certified(res, A_K, W_EX31)
 
 
 def test_max_rpi_matches_the_long_intersection() -> None:
@@ -77,13 +99,18 @@ def test_max_rpi_matches_the_long_intersection() -> None:
         rhs.append(X0.b - shift)
         shift = shift + W_EX31.support(X0.A @ M)
         M = M @ A_K_EX31
-    same_set(res.set, HPolytope(np.vstack(rows), np.concatenate(rhs)))
+    exact = HPolytope(np.vstack(rows), np.concatenate(rhs))
+    # rows as small as 0.01: a right-hand side smaller by j·δ moves a facet by 100·j·δ
+    same_set(res.set, exact, inner=100 * res.iterations * res.tightened + 1e-8)
+    strictly_certified(res, A_K_EX31, W_EX31)
 
 
 def test_max_pi_is_max_rpi_without_disturbance() -> None:
     A_K = np.array([[0.0, 1.0], [0.0, 0.0]])
     res = max_pi(A_K, box([-1, -10], [1, 10]))
-    same_set(res.set, box([-1, -1], [1, 1]))  # x₂ must satisfy |x₂| ≤ 1 (next x₁)
+    # x₂ must satisfy |x₂| ≤ 1 (next x₁); margin exactly 0, so δ-tightened (≤ 2 steps)
+    same_set(res.set, box([-1, -1], [1, 1]), inner=2 * res.tightened + 1e-12)
+    strictly_certified(res, A_K, None)
 
 
 def test_max_rpi_not_converged_with_tiny_budget() -> None:
@@ -198,13 +225,14 @@ def test_certify_rpi_box_and_mutation() -> None:
 
 
 def test_certify_rpi_mutation_of_example_3_1_xf() -> None:
-    """Each tight facet of X_f (margin ≈ 0), shrunk by 1 %, breaks the certificate."""
+    """Each tight facet of X_f (margin ≈ 0: δ-tightened, margin ≥ 0 but < 1e-6), shrunk
+    by 1 %, breaks the certificate."""
     Y_rows = np.array([[0.01, 0], [-0.01, 0], [0, 0.01], [0, -0.01], [0, 0.5]])
     X0 = HPolytope(np.vstack([Y_rows, K_EX31, -K_EX31]), np.ones(7))
     X_f = max_rpi(A_K_EX31, X0, W_EX31).set
     cert = certify_rpi(A_K_EX31, X_f, W_EX31)
-    assert cert.worst >= -1e-9
-    tight = np.flatnonzero(cert.margins < 1e-9)
+    assert cert.worst >= 0.0
+    tight = np.flatnonzero(cert.margins < 1e-6)
     assert tight.size > 0
     for i in tight:
         b = X_f.b.copy()

@@ -7,7 +7,7 @@ Notation: ``x⁺ = A_K x + w``, ``w ∈ W``; ``X_0 = {x : H x ≤ h}`` the const
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError, SolverError
 
+_ROOM = 1e-10
+"""Margin (relative to max(1, |h|)) a plain max_rpi result needs to be kept as it is."""
+
 
 @dataclass(frozen=True, slots=True)
 class InvariantSetResult:
@@ -33,6 +36,8 @@ class InvariantSetResult:
     set: HPolytope
     iterations: int
     lp_count: int
+    certificate: RPICertificate | None = None
+    tightened: float = 0.0
 
 
 def max_rpi(
@@ -51,6 +56,16 @@ def max_rpi(
     dropped at once (it stays implied, since the iterates shrink); when every row of a
     step is implied, ``X_{j+1} = X_j`` and the set is finitely determined.
 
+    Strictly certified: the result carries the independent certificate
+    (:func:`certify_rpi`, fresh LPs over the set). A row dropped as implied "up to
+    ``τ = tol.containment·max(1, |rhs|)``" may leave a facet margin down to −τ, and a
+    margin of exactly 0 is ±1e-16 after rounding (e.g. rescaling rows); unless every margin
+    is ≥ 1e-10·max(1, |h|) (room for rounding and the certificate's LP error), the
+    iteration is rerun with an extra tightening ``δ = 2 τ_max`` per step (``tightened``):
+    row i's successor is its step-(j+1) row, kept (margin ≥ δ) or dropped as implied up to
+    τ (margin ≥ δ − τ ≥ δ/2), so every margin is then ≥ 0 with room for the certificate's
+    own LP error, at the price of right-hand sides smaller by at most ``j·δ``.
+
     Raises
     ------
     EmptySetError
@@ -59,6 +74,19 @@ def max_rpi(
     NotConvergedError
         If not finitely determined within ``max_iter`` steps (never returned as a result).
     """
+    scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
+    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0)
+    cert = certify_rpi(A_K, res.set, W)
+    if cert.worst >= _ROOM * scale:
+        return replace(res, certificate=cert)
+    delta = 2.0 * tol.containment * scale
+    res = _iterate(A_K, X0, W, max_iter, tol, name, delta)
+    return replace(res, certificate=certify_rpi(A_K, res.set, W), tightened=delta)
+
+
+def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
+             tol: Tolerances, name: str, delta: float) -> InvariantSetResult:
+    """The iteration of :func:`max_rpi` with ``δ`` subtracted per step."""
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
     box = _bounding_box(lp, A_K.shape[0])
@@ -69,6 +97,7 @@ def max_rpi(
     for j in range(1, max_iter + 1):
         if W is not None:
             shift = shift + W.support(H @ M)
+        shift = shift + delta
         M = M @ A_K
         rows, rhs = H @ M, h - shift
         worst = int(np.argmin(rhs))
@@ -271,7 +300,7 @@ def mrpi_outer(
 
 @dataclass(frozen=True, slots=True)
 class RPICertificate:
-    """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ −tol."""
+    """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ 0."""
 
     margins: np.ndarray
 

@@ -147,10 +147,8 @@ def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Ti
         res = max_rpi(A_K, X0, base.W, max_iter=budget, name="X_f")
     X_f = res.set
     checks = []
-    with timer("RPI certificate"):
-        cert = certify_rpi(A_K, X_f, base.W)
-    tol = problem.tolerances.containment
-    checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= -tol,
+    cert = res.certificate  # independent: fresh LPs over X_f, inside max_rpi
+    checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= 0.0,
                         cert.worst, f"worst facet margin {cert.worst:.3g} over {X_f.n_facets} "
                         "facets (one LP per facet over x ∈ X_f, w ∈ W)"))
     checks.append(Check("X_f finitely determined (Assumption 3.4)", True, res.iterations,
