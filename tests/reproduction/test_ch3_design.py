@@ -80,8 +80,8 @@ def test_ex31_terminal_set_has_the_five_facets(ex31: Design) -> None:
 def test_ex31_rpi_certificate_independent(ex31: Design) -> None:
     p = ex31.problem
     cert = certify_rpi(p.A + p.B @ ex31.K, ex31.sets["X_f"], p.W)
-    assert cert.worst >= -1e-9
-    assert cert.margins.min() == pytest.approx(0.0, abs=1e-9)  # X_f is maximal: some facet tight
+    assert cert.worst >= 0.0  # strictly certified (max_rpi's δ-tightened rerun)
+    assert cert.worst < 1e-6  # X_f is maximal up to that tightening: some facet tight
 
 
 def test_ex31_mrpi_support_3_16(ex31: Design) -> None:
