@@ -77,6 +77,22 @@ def table(title: str, columns: list[str], rows: list[list[Any]]) -> Table:
     return t
 
 
+@contextmanager
+def junit_on_failure(junit: Any, command: str, spec: Any):  # noqa: ANN401, ANN201
+    """With ``--junit FILE``: a negative answer raised before the artifact was written
+    (exit 1) still leaves a JUnit report, its one case failed with the message."""
+    from umpc_cli.errors import NegativeResultError
+
+    try:
+        yield
+    except NegativeResultError as exc:
+        if junit is not None:
+            from umpc_cli.report.junit import write_failure
+
+            write_failure(junit, command, spec, exc)
+        raise
+
+
 def error_json(code: int, kind: str, message: str) -> None:
     """With ``--json``, failures still print one JSON object on stdout."""
     sys.stdout.write(json.dumps({"exit_code": code, "error": {"type": kind, "message": message}})

@@ -8,13 +8,14 @@ from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
+    JunitOpt,
     MethodOpt,
     OutOpt,
     QuietOpt,
     SpecArg,
     TimeLimitOpt,
 )
-from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.console import Output, junit_on_failure, table
 
 
 def _matrix(M) -> str:  # noqa: ANN001 - a numpy array
@@ -31,12 +32,12 @@ def register(app: typer.Typer) -> None:
     @app.command("design")
     def design(spec: SpecArg, out: OutOpt = None, method: MethodOpt = None,
                json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-               time_limit: TimeLimitOpt = None) -> None:
+               time_limit: TimeLimitOpt = None, junit: JunitOpt = None) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
         from umpc_cli.cli.pipeline import assert_checks, run_design
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit):
+        with run_budget(o, time_limit), junit_on_failure(junit, "design", spec):
             run = run_design(spec, out, method)
         d = run.design
         o.print(table(f"{run.problem.name} · {d.method}: checks", ["", "check", "value", "detail"],
@@ -65,4 +66,8 @@ def register(app: typer.Typer) -> None:
                       [[k, f"{1e3 * v:.2f}"] for k, v in d.timings_s.items()]))
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)
+        if junit is not None:
+            from umpc_cli.report.junit import write_junit
+
+            write_junit(junit, run.document)
         assert_checks(d)  # a ✗ is a negative answer: exit 1, after design.json is written

@@ -41,6 +41,10 @@ SeedOpt = Annotated[int | None, typer.Option(
     "--seed", min=0, metavar="S",
     help="Root seed of every random draw; the same seed gives the same artifacts "
     "\\[default: simulation.seed of the spec, else 0].")]
+JunitOpt = Annotated[Path | None, typer.Option(
+    "--junit", metavar="FILE",
+    help="Also write the checks as JUnit XML to FILE, one test case per check, for CI test "
+    "reports; the exit code is unchanged \\[default: none].")]
 TimeLimitOpt = Annotated[float | None, typer.Option(
     "--time-limit", metavar="SECONDS",
     help="Stop with exit 3, naming the stage, once this much wall time is spent "

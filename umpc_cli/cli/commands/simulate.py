@@ -10,6 +10,7 @@ from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
+    JunitOpt,
     MethodOpt,
     OutOpt,
     QuietOpt,
@@ -19,7 +20,7 @@ from umpc_cli.cli.commands.options import (
     StepsOpt,
     TimeLimitOpt,
 )
-from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.console import Output, junit_on_failure, table
 
 
 def register(app: typer.Typer) -> None:
@@ -35,7 +36,7 @@ def register(app: typer.Typer) -> None:
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
             "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-        time_limit: TimeLimitOpt = None,
+        time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
     ) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         import numpy as np
@@ -43,7 +44,7 @@ def register(app: typer.Typer) -> None:
         from umpc_cli.cli.pipeline import run_simulation
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit):
+        with run_budget(o, time_limit), junit_on_failure(junit, "simulate", spec):
             run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
                                  disturbance=disturbance, policy=policy, progress=o.progress)
         doc = run.document
@@ -81,3 +82,7 @@ def register(app: typer.Typer) -> None:
             o.print(f"{mark} {c['name']}: {c['detail']}")
         o.print(f"wrote [bold]{run.out / 'simulation.json'}[/bold] and trajectories.npz")
         o.result(doc)
+        if junit is not None:
+            from umpc_cli.report.junit import write_junit
+
+            write_junit(junit, doc)

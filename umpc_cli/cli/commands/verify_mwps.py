@@ -10,6 +10,7 @@ from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
+    JunitOpt,
     MethodOpt,
     OutOpt,
     QuietOpt,
@@ -17,7 +18,7 @@ from umpc_cli.cli.commands.options import (
     SpecArg,
     TimeLimitOpt,
 )
-from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.console import Output, junit_on_failure, table
 
 
 def register(app: typer.Typer) -> None:
@@ -46,7 +47,7 @@ def register(app: typer.Typer) -> None:
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
             "mixture) \\[default: lp].")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-        time_limit: TimeLimitOpt = None,
+        time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
 
@@ -58,7 +59,7 @@ def register(app: typer.Typer) -> None:
         from umpc_cli.cli.certify import run_certificate
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit):
+        with run_budget(o, time_limit), junit_on_failure(junit, "verify-mwps", spec):
             run = run_certificate(spec, out, missions=missions, confidence=confidence,
                                   threshold=threshold, seed=seed, method=method, length=length,
                                   policy=policy, max_missions=max_missions, progress=o.progress)
@@ -98,5 +99,9 @@ def register(app: typer.Typer) -> None:
                 "with more missions of this seed re-uses these missions and voids its bound"))
         o.print(f"{verdict}: wrote [bold]{run.path}[/bold]")
         o.result(d)
+        if junit is not None:
+            from umpc_cli.report.junit import write_junit
+
+            write_junit(junit, d)
         if not d["certified"]:
             raise typer.Exit(1)
