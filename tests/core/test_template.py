@@ -141,3 +141,30 @@ def test_smpc_ppi_given_normals_still_exact_and_failure_named(tmp_path: Path) ->
 
     with pytest.raises(AssumptionError, match="Trodden LP"):
         design_function("smpc-ppi")(problem)
+
+
+def test_terminal_set_beyond_budget_is_a_scaled_template_inside_the_maximal_pi_set(
+        tmp_path: Path) -> None:
+    exact = design_function("tube-rigid")(load_problem(CART, method="tube-rigid"))
+    assert exact.sets_info["Z_f"]["exact_maximal"]
+    assert exact.info["Z_f_iterations"] > 3
+    text = CART.read_text().replace(  # the maximal PI iteration is cut short: fallback
+        "  method: tube-tvcs\n", "  method: tube-rigid\n  max_iterations: 3\n")
+    spec = tmp_path / "cart.yaml"
+    spec.write_text(text)
+    d = design_function("tube-rigid")(load_problem(spec))
+    assert d.ok
+    Z = d.sets["Z_f"]
+    assert Z.n_facets <= 100 and not d.sets_info["Z_f"]["exact_maximal"]
+    p = d.problem
+    A_Kf = p.A + p.B @ d.K_f
+    assert certify_rpi(A_Kf, Z, None).worst >= -1e-9  # PI
+    # inside the maximal PI set of the same problem (computed for this design's S)
+    from umpc_cli.core.sets.invariant import max_pi
+    from umpc_cli.core.sets.polytope import HPolytope
+
+    Y = d.data["Y"]
+    rows = (Y.C + Y.D @ d.K_f) / (1 - d.tightening["h_S"])[:, None]
+    Z_max = max_pi(A_Kf, HPolytope(rows, np.ones(len(rows)))).set
+    D = directions(3, 500)
+    assert np.all(Z.support(D) <= Z_max.support(D) + 1e-9)

@@ -29,6 +29,7 @@ from umpc_cli.core.synthesis.common import (
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.synthesis.template import DEFAULT_MAX_FACETS, base_normals, template_rpi
 from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import NotConvergedError
 
 
 @dataclass(frozen=True, eq=False)
@@ -229,18 +230,54 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     rows = (base.Y.C + base.Y.D @ K_f) / (1 - hS)[:, None]
     budget = int(problem.options.get("max_iterations", 200))
     A_Kf = problem.A + problem.B @ K_f
+    Y_f = HPolytope(rows, np.ones(rows.shape[0]))
     with timer("Z_f (maximal PI)"):
-        res = max_pi(A_Kf, HPolytope(rows, np.ones(rows.shape[0])),
-                     max_iter=budget, name="Z_f")
-    Z_f = res.set
+        try:
+            res = max_pi(A_Kf, Y_f, max_iter=budget, name="Z_f")
+        except NotConvergedError:
+            res = None
+    if res is not None and res.set.n_facets <= max_facets(problem):
+        Z_f, iterations = res.set, res.iterations
+        how = f"maximal PI set, {iterations} iterations, {Z_f.n_facets} facets"
+    else:  # bounded complexity: a scaled PI template inside the maximal PI set
+        with timer("Z_f (scaled template)"):
+            Z_f = scaled_terminal_set(problem, base, S, A_Kf, Y_f)
+        iterations = 0 if res is None else res.iterations
+        how = (f"θ·(template PI set), {Z_f.n_facets} facets: the maximal PI set "
+               + ("was not finitely determined within the budget" if res is None else
+                  f"has {res.set.n_facets} > max_facets facets"))
     with timer("Z_f certificate"):
         zc = certify_rpi(A_Kf, Z_f, None).worst
-    checks.append(Check("Z_f finitely determined, 0 ∈ int Z_f", bool(np.all(Z_f.b > 0)),
-                        res.iterations, f"{res.iterations} iterations, {Z_f.n_facets} facets"))
+        inside = float(np.min(1.0 - Z_f.support(rows)))
+    rtol = problem.tolerances.containment  # LP rounding, relative to the rows (b ≈ 1)
+    checks.append(Check("Z_f PI (certificate), 0 ∈ int Z_f, Z_f in the tightened set",
+                        bool(np.all(Z_f.b > 0)) and zc >= -rtol and inside >= -rtol, zc,
+                        f"{how}; worst PI margin {zc:.3g}, tightened-set margin {inside:.3g}"))
     raise_on_failure(checks, method)
     info = {"S": s_info, "X_O": dict(base.X_O_info),
-            "Z_f": {"facets": Z_f.n_facets, "certified_margin": zc}}
-    return RigidTube(S, hS, Z_f, res.iterations, checks, info)
+            "Z_f": {"facets": Z_f.n_facets, "certified_margin": zc,
+                    "exact_maximal": res is not None and Z_f is res.set}}
+    return RigidTube(S, hS, Z_f, iterations, checks, info)
+
+
+def scaled_terminal_set(problem: Problem, base: RobustBase, S: HPolytope, A_Kf: np.ndarray,
+                        Y_f: HPolytope) -> HPolytope:
+    """``θR`` with R an RPI template for ``z⁺ = A_{K_f} z + w`` (S itself when K_f = K) and
+    ``θ = min_i 1/h(R, y_i)`` over the rows of the tightened set ``Y_f = {y_iᵀz ≤ 1}``.
+
+    ``A_{K_f} R ⊆ A_{K_f} R ⊕ W ⊆ R`` (0 ∈ W), so θR is PI; it lies in Y_f, hence inside
+    the maximal PI set, and has at most ``max_facets`` facets.
+    """
+    if np.array_equal(A_Kf, problem.A + problem.B @ base.gains.K):
+        R = S
+    else:
+        F = mrpi_outer_relint(A_Kf, base.W,
+                              float(problem.options.get("mrpi_epsilon", 1e-4))).set
+        R = template_rpi(A_Kf, base.W, F, Y_f.A, max_facets=max_facets(problem),
+                         tol=problem.tolerances, name="Z_f template",
+                         progress=problem.budget.tick).set
+    theta = float(np.min(1.0 / R.support(Y_f.A)))
+    return HPolytope(R.A, theta * R.b)
 
 
 from collections.abc import Callable  # noqa: E402
