@@ -8,7 +8,8 @@ Prints medians and p95 of the per-step time (online problem + its KKT checks), f
 * the same QP written the way a typical user writes it (cvxpy, rebuilt per step),
 
 and the end-to-end time of Example 3.1 with 1000 runs × 20 steps. Run:
-``python benchmarks/online.py``.
+``python benchmarks/online.py``. The cvxpy comparison needs ``pip install -e ".[bench]"``;
+without cvxpy it is skipped with a message and everything else runs.
 """
 
 from __future__ import annotations
@@ -26,6 +27,13 @@ from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.spec import load_problem
 
 ROOT = Path(__file__).resolve().parents[1] / "configs" / "thesis"
+NO_CVXPY = "cvxpy comparison skipped: cvxpy is not installed (pip install -e \".[bench]\")"
+
+
+def have_cvxpy() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("cvxpy") is not None
 
 
 def per_step_times(design, x0, runs, steps, seed=0, regions=True):  # noqa: ANN001, ANN201
@@ -93,10 +101,13 @@ def main() -> None:
     show("shipped, a single run of 20 steps (no batch)", t)
     t, _ = per_step_times(d1, ex1.x0, 100, 20, regions=False)
     prox = show("proxsuite + KKT check every step (cache off)", t)
-    tc = cvxpy_times(d1, ex1.x0, 40)
-    typical = show("cvxpy, QP rebuilt per step (typical user code)", tc)
-    print(f"  ratio cvxpy / shipped: {typical / shipped:,.0f}×;  cvxpy / proxsuite: "
-          f"{typical / prox:,.0f}×")
+    if have_cvxpy():
+        tc = cvxpy_times(d1, ex1.x0, 40)
+        typical = show("cvxpy, QP rebuilt per step (typical user code)", tc)
+        print(f"  ratio cvxpy / shipped: {typical / shipped:,.0f}×;  cvxpy / proxsuite: "
+              f"{typical / prox:,.0f}×")
+    else:
+        print(f"  {NO_CVXPY}")
     ends = []
     for _ in range(5):
         t0 = time.perf_counter()
@@ -113,8 +124,10 @@ def main() -> None:
     print(f"    region cache: {ctrl.stats['region_cache']}")
     t, _ = per_step_times(d9, ac9.x0, 5, 20, regions=False)
     show("proxsuite + KKT check every step (cache off)", t)
-    tc = cvxpy_times(d9, ac9.x0, 10)
-    show("cvxpy, QP rebuilt per step", tc)
+    if have_cvxpy():
+        show("cvxpy, QP rebuilt per step", cvxpy_times(d9, ac9.x0, 10))
+    else:
+        print(f"  {NO_CVXPY}")
 
 
 if __name__ == "__main__":
