@@ -3,7 +3,7 @@
 # set is the Gaussian quantile ellipsoid of d (q = 1 degree of freedom), mapped by E:
 # Cov[w] = E Σ_d Eᵀ is singular and never inverted.
 # Chance constraints: the state constraints at risk 0.1 (state_risk); the input limit
-# |u| <= 5 stays HARD (no input_risk: inputs are hard by default, in every smpc method).
+# |u| <= 5 stays HARD (no input_risk: inputs are hard by default in smpc-ppi and smpc-prs).
 version: 1
 name: cart3-force-smpc
 system:
