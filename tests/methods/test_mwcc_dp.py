@@ -329,8 +329,16 @@ def test_binding_constraint_lp_vs_lagrangian(binding) -> None:
     alpha = 1 - dp["risk"]
     e = err["mwps_refinement_change"]
     assert pol["unconstrained"]["mwps"] < alpha - 10 * e  # the unconstrained optimum violates
-    assert pol["lp"]["mwps"] >= alpha - 1e-6  # the LP optimum meets it (on the grid)
-    assert dp["refined"]["lp"] >= alpha - 2 * e  # and on a 3× finer grid, up to the error
+    # designed at ε′ < ε: 1 − ε is met on the grid, on a 3× finer grid and in Monte Carlo,
+    # each on a margin (no tolerance below 1 − ε)
+    assert dp["design_risk"] < dp["risk"]
+    assert pol["lp"]["mwps"] >= 1 - dp["design_risk"] - 1e-9 and pol["lp"]["mwps"] >= alpha
+    assert dp["refined"]["lp"] >= alpha
+    assert dp["margin"]["monte_carlo"]["lower_bound"] >= alpha
+    # the optimum at ε itself misses 1 − ε off the grid (the reason for the margin) and is
+    # cheaper than the claimed policy
+    assert dp["at_risk"]["refined_mwps"] < alpha <= dp["at_risk"]["mwps"] + 1e-6
+    assert dp["at_risk"]["cost"] < pol["lp"]["cost"]
     assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"] + 1e-6
     assert pol["lp"]["cost"] > pol["unconstrained"]["cost"]
     assert abs(pol["lp"]["lp_value"] - pol["mixture"]["cost"]) < 1e-5
@@ -453,7 +461,7 @@ def test_two_state_binding_example() -> None:
     pol, alpha = dp["policies"], 1 - dp["risk"]
     e = dp["discretization_error"]["mwps_refinement_change"]
     assert pol["unconstrained"]["mwps"] < alpha - 5 * e
-    assert pol["lp"]["mwps"] >= alpha - 1e-6
+    assert pol["lp"]["mwps"] >= alpha  # designed at ε′ < ε
     assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"] + 1e-6
     assert abs(pol["lp"]["lp_value"] - pol["mixture"]["cost"]) < 1e-5
     assert pol["lp"]["source"] == "occupation LP"
@@ -464,7 +472,7 @@ def test_two_state_binding_example() -> None:
     v_fine = dp["refined"]["lp"]
     e_lp = abs(v_fine - pol["lp"]["mwps"]) + 1e-4
     assert ci.lower - e_lp <= v_fine <= ci.upper + e_lp, (k, pol["lp"], v_fine, e_lp)
-    assert k / 100_000 >= alpha  # the design is safe in closed loop
+    assert ci.lower >= alpha  # the design is safe in closed loop, at 99 % confidence
 
 
 # --- assumptions -------------------------------------------------------------------------

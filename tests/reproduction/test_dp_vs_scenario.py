@@ -39,10 +39,10 @@ def _mission_stats(spec: str) -> tuple[dict, float, float, tuple[float, float]]:
 def test_exact_optimum_is_cheaper_than_the_scenario_smpc_at_the_same_mwps() -> None:
     info, cost_dp, err_dp, ci_dp = _mission_stats("mwps_1d_dp.yaml")
     dp = info["dp"]["policies"]
-    assert dp["unconstrained"]["mwps"] < 0.98 <= dp["lp"]["mwps"] + 1e-6  # binding
+    assert dp["unconstrained"]["mwps"] < 0.98 <= dp["lp"]["mwps"]  # binding, met on a margin
     assert dp["lp"]["cost"] <= dp["lagrangian"]["cost"] + 1e-9
     assert abs(cost_dp - dp["lp"]["cost"]) <= err_dp + 2e-3  # MC agrees with the grid
-    assert ci_dp[0] <= 0.981 and ci_dp[1] >= 0.978  # MWPS ≈ 0.98 (grid error ~1e-3)
+    assert ci_dp[0] >= 0.98  # designed at ε′ < ε: MWPS ≥ 0.98 in closed loop at 99 %
     _, cost_sc, err_sc, ci_sc = _mission_stats("mwps_1d_scenario.yaml")
     assert ci_sc[0] >= 0.98  # the scenario SMPC meets its MWPS too …
     assert cost_sc - err_sc > 1.5 * (cost_dp + err_dp)  # … at a much higher expected cost

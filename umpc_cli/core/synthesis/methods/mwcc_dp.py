@@ -13,7 +13,15 @@ default 3 for n = 1, 2 for n = 2, 0 = off), ``lp`` (``auto``: solve the occupati
 the constraint is slack or it has more than ``lp_max_variables`` = 40 000 variables, when
 the unconstrained optimum resp. the Lagrangian mixture — optimal by strong duality — is the
 ``lp`` policy; ``always``; ``never``), ``max_leak`` (1e-3) and ``max_error`` (max(ε/10, 1e-4))
-thresholds of the discretization checks. ``controller.mission``: ``length``, ``risk`` = ε.
+thresholds of the discretization checks, ``check_missions`` (20 000) and ``check_confidence``
+(0.99) of the continuous-state Monte Carlo check. ``controller.mission``: ``length``,
+``risk`` = ε.
+
+The claimed policies are designed at a computed ε′ < ε (:mod:`..mwcc_dp.margin`: the loss
+of the ε-optimum off the grid plus the Monte Carlo check's headroom) and must meet 1 − ε on
+the grid, on a ×refine finer grid and by Monte Carlo of the continuous system (one-sided
+bound at ``check_confidence``, a seed apart from every mission's); the optimum at ε itself
+is reported under ``dp.at_risk``.
 """
 
 from __future__ import annotations
@@ -44,6 +52,7 @@ from umpc_cli.core.synthesis.mwcc_dp.grid import (
     make_state_grid,
 )
 from umpc_cli.core.synthesis.mwcc_dp.lagrangian import LagrangianModel, safest, solve_lagrangian
+from umpc_cli.core.synthesis.mwcc_dp.margin import check_seed, design_risk, headroom
 from umpc_cli.core.synthesis.mwcc_dp.occupation_lp import OccupationLPResult, solve_occupation_lp
 from umpc_cli.core.synthesis.mwcc_dp.transitions import (
     Kernel,
@@ -158,6 +167,76 @@ def policy_table(pol: GridPolicy, tol: float = 1e-9) -> dict:
             "failed_action": pol.failed, "randomized": rand}
 
 
+@dataclass(frozen=True, eq=False)
+class _Solved:
+    """The Lagrangian and LP policies at one level α = 1 − ε, evaluated and refined."""
+
+    lag: Any
+    lp: OccupationLPResult
+    skip: bool
+    mixture: bool
+    pols: dict[str, GridPolicy]
+    vals: dict[str, PolicyValue]
+    refined: dict[str, float]
+
+
+def _optimize(model: GridModel, fine: GridModel | None, lm: LagrangianModel,
+              unc: GridPolicy, act: np.ndarray, v_unc: PolicyValue, alpha: float, mode: str,
+              n_lp: int, max_lp: int) -> _Solved:
+    """Lagrangian DP, the occupation LP (or its stand-in), values on the grid and on the
+    finer grid ``fine``, all at the level ``alpha``."""
+    g, K, c, N = model.grid, model.kernel, model.cost, model.N
+    lag = solve_lagrangian(lm, alpha)
+    skip = mode == "never" or (mode == "auto" and (lag.slack or n_lp > max_lp))
+    if skip:  # slack: the unconstrained optimum is optimal; never: the optimal mixture stands in
+        pi = replace(unc if lag.slack else lag.up.policy, name="lp")
+        lp = OccupationLPResult(SolveStatus.OPTIMAL, lag.mixture_cost, lag.mixture_mwps,
+                                0.0 if lag.slack else lag.lam, pi,
+                                {"variables": 0, "skipped": 1}, 0.0)
+    else:
+        lp = solve_occupation_lp(K, g.safe, c, N, alpha, v_unc.C_failed, act, lag.up.policy)
+    pols = {"lp": lp.policy, "lagrangian": lag.up.policy, "unconstrained": unc}
+    if lag.low is not None:
+        pols["mixture_low"] = lag.low.policy
+    vals = {k: evaluate_policy(K, g.safe, c, p) for k, p in pols.items()}
+    mixture = skip and not lag.slack
+    if mixture:  # report the mixture (cost = LP optimum by duality) under "lp"
+        vals["lp"] = replace(vals["lp"], cost=lag.mixture_cost, mwps=lag.mixture_mwps)
+    refined: dict[str, float] = {}
+    if fine is not None:
+        for k in pols:
+            if k == "lp" and mixture:
+                continue
+            pv = evaluate_policy(fine.kernel, fine.grid.safe, fine.cost,
+                                 refine_policy(pols[k], g, fine.grid))
+            refined[k], refined[k + "_cost"] = pv.mwps, pv.cost
+        if mixture:
+            for q in ("", "_cost"):
+                refined["lp" + q] = (lag.p_up * refined["lagrangian" + q]
+                                     + (1 - lag.p_up) * refined["mixture_low" + q])
+    return _Solved(lag, lp, skip, mixture, pols, vals, refined)
+
+
+@dataclass(frozen=True, slots=True)
+class _MonteCarlo:
+    k: int
+    lower: float
+
+
+def _monte_carlo(design: Design, missions: int, seed: int, confidence: float) -> _MonteCarlo:
+    """Missions of the continuous system under the design's policy (its controller), from
+    x₀, with the check's own seed: safe count and the one-sided Clopper–Pearson bound."""
+    from umpc_cli.core.simulation.closed_loop import run_closed_loop
+    from umpc_cli.core.verification.mwps import mission_outcomes
+    from umpc_cli.core.verification.stats import clopper_pearson_lower
+
+    d = design.data
+    res = run_closed_loop(design, d["x0"], steps=d["N"], runs=missions, seed=seed)
+    ok, _ = mission_outcomes(res.x, d["S"])
+    k = int(ok.sum())
+    return _MonteCarlo(k, clopper_pearson_lower(k, missions, confidence))
+
+
 @register("mwcc-dp")
 def design_mwcc_dp(problem: Problem) -> Design:
     """Unconstrained, Lagrangian and LP-optimal grid policies with their cost and MWPS."""
@@ -180,59 +259,49 @@ def design_mwcc_dp(problem: Problem) -> Design:
     s = time.perf_counter()
     lm = LagrangianModel(K, g.safe, c, N, act, v_unc.C_failed)
     v_safest = safest(lm)
-    lag = solve_lagrangian(lm, alpha)
-    t["lagrangian"] = time.perf_counter() - s
-
-    s = time.perf_counter()
     mode = str(_opt(problem, "grid", "lp", "auto"))
     if mode not in ("auto", "always", "never"):
         raise BadInputError(f"controller.grid.lp: expected auto, always or never, got {mode!r}")
-    n_lp = K.n_u * (1 + (N - 1) * int(g.safe.sum()))
     max_lp = int(_opt(problem, "grid", "lp_max_variables", _LP_MAX_VARIABLES))
-    skip = mode == "never" or (mode == "auto" and (lag.slack or n_lp > max_lp))
-    if skip:  # slack: the unconstrained optimum is optimal; never: the optimal mixture stands in
-        pi = replace(unc if lag.slack else lag.up.policy, name="lp")
-        lp = OccupationLPResult(SolveStatus.OPTIMAL, lag.mixture_cost, lag.mixture_mwps,
-                                0.0 if lag.slack else lag.lam, pi,
-                                {"variables": 0, "skipped": 1}, 0.0)
-    else:
-        lp = solve_occupation_lp(K, g.safe, c, N, alpha, v_unc.C_failed, act, lag.up.policy)
-    t["lp"] = time.perf_counter() - s
-
-    s = time.perf_counter()
-    pols = {"lp": lp.policy, "lagrangian": lag.up.policy, "unconstrained": unc}
-    if lag.low is not None:
-        pols["mixture_low"] = lag.low.policy
-    vals: dict[str, PolicyValue] = {k: evaluate_policy(K, g.safe, c, p) for k, p in pols.items()}
-    lp_is_mixture = skip and not lag.slack
-    if lp_is_mixture:  # report the mixture (cost = LP optimum by duality) under "lp"
-        vals["lp"] = replace(vals["lp"], cost=lag.mixture_cost, mwps=lag.mixture_mwps)
-    t["evaluation"] = time.perf_counter() - s
-
-    err = _errors(model)
-    s = time.perf_counter()
+    n_lp = K.n_u * (1 + (N - 1) * int(g.safe.sum()))
     r = int(_opt(problem, "grid", "refine", 3 if problem.n == 1 else 2))
-    refined: dict[str, float] = {}
-    if r > 1:
-        fine = build_model(problem, refine=r)
-        for k in pols:
-            if k == "lp" and lp_is_mixture:
-                continue
-            pv = evaluate_policy(fine.kernel, fine.grid.safe, fine.cost,
-                                 refine_policy(pols[k], g, fine.grid))
-            refined[k], refined[k + "_cost"] = pv.mwps, pv.cost
-        if lp_is_mixture:
-            for q in ("", "_cost"):
-                refined["lp" + q] = (lag.p_up * refined["lagrangian" + q]
-                                     + (1 - lag.p_up) * refined["mixture_low" + q])
+    fine = build_model(problem, refine=r) if r > 1 else None
+    t["lagrangian_and_lp"] = time.perf_counter() - s
+
+    def optimize(a: float) -> _Solved:
+        return _optimize(model, fine, lm, unc, act, v_unc, a, mode, n_lp, max_lp)
+
+    s = time.perf_counter()
+    at_eps = optimize(alpha)  # the optimum at ε: its cost, and how much it loses off-grid
+    err = _errors(model)
+    loss = (at_eps.vals["lp"].mwps - at_eps.refined["lp"]) if at_eps.refined else \
+        err["mwps_bound"]
+    M = int(_opt(problem, "grid", "check_missions", 20_000))
+    conf = float(_opt(problem, "grid", "check_confidence", 0.99))
+    if M < 1 or not 0.0 < conf < 1.0:
+        raise BadInputError("controller.grid.check_missions must be ≥ 1 and check_confidence "
+                            "in (0, 1)")
+    room = headroom(float(eps), M, conf)
+    eps_d = max(design_risk(float(eps), loss, room), 0.0)
+    solved = optimize(1.0 - eps_d)  # the claimed policy, designed at ε′
+    t["design_margin"] = time.perf_counter() - s
+    lag, lp, skip, lp_is_mixture = solved.lag, solved.lp, solved.skip, solved.mixture
+    pols, vals, refined = solved.pols, solved.vals, solved.refined
+    if refined:
         err["refine_factor"] = float(r)
         err["mwps_refinement_change"] = float(max(abs(refined[k] - vals[k].mwps)
                                                   for k in ("lp", "lagrangian", "unconstrained")))
-    t["refinement"] = time.perf_counter() - s
     mwps_err = err.get("mwps_refinement_change", err["mwps_bound"])
     max_leak = float(_opt(problem, "grid", "max_leak", 1e-3))
     max_err = float(_opt(problem, "grid", "max_error", max(0.1 * float(eps), 1e-4)))
-
+    data = {"grid": g, "inputs": model.inputs, "policies": pols, "values": vals,
+            "p_up": lag.p_up, "policy": "mixture" if lp_is_mixture else "lp",
+            "x0": model.x0, "N": N, "S": problem.X}
+    s = time.perf_counter()
+    mc_seed = check_seed(problem.seed)
+    mc = _monte_carlo(Design("mwcc-dp", problem, None, model.P, None, data=data), M, mc_seed,
+                      conf)
+    t["monte_carlo_check"] = time.perf_counter() - s
     gap = vals["lagrangian"].cost - lp.cost
     checks = [
         Check("n ≤ 2 (grid DP)", True, float(problem.n), f"{problem.n} state(s) on a grid"),
@@ -244,8 +313,9 @@ def design_mwcc_dp(problem: Problem) -> Design:
         Check("discretization: mass leaving the grid", err["leave_grid_max"] <= max_leak,
               err["leave_grid_max"], f"max over safe (state, input) pairs; limit {max_leak:g} "
               f"(mean {err['leave_grid_mean']:.3g})", "controller.grid.margin"),
-        Check("MWPS ≥ 1 − ε feasible", v_safest.mwps >= alpha, v_safest.mwps,
-              f"largest MWPS on the grid from x0 vs 1 − ε = {alpha:g}", "controller.mission.risk"),
+        Check("MWPS ≥ 1 − ε′ feasible", v_safest.mwps >= 1.0 - eps_d, v_safest.mwps,
+              f"largest MWPS on the grid from x0 vs 1 − ε′ = {1 - eps_d:g} (design margin "
+              f"ε − ε′ = {float(eps) - eps_d:.3g})", "controller.mission.risk"),
         Check("LP optimal", lp.status.value == "optimal", lp.cost,
               ("constraint slack at λ = 0: the unconstrained optimum is the LP optimum"
                if lag.slack else f"LP not solved ({n_lp} variables > {max_lp} or grid.lp = "
@@ -253,10 +323,18 @@ def design_mwcc_dp(problem: Problem) -> Design:
               if skip else
               f"occupation-measure LP, {lp.size['variables']} variables, HiGHS "
               f"{lp.solve_time_s:.3g} s"),
-        Check("LP policy MWPS ≥ 1 − ε", vals["lp"].mwps >= alpha - 1e-6, vals["lp"].mwps,
-              f"on the grid; discretization error of the MWPS ≈ {mwps_err:.3g}"
-              + (f" (refined ×{r}: {refined['lp']:.6g})" if refined else ""),
-              "controller.mission.risk"),
+        Check("LP policy MWPS ≥ 1 − ε on the grid", vals["lp"].mwps >= alpha,
+              vals["lp"].mwps, f"designed at ε′ = {eps_d:.6g} < ε = {float(eps):g}; margin "
+              f"{vals['lp'].mwps - alpha:.3g}", "controller.mission.risk"),
+        Check(f"LP policy MWPS ≥ 1 − ε on a ×{r} finer grid", bool(refined)
+              and refined["lp"] >= alpha, refined.get("lp"),
+              (f"refined MWPS {refined['lp']:.6g}, margin {refined['lp'] - alpha:.3g}"
+               if refined else "controller.grid.refine = 0: not checked"),
+              "controller.grid.refine"),
+        Check("LP policy MWPS ≥ 1 − ε in continuous state (Monte Carlo)", mc.lower >= alpha,
+              mc.lower, f"one-sided Clopper–Pearson lower bound at {conf:g} over {M} missions "
+              f"of the continuous system ({mc.k} safe, seed {mc_seed}, apart from every "
+              f"mission seed); margin {mc.lower - alpha:.3g}", "controller.grid.check_missions"),
         Check("MWPS discretization error", mwps_err <= max_err, mwps_err,
               f"change of the policies' MWPS on a ×{r} finer grid; limit {max_err:g}; rigorous "
               f"bound (N−1)·TV = {err['mwps_bound']:.3g}", "controller.grid.states"),
@@ -266,7 +344,15 @@ def design_mwcc_dp(problem: Problem) -> Design:
     dp = {
         "grid": {"states": list(g.shape), "inputs": list(model.inputs.shape),
                  "h": g.h.tolist(), "margin": g.margin.tolist(), "safe_cells": int(g.safe.sum())},
-        "horizon": N, "risk": float(eps),
+        "horizon": N, "risk": float(eps), "design_risk": eps_d,
+        "margin": {"loss_off_grid": float(loss), "headroom": room, "check_missions": M,
+                   "check_confidence": conf, "check_seed": mc_seed,
+                   "monte_carlo": {"missions": M, "successes": mc.k, "lower_bound": mc.lower,
+                                   "estimate": mc.k / M}},
+        "at_risk": {"cost": at_eps.vals["lp"].cost, "mwps": at_eps.vals["lp"].mwps,
+                    "refined_mwps": at_eps.refined.get("lp"),
+                    "note": "the LP optimum at ε itself (not claimed: it may miss 1 − ε off "
+                            "the grid); the policies above are designed at ε′"},
         "discretization_error": err,
         "transitions": {"nnz": K.nnz, "megabytes": K.megabytes},
         "policies": {
@@ -289,9 +375,11 @@ def design_mwcc_dp(problem: Problem) -> Design:
     }
     dp["tables"] = {"states": g.points, "inputs": model.inputs.points,
                     **{k: policy_table(pol) for k, pol in pols.items()}}
-    data = {"grid": g, "inputs": model.inputs, "policies": pols, "values": vals,
-            "p_up": lag.p_up, "policy": "mixture" if lp_is_mixture else "lp",
-            "x0": model.x0, "N": N, "S": problem.X}
     return Design("mwcc-dp", problem, None, model.P, None, checks=checks,
                   qp_size={"variables": 0, "equalities": 0, "inequalities": 0},
-                  timings_s=t, info={"dp": dp}, data=data)
+                  timings_s=t, info={"dp": dp, "mwps_guarantee": {
+                      "mwps": alpha, "confidence": conf,
+                      "statement": f"the LP policy, designed at ε′ = {eps_d:.6g}, has MWPS ≥ "
+                      f"1 − ε′ on the grid chain (exact LP) and passed 1 − ε = {alpha:g} on a "
+                      f"×{r} finer grid and by {M} Monte Carlo missions of the continuous "
+                      f"system (one-sided bound at {conf:g})"}}, data=data)
