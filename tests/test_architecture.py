@@ -1,7 +1,8 @@
 """Architecture rules, checked on the source by AST (no import side effects):
 
 * imports point inward: ``core`` → only ``core`` and ``errors``; ``spec`` → no ``cli``,
-  ``report``, ``artifacts``; ``artifacts`` and ``report`` → no ``cli``; only ``cli`` and
+  ``report``, ``artifacts``; ``artifacts`` and ``report`` → no ``cli``; ``distributed``
+  (where chunks run) → only ``core``, ``artifacts``, ``errors`` and itself; only ``cli`` and
   ``__main__`` import ``cli``; the public API package ``umpc`` is the outermost layer (it may
   import any of ``umpc_cli``, and nothing in ``umpc_cli`` imports it);
 * the core is pure: no ``print``, no ``open``, no global numpy RNG;
@@ -98,6 +99,13 @@ def test_spec_imports_no_outer_layer() -> None:
 @pytest.mark.parametrize("layer", ["artifacts", "report"])
 def test_artifacts_and_report_import_no_cli(layer: str) -> None:
     assert violations(layer, forbidden=("umpc_cli.cli",)) == []
+
+
+def test_distributed_imports_only_core_artifacts_and_errors() -> None:
+    assert violations("distributed", allowed=(
+        "umpc_cli.core", "umpc_cli.artifacts", "umpc_cli.errors", "umpc_cli.distributed",
+        "umpc_cli"), forbidden=("umpc_cli.cli", "umpc_cli.spec", "umpc_cli.report")) == []
+    assert modules("distributed"), "the distributed layer is missing"
 
 
 def test_only_cli_and_main_import_cli() -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import umpc_cli.cli.pipeline as pipeline
+import umpc_cli.distributed.tasks as tasks
 from umpc_cli.cli.app import main
 
 EX31 = Path(__file__).resolve().parents[2] / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
@@ -17,7 +17,7 @@ EX31 = Path(__file__).resolve().parents[2] / "configs" / "thesis" / "ch3_ex1_dou
 
 def _interrupt_after(monkeypatch: pytest.MonkeyPatch, chunks: int) -> list[int]:
     calls: list[int] = []
-    real = pipeline.run_closed_loop
+    real = tasks.run_closed_loop
 
     def flaky(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
         calls.append(kwargs["first_run"])
@@ -25,7 +25,7 @@ def _interrupt_after(monkeypatch: pytest.MonkeyPatch, chunks: int) -> list[int]:
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(pipeline, "run_closed_loop", flaky)
+    monkeypatch.setattr(tasks, "run_closed_loop", flaky)
     return calls
 
 

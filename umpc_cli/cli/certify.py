@@ -3,7 +3,6 @@ anytime-valid sequential certificate (``--missions auto``)."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,11 +20,12 @@ from umpc_cli.cli.pipeline import (
     output_dir,
     select_policy,
 )
-from umpc_cli.core.controllers.base import Controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps, sequential
-from umpc_cli.errors import BadInputError, InterruptedRun
+from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
+from umpc_cli.distributed.tasks import MissionChunks
+from umpc_cli.errors import BadInputError
 from umpc_cli.report.documents import certificate_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import inputs, load_document, load_problem
@@ -98,8 +98,11 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     threshold: float | None, seed: int | None, method: str | None,
                     length: int | None = None, policy: str | None = None,
                     max_missions: int | None = None, chunk: int = 2000,
-                    progress=None) -> CertificateRun:  # noqa: ANN001
-    """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure."""
+                    progress=None,  # noqa: ANN001
+                    executor: Executor | None = None) -> CertificateRun:
+    """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure;
+    chunks run on ``executor`` (default in-process)."""
+    executor = executor if executor is not None else InProcess()
     problem = load_problem(spec, method=method, seed=seed)
     loaded = load_document(spec)
     if not 0.0 < confidence < 1.0:
@@ -126,7 +129,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     if problem.X is None:
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = initial_state(problem)
-    ctrl = check_initial_state(design, x0)
+    check_initial_state(design, x0)
     length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
     target, source = design_target(design, problem)
     thr = threshold if threshold is not None else target
@@ -143,18 +146,20 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
             state = sequential.update(state, part.successes, part.missions)
             return state.done
 
-        counts = _missions(design, ctrl, x0, state.max_missions, length, problem, size, out,
-                           progress, stop=stop, key={"procedure": sequential.PROCEDURE})
+        counts = _missions(design, x0, state.max_missions, length, problem, size, out,
+                           progress, executor, stop=stop,
+                           key={"procedure": sequential.PROCEDURE})
         mwps.require_independent(counts)
         cert = mwps.sequential_certificate(state)
     else:
-        counts = _missions(design, ctrl, x0, count, length, problem, chunk, out, progress)
+        counts = _missions(design, x0, count, length, problem, chunk, out, progress, executor)
         cert = mwps.certify(counts, confidence, float(thr))
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed, "threshold_source": source,
         "stagewise": mwps.stagewise(counts, float(thr), confidence),
         "certifies": certifies(problem, design, loaded.doc.data, loaded.folder, length),
         "method_guarantee": method_guarantee(design),
+        "workers": executor.workers,
     }
     if auto:
         extra["sequential"] = {k: v for k, v in state.as_dict().items()
@@ -166,39 +171,27 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     return CertificateRun(problem, design, doc, path)
 
 
-def _missions(design: Design, ctrl: Controller, x0: np.ndarray, missions: int, length: int,
-              problem: Problem, chunk: int, out: Path | None, progress,  # noqa: ANN001
-              stop: Callable[[mwps.MissionCounts], bool] | None = None,
-              key: dict[str, Any] | None = None):  # noqa: ANN202
-    """Missions in resumable chunks (chunk files under the output folder), in chunk order;
-    ``stop(chunk counts)`` after each chunk ends the run early when it returns True."""
+def _missions(design: Design, x0: np.ndarray, missions: int, length: int, problem: Problem,
+              chunk: int, out: Path | None, progress,  # noqa: ANN001
+              executor: Executor, stop: Callable[[mwps.MissionCounts], bool] | None = None,
+              key: dict[str, Any] | None = None) -> mwps.MissionCounts:
+    """Missions in resumable chunks (chunk files under the output folder) on ``executor``,
+    delivered in chunk order whatever order they finish in; ``stop(chunk counts)`` after each
+    chunk ends the run early when it returns True (the rest is cancelled)."""
     store = ChunkStore(output_dir(out, problem), "verify-mwps", {
         "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
         "missions": missions, "length": length, "chunk": chunk,
         "policy": design.data.get("policy"), "version": __import__("umpc_cli").__version__,
         **(key or {})})
-    parts = []
-    n_chunks = math.ceil(missions / chunk)
+    work = MissionChunks(design, x0, missions, length, problem.seed, chunk, problem.X)
+    parts: list[mwps.MissionCounts] = []
     with progress("missions", missions) as advance:
-        try:
-            for i in range(n_chunks):
-                cached = store.load(i)
-                if cached is None:
-                    c = mwps.run_chunk(design, x0, index=i, chunk=chunk, missions=missions,
-                                       length=length, seed=problem.seed, safe_set=problem.X,
-                                       controller=ctrl)
-                    cached = {"missions": np.array(c.missions), "successes": np.array(c.successes),
-                              "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
-                    store.save(i, cached)
-                parts.append(mwps.MissionCounts(
-                    int(cached["missions"]), int(cached["successes"]), cached["stage_safe"],
-                    (int(cached["successes"]),), chunk, bool(cached["independent"])))
-                advance(int(cached["missions"]))
-                if stop is not None and stop(parts[-1]):
-                    break
-        except KeyboardInterrupt:
-            raise InterruptedRun(
-                f"interrupted after {len(parts)} of {n_chunks} chunks of missions; finished "
-                "chunks are kept: run the same command again to resume") from None
+        def take(i: int, arrays: dict[str, np.ndarray]) -> None:
+            parts.append(MissionChunks.counts(arrays, chunk))
+            advance(parts[-1].missions)
+
+        run_chunks(work, executor=executor, store=store, on_chunk=take,
+                   stop=None if stop is None else (lambda i, arrays: stop(parts[-1])),
+                   what="chunks of missions")
     store.clear()
     return mwps.combine(parts)

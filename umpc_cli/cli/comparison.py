@@ -20,6 +20,7 @@ from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.summary import trajectory_stage_costs
 from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.distributed.chunks import Executor, InProcess
 from umpc_cli.errors import BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import comparison_document
 from umpc_cli.report.schemas import validate_document
@@ -50,8 +51,11 @@ def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
 
 def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
                    steps: int | None, seed: int | None, x0: list[float] | None,
-                   progress=None) -> ComparisonRun:  # noqa: ANN001
-    """``umpc compare``: the same problem and disturbance samples under several methods."""
+                   progress=None, executor: Executor | None = None  # noqa: ANN001
+                   ) -> ComparisonRun:
+    """``umpc compare``: the same problem and disturbance samples under several methods;
+    chunks run on ``executor`` (default in-process)."""
+    executor = executor if executor is not None else InProcess()
     base = load_problem(spec, runs=runs, steps=steps, seed=seed)
     start = np.asarray(x0, dtype=float) if x0 is not None else initial_state(base)
     if start.size != base.n:
@@ -74,7 +78,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                 continue
             arrays, fallbacks, _ = simulate_chunks(
                 design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-                disturbance=None, store=None, chunk=1000, advance=advance, controller=ctrl)
+                disturbance=None, store=None, chunk=1000, advance=advance, controller=ctrl,
+                executor=executor)
             ok = arrays["status"] == SolveStatus.OPTIMAL.code
             count = ok.sum(axis=0)
             total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
@@ -90,7 +95,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                           "infeasible_steps": int((~ok).sum())})
             result[name] = entry
     doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
-                                             "seed": base.seed, "x0": start})
+                                             "seed": base.seed, "x0": start,
+                                             "workers": executor.workers})
     path = write_json(output_dir(out, base) / "comparison.json",
                       validate_document("comparison", doc))
     return ComparisonRun(base, doc, path)

@@ -3,7 +3,6 @@ report. Each command calls one function here and renders its result."""
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,12 +14,14 @@ from umpc_cli.artifacts.atomic import write_json, write_npz
 from umpc_cli.artifacts.runs import ChunkStore
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
-from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
 from umpc_cli.core.verification.checks import Check, initial_state_in_constraints
-from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError, InterruptedRun
+from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
+from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
+from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import load_problem
@@ -146,36 +147,27 @@ def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
 def simulate_chunks(design: Design, x0: np.ndarray, *, runs: int, steps: int, seed: int,
                     disturbance, store: ChunkStore | None, chunk: int,  # noqa: ANN001
                     advance=None, controller: Controller | None = None,  # noqa: ANN001
+                    executor: Executor | None = None,
                     ) -> tuple[dict[str, np.ndarray], int, dict]:
-    """All runs in chunks (resumed from ``store``), one controller reused."""
+    """All runs in chunks (resumed from ``store``; each chunk with its own controller, see
+    :mod:`umpc_cli.distributed.tasks`), on ``executor`` (default in-process)."""
+    work = SimulationChunks(design, x0, runs, steps, seed, chunk, disturbance)
+    parts: list[dict[str, np.ndarray]] = []
+    stats_parts: list[dict[str, np.ndarray]] = []
+    fallbacks = 0
+
+    def take(i: int, arrays: dict[str, np.ndarray]) -> None:
+        nonlocal fallbacks
+        fallbacks += int(arrays.pop("fallbacks", 0))
+        stats_parts.append({k[len(STATS_PREFIX):]: arrays.pop(k) for k in list(arrays)
+                            if k.startswith(STATS_PREFIX)})
+        parts.append(arrays)
+        if advance is not None:
+            advance(work.size(i))
+
+    run_chunks(work, executor=executor or InProcess(), store=store, on_chunk=take)
     ctrl = controller if controller is not None else build_controller(design)
-    parts, fallbacks = [], 0
-    n_chunks = math.ceil(runs / chunk)
-    try:
-        for i in range(n_chunks):
-            first = i * chunk
-            size = min(chunk, runs - first)
-            cached = store.load(i) if store is not None else None
-            if cached is None:
-                res: ClosedLoopResult = run_closed_loop(
-                    design, x0, steps=steps, runs=size, seed=seed, disturbance=disturbance,
-                    first_run=first, controller=ctrl)
-                z = res.z if res.z is not None else np.full_like(res.x[:, :-1], np.nan)
-                cached = {"x": res.x, "u": res.u, "w": res.w, "z": z, "status": res.status,
-                          "value": res.value, "solve_time_s": res.solve_time_s,
-                          "fallbacks": np.array(res.fallbacks)}
-                if store is not None:
-                    store.save(i, cached)
-            fallbacks += int(cached.pop("fallbacks", 0))
-            parts.append(cached)
-            if advance is not None:
-                advance(size)
-    except KeyboardInterrupt:
-        raise InterruptedRun(
-            f"interrupted after {len(parts)} of {n_chunks} chunks; finished chunks are kept "
-            "in the output folder: run the same command again to resume") from None
-    stats = getattr(ctrl, "stats", None)
-    return _concat(parts), fallbacks, (stats if isinstance(stats, dict) else {})
+    return _concat(parts), fallbacks, type(ctrl).merge_stats(stats_parts)
 
 
 @dataclass
@@ -202,8 +194,10 @@ def select_policy(design: Design, policy: str | None) -> None:
 def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: int | None,
                    steps: int | None, seed: int | None, disturbance: str | None,
                    policy: str | None = None, progress=None,  # noqa: ANN001
-                   chunk: int = 1000) -> SimulationRun:
-    """``umpc simulate``: simulation.json and trajectories.npz."""
+                   chunk: int = 1000, executor: Executor | None = None) -> SimulationRun:
+    """``umpc simulate``: simulation.json and trajectories.npz; chunks run on ``executor``
+    (default in-process)."""
+    executor = executor if executor is not None else InProcess()
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
                            disturbance=disturbance)
@@ -222,7 +216,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     with progress("simulating runs", problem.runs) as advance:
         arrays, fallbacks, stats = simulate_chunks(
             design, x0, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-            disturbance=None, store=store, chunk=chunk, advance=advance, controller=ctrl)
+            disturbance=None, store=store, chunk=chunk, advance=advance, controller=ctrl,
+            executor=executor)
     t_sim = time.perf_counter() - t1
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
                            None if np.isnan(arrays["z"]).all() else arrays["z"],
@@ -231,6 +226,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
     timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
     doc = simulation_document(design, summary, timings)
+    doc["workers"] = executor.workers
     write_npz(folder / "trajectories.npz",
               **{k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
     write_json(folder / "simulation.json", validate_document("simulation", doc))

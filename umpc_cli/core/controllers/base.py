@@ -52,6 +52,17 @@ class Controller(ABC):
     def step(self, k: int, X: np.ndarray) -> StepResult:
         """Inputs for the states ``X`` (shape ``(R, n)``) at time ``k``."""
 
+    def chunk_stats(self) -> dict[str, np.ndarray]:
+        """What :meth:`merge_stats` needs of the runs this controller made, as flat named
+        arrays (stored with a Monte Carlo chunk, so chunks computed by different controllers
+        or processes report the same statistics as one controller would); default none."""
+        return {}
+
+    @classmethod
+    def merge_stats(cls, parts: list[dict[str, np.ndarray]]) -> dict:
+        """The controller statistics of several chunks' :meth:`chunk_stats`, in chunk order."""
+        return {}
+
 
 ControllerFactory = Callable[[Design], Controller]
 _CONTROLLERS: dict[str, ControllerFactory] = {}

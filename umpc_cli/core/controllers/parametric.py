@@ -24,6 +24,7 @@ from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 
 _OPTIMAL = SolveStatus.OPTIMAL.code
+_SIZE_KEYS = ("variables", "equalities", "inequalities")
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,3 +221,33 @@ class ParametricController(Controller):
                              "regions": len(self.cache.regions)}
         s["qp_size_solved"] = self.qp.size
         return s
+
+    def chunk_stats(self) -> dict[str, np.ndarray]:
+        """The counters of :attr:`stats` (``qp_size_solved`` apart), flattened."""
+        s = self.stats
+        s.pop("qp_size_solved")
+        out = {"qp_size_solved": np.array([self.qp.size[k] for k in _SIZE_KEYS])}
+        for key, value in s.items():
+            if isinstance(value, dict):
+                out.update({f"{key}.{k}": np.array(v) for k, v in value.items()})
+            else:
+                out[key] = np.array(value)
+        return out
+
+    @classmethod
+    def merge_stats(cls, parts: list[dict[str, np.ndarray]]) -> dict:
+        """Counters summed over chunks (regions: as many as the chunks' caches built)."""
+        if not parts:
+            return {}
+        keys = sorted({k for p in parts for k in p} - {"qp_size_solved"})
+        out: dict = {}
+        for key in keys:
+            total = int(sum(int(p[key]) for p in parts if key in p))
+            head, _, tail = key.partition(".")
+            if tail:
+                out.setdefault(head, {})[tail] = total
+            else:
+                out[key] = total
+        out["qp_size_solved"] = dict(zip(_SIZE_KEYS, (int(v) for v in parts[0]["qp_size_solved"]),
+                                         strict=True))
+        return out

@@ -346,6 +346,12 @@ class PolytopeLP:
         self._V: np.ndarray | None = None
         self._V_stale = True
 
+    def __getstate__(self) -> dict:
+        """Picklable (a design sent to other processes): the HiGHS object is rebuilt lazily."""
+        state = dict(self.__dict__)
+        state["_lp_obj"] = None
+        return state
+
     @property
     def _lp(self) -> _HighsLP:
         if self._lp_obj is None:

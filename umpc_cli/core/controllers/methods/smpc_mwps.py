@@ -197,29 +197,40 @@ class MwpsController(Controller):
                 T[i] = Hs[a:b].max(axis=0) + self.c
         return T
 
+    _RECORDS = ("S_hat", "S_lo", "S_hi", "S_target", "N_k")
+
+    def _records(self) -> list[tuple[np.ndarray, ...]]:
+        parts = [*self._history]
+        if hasattr(self, "S_hat"):
+            parts.append((self.S_hat, self.S_lo, self.S_hi, self.S_target, self.N_k))
+        return parts
+
     @property
     def stats(self) -> dict:
         """Per step k, over all missions run so far: the remaining-MWPS estimate Ŝ_k of
         (7.22) (mean, 1 % quantile, mean 99 % interval), the target S_k = γ_k Ŝ_k and N_k."""
-        parts = [*self._history]
-        if hasattr(self, "S_hat"):
-            parts.append((self.S_hat, self.S_lo, self.S_hi, self.S_target, self.N_k))
+        return _summary(self._records(), self.profile)
+
+    def chunk_stats(self) -> dict[str, np.ndarray]:
+        """The per-mission records (R, N̄) and the profile seconds."""
+        parts = self._records()
         if not parts:
             return {}
-        S_hat, S_lo, S_hi, S_t, N_k = (np.concatenate([p[i] for p in parts]) for i in range(5))
+        out = {name: np.concatenate([p[i] for p in parts])
+               for i, name in enumerate(self._RECORDS)}
+        out.update({f"profile.{k}": np.array(v) for k, v in self.profile.items()})
+        return out
 
-        def per_step(a: np.ndarray, f) -> list:  # noqa: ANN001
-            return [None if np.all(np.isnan(col)) else float(f(col[~np.isnan(col)]))
-                    for col in a.T.astype(float)]
-
-        return {"remaining_mwps": {
-            "estimate_mean": per_step(S_hat, np.mean),
-            "estimate_q01": per_step(S_hat, lambda c: np.quantile(c, 0.01)),
-            "interval_lower_mean": per_step(S_lo, np.mean),
-            "interval_upper_mean": per_step(S_hi, np.mean),
-            "target_mean": per_step(S_t, np.mean),
-            "samples_N_k_median": per_step(np.where(N_k > 0, N_k, np.nan), np.median)},
-            "profile_s": dict(self.profile)}
+    @classmethod
+    def merge_stats(cls, parts: list[dict[str, np.ndarray]]) -> dict:
+        """:attr:`stats` of the missions of all chunks (records concatenated in order)."""
+        parts = [p for p in parts if p]
+        if not parts:
+            return {}
+        records = [tuple(p[name] for name in cls._RECORDS) for p in parts]
+        profile = {k.split(".", 1)[1]: float(sum(float(p[k]) for p in parts))
+                   for k in parts[0] if k.startswith("profile.")}
+        return _summary(records, profile)
 
     def step(self, k: int, X: np.ndarray) -> StepResult:
         if not 0 <= k < self.Nb:
@@ -275,3 +286,23 @@ class MwpsController(Controller):
 
 
 register_controller("smpc-mwps")(MwpsController)
+
+
+def _summary(parts: list[tuple[np.ndarray, ...]], profile: dict) -> dict:
+    """Per-step summaries of the records ``(Ŝ_k, lower, upper, S_k, N_k)`` of missions."""
+    if not parts:
+        return {}
+    S_hat, S_lo, S_hi, S_t, N_k = (np.concatenate([p[i] for p in parts]) for i in range(5))
+
+    def per_step(a: np.ndarray, f) -> list:  # noqa: ANN001
+        return [None if np.all(np.isnan(col)) else float(f(col[~np.isnan(col)]))
+                for col in a.T.astype(float)]
+
+    return {"remaining_mwps": {
+        "estimate_mean": per_step(S_hat, np.mean),
+        "estimate_q01": per_step(S_hat, lambda c: np.quantile(c, 0.01)),
+        "interval_lower_mean": per_step(S_lo, np.mean),
+        "interval_upper_mean": per_step(S_hi, np.mean),
+        "target_mean": per_step(S_t, np.mean),
+        "samples_N_k_median": per_step(np.where(N_k > 0, N_k, np.nan), np.median)},
+        "profile_s": dict(profile)}
