@@ -141,3 +141,27 @@ def test_mission_chunks_give_the_counts_of_run_missions() -> None:
     assert (got.missions, got.successes) == (ref.missions, ref.successes)
     assert np.array_equal(got.stage_safe, ref.stage_safe)
     assert got.chunk_successes == ref.chunk_successes
+
+
+def test_chunk_independent_controllers_keep_their_promise() -> None:
+    """smpc-mwps says ``chunk_independent``: reused, it gives later chunks the same bits as
+    a fresh controller does (the others are rebuilt per chunk)."""
+    from umpc_cli.core.controllers.base import build_controller
+    from umpc_cli.core.simulation.closed_loop import run_closed_loop
+
+    p = load_problem(CONFIGS / "ch7_mwps_double_integrator.yaml")
+    design, x0 = make_design(p), np.asarray(p.x0, dtype=float)
+    reused = build_controller(design)
+    assert reused.chunk_independent
+    for first in (0, 300, 600):
+        a = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
+                            controller=reused)
+        b = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
+                            controller=build_controller(design))
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+
+
+def test_parametric_controllers_are_not_chunk_independent() -> None:
+    from umpc_cli.core.controllers.parametric import ParametricController
+
+    assert ParametricController.chunk_independent is False

@@ -1,7 +1,9 @@
 """The chunks of umpc's Monte Carlo runs, as pure picklable work (see :mod:`.chunks`).
 
-Each chunk builds its own controller from the design: the region cache of a parametric
-controller keeps critical regions across calls, and a parameter within the 1e-9 tolerance
+Each chunk builds its own controller from the design (for missions, one controller per
+process serves every chunk where it is ``chunk_independent``, e.g. smpc-mwps): the region
+cache of a parametric controller keeps critical regions across calls, and a parameter within
+the 1e-9 tolerance
 of two cached regions gets the optimizer of whichever region is tried first, so a
 controller reused across chunks makes chunk i depend, in the last bits, on the chunks run
 before it (measured: up to 1e-9 on AC9). A fresh controller costs 0.1–5 ms per chunk and
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import Distribution
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
@@ -87,9 +89,28 @@ class MissionChunks:
     def compute(self, index: int) -> dict[str, np.ndarray]:
         c = mwps.run_chunk(self.design, self.x0, index=index, chunk=self.chunk,
                            missions=self.missions, length=self.length, seed=self.seed,
-                           safe_set=self.safe_set, controller=build_controller(self.design))
+                           safe_set=self.safe_set, controller=self._controller())
         return {"missions": np.array(c.missions), "successes": np.array(c.successes),
                 "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
+
+    def _controller(self) -> Controller:
+        """A fresh controller, or this process's one where reuse cannot change the numbers
+        (``chunk_independent``: smpc-mwps keeps its design-seeded pools, ~30 % of a chunk)."""
+        ctrl = self.__dict__.get("_ctrl")
+        if ctrl is None:
+            ctrl = build_controller(self.design)
+            if ctrl.chunk_independent:
+                object.__setattr__(self, "_ctrl", ctrl)
+        ctrl.forget_stats()
+        return ctrl
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_ctrl", None)  # a process builds its own
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
 
     @staticmethod
     def counts(arrays: dict[str, np.ndarray], chunk: int) -> mwps.MissionCounts:

@@ -13,10 +13,12 @@ from umpc_cli.cli.commands.options import (
     OutOpt,
     QuietOpt,
     RunsOpt,
+    SchedulerOpt,
     SeedOpt,
     SpecArg,
     StepsOpt,
     TimeLimitOpt,
+    WorkersOpt,
 )
 from umpc_cli.cli.console import Output, table
 from umpc_cli.core.synthesis.methods import method_names
@@ -44,19 +46,22 @@ def register(app: typer.Typer) -> None:
         x0: Annotated[str | None, typer.Option(
             "--x0", metavar="X0", help="Common initial state, e.g. '48,-7' "
             "\\[default: simulation.x0 of the spec].")] = None,
+        workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
         from umpc_cli.cli.comparison import run_comparison
+        from umpc_cli.distributed.cluster import cluster_options, open_executor
 
         o = Output(json, quiet)
         names = [m for m in methods.replace(" ", "").split(",") if m]
         if not names:
             raise BadInputError("--methods: give at least one method")
-        with run_budget(o, time_limit):
+        cluster = cluster_options(workers, scheduler)  # checked before any work
+        with run_budget(o, time_limit), open_executor(cluster) as executor:
             run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
-                                 x0=_floats(x0), progress=o.progress)
+                                 x0=_floats(x0), progress=o.progress, executor=executor)
         rows, notes = [], []
         for name, e in run.document["methods"].items():
             dom = e.get("domain") or {}

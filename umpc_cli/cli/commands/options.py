@@ -49,3 +49,11 @@ TimeLimitOpt = Annotated[float | None, typer.Option(
     "--time-limit", metavar="SECONDS",
     help="Stop with exit 3, naming the stage, once this much wall time is spent "
     "\\[default: no limit].")]
+WorkersOpt = Annotated[int | None, typer.Option(
+    "--workers", metavar="N", show_default=False,
+    help="Run the Monte Carlo chunks on a local Dask cluster of N worker processes (the "
+    "same answer as in-process) \\[default: in-process].")]
+SchedulerOpt = Annotated[str | None, typer.Option(
+    "--scheduler", metavar="ADDRESS", show_default=False,
+    help="Run the chunks on a running Dask cluster, e.g. tcp://127.0.0.1:8786 (exit 2 if "
+    "it cannot be reached within UMPC_CONNECT_TIMEOUT seconds, default 5).")]

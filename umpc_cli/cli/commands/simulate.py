@@ -15,10 +15,12 @@ from umpc_cli.cli.commands.options import (
     OutOpt,
     QuietOpt,
     RunsOpt,
+    SchedulerOpt,
     SeedOpt,
     SpecArg,
     StepsOpt,
     TimeLimitOpt,
+    WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
 
@@ -35,6 +37,7 @@ def register(app: typer.Typer) -> None:
         disturbance: Annotated[str | None, typer.Option(
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
             "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
+        workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
     ) -> None:
@@ -42,11 +45,15 @@ def register(app: typer.Typer) -> None:
         import numpy as np
 
         from umpc_cli.cli.pipeline import run_simulation
+        from umpc_cli.distributed.cluster import cluster_options, open_executor
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit), junit_on_failure(junit, "simulate", spec):
+        cluster = cluster_options(workers, scheduler)  # checked before any work
+        with run_budget(o, time_limit), junit_on_failure(junit, "simulate", spec), \
+                open_executor(cluster) as executor:
             run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
-                                 disturbance=disturbance, policy=policy, progress=o.progress)
+                                 disturbance=disturbance, policy=policy, progress=o.progress,
+                                 executor=executor)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

@@ -14,9 +14,11 @@ from umpc_cli.cli.commands.options import (
     MethodOpt,
     OutOpt,
     QuietOpt,
+    SchedulerOpt,
     SeedOpt,
     SpecArg,
     TimeLimitOpt,
+    WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
 
@@ -46,6 +48,7 @@ def register(app: typer.Typer) -> None:
         policy: Annotated[str | None, typer.Option(
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
             "mixture) \\[default: lp].")] = None,
+        workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
     ) -> None:
@@ -57,12 +60,16 @@ def register(app: typer.Typer) -> None:
         confidence sequence, valid whenever it stops.
         """
         from umpc_cli.cli.certify import run_certificate
+        from umpc_cli.distributed.cluster import cluster_options, open_executor
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit), junit_on_failure(junit, "verify-mwps", spec):
+        cluster = cluster_options(workers, scheduler)  # checked before any work
+        with run_budget(o, time_limit), junit_on_failure(junit, "verify-mwps", spec), \
+                open_executor(cluster) as executor:
             run = run_certificate(spec, out, missions=missions, confidence=confidence,
                                   threshold=threshold, seed=seed, method=method, length=length,
-                                  policy=policy, max_missions=max_missions, progress=o.progress)
+                                  policy=policy, max_missions=max_missions, progress=o.progress,
+                                  executor=executor)
         d = run.document
         what = d["certifies"]
         rows = [

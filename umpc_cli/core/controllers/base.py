@@ -52,6 +52,15 @@ class Controller(ABC):
     def step(self, k: int, X: np.ndarray) -> StepResult:
         """Inputs for the states ``X`` (shape ``(R, n)``) at time ``k``."""
 
+    #: True when reusing this controller for another chunk gives that chunk bitwise the same
+    #: results as a fresh controller (no cache whose contents change the numbers).
+    chunk_independent = False
+
+    def forget_stats(self) -> None:
+        """Drop the per-run records kept for ``stats`` (a controller reused for chunks whose
+        statistics are not wanted keeps no memory of them); default: nothing kept."""
+        return None
+
     def chunk_stats(self) -> dict[str, np.ndarray]:
         """What :meth:`merge_stats` needs of the runs this controller made, as flat named
         arrays (stored with a Monte Carlo chunk, so chunks computed by different controllers

@@ -198,6 +198,13 @@ class MwpsController(Controller):
         return T
 
     _RECORDS = ("S_hat", "S_lo", "S_hi", "S_target", "N_k")
+    #: the cached pools and sample sizes are functions of the design seed and (ε, d) alone
+    chunk_independent = True
+
+    def forget_stats(self) -> None:
+        self._history.clear()
+        for name in self._RECORDS:
+            self.__dict__.pop(name, None)
 
     def _records(self) -> list[tuple[np.ndarray, ...]]:
         parts = [*self._history]

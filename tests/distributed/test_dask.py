@@ -1,0 +1,150 @@
+"""Monte Carlo on Dask (127.0.0.1 only): the same artifacts as in-process, a worker killed
+mid-run changes nothing, an unreachable scheduler or a foreign umpc version is exit 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from distributed import Client, LocalCluster
+
+from umpc_cli.cli.app import main
+
+CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "thesis"
+EX31 = CONFIGS / "ch3_ex1_double_integrator.yaml"
+CH7 = CONFIGS / "ch7_mwps_double_integrator.yaml"
+VOLATILE = {"created", "timings_s", "workers"}  # what may differ between executors
+
+
+def _doc(path: Path) -> dict:
+    doc = json.loads(path.read_text())
+    for key in VOLATILE:
+        doc.pop(key, None)
+    if "solver" in doc:
+        doc["solver"].pop("solve_time_s")
+        doc["solver"].get("controller", {}).pop("profile_s", None)
+    return doc
+
+
+@pytest.fixture(scope="module")
+def cluster():  # noqa: ANN201
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=40) as c, \
+            Client(c, set_as_default=False) as client:
+        yield c, client
+
+
+def test_two_local_workers_simulate_like_in_process(tmp_path: Path) -> None:
+    args = ["simulate", str(EX31), "--runs", "3500", "--steps", "8", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    assert main([*args, "-o", str(tmp_path / "b"), "--workers", "2"]) == 0
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert json.loads((b / "simulation.json").read_text())["workers"] == 2
+    assert json.loads((a / "simulation.json").read_text())["workers"] == 0
+    assert _doc(a / "simulation.json") == _doc(b / "simulation.json")
+    ta, tb = np.load(a / "trajectories.npz"), np.load(b / "trajectories.npz")
+    assert ta.files == tb.files
+    for key in ("x", "u", "w", "z", "status", "value"):
+        assert np.array_equal(ta[key], tb[key], equal_nan=True), key
+    assert not (b / ".chunks").exists()
+
+
+def test_scheduler_verify_mwps_like_in_process(tmp_path: Path, cluster) -> None:  # noqa: ANN001
+    args = ["verify-mwps", str(CH7), "--missions", "9000", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    assert main([*args, "-o", str(tmp_path / "b"), "--scheduler",
+                 cluster[0].scheduler_address]) == 0
+    a, b = _doc(tmp_path / "a" / "certificate.json"), _doc(tmp_path / "b" / "certificate.json")
+    assert a == b and a["missions"] == 9000
+
+
+def test_compare_on_the_cluster_like_in_process(tmp_path: Path, cluster) -> None:  # noqa: ANN001
+    args = ["compare", str(EX31), "--methods", "tube-tvcs,tube-rigid", "--runs", "1500",
+            "--steps", "6", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    assert main([*args, "-o", str(tmp_path / "b"), "--scheduler",
+                 cluster[0].scheduler_address]) == 0
+
+    def strip(path: Path) -> dict:
+        doc = _doc(path)
+        for entry in doc["methods"].values():
+            entry.pop("solve_time_s")
+        return doc
+
+    assert strip(tmp_path / "a" / "comparison.json") == strip(tmp_path / "b" / "comparison.json")
+
+
+def test_a_worker_killed_mid_run_gives_the_same_certificate(tmp_path: Path,
+                                                            cluster) -> None:  # noqa: ANN001
+    c, client = cluster
+    args = ["verify-mwps", str(CH7), "--missions", "24000", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    pids = client.run(os.getpid)
+    victim = sorted(pids.values())[0]
+    chunks = tmp_path / "b" / ".chunks"
+    seen: dict[str, int] = {}
+
+    def kill_when_running() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            done = len(list(chunks.rglob("chunk-*.npz"))) if chunks.exists() else 0
+            if done >= 2:  # the run is under way, most chunks still to come
+                seen["done_at_kill"] = done
+                os.kill(victim, signal.SIGKILL)
+                return
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_when_running)
+    killer.start()
+    code = main([*args, "-o", str(tmp_path / "b"), "--scheduler", c.scheduler_address])
+    killer.join()
+    assert code == 0
+    assert "done_at_kill" in seen and seen["done_at_kill"] < 12  # 12 chunks of 2000
+    assert victim not in client.run(os.getpid).values()  # it really died (and was replaced)
+    assert _doc(tmp_path / "a" / "certificate.json") == _doc(tmp_path / "b" / "certificate.json")
+
+
+def test_unreachable_scheduler_is_exit_2_naming_it(tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    monkeypatch.setenv("UMPC_CONNECT_TIMEOUT", "1")
+    t = time.monotonic()
+    code = main(["verify-mwps", str(CH7), "--missions", "100", "-o", str(tmp_path),
+                 "--scheduler", address])
+    assert code == 2 and time.monotonic() - t < 15
+    assert address in capsys.readouterr().err
+    assert not (tmp_path / "certificate.json").exists()
+
+
+@pytest.mark.parametrize("option", [["--workers", "0"], ["--scheduler", "nowhere"],
+                                    ["--scheduler", "tcp://127.0.0.1:70000"],
+                                    ["--workers", "2", "--scheduler", "tcp://127.0.0.1:8786"]])
+def test_bad_cluster_options_are_exit_2_before_any_work(tmp_path: Path, option: list[str]
+                                                        ) -> None:
+    assert main(["simulate", str(EX31), "-o", str(tmp_path), "--quiet", *option]) == 2
+    assert not any(tmp_path.iterdir())
+
+
+def test_a_worker_with_another_umpc_version_is_refused(tmp_path: Path, cluster,  # noqa: ANN001
+                                                       monkeypatch: pytest.MonkeyPatch,
+                                                       capsys: pytest.CaptureFixture[str]
+                                                       ) -> None:
+    import umpc_cli.distributed.cluster as dc
+
+    monkeypatch.setattr(dc, "__version__", "0.0.0-other")  # this client now differs
+    code = main(["simulate", str(EX31), "--runs", "50", "-o", str(tmp_path),
+                 "--scheduler", cluster[0].scheduler_address])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "refused" in err and "0.0.0-other" in err

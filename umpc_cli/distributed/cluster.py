@@ -1,0 +1,204 @@
+"""Chunks as tasks on a Dask cluster: ``--workers N`` (a local cluster of N processes) or
+``--scheduler ADDRESS`` (a running ``dask scheduler`` with ``dask worker ADDRESS`` processes).
+
+This module imports ``distributed`` only inside :func:`open_executor`'s Dask branch, so the
+default in-process run never loads Dask. What it guarantees:
+
+* the work (design, x₀, settings) is scattered to the workers once; a task carries only its
+  chunk index, and returns ``(index, umpc version, arrays)``;
+* every worker runs one thread, BLAS single-threaded (``threadpool_limits(1)`` around each
+  chunk; local workers also get ``OMP_NUM_THREADS=1``), like the CLI;
+* a worker whose umpc version differs from this one is refused, at connect and on every
+  result (it could give another answer): exit 2 naming the worker;
+* a scheduler that cannot be reached within ``UMPC_CONNECT_TIMEOUT`` seconds (default
+  :data:`DEFAULT_CONNECT_TIMEOUT_S`), or that has no worker by then: exit 2 naming it;
+* a worker that dies mid-chunk: Dask reruns the chunk elsewhere (chunks are pure), the
+  answer is unchanged.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+from umpc_cli import __version__
+from umpc_cli.distributed.chunks import Arrays, ChunkWork, Executor, InProcess
+from umpc_cli.errors import BadInputError
+
+DEFAULT_CONNECT_TIMEOUT_S = 5.0
+TIMEOUT_ENV = "UMPC_CONNECT_TIMEOUT"
+_ADDRESS = re.compile(
+    r"^(?:(?:tcp|tls|ws|wss|ucx)://)?"
+    r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?)"
+    r":(?P<port>\d{1,5})$")
+_SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
+                      "MKL_NUM_THREADS": "1"}
+
+
+@dataclass(frozen=True, slots=True)
+class ClusterOptions:
+    """Validated ``--workers`` / ``--scheduler`` (exactly one is set)."""
+
+    workers: int | None
+    scheduler: str | None
+    timeout_s: float
+
+
+def connect_timeout() -> float:
+    """Seconds to wait for a scheduler (``UMPC_CONNECT_TIMEOUT``, default 5)."""
+    text = os.environ.get(TIMEOUT_ENV)
+    if text is None:
+        return DEFAULT_CONNECT_TIMEOUT_S
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0.0 < value <= 3600.0:
+        raise BadInputError(f"{TIMEOUT_ENV}={text!r}: expected seconds in (0, 3600]")
+    return value
+
+
+def cluster_options(workers: int | None, scheduler: str | None) -> ClusterOptions | None:
+    """Check ``--workers``/``--scheduler`` before any work; ``None`` means in-process."""
+    if workers is not None and scheduler is not None:
+        raise BadInputError("--workers and --scheduler exclude each other: --workers N starts "
+                            "a local cluster, --scheduler ADDRESS uses a running one")
+    if workers is not None and workers < 1:
+        raise BadInputError(f"--workers must be ≥ 1, got {workers}")
+    if scheduler is not None:
+        m = _ADDRESS.match(scheduler.strip())
+        if m is None or not 1 <= int(m["port"]) <= 65535:
+            raise BadInputError(f"--scheduler {scheduler!r}: expected an address like "
+                                "tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786)")
+        scheduler = scheduler.strip()
+    if workers is None and scheduler is None:
+        return None
+    return ClusterOptions(workers, scheduler, connect_timeout())
+
+
+@contextmanager
+def open_executor(options: ClusterOptions | None) -> Iterator[Executor]:
+    """The executor of the options: in-process, a local cluster, or a running scheduler
+    (closed on exit; a local cluster is shut down)."""
+    if options is None:
+        yield InProcess()
+        return
+    from distributed import Client, LocalCluster
+
+    cluster = None
+    if options.workers is not None:
+        cluster = LocalCluster(n_workers=options.workers, threads_per_worker=1,
+                               processes=True, host="127.0.0.1", dashboard_address=None,
+                               silence_logs=logging.ERROR, env=dict(_SINGLE_THREAD_ENV))
+        address = cluster.scheduler_address
+    else:
+        address = str(options.scheduler)
+    try:
+        try:
+            client = Client(cluster if cluster is not None else address,
+                            timeout=options.timeout_s, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise BadInputError(f"cannot reach the Dask scheduler at {address} within "
+                                f"{options.timeout_s:g} s ({type(exc).__name__}); start it "
+                                f"with `dask scheduler`, or raise {TIMEOUT_ENV}") from None
+        try:
+            yield DaskExecutor(client, address, options.timeout_s)
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _worker_version() -> str:
+    return __version__
+
+
+def _run_chunk(work: ChunkWork, index: int) -> tuple[int, str, str, Arrays]:
+    """One task: chunk ``index`` of the scattered ``work``, BLAS single-threaded; returns
+    ``(index, umpc version, worker address, arrays)``."""
+    from distributed import get_worker
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        return index, __version__, get_worker().address, work.compute(index)
+
+
+def _refuse(worker: str, version: Any) -> BadInputError:  # noqa: ANN401
+    return BadInputError(f"Dask worker {worker} runs umpc {version}, this client umpc "
+                         f"{__version__}: refused (it could give another answer); install "
+                         "the same version on every worker")
+
+
+class DaskExecutor:
+    """Chunks as Dask tasks; at most ``window`` in flight (more are submitted as they
+    finish, in index order), the rest cancelled when the caller stops early."""
+
+    def __init__(self, client: Any, address: str, timeout_s: float) -> None:  # noqa: ANN401
+        self.client, self.address = client, address
+        try:
+            client.wait_for_workers(1, timeout=timeout_s)
+        except (TimeoutError, OSError):
+            raise BadInputError(f"the Dask scheduler at {address} has no worker after "
+                                f"{timeout_s:g} s; start some with `dask worker {address}`"
+                                ) from None
+        try:
+            versions = client.run(_worker_version)
+        except Exception as exc:  # noqa: BLE001 - any failure to run umpc there is a refusal
+            raise BadInputError(f"the Dask workers at {address} cannot run umpc "
+                                f"({type(exc).__name__}: {exc}); install umpc {__version__} "
+                                "on every worker") from None
+        for worker, version in sorted(versions.items()):
+            if version != __version__:
+                raise _refuse(worker, version)
+        info = client.scheduler_info()["workers"]
+        self.workers = len(info)
+        threads = sum(int(w.get("nthreads", 1)) for w in info.values())
+        self.window = max(4, 4 * threads)
+
+    @contextmanager
+    def stream(self, work: ChunkWork, indices: list[int]
+               ) -> Iterator[Iterator[tuple[int, Arrays]]]:
+        from distributed import as_completed
+
+        client = self.client
+        [handle] = client.scatter([work], broadcast=True, hash=False)
+        tag = uuid.uuid4().hex[:12]
+        todo = iter(indices)
+        live: dict[str, Any] = {}
+
+        def submit_next() -> Any | None:  # noqa: ANN401 - a distributed.Future
+            i = next(todo, None)
+            if i is None:
+                return None
+            f = client.submit(_run_chunk, handle, i, key=f"umpc-chunk-{tag}-{i}", pure=False)
+            live[f.key] = f
+            return f
+
+        first = [f for f in (submit_next() for _ in range(self.window)) if f is not None]
+        done = as_completed(first, loop=client.loop)
+
+        def results() -> Iterator[tuple[int, Arrays]]:
+            for f in done:
+                index, version, worker, arrays = f.result()
+                if version != __version__:
+                    raise _refuse(worker, version)
+                live.pop(f.key, None)
+                f.release()
+                nxt = submit_next()
+                if nxt is not None:
+                    done.add(nxt)
+                yield index, arrays
+
+        try:
+            yield results()
+        finally:
+            if live:
+                client.cancel(list(live.values()), force=True)
+            client.cancel([handle], force=True)
