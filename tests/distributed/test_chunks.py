@@ -145,7 +145,10 @@ def test_mission_chunks_give_the_counts_of_run_missions() -> None:
 
 def test_chunk_independent_controllers_keep_their_promise() -> None:
     """smpc-mwps says ``chunk_independent``: reused, it gives later chunks the same bits as
-    a fresh controller does (the others are rebuilt per chunk)."""
+    a fresh controller does (the others are rebuilt per chunk). BLAS single-threaded, as
+    the CLI and the workers run: multi-threaded BLAS alone changes the last bits of u."""
+    from threadpoolctl import threadpool_limits
+
     from umpc_cli.core.controllers.base import build_controller
     from umpc_cli.core.simulation.closed_loop import run_closed_loop
 
@@ -153,12 +156,13 @@ def test_chunk_independent_controllers_keep_their_promise() -> None:
     design, x0 = make_design(p), np.asarray(p.x0, dtype=float)
     reused = build_controller(design)
     assert reused.chunk_independent
-    for first in (0, 300, 600):
-        a = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
-                            controller=reused)
-        b = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
-                            controller=build_controller(design))
-        assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
+    with threadpool_limits(limits=1):
+        for first in (0, 300, 600):
+            a = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
+                                controller=reused)
+            b = run_closed_loop(design, x0, steps=p.steps, runs=300, seed=0, first_run=first,
+                                controller=build_controller(design))
+            assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
 
 
 def test_parametric_controllers_are_not_chunk_independent() -> None:

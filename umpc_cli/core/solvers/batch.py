@@ -96,6 +96,9 @@ class BatchQP:
                 X[i] = np.nan
                 continue
             X[i], A[i], done[i] = res.x, res.z > 0, True
+            # the active set's closed form replaces the iterative answer where it verifies:
+            # proxsuite's last bits vary with memory alignment, this formula's do not
+            self._try(np.array([i]), A[i][None, :], g, U, X, A, done)
             if todo.size:
                 before = int(done.sum())
                 self._try(todo, np.broadcast_to(A[i], (todo.size, nr)), g, U, X, A, done)
