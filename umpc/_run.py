@@ -14,10 +14,12 @@ import numpy as np
 from umpc._design import Design
 from umpc_cli.artifacts.atomic import to_jsonable, write_json, write_npz
 from umpc_cli.cli.certify import certifies, design_target, method_guarantee
-from umpc_cli.cli.pipeline import assert_checks, check_initial_state
-from umpc_cli.core.simulation.closed_loop import ClosedLoopResult, run_closed_loop
+from umpc_cli.cli.pipeline import assert_checks, check_initial_state, simulate_chunks
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps
+from umpc_cli.distributed.chunks import InProcess, run_chunks
+from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
 from umpc_cli.report.documents import certificate_document, simulation_document
 from umpc_cli.report.html import build_report
@@ -94,19 +96,13 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
                                                                   p.W)
     t0 = time.perf_counter()
     ctrl = check_initial_state(design.core, x)
-    parts = [run_closed_loop(design.core, x, steps=steps, runs=min(CHUNK, runs - first),
-                             seed=seed, disturbance=dist, first_run=first, controller=ctrl)
-             for first in range(0, runs, CHUNK)]
-
-    def cat(name: str) -> np.ndarray | None:
-        vals = [getattr(r, name) for r in parts]
-        return None if any(v is None for v in vals) else np.concatenate(vals)
-
-    res = ClosedLoopResult(cat("x"), cat("u"), cat("w"), cat("z"), cat("status"),
-                           cat("value"), cat("solve_time_s"), sum(r.fallbacks for r in parts))
-    stats = getattr(ctrl, "stats", None)
-    summary = summarize(design.core, res, seed=seed, x0=x,
-                        controller_stats=stats if isinstance(stats, dict) else {})
+    arrays, fallbacks, stats = simulate_chunks(design.core, x, runs=runs, steps=steps,
+                                               seed=seed, disturbance=dist, store=None,
+                                               chunk=CHUNK, controller=ctrl)
+    z = None if np.isnan(arrays["z"]).all() else arrays["z"]
+    res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
+                           arrays["value"], arrays["solve_time_s"], fallbacks)
+    summary = summarize(design.core, res, seed=seed, x0=x, controller_stats=stats)
     doc = simulation_document(design.core, summary,
                               {"simulation": time.perf_counter() - t0,
                                "design": float(design.core.timings_s.get("total", 0.0))})
@@ -146,10 +142,11 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
     if thr is None:
         raise BadInputError("threshold is required: this method states no MWPS target")
     x = _x0(design, None)
-    ctrl = check_initial_state(design.core, x)
-    parts = [mwps.run_chunk(design.core, x, index=i, chunk=CHUNK, missions=count,
-                            length=length, seed=seed, safe_set=p.X, controller=ctrl)
-             for i in range(-(-count // CHUNK))]
+    check_initial_state(design.core, x)
+    work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X)
+    parts: list[mwps.MissionCounts] = []
+    run_chunks(work, executor=InProcess(), store=None,
+               on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, CHUNK)))
     counts = mwps.combine(parts)
     cert = mwps.certify(counts, confidence, float(thr))
     extra = {"mission_length": length, "seed": seed,

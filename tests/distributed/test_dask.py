@@ -65,6 +65,19 @@ def test_scheduler_verify_mwps_like_in_process(tmp_path: Path, cluster) -> None:
     assert a == b and a["missions"] == 9000
 
 
+def test_sequential_certificate_on_the_cluster_stops_where_in_process_does(
+        tmp_path: Path, cluster) -> None:  # noqa: ANN001
+    """``--missions auto`` decides after every chunk in index order: the same stopping
+    point and certificate whatever order the workers finish in."""
+    args = ["verify-mwps", str(CH7), "--missions", "auto", "--threshold", "0.99", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    assert main([*args, "-o", str(tmp_path / "b"), "--scheduler",
+                 cluster[0].scheduler_address]) == 0
+    a, b = _doc(tmp_path / "a" / "certificate.json"), _doc(tmp_path / "b" / "certificate.json")
+    assert a == b and a["decision"] == "certified"
+    assert a["missions"] < a["sequential"]["max_missions"]  # it stopped early
+
+
 def test_compare_on_the_cluster_like_in_process(tmp_path: Path, cluster) -> None:  # noqa: ANN001
     args = ["compare", str(EX31), "--methods", "tube-tvcs,tube-rigid", "--runs", "1500",
             "--steps", "6", "--quiet"]
