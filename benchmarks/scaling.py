@@ -14,7 +14,8 @@ Cases
 
 For each case and method: the design time (median of ``--reps`` designs after a warm-up),
 the facet count of each set, the QP's inequality rows, and the median online step of a short
-closed loop (``--runs`` × ``--steps`` from x₀ = 0 or the spec's x₀). Timings are wall clock
+closed loop (``--runs`` × ``--steps`` from the largest feasible ``s·x̄``, x̄ the spec's x₀ or
+``(1, −1, 1, …)``; see :func:`start`). Timings are wall clock
 on whatever machine runs this; on a shared machine take the medians with care.
 
     python benchmarks/scaling.py                      # all cases, all methods
@@ -35,6 +36,7 @@ from threadpoolctl import threadpool_limits
 
 from umpc_cli.core.controllers.base import build_controller
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.errors import UmpcError
 from umpc_cli.spec import load_problem
@@ -62,7 +64,7 @@ def random_spec(n: int, m: int, seed: int) -> dict:
         "cost": {"Q": {"eye": n, "scale": 1}, "R": {"eye": m, "scale": 1}, "P": "lqr"},
         "feedback": {"K": "lqr"}, "horizon": 10,
         "controller": {"method": "tube-tvcs"},
-        "simulation": {"x0": [0.0] * n, "steps": 30, "runs": 20, "seed": 0},
+        "simulation": {"steps": 30, "runs": 20, "seed": 0},
     }
 
 
@@ -94,6 +96,20 @@ def cases(folder: Path) -> dict[str, dict[str, Path]]:
     return out
 
 
+def start(design, ctrl, problem) -> np.ndarray:  # noqa: ANN001
+    """The first of ``s·x̄`` (x̄ the spec's x₀, else ``(1, −1, 1, …)``; s = 1, 0.8, 0.6, …)
+    where the online problem is feasible: a state away from the terminal set, so the QP's
+    constraints are active, and the same for every method up to the scale."""
+    sign = np.where(np.arange(problem.n) % 2 == 0, 1.0, -1.0)
+    base = np.asarray(problem.x0, dtype=float) if problem.x0 is not None else sign
+    for s in (1.0, 0.8, 0.6, 0.4, 0.2, 0.1):
+        x = s * base
+        ctrl.reset(x[None, :], [np.random.default_rng(0)])
+        if int(ctrl.step(0, x[None, :]).status[0]) == SolveStatus.OPTIMAL.code:
+            return x
+    return np.zeros(problem.n)
+
+
 def measure(path: Path, method: str, reps: int, runs: int, steps: int) -> dict:
     """Design ``reps`` times (median), then a short closed loop for the online step."""
     problem = load_problem(path, method=method)
@@ -103,10 +119,9 @@ def measure(path: Path, method: str, reps: int, runs: int, steps: int) -> dict:
         t = time.perf_counter()
         design = fn(problem)
         times.append(time.perf_counter() - t)
-    x0 = problem.x0 if problem.x0 is not None else np.zeros(problem.n)
     ctrl = build_controller(design)
-    res = run_closed_loop(design, np.asarray(x0, float), steps=steps, runs=runs, seed=0,
-                          controller=ctrl)
+    x0 = start(design, ctrl, problem)
+    res = run_closed_loop(design, x0, steps=steps, runs=runs, seed=0, controller=ctrl)
     return {"design_s": statistics.median(times),
             "facets": {k: S.n_facets for k, S in design.sets.items()},
             "rows": design.qp_size.get("inequalities"),
