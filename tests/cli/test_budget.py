@@ -74,3 +74,24 @@ def test_stage_lines_on_stderr_unless_quiet(capsys, tmp_path: Path, monkeypatch)
     assert main(["design", str(CART), "-o", str(tmp_path), "--method", "tube-rigid",
                  "--quiet"]) == 0
     assert "…" not in capsys.readouterr().err
+
+
+def test_max_rpi_iterations_report_and_stop_on_the_budget() -> None:
+    import numpy as np
+
+    from umpc_cli.core.sets.basic import Box
+    from umpc_cli.core.sets.invariant import max_rpi
+
+    A_K = np.array([[0.9, 0.3], [-0.3, 0.9]])
+    X0 = Box([-1, -1], [1, 1]).to_hpolytope()
+    W = Box([-0.01, -0.01], [0.01, 0.01])
+    seen = []
+    clock = FakeClock()
+    b = Budget(10.0, lambda stage, detail: seen.append(detail), clock=clock)
+    b.enter("X_f (maximal RPI)")
+    res = max_rpi(A_K, X0, W, progress=b.tick)
+    assert res.iterations >= 2 and len(seen) >= res.iterations
+    assert seen[-1].startswith("X_f: iteration")
+    clock.t = 11.0
+    with pytest.raises(TimeLimitError, match="maximal RPI"):
+        max_rpi(A_K, X0, W, progress=b.tick)

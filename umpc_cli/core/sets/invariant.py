@@ -7,6 +7,7 @@ Notation: ``x⁺ = A_K x + w``, ``w ∈ W``; ``X_0 = {x : H x ≤ h}`` the const
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -48,6 +49,7 @@ def max_rpi(
     max_iter: int = 200,
     tol: Tolerances = DEFAULT_TOLERANCES,
     name: str = "X_f",
+    progress: Callable[[str], None] | None = None,
 ) -> InvariantSetResult:
     """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
 
@@ -75,18 +77,20 @@ def max_rpi(
         If not finitely determined within ``max_iter`` steps (never returned as a result).
     """
     scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
-    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0)
+    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0, progress)
     cert = certify_rpi(A_K, res.set, W)
     if cert.worst >= _ROOM * scale:
         return replace(res, certificate=cert)
     delta = 2.0 * tol.containment * scale
-    res = _iterate(A_K, X0, W, max_iter, tol, name, delta)
+    res = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress)
     return replace(res, certificate=certify_rpi(A_K, res.set, W), tightened=delta)
 
 
 def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
-             tol: Tolerances, name: str, delta: float) -> InvariantSetResult:
-    """The iteration of :func:`max_rpi` with ``δ`` subtracted per step."""
+             tol: Tolerances, name: str, delta: float,
+             progress: Callable[[str], None] | None = None) -> InvariantSetResult:
+    """The iteration of :func:`max_rpi` with ``δ`` subtracted per step; ``progress`` (from
+    the caller's budget) hears of each iteration."""
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
     box = _bounding_box(lp, A_K.shape[0])
@@ -95,6 +99,9 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
     shift = np.zeros(h.size)
     lp_count = 0
     for j in range(1, max_iter + 1):
+        if progress is not None:
+            progress(f"{name}: iteration {j} of at most {max_iter}, "
+                     f"{sum(len(b) for b in kept_b)} rows")
         if W is not None:
             shift = shift + W.support(H @ M)
         shift = shift + delta
@@ -148,10 +155,10 @@ def _bounding_box(lp: PolytopeLP, n: int) -> tuple[np.ndarray, np.ndarray] | Non
 
 def max_pi(
     A: np.ndarray, X0: HPolytope, *, max_iter: int = 200, tol: Tolerances = DEFAULT_TOLERANCES,
-    name: str = "Z_f",
+    name: str = "Z_f", progress: Callable[[str], None] | None = None,
 ) -> InvariantSetResult:
     """Maximal positively invariant set of ``z⁺ = A z`` in ``X_0`` (no disturbance)."""
-    return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name)
+    return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name, progress=progress)
 
 
 @dataclass(frozen=True, slots=True)

@@ -145,7 +145,8 @@ def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Ti
     X0 = HPolytope(base.eta, np.ones(base.Y.n_rows))
     budget = int(problem.options.get("max_iterations", 200))
     with timer("X_f (maximal RPI)"):
-        res = max_rpi(A_K, X0, base.W, max_iter=budget, name="X_f")
+        res = max_rpi(A_K, X0, base.W, max_iter=budget, name="X_f",
+                      progress=problem.budget.tick)
     X_f = res.set
     checks = []
     cert = res.certificate  # independent: fresh LPs over X_f, inside max_rpi
@@ -233,7 +234,7 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     Y_f = HPolytope(rows, np.ones(rows.shape[0]))
     with timer("Z_f (maximal PI)"):
         try:
-            res = max_pi(A_Kf, Y_f, max_iter=budget, name="Z_f")
+            res = max_pi(A_Kf, Y_f, max_iter=budget, name="Z_f", progress=problem.budget.tick)
         except NotConvergedError:
             res = None
     if res is not None and res.set.n_facets <= max_facets(problem):
