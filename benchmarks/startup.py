@@ -7,6 +7,9 @@ subprocess of the installed ``umpc`` script.
 
     python benchmarks/startup.py
     python benchmarks/startup.py --importtime   # + the 15 slowest imports of each case
+    PYTHONPATH=/path/to/other/checkout python benchmarks/startup.py --module
+                                                # `python -m umpc_cli` (honours PYTHONPATH):
+                                                # compare two versions on the same machine
 """
 
 from __future__ import annotations
@@ -30,8 +33,8 @@ CASES: list[tuple[str, list[str], float]] = [
 ]
 
 
-def umpc_command() -> list[str]:
-    exe = shutil.which("umpc")
+def umpc_command(module: bool = False) -> list[str]:
+    exe = None if module else shutil.which("umpc")
     return [exe] if exe else [sys.executable, "-m", "umpc_cli"]
 
 
@@ -58,8 +61,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=15)
     ap.add_argument("--importtime", action="store_true")
+    ap.add_argument("--module", action="store_true", help="run python -m umpc_cli")
     a = ap.parse_args()
-    base = umpc_command()
+    base = umpc_command(a.module)
     env_note = f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}"
     print(f"start-up of {' '.join(base)} ({a.reps} runs each, medians; {env_note})")
     for label, args, target in CASES:

@@ -162,4 +162,4 @@ def test_report_reads_for_a_manager(chromium: str, reports: dict[str, Path],
     assert {"p [m]", "v [m/s]", "F [N]"} <= set(labels)
     assert "time t [s]" in _texts(_figure(cart, "states"))
     assert "projected" in _section(cart, "tube")
-    assert "p [m] = 0.6" in _section(cart, "overview")
+    assert "p = 0.6 m" in _section(cart, "overview")

@@ -27,7 +27,11 @@ def _vec(v: Any, names: list[str] | None = None) -> str:  # noqa: ANN401
     vals = [f"{float(e):.4g}" for e in np.ravel(v)]
     if names and len(names) == len(vals) and any(not _default(n, i) for i, n in
                                                   enumerate(names)):
-        return "(" + ", ".join(f"{n} = {x}" for n, x in zip(names, vals, strict=True)) + ")"
+        parts = []
+        for n, x in zip(names, vals, strict=True):
+            name, _, unit = n.partition(" [")
+            parts.append(f"{name} = {x}" + (f" {unit.rstrip(']')}" if unit else ""))
+        return "(" + ", ".join(parts) + ")"
     return "(" + ", ".join(vals) + ")"
 
 
@@ -73,7 +77,7 @@ def _design_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[str],
         not _default(s.split(" [")[0], i) for i, s in enumerate(states)) else "")
                  if n else "the system")
     if d is None:
-        words.append(f"Method: {what}, for {sys_words}.")
+        words.append(f"Method: {what}" + (f", for {sys_words}." if n else "."))
         return
     checks = d["checks"]
     ok = sum(c["ok"] for c in checks)
@@ -185,8 +189,8 @@ def _comparison_part(b: Bundle, words: list[str]) -> None:
     text = (f"Compared {len(c['methods'])} methods on the same {c['runs']} disturbance "
             f"sequences from x₀ = {_vec(c['x0'], _names(b, 'states'))}")
     if ranked:
-        text += (": by the common closed-loop cost Σ_k ℓ(x_k, u_k) the cheapest is "
-                 f"{ranked[0][1]} ({ranked[0][0]:.6g})")
+        text += (": by the common closed-loop cost Σ_k ℓ(x_k, u_k), cheapest first, "
+                 + ", ".join(f"{k} {v:.6g}" for v, k in ranked))
     if out:
         text += f"; x₀ lies outside the feasible set of {', '.join(out)}"
     words.append(text + ".")
