@@ -218,6 +218,7 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
     regions = [first]
     known = {first.active}
     queue = deque([0])
+    index = _Index(regions)
     neighbours = boundary = unresolved = 0
     stopped = None
     while queue:
@@ -231,7 +232,7 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
             a = reg.A[i]
             step = 1e-7 * (1.0 + np.abs(c).max())
             theta = c + step * a
-            if _locate(regions, theta) is not None:
+            if index.find(theta):
                 neighbours += 1
                 continue
             guess = _neighbour_guess(reg, i, mp)
@@ -240,7 +241,7 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
                 if found != "unresolved":
                     break
                 theta = c + far * step * a
-                if _locate(regions, theta) is not None:
+                if index.find(theta):
                     found = "known"
                     break
                 found = mp.region_at(theta, rng, step, guess)
@@ -263,6 +264,7 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
         rows = [i for i, _ in facets]  # the irredundant rows define the region exactly
         regions[idx] = CriticalRegion(reg.active, reg.A[rows], reg.b[rows], reg.D, reg.e,
                                       reg.centre, reg.radius)
+        index.changed()
         if stopped:
             break
     return Enumeration(regions, neighbours, boundary, unresolved, mp.solves,
@@ -283,9 +285,23 @@ def _neighbour_guess(reg: CriticalRegion, i: int, mp: MPQP) -> tuple[int, ...] |
     return tuple(a for a in reg.active if a != j)
 
 
-def _locate(regions: list[CriticalRegion], theta: np.ndarray, tol: float = 0.0) -> int | None:
-    """Index of a region containing θ (slack ``tol``), or None."""
-    for k, r in enumerate(regions):
-        if np.all(r.A @ theta <= r.b + tol):
-            return k
-    return None
+class _Index:
+    """Point location over the regions found so far, vectorized (all rows stacked)."""
+
+    def __init__(self, regions: list[CriticalRegion]) -> None:
+        self.regions = regions
+        self._built = -1
+        self._dirty = True
+
+    def changed(self) -> None:
+        self._dirty = True
+
+    def find(self, theta: np.ndarray) -> bool:
+        """Whether some region contains θ."""
+        if self._dirty or self._built != len(self.regions):
+            A = [r.A for r in self.regions]
+            self._A, self._b = np.vstack(A), np.concatenate([r.b for r in self.regions])
+            self._starts = np.concatenate([[0], np.cumsum([a.shape[0] for a in A])[:-1]])
+            self._built, self._dirty = len(self.regions), False
+        v = self._A @ theta - self._b
+        return bool(np.any(np.maximum.reduceat(v, self._starts) <= 0.0))
