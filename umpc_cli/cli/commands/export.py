@@ -21,7 +21,7 @@ def register(app: typer.Typer) -> None:
         fmt: Annotated[str, typer.Option(
             "--format", metavar="json|c",
             help="json: controller.json; c: also umpc_controller.h/.c (C99, no allocation) "
-            "\\[default: json].")] = "json",
+            "\\[default: json].", show_default=False)] = "json",
         out: Annotated[Path | None, typer.Option(
             "-o", "--out", metavar="OUT", help="Where to write \\[default: DIR].")] = None,
         spec: Annotated[Path | None, typer.Option(
@@ -30,10 +30,10 @@ def register(app: typer.Typer) -> None:
             "its sha256 must match.")] = None,
         max_regions: Annotated[int, typer.Option(
             "--max-regions", metavar="N", help="Budget of the explicit law's regions "
-            "\\[default: 5000].")] = 5000,
+            "\\[default: 5000].", show_default=False)] = 5000,
         max_seconds: Annotated[float, typer.Option(
             "--max-seconds", metavar="S", help="Time budget of the enumeration "
-            "\\[default: 120].")] = 120.0,
+            "\\[default: 120].", show_default=False)] = 120.0,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Export the online controller: its parametric QP, the explicit law where it can
