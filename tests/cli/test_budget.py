@@ -95,3 +95,18 @@ def test_max_rpi_iterations_report_and_stop_on_the_budget() -> None:
     clock.t = 11.0
     with pytest.raises(TimeLimitError, match="maximal RPI"):
         max_rpi(A_K, X0, W, progress=b.tick)
+
+
+@pytest.mark.parametrize("limit", ["inf", "1e300"])
+def test_time_limit_infinite_or_huge_is_no_traceback(capsys, tmp_path: Path, limit: str) -> None:  # noqa: ANN001
+    """inf is refused as bad input; a huge finite limit works (the SIGALRM backstop cannot
+    take more than the platform's time_t, so it is capped, the cooperative check is not)."""
+    code = main(["design", str(EX31), "-o", str(tmp_path), "--time-limit", limit, "--json"])
+    out, err = capsys.readouterr()
+    doc = json.loads(out)
+    if limit == "inf":
+        assert code == 2 and doc["error"]["type"] == "BadInputError"
+        assert "finite" in doc["error"]["message"]
+    else:
+        assert code == 0 and doc["kind"] == "design"
+    assert "Traceback" not in err and "InternalError" not in out

@@ -11,6 +11,7 @@ with exit 3 naming the stage. Running out of memory is reported the same way.
 from __future__ import annotations
 
 import contextvars
+import math
 import signal
 import threading
 import time
@@ -24,6 +25,8 @@ _current: contextvars.ContextVar[Budget | None] = contextvars.ContextVar("budget
 
 SHOW_AFTER_S = 1.0
 REPEAT_S = 10.0
+MAX_ALARM_S = 1e9
+"""Longest SIGALRM backstop armed (seconds); longer limits rely on the core's checks."""
 
 
 def current() -> Budget | None:
@@ -86,8 +89,8 @@ class _Reporter:
 def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
     """The budget of one command: progress on ``output``'s stderr console (when shown) and
     ``--time-limit`` (``None`` for none)."""
-    if time_limit is not None and not time_limit > 0:
-        raise BadInputError("--time-limit: expected a positive number of seconds, "
+    if time_limit is not None and not 0 < time_limit < math.inf:
+        raise BadInputError("--time-limit: expected a positive, finite number of seconds, "
                             f"got {time_limit}")
     reporter = _Reporter(output.err) if output.show else None
     budget = Budget(time_limit, reporter)
@@ -101,7 +104,8 @@ def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: A
                 "--time-limit or shrink the problem", stage=budget.stage, seconds=time_limit)
 
         previous = signal.signal(signal.SIGALRM, _expired)
-        signal.setitimer(signal.ITIMER_REAL, float(time_limit) + 0.05)
+        # the backstop only: setitimer overflows past the platform's time_t (~1e11 s)
+        signal.setitimer(signal.ITIMER_REAL, min(float(time_limit), MAX_ALARM_S) + 0.05)
     try:
         yield budget
     except MemoryError:
