@@ -141,6 +141,11 @@ def test_flat_list_is_not_a_matrix(tmp_path: Path) -> None:
             "disturbance.distribution.mean",
             "expected 2 entries",
         ),
+        (
+            {"controller": {"method": "tube-rigid", "options": {"max_facets": 3}}},
+            "controller.options.max_facets",
+            "must be ≥ 2n = 4 (n = 2)",
+        ),
     ],
 )
 def test_shapes(tmp_path: Path, change: dict[str, Any], path: str, fragment: str) -> None:

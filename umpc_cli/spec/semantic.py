@@ -101,6 +101,11 @@ def check_spec(spec: Spec) -> list[Issue]:
     _check_constraints(c, spec, n, m)
     _check_disturbance(c, spec, n)
     _check_labels(c, spec, n, m)
+    opts = spec.controller.options
+    if opts is not None and opts.max_facets is not None and opts.max_facets < 2 * n:
+        c.add("controller.options.max_facets",
+              f"must be ≥ 2n = {2 * n} (n = {n}): a bounded template polytope needs at least "
+              f"the normals ±e_i, got {opts.max_facets}")
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
