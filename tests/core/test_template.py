@@ -168,3 +168,18 @@ def test_terminal_set_beyond_budget_is_a_scaled_template_inside_the_maximal_pi_s
     Z_max = max_pi(A_Kf, HPolytope(rows, np.ones(len(rows)))).set
     D = directions(3, 500)
     assert np.all(Z.support(D) <= Z_max.support(D) + 1e-9)
+
+
+def test_too_small_facet_budget_names_max_facets_not_normals(tmp_path: Path) -> None:
+    """λ-contractive start too large and the Trodden LP unbounded on the truncated default
+    normals: the message names the option that helps (tube-rigid has no ``normals``)."""
+    from umpc_cli.errors import AssumptionError
+
+    text = CART.read_text().replace("  method: tube-tvcs\n",
+                                    "  method: tube-rigid\n  options: {max_facets: 6}\n")
+    spec = tmp_path / "cart.yaml"
+    spec.write_text(text)
+    with pytest.raises(AssumptionError) as e:
+        design_function("tube-rigid")(load_problem(spec))
+    assert "controller.options.max_facets" in str(e.value)
+    assert "controller.normals" not in str(e.value)

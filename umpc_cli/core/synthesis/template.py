@@ -146,10 +146,13 @@ def template_rpi(
     P = base_normals(n, rows, W, max_facets, A_K)
     try:
         omega, c = contractive_start(A_K, W, F, rows, P, max_facets, name)
-    except AssumptionError:
+    except AssumptionError as too_large:
         if progress is not None:
             progress(f"{name}: λ-contractive start too large; Trodden LP on {len(P)} normals")
-        res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
+        try:
+            res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
+        except AssumptionError:
+            raise too_large from None  # it names the remedy: raise max_facets
         P, q = res.R.A, res.q
     else:
         P = add_new(omega.A, P)[:max_facets]
