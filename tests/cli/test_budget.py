@@ -110,3 +110,12 @@ def test_time_limit_infinite_or_huge_is_no_traceback(capsys, tmp_path: Path, lim
     else:
         assert code == 0 and doc["kind"] == "design"
     assert "Traceback" not in err and "InternalError" not in out
+
+
+def test_the_alarm_never_breaks_an_import() -> None:
+    import sys
+
+    assert not cli_budget._importing(sys._getframe())
+    assert cli_budget._importing(type("F", (), {
+        "f_code": type("C", (), {"co_filename": "<frozen importlib._bootstrap>"})(),
+        "f_back": None})())

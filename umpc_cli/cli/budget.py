@@ -85,6 +85,15 @@ class _Reporter:
         self.thread.join(timeout=1.0)
 
 
+def _importing(frame) -> bool:  # noqa: ANN001 - a frame object
+    """Whether the interrupted code is inside an ``import`` (importlib's frames)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
 @contextmanager
 def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
     """The budget of one command: progress on ``output``'s stderr console (when shown) and
@@ -97,8 +106,14 @@ def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: A
     token = _current.set(budget)
     alarm = time_limit is not None and hasattr(signal, "setitimer") and \
         threading.current_thread() is threading.main_thread()
+    armed = [True]  # cleared first thing on the way out: a late alarm is then ignored
     if alarm:
         def _expired(signum, frame) -> None:  # noqa: ANN001
+            if not armed[0]:
+                return
+            if _importing(frame):  # never break a module half-imported: retry shortly
+                signal.setitimer(signal.ITIMER_REAL, 0.05)
+                return
             raise TimeLimitError(
                 f"time limit of {time_limit:g} s spent in stage '{budget.stage}'; raise "
                 "--time-limit or shrink the problem", stage=budget.stage, seconds=time_limit)
@@ -114,6 +129,7 @@ def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: A
             "shrink the problem (horizon, facet budget, grid, runs)", stage=budget.stage
         ) from None
     finally:
+        armed[0] = False
         if alarm:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
