@@ -7,9 +7,10 @@ configs/thesis/ch7_mwps_double_integrator.yaml:
 1. ``--missions`` (default 10⁶) in-process, then on a local cluster of ``--workers``
    (default 2) processes: wall time (median of ``--repeats``), speedup, and whether the
    counts (hence the certificate) are identical;
-2. the per-chunk overhead of the cluster: ``(workers × wall − Σ task compute) / chunks``,
-   i.e. the seconds a worker spends per chunk on anything but computing it (scheduling,
-   transfer, the client's store writes and bookkeeping), and the same in-process;
+2. the per-chunk overhead: directly, with ``--empty-chunks`` chunks that compute nothing
+   (``workers × wall / chunks``), and on the real run, ``(workers × wall − Σ task compute) /
+   chunks``, i.e. the seconds a worker spends per chunk on anything but computing it
+   (scheduling, transfer, the client's chunk-file writes and bookkeeping), also in-process;
 3. the chunk size minimizing wall time on the cluster (``--sweep-missions`` missions per
    size).
 
@@ -63,6 +64,30 @@ class Timed:
         return out
 
 
+class Empty:
+    """Chunks that compute nothing: what their wall time measures is the executor's per-chunk
+    overhead (submit, schedule, run, return, the client's chunk-file write)."""
+
+    def __init__(self, n_chunks: int) -> None:
+        self.n_chunks = n_chunks
+
+    def size(self, index: int) -> int:
+        return 1
+
+    def compute(self, index: int) -> dict[str, np.ndarray]:
+        return {"missions": np.array(1), "successes": np.array(1),
+                "stage_safe": np.ones(11, dtype=np.int64), "independent": np.array(True)}
+
+
+def overhead(executor, chunks: int, workers: int) -> float:  # noqa: ANN001
+    """Seconds of a worker per empty chunk: workers × wall / chunks (chunk files written)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        store = ChunkStore(tmp, "bench-empty", {"chunks": chunks})
+        t = time.perf_counter()
+        run_chunks(Empty(chunks), executor=executor, store=store, on_chunk=lambda i, a: None)
+        return max(1, workers) * (time.perf_counter() - t) / chunks
+
+
 def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts]:  # noqa: ANN001
     """(wall seconds, Σ chunk compute seconds, counts) of one run, chunk files in a temp dir."""
     parts: list[MissionCounts] = []
@@ -88,6 +113,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--sweep-missions", type=int, default=100_000)
     ap.add_argument("--sizes", default="250,500,1000,2000,5000,10000")
+    ap.add_argument("--empty-chunks", type=int, default=2000,
+                    help="empty chunks for the direct per-chunk overhead")
     args = ap.parse_args()
 
     from umpc_cli.cli.pipeline import make_design
@@ -101,6 +128,9 @@ def main() -> None:
             return MissionChunks(design, x0, missions, p.steps, p.seed, chunk, p.X)
 
         print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
+        o_in = statistics.median(overhead(InProcess(), args.empty_chunks, 1)
+                                 for _ in range(args.repeats))
+        print(f"empty chunks in-process: {1e3 * o_in:.2f} ms per chunk (the chunk-file write)")
         w = work(args.missions, args.chunk)
         local = [run_once(w, InProcess()) for _ in range(args.repeats)]
         t_in = statistics.median(r[0] for r in local)
@@ -112,6 +142,10 @@ def main() -> None:
         with open_executor(ClusterOptions(args.workers, None, 10.0)) as ex:
             print(f"local cluster of {ex.workers} workers started in "
                   f"{time.perf_counter() - t:.2f} s")
+            o_dk = statistics.median(overhead(ex, args.empty_chunks, ex.workers)
+                                     for _ in range(args.repeats))
+            print(f"empty chunks on {ex.workers} workers: {1e3 * o_dk:.2f} ms of a worker per "
+                  f"chunk (workers × wall / chunks)")
             runs = [run_once(w, ex) for _ in range(args.repeats)]
             t_dk = statistics.median(r[0] for r in runs)
             over = statistics.median((ex.workers * r[0] - r[1]) / w.n_chunks for r in runs)
