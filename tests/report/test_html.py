@@ -73,6 +73,10 @@ def test_certificate_section(cert: Path) -> None:
     assert f"{doc['lower_bound']:.6g}" in html and f"{doc['threshold']:.6g}" in html
     assert ("certified: lower bound ≥ threshold" if doc["certified"] else "NOT certified") in html
     assert "stagewise" in _figures(html)
+    # long text wraps (a nowrap cell pushed the page sideways) and data reads as JSON
+    nowrap = re.findall(r'<td class="num">([^<]*)</td>', html)
+    assert nowrap and max(len(t) for t in nowrap) <= 40, max(nowrap, key=len)
+    assert "{'" not in html and "{&#39;" not in html
 
 
 def test_every_figure_is_an_svg_with_axes(full: Path, cert: Path) -> None:

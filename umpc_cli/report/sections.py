@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,6 +23,8 @@ def _fmt(v: Any) -> str:  # noqa: ANN401
         return str(v)
     if isinstance(v, float):
         return f"{v:.6g}"
+    if isinstance(v, dict | list):  # data as compact JSON, not a Python repr
+        return json.dumps(v, ensure_ascii=False, separators=(", ", ": "))
     return str(v)
 
 
@@ -34,9 +37,17 @@ def _ok(ok: bool) -> Cell:
     return Cell("✓ pass" if ok else "✗ fail", "pass" if ok else "fail")
 
 
+def _value_cell(v: Any) -> Cell:  # noqa: ANN401
+    """Numbers do not wrap (``num``); text and data do, so a long value never widens the
+    page past the window."""
+    text = _fmt(v)
+    return Cell(text, "num" if v is None or isinstance(v, int | float) or len(text) <= 40
+                else "")
+
+
 def _kv(caption: str, rows: list[tuple[str, Any]], collapsed: bool = False) -> Table:
     return Table(caption, ["quantity", "value"],
-                 [[Cell(k), v if isinstance(v, Cell) else Cell(_fmt(v), "num")] for k, v in rows],
+                 [[Cell(k), v if isinstance(v, Cell) else _value_cell(v)] for k, v in rows],
                  collapsed)
 
 
