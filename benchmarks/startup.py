@@ -9,7 +9,9 @@ subprocess of the installed ``umpc`` script.
     python benchmarks/startup.py --importtime   # + the 15 slowest imports of each case
     PYTHONPATH=/path/to/other/checkout python benchmarks/startup.py --module
                                                 # `python -m umpc_cli` (honours PYTHONPATH):
-                                                # compare two versions on the same machine
+                                                # compare two versions on the same machine;
+                                                # run it from outside any checkout (python -m
+                                                # puts the working directory first on sys.path)
 """
 
 from __future__ import annotations
