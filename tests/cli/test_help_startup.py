@@ -90,3 +90,11 @@ def test_shell_completion_is_offered_and_completes_methods() -> None:
     res = subprocess.run([sys.executable, "-c", "from umpc_cli.cli.app import main; main()"],
                          capture_output=True, text=True, timeout=120, env=env, cwd=ROOT)
     assert res.stdout.split() == ["tube-rigid"], res.stdout + res.stderr
+
+
+def test_schema_help_lists_every_artifact_kind() -> None:
+    from umpc_cli.report.schemas import SCHEMA_NAMES
+
+    text = " ".join(help_text("schema").split())
+    missing = [k for k in SCHEMA_NAMES if k not in text]
+    assert missing == [], missing

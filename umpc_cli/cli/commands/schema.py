@@ -18,7 +18,8 @@ def register(app: typer.Typer) -> None:
         artifact: Annotated[str | None, typer.Option(
             "--artifact", metavar="KIND",
             help="Print the schema of an artifact instead: design, simulation, comparison, "
-            "certificate, or trajectories (the arrays of trajectories.npz).")] = None,
+            "certificate, controller (umpc export), or trajectories (the arrays of "
+            "trajectories.npz).")] = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
     ) -> None:
         """Print the JSON Schema of the spec (or of an artifact) on stdout."""
