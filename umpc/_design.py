@@ -11,7 +11,9 @@ import numpy as np
 
 from umpc import sets as _sets
 from umpc._spec import Spec, load_spec
-from umpc_cli.artifacts.atomic import dumps, to_jsonable, write_json
+from umpc_cli.artifacts.atomic import dumps, to_jsonable
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.base import Controller as CoreController
 from umpc_cli.core.controllers.base import build_controller
 from umpc_cli.core.controllers.export import ReferenceController
@@ -86,8 +88,12 @@ class Design:
         return dumps(self.to_dict())
 
     def save(self, folder: str | Path) -> Path:
-        """Write ``folder/design.json`` atomically; returns its path."""
-        return write_json(Path(folder) / "design.json", self.to_dict())
+        """Write ``folder/design.json`` as a complete artifact set (with its
+        ``manifest.json`` entry); returns its path."""
+        p = self.core.problem
+        with folder_lock(folder), artifact_set(folder, "design", spec_sha256=p.spec_sha256,
+                                               method=p.method) as staged:
+            return staged.write_json("design.json", self.to_dict())
 
     def controller(self, seed: int = 0) -> Controller:
         """A fresh online controller (``seed`` drives methods that sample online)."""

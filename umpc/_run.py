@@ -12,7 +12,9 @@ from typing import Any
 import numpy as np
 
 from umpc._design import Design
-from umpc_cli.artifacts.atomic import to_jsonable, write_json, write_npz
+from umpc_cli.artifacts.atomic import to_jsonable
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.cli.certify import certifies, design_target, method_guarantee
 from umpc_cli.cli.pipeline import assert_checks, check_initial_state, simulate_chunks
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
@@ -52,8 +54,12 @@ class Simulation:
                   "value": self.value}
         if self.z is not None:
             arrays["z"] = self.z
-        write_npz(Path(folder) / "trajectories.npz", **arrays)
-        return write_json(Path(folder) / "simulation.json", self.summary)
+        s = self.summary
+        with folder_lock(folder), artifact_set(
+                folder, "simulate", spec_sha256=s.get("spec_sha256"), runs=s.get("runs"),
+                seed=s.get("seed"), method=s.get("method")) as staged:
+            staged.write_npz("trajectories.npz", **arrays)
+            return staged.write_json("simulation.json", s)
 
 
 def _x0(design: Design, x0: np.ndarray | None) -> np.ndarray:

@@ -122,6 +122,10 @@ class TimeLimitError(NumericalError):
     """``--time-limit`` spent (or memory exhausted): names the stage and the budget."""
 
 
+class UmpcWarning(UserWarning):
+    """Something worth saying that does not stop the command (shown as one line)."""
+
+
 class InterruptedRun(UmpcError):
     """Ctrl-C during a long run; finished chunks are kept and the run can be resumed."""
 

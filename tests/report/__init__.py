@@ -48,3 +48,18 @@ def cart3_artifacts(folder: Path, runs: int = 30, steps: int = 40) -> Path:
     assert cli("simulate", CART3, "-o", folder, "--runs", runs, "--steps", steps,
                "--quiet") == 0
     return folder
+
+
+def reseal(folder: Path) -> Path:
+    """Re-hash the files of ``folder``'s manifest as they are now: an edited artifact that
+    still looks like a complete set, to test what the report checks beyond the manifest."""
+    import json
+
+    from umpc_cli.artifacts.publish import MANIFEST, file_sha256
+
+    path = folder / MANIFEST
+    doc = json.loads(path.read_text())
+    for s in doc["sets"].values():
+        s["files"] = {f: file_sha256(folder / f) for f in s["files"] if (folder / f).exists()}
+    path.write_text(json.dumps(doc))
+    return folder

@@ -48,7 +48,8 @@ def chromium() -> str:
 def reports(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     full = ex1_comparison(ex1_artifacts(tmp_path_factory.mktemp("full")))
     design_only = tmp_path_factory.mktemp("design")
-    shutil.copy(full / "design.json", design_only / "design.json")
+    for name in ("design.json", "manifest.json"):
+        shutil.copy(full / name, design_only / name)
     cert = ch7_certificate(tmp_path_factory.mktemp("ch7"))
     cart3 = cart3_artifacts(tmp_path_factory.mktemp("cart3"))
     for folder in (full, design_only, cert, cart3):

@@ -15,7 +15,7 @@ import pytest
 from umpc_cli.report.html import build_report, load_bundle
 from umpc_cli.report.sections import _bounds, _plane
 
-from . import EX1, ch7_certificate, cli, ex1_artifacts, ex1_comparison
+from . import EX1, ch7_certificate, cli, ex1_artifacts, ex1_comparison, reseal
 
 
 @pytest.fixture(scope="module")
@@ -30,9 +30,9 @@ def cert(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _subset(src: Path, dst: Path, *names: str) -> Path:
     dst.mkdir(parents=True, exist_ok=True)
-    for n in names:
+    for n in (*names, "manifest.json"):
         shutil.copy(src / n, dst / n)
-    return dst
+    return reseal(dst)  # the sets of files not copied drop out
 
 
 def _sections(html: str) -> list[str]:
@@ -99,7 +99,7 @@ def test_page_is_self_contained_and_escaped(full: Path, tmp_path: Path) -> None:
     doc = json.loads((folder / "design.json").read_text())
     doc["checks"][0]["detail"] = "<script>alert(1)</script>"
     (folder / "design.json").write_text(json.dumps(doc))
-    html = build_report(folder).path.read_text()
+    html = build_report(reseal(folder)).path.read_text()
     assert "&lt;script&gt;alert(1)&lt;/script&gt;" in html
     assert "<script" not in html and "<link" not in html and "@import" not in html
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", html)
@@ -153,7 +153,8 @@ def test_corrupted_artifact_names_the_file(full: Path, tmp_path: Path, damage: s
     else:
         (folder / "trajectories.npz").write_bytes(b"PK\x03\x04 not a zip")
         needles = ["trajectories.npz", "corrupted"]
-    _fails(capsys, folder, "ArtifactError", *needles)
+    _fails(capsys, folder, "ArtifactError", "does not match manifest.json")
+    _fails(capsys, reseal(folder), "ArtifactError", *needles)
     assert not (folder / "report.html").exists()
 
 
@@ -166,7 +167,7 @@ def _with_constraints(full: Path, folder: Path) -> Path:
     doc = json.loads((folder / "design.json").read_text())
     doc["constraints"] = {"C": Y.C.tolist(), "D": Y.D.tolist(), "labels": list(Y.labels)}
     (folder / "design.json").write_text(json.dumps(doc))
-    return folder
+    return reseal(folder)
 
 
 def test_tightened_sets_from_f_and_the_constraint_rows(full: Path, tmp_path: Path) -> None:
@@ -199,6 +200,6 @@ def test_without_constraint_rows_the_report_says_so(full: Path, tmp_path: Path) 
     doc = json.loads((folder / "design.json").read_text())
     doc.pop("constraints", None)
     (folder / "design.json").write_text(json.dumps(doc))
-    html = build_report(folder).path.read_text()
+    html = build_report(reseal(folder)).path.read_text()
     assert "tightened" not in _figures(html)
     assert "carries no constraint rows" in html

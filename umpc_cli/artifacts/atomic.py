@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc_cli.artifacts.faults import fault_point
 from umpc_cli.errors import ArtifactError
 
 
@@ -40,6 +41,7 @@ def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        fault_point("tmp-written")
         os.replace(tmp, path)
     except BaseException as exc:
         try:
@@ -96,11 +98,16 @@ def write_json(path: str | Path, doc: dict[str, Any]) -> Path:
     return atomic_write_bytes(path, dumps(doc).encode("utf-8"))
 
 
-def write_npz(path: str | Path, **arrays: np.ndarray) -> Path:
-    """Atomic compressed ``.npz``."""
+def npz_bytes(**arrays: np.ndarray) -> bytes:
+    """A compressed ``.npz`` in memory."""
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
-    return atomic_write_bytes(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def write_npz(path: str | Path, **arrays: np.ndarray) -> Path:
+    """Atomic compressed ``.npz``."""
+    return atomic_write_bytes(path, npz_bytes(**arrays))
 
 
 def read_json(path: str | Path, kind: str | None = None) -> dict[str, Any]:

@@ -42,8 +42,16 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _root(version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
-                                       metavar="", help="Print the version and exit.")) -> None:
+                                       metavar="", help="Print the version and exit."),
+          allow_outside: bool = typer.Option(
+              False, "--allow-outside-files",
+              help="Let the spec read files outside its own folder (refused by default; "
+                   "may also follow the command).")) -> None:
     """Design and verify model predictive control under uncertainty."""
+    if allow_outside:
+        from umpc_cli.spec.files import _allow_outside
+
+        _allow_outside.set(True)  # until main() leaves this run
 
 
 def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
@@ -57,24 +65,89 @@ def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
     return code
 
 
+INTERRUPTED = ("interrupted: nothing half-written was published — the output folder keeps its "
+               "previous complete artifacts and every finished Monte Carlo chunk; run the same "
+               "command again to resume")
+
+
+def _show_warnings(quiet: bool) -> None:
+    """umpc's warnings as one line each on stderr (``warning: ...``), none with --quiet."""
+    import warnings
+
+    from umpc_cli.errors import UmpcWarning
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:  # noqa: ANN001
+        if not issubclass(category, UmpcWarning):
+            return original(message, category, filename, lineno, file, line)
+        if not quiet:
+            sys.stderr.write(f"warning: {message}\n")
+        return None
+
+    original = warnings.showwarning
+    warnings.showwarning = show
+    warnings.simplefilter("always", UmpcWarning)
+
+
+def _help_json(args: list[str]) -> int:
+    """``--help --json``: the help text as one JSON document on stdout."""
+    import contextlib
+    import io
+    import json
+
+    buf = io.StringIO()
+    code = 0
+    with contextlib.redirect_stdout(buf):
+        try:
+            app(args=[a for a in args if a != "--json"], prog_name="umpc", standalone_mode=False)
+        except typer.Exit as exc:
+            code = int(exc.exit_code)
+        except click_exc.ClickException as exc:
+            code = int(ExitCode.BAD_INPUT)
+            buf.write(exc.format_message())
+    sys.stdout.write(json.dumps({"exit_code": code, "help": buf.getvalue()}) + "\n")
+    return code
+
+
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns (and exits with) the contract's exit code."""
-    from threadpoolctl import threadpool_limits
-
     args = list(sys.argv[1:] if argv is None else argv)
     debug, as_json = "--debug" in args, "--json" in args
+    if "--allow-outside-files" in args:  # a root option, accepted after the command too
+        args = ["--allow-outside-files", *(a for a in args if a != "--allow-outside-files")]
+    _show_warnings("--quiet" in args or "-q" in args)
     try:
+        from threadpoolctl import threadpool_limits
+
         with threadpool_limits(limits=1):
-            ret = app(args=args, prog_name="umpc", standalone_mode=False)
+            if as_json and "--help" in args:
+                ret = _help_json(args)
+            elif "--allow-outside-files" in args:
+                from umpc_cli.spec.files import allow_outside_files
+
+                with allow_outside_files(False):  # the option holds for this run only
+                    ret = app(args=args, prog_name="umpc", standalone_mode=False)
+            else:
+                ret = app(args=args, prog_name="umpc", standalone_mode=False)
         code = ret if isinstance(ret, int) else 0  # typer.Exit(n) comes back as n
+        if code == ExitCode.INTERRUPTED:  # typer turned Ctrl-C into a silent Exit(130)
+            code = _fail(code, "Interrupted", INTERRUPTED, as_json)
     except UmpcError as exc:
         if debug:
             traceback.print_exc()
         code = _fail(int(exc.exit_code), type(exc).__name__, exc.message, as_json)
     except typer.Exit as exc:
         code = int(exc.exit_code)
-    except (typer.Abort, KeyboardInterrupt):
-        code = _fail(int(ExitCode.INTERRUPTED), "Interrupted", "interrupted", as_json)
+    except typer.Abort as exc:  # ... and an EOFError (end of input: bad input) into Abort
+        if isinstance(exc.__cause__, EOFError):
+            code = _fail(int(ExitCode.BAD_INPUT), "BadInputError",
+                         f"unexpected end of input ({exc.__cause__ or 'EOFError'})", as_json)
+        else:
+            code = _fail(int(ExitCode.INTERRUPTED), "Interrupted", INTERRUPTED, as_json)
+    except KeyboardInterrupt:
+        code = _fail(int(ExitCode.INTERRUPTED), "Interrupted", INTERRUPTED, as_json)
+    except EOFError as exc:
+        code = _fail(int(ExitCode.BAD_INPUT), "BadInputError",
+                     f"unexpected end of input ({exc or 'EOFError'})", as_json)
     except click_exc.NoArgsIsHelpError as exc:
         exc.show()
         code = int(ExitCode.BAD_INPUT)

@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.atomic import write_json
-from umpc_cli.artifacts.runs import ChunkStore
+from umpc_cli.artifacts.identity import run_identity
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.runs import ChunkStore, check_run_size, mission_check
 from umpc_cli.cli.pipeline import (
     assert_checks,
     check_initial_state,
@@ -99,7 +101,8 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     length: int | None = None, policy: str | None = None,
                     max_missions: int | None = None, chunk: int = 2000,
                     progress=None,  # noqa: ANN001
-                    executor: Executor | None = None) -> CertificateRun:
+                    executor: Executor | None = None,
+                    notice=None) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure;
     chunks run on ``executor`` (default in-process)."""
     executor = executor if executor is not None else InProcess()
@@ -123,6 +126,9 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         raise BadInputError("--max-missions must be ≥ 1")
     if threshold is not None and not 0.0 < threshold < 1.0:
         raise BadInputError(f"--threshold must lie in (0, 1), got {threshold}")
+    length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
+    check_run_size("verify-mwps", chunk, length, problem.n, problem.m,  # a chunk at a time
+                   "shorten the mission (--length)")
     design = make_design(problem)
     assert_checks(design)
     select_policy(design, policy)
@@ -130,13 +136,23 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = initial_state(problem)
     check_initial_state(design, x0)
-    length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
     target, source = design_target(design, problem)
     thr = threshold if threshold is not None else target
     if thr is None:
         raise BadInputError("--threshold is required: this method states no MWPS target")
     if threshold is not None:
         source = "--threshold"
+    folder = output_dir(out, problem)
+    with folder_lock(folder):
+        return _certify(design, problem, loaded, x0, folder, float(thr), source, confidence,
+                        auto, count, max_missions, chunk, length, progress, executor, notice)
+
+
+def _certify(design: Design, problem: Problem, loaded, x0: np.ndarray, folder: Path,  # noqa: ANN001
+             thr: float, source: str, confidence: float, auto: bool, count: int,
+             max_missions: int | None, chunk: int, length: int, progress,  # noqa: ANN001
+             executor: Executor, notice) -> CertificateRun:  # noqa: ANN001
+    """The missions and the certificate, under the output folder's lock."""
     if auto:
         state = sequential.start(float(thr), confidence, max_missions or DEFAULT_MAX_MISSIONS)
         size = sequential.check_size(float(thr), largest=chunk)
@@ -146,13 +162,14 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
             state = sequential.update(state, part.successes, part.missions)
             return state.done
 
-        counts = _missions(design, x0, state.max_missions, length, problem, size, out,
-                           progress, executor, stop=stop,
-                           key={"procedure": sequential.PROCEDURE})
+        counts, store = _missions(design, x0, state.max_missions, length, problem, size,
+                                  folder, progress, executor, notice, stop=stop,
+                                  key={"procedure": sequential.PROCEDURE})
         mwps.require_independent(counts)
         cert = mwps.sequential_certificate(state)
     else:
-        counts = _missions(design, x0, count, length, problem, chunk, out, progress, executor)
+        counts, store = _missions(design, x0, count, length, problem, chunk, folder,
+                                  progress, executor, notice)
         cert = mwps.certify(counts, confidence, float(thr))
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed, "threshold_source": source,
@@ -165,24 +182,27 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         extra["sequential"] = {k: v for k, v in state.as_dict().items()
                                if k in ("prior", "checks", "max_missions")} | {
             "missions_per_check": size}
-    doc = certificate_document(design, cert, extra)
-    path = write_json(output_dir(out, problem) / "certificate.json",
-                      validate_document("certificate", doc))
+    doc = validate_document("certificate", certificate_document(design, cert, extra))
+    with artifact_set(folder, "verify-mwps", spec_sha256=problem.spec_sha256,
+                      runs=counts.missions, seed=problem.seed, method=problem.method,
+                      run_key=store.key) as staged:
+        path = staged.write_json("certificate.json", doc)
+    store.clear()
     return CertificateRun(problem, design, doc, path)
 
 
 def _missions(design: Design, x0: np.ndarray, missions: int, length: int, problem: Problem,
-              chunk: int, out: Path | None, progress,  # noqa: ANN001
-              executor: Executor, stop: Callable[[mwps.MissionCounts], bool] | None = None,
-              key: dict[str, Any] | None = None) -> mwps.MissionCounts:
+              chunk: int, folder: Path, progress,  # noqa: ANN001
+              executor: Executor, notice=None,  # noqa: ANN001
+              stop: Callable[[mwps.MissionCounts], bool] | None = None,
+              key: dict[str, Any] | None = None) -> tuple[mwps.MissionCounts, ChunkStore]:
     """Missions in resumable chunks (chunk files under the output folder) on ``executor``,
     delivered in chunk order whatever order they finish in; ``stop(chunk counts)`` after each
-    chunk ends the run early when it returns True (the rest is cancelled)."""
-    store = ChunkStore(output_dir(out, problem), "verify-mwps", {
-        "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
-        "missions": missions, "length": length, "chunk": chunk,
-        "policy": design.data.get("policy"), "version": __import__("umpc_cli").__version__,
-        **(key or {})})
+    chunk ends the run early when it returns True (the rest is cancelled). A stored chunk is
+    merged only if it checks out (:class:`~umpc_cli.artifacts.runs.ChunkStore`)."""
+    store = ChunkStore(folder, "verify-mwps", run_identity(
+        "verify-mwps", problem, design, seed=problem.seed, missions=missions, length=length,
+        **(key or {})), runs=missions, chunk=chunk, check=mission_check(length))
     work = MissionChunks(design, x0, missions, length, problem.seed, chunk, problem.X)
     parts: list[mwps.MissionCounts] = []
     with progress("missions", missions) as advance:
@@ -193,5 +213,6 @@ def _missions(design: Design, x0: np.ndarray, missions: int, length: int, proble
         run_chunks(work, executor=executor, store=store, on_chunk=take,
                    stop=None if stop is None else (lambda i, arrays: stop(parts[-1])),
                    what="chunks of missions")
-    store.clear()
-    return mwps.combine(parts)
+    if notice is not None and store.rejected_summary():
+        notice(store.rejected_summary())
+    return mwps.combine(parts), store

@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.atomic import write_json
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.cli.pipeline import (
     check_initial_state,
     initial_state,
@@ -60,10 +61,13 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
     start = np.asarray(x0, dtype=float) if x0 is not None else initial_state(base)
     if start.size != base.n:
         raise BadInputError(f"--x0: expected {base.n} numbers, got {start.size}")
+    if not np.all(np.isfinite(start)):
+        raise BadInputError(f"--x0: expected finite numbers, got {start.tolist()}")
+    problems = {name: load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
+                for name in methods}  # every --methods name checked before any work
     result: dict[str, dict[str, Any]] = {}
     with progress("comparing methods", len(methods) * base.runs) as advance:
-        for name in methods:
-            problem = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
+        for name, problem in problems.items():
             design = make_design(problem)
             ctrl = build_controller(design)
             entry: dict[str, Any] = {"qp_size": dict(design.qp_size),
@@ -97,6 +101,10 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
     doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
                                              "seed": base.seed, "x0": start,
                                              "workers": executor.workers})
-    path = write_json(output_dir(out, base) / "comparison.json",
-                      validate_document("comparison", doc))
+    doc = validate_document("comparison", doc)
+    folder = output_dir(out, base)
+    with folder_lock(folder), artifact_set(folder, "compare", spec_sha256=base.spec_sha256,
+                                           runs=base.runs, seed=base.seed,
+                                           methods=list(methods)) as staged:
+        path = staged.write_json("comparison.json", doc)
     return ComparisonRun(base, doc, path)

@@ -10,8 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.atomic import write_json, write_npz
-from umpc_cli.artifacts.runs import ChunkStore
+from umpc_cli.artifacts.identity import run_identity
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
@@ -70,7 +72,11 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     design.checks.extend(initial_state_checks(design))
     doc = design_document(design)
     doc["spec_file"] = str(Path(spec).resolve())  # lets `umpc export` rebuild the online QP
-    path = write_json(output_dir(out, problem) / "design.json", validate_document("design", doc))
+    doc = validate_document("design", doc)
+    folder = output_dir(out, problem)
+    with folder_lock(folder), artifact_set(folder, "design", spec_sha256=problem.spec_sha256,
+                                           method=problem.method) as staged:
+        path = staged.write_json("design.json", doc)
     return DesignRun(problem, design, doc, path)
 
 
@@ -194,43 +200,52 @@ def select_policy(design: Design, policy: str | None) -> None:
 def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: int | None,
                    steps: int | None, seed: int | None, disturbance: str | None,
                    policy: str | None = None, progress=None,  # noqa: ANN001
-                   chunk: int = 1000, executor: Executor | None = None) -> SimulationRun:
+                   chunk: int = 1000, executor: Executor | None = None,
+                   notice=None) -> SimulationRun:  # noqa: ANN001
     """``umpc simulate``: simulation.json and trajectories.npz; chunks run on ``executor``
     (default in-process)."""
     executor = executor if executor is not None else InProcess()
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
                            disturbance=disturbance)
+    check_run_size("simulate", problem.runs, problem.steps, problem.n, problem.m)
     design = make_design(problem)
     select_policy(design, policy)
     t_design = time.perf_counter() - t0
     x0 = initial_state(problem)
     ctrl = check_initial_state(design, x0)
     folder = output_dir(out, problem)
-    store = ChunkStore(folder, "simulate", {
-        "spec_sha256": problem.spec_sha256, "method": problem.method, "seed": problem.seed,
-        "runs": problem.runs, "steps": problem.steps, "chunk": chunk,
-        "disturbance": disturbance, "policy": policy,
-        "version": __import__("umpc_cli").__version__})
-    t1 = time.perf_counter()
-    with progress("simulating runs", problem.runs) as advance:
-        arrays, fallbacks, stats = simulate_chunks(
-            design, x0, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-            disturbance=None, store=store, chunk=chunk, advance=advance, controller=ctrl,
-            executor=executor)
-    t_sim = time.perf_counter() - t1
-    res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
-                           None if np.isnan(arrays["z"]).all() else arrays["z"],
-                           arrays["status"], arrays["value"], arrays["solve_time_s"], fallbacks)
-    summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
-    arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
-    timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
-    doc = simulation_document(design, summary, timings)
-    doc["workers"] = executor.workers
-    write_npz(folder / "trajectories.npz",
-              **{k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
-    write_json(folder / "simulation.json", validate_document("simulation", doc))
-    store.clear()
+    with folder_lock(folder):
+        store = ChunkStore(folder, "simulate", run_identity(
+            "simulate", problem, design, seed=problem.seed, runs=problem.runs,
+            steps=problem.steps, disturbance=disturbance, policy=policy),
+            runs=problem.runs, chunk=chunk,
+            check=simulation_check(problem.steps, problem.n, problem.m))
+        t1 = time.perf_counter()
+        with progress("simulating runs", problem.runs) as advance:
+            arrays, fallbacks, stats = simulate_chunks(
+                design, x0, runs=problem.runs, steps=problem.steps, seed=problem.seed,
+                disturbance=None, store=store, chunk=chunk, advance=advance, controller=ctrl,
+                executor=executor)
+        if notice is not None and store.rejected_summary():
+            notice(store.rejected_summary())
+        t_sim = time.perf_counter() - t1
+        res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
+                               None if np.isnan(arrays["z"]).all() else arrays["z"],
+                               arrays["status"], arrays["value"], arrays["solve_time_s"],
+                               fallbacks)
+        summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
+        arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
+        timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
+        doc = simulation_document(design, summary, timings)
+        doc["workers"] = executor.workers
+        with artifact_set(folder, "simulate", spec_sha256=problem.spec_sha256,
+                          runs=problem.runs, seed=problem.seed, method=problem.method,
+                          run_key=store.key) as staged:
+            staged.write_npz("trajectories.npz", **{
+                k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
+            staged.write_json("simulation.json", validate_document("simulation", doc))
+        store.clear()
     return SimulationRun(problem, design, doc, folder)
 
 

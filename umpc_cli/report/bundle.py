@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from umpc_cli.artifacts.atomic import read_json
+from umpc_cli.artifacts.publish import check_version, verify_folder
 from umpc_cli.errors import ArtifactError, BadInputError
 from umpc_cli.report import schemas
 from umpc_cli.report.figures import Figure
@@ -92,6 +93,7 @@ def _load_doc(folder: Path, name: str) -> dict[str, Any] | None:
     if not path.exists():
         return None
     doc = read_json(path, kind=DOC_KINDS[name])
+    check_version(doc.get("umpc_version"), str(path))
     return schemas.validate_document(name, doc, source=str(path))
 
 
@@ -123,12 +125,14 @@ def load_bundle(folder: str | Path) -> Bundle:
     BadInputError
         ``folder`` is missing or holds no artifact.
     ArtifactError
-        An artifact is unreadable, of the wrong kind or fails its schema (names the file).
+        An artifact is unreadable, of the wrong kind, fails its schema, comes from a newer
+        umpc, or is not part of a complete artifact set of ``manifest.json`` (names the file).
     """
     folder = Path(folder)
     if not folder.is_dir():
         raise BadInputError(f"{folder}: no such directory (give the output folder of "
                             "umpc design/simulate/compare/verify-mwps)")
+    verify_folder(folder)
     docs = {name: _load_doc(folder, name) for name in schemas.FILES}
     if all(d is None for d in docs.values()):
         raise BadInputError(f"{folder}: no artifact to report: expected one of "

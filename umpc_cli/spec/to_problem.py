@@ -8,6 +8,7 @@ overrides (``--method``, ``--disturbance``, ``--runs``, ``--steps``, ``--seed``,
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -28,7 +29,8 @@ from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
-from umpc_cli.errors import BadInputError, SpecError
+from umpc_cli.errors import BadInputError, SpecError, UmpcWarning
+from umpc_cli.spec.files import contained, npy_problem
 from umpc_cli.spec.models import (
     DISTRIBUTION_TYPES,
     METHODS,
@@ -117,13 +119,15 @@ def set_vertices(W: ConvexSet) -> np.ndarray:
 
 
 def _load_samples(d: SamplesDist, path: str, n: int, loaded: LoadedSpec) -> np.ndarray:
-    file = loaded.folder / d.file
+    file, refused = contained(loaded.folder, d.file)
+    if refused is None:
+        refused = npy_problem(file)
+        refused = None if refused is None else f"samples file '{file}' {refused}"
+    if refused is not None:
+        raise SpecError([loaded.issue(f"{path}.file", refused)], loaded.source)
     try:
         data = np.load(file, allow_pickle=False)
-    except FileNotFoundError:
-        issue = loaded.issue(f"{path}.file", f"samples file '{file}' does not exist")
-        raise SpecError([issue], loaded.source) from None
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, EOFError) as e:
         issue = loaded.issue(f"{path}.file", f"cannot read samples file '{file}': {e}")
         raise SpecError([issue], loaded.source) from None
     if data.ndim == 1 and n == 1:
@@ -138,6 +142,39 @@ def _load_samples(d: SamplesDist, path: str, n: int, loaded: LoadedSpec) -> np.n
     if problem:
         raise SpecError([loaded.issue(f"{path}.file", f"'{d.file}' {problem}")], loaded.source)
     return data.astype(float)
+
+
+ROBUST_METHODS = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
+"""Methods whose guarantees need W ⊇ the support of the disturbance."""
+
+
+def _samples_in_support(D: Distribution | None, W: ConvexSet | None, method: str,
+                        loaded: LoadedSpec) -> None:
+    """Samples outside ``disturbance.set``: an error for a robust method (its guarantee
+    assumes w ∈ W), a warning for the others."""
+    src = D.sample_as if isinstance(D, Moments) else D
+    if not isinstance(src, Empirical) or W is None:
+        return
+    S = src.data
+    if W.is_polytopic:
+        H = W.to_hpolytope()
+        out = np.any(S @ H.A.T > H.b + 1e-9 * (1.0 + np.abs(H.b)), axis=1)
+    elif isinstance(W, Ellipsoid):
+        dx = S - W.center
+        M = np.atleast_2d(np.asarray(W.shape, dtype=float))
+        out = np.einsum("ri,ij,rj->r", dx, np.linalg.pinv(M), dx) > W.radius**2 * (1 + 1e-9)
+    else:
+        return
+    if not out.any():
+        return
+    path = "disturbance.distribution" + (".sample_as" if isinstance(D, Moments) else "")
+    msg = (f"{int(out.sum())} of {len(S)} samples lie outside disturbance.set "
+           f"(first: row {int(np.argmax(out))})")
+    if method in ROBUST_METHODS:
+        raise SpecError([loaded.issue(f"{path}.file", f"{msg}; {method} needs W to contain "
+                                      "every disturbance")], loaded.source)
+    warnings.warn(f"{path}.file: {msg}; {method}'s design does not assume it", UmpcWarning,
+                  stacklevel=2)
 
 
 def core_distribution(
@@ -240,6 +277,7 @@ def to_problem(loaded: LoadedSpec) -> Problem:
             W = core_set(dist.set, q)
         d = dist.distribution
         D = core_distribution(d, W, q, loaded) if d is not None else UniformOnSet(W)
+        _samples_in_support(D, W, spec.controller.method, loaded)
         W, D = with_input(E, W, D)
 
     def gain(v: Any) -> np.ndarray | None:  # noqa: ANN401

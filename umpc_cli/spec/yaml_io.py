@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -176,6 +177,12 @@ def _issue(message: str, mark: yaml.Mark | None, path: str = "") -> SpecIssue:
     return SpecIssue(path, message, line, col)
 
 
+def _reader_issue(text: str, e: yaml.reader.ReaderError) -> SpecIssue:
+    line = text.count("\n", 0, e.position) + 1
+    col = e.position - (text.rfind("\n", 0, e.position) + 1) + 1
+    return SpecIssue("", f"character {e.character!r} is not allowed in YAML", line, col)
+
+
 def parse_yaml(text: str, source: str = "spec") -> YamlDocument:
     """Parse one YAML document strictly.
 
@@ -185,7 +192,10 @@ def parse_yaml(text: str, source: str = "spec") -> YamlDocument:
         On a syntax error, a duplicate key, an alias, an unsupported tag or an empty document;
         one issue with its line and column.
     """
-    loader = StrictLoader(text)
+    try:
+        loader = StrictLoader(text)
+    except yaml.reader.ReaderError as e:
+        raise SpecError([_reader_issue(text, e)], source) from None
     try:
         node = loader.get_single_node()
         if node is None:
@@ -210,10 +220,11 @@ def parse_yaml(text: str, source: str = "spec") -> YamlDocument:
             msg = f"{msg} ({ctx})"
         raise SpecError([_issue(f"YAML syntax error: {msg}", mark)], source) from None
     except yaml.reader.ReaderError as e:
-        line = text.count("\n", 0, e.position) + 1
-        col = e.position - (text.rfind("\n", 0, e.position) + 1) + 1
-        issue = SpecIssue("", f"character {e.character!r} is not allowed in YAML", line, col)
-        raise SpecError([issue], source) from None
+        raise SpecError([_reader_issue(text, e)], source) from None
+    except RecursionError:
+        raise SpecError([SpecIssue("", "the spec is nested too deeply (a spec needs a few "
+                                       "levels; this one exceeds Python's recursion limit)")],
+                        source) from None
     except yaml.YAMLError as e:  # pragma: no cover - every PyYAML error above has a mark
         raise SpecError([SpecIssue("", f"YAML error: {e}")], source) from None
     finally:
@@ -233,7 +244,11 @@ def read_text(path: str | Path, what: str = "spec") -> tuple[str, bytes]:
     try:
         if p.is_dir():
             raise BadInputError(f"cannot read {what} '{p}': it is a directory")
-        size = p.stat().st_size
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise BadInputError(f"cannot read {what} '{p}': not a regular file (a FIFO or "
+                                "device would block or never end)")
+        size = st.st_size
         if size > MAX_BYTES:
             raise BadInputError(
                 f"{what} '{p}' is too large ({size} bytes; the limit is {MAX_BYTES} bytes)"

@@ -53,7 +53,7 @@ def register(app: typer.Typer) -> None:
                 open_executor(cluster) as executor:
             run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
                                  disturbance=disturbance, policy=policy, progress=o.progress,
-                                 executor=executor)
+                                 executor=executor, notice=o.print)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

@@ -69,7 +69,7 @@ def register(app: typer.Typer) -> None:
             run = run_certificate(spec, out, missions=missions, confidence=confidence,
                                   threshold=threshold, seed=seed, method=method, length=length,
                                   policy=policy, max_missions=max_missions, progress=o.progress,
-                                  executor=executor)
+                                  executor=executor, notice=o.print)
         d = run.document
         what = d["certifies"]
         rows = [

@@ -174,6 +174,15 @@ class ParametricController(Controller):
         return StepResult(U, Z0, np.full(1, _OPTIMAL, dtype=np.int8), V,
                           np.full(1, time.perf_counter() - t0), 0)
 
+    def exact(self, res, p: np.ndarray) -> np.ndarray:  # noqa: ANN001 - QPResult
+        """An optimal answer at p as its critical region's formula (free of the iterative
+        solver's last-digit noise, which can differ between processes), else as solved."""
+        if not self.use_regions:
+            return res.x
+        slack = self.qp.G @ res.x - (self.qp.h - self.qp.G_p @ p)
+        reg = self.cache.add(active_set(res.z, slack), p, res.x)
+        return res.x if reg is None else reg.solution(p[None, :])[0]
+
     def _spread(self, i: int, res, P: np.ndarray, D: np.ndarray, todo: list) -> list:  # noqa: ANN001
         """Cache the region of run i's answer and serve the waiting runs that lie in it."""
         slack = self.qp.G @ res.x - (self.qp.h - self.qp.G_p @ P[i])

@@ -65,7 +65,7 @@ class PlanMixin:
         res = self.solve_qp(p)
         if not res.ok:
             return None
-        z0, c, _ = self.decode(res.x[None, :], p[None, :], x[None, :])
+        z0, c, _ = self.decode(self.exact(res, p)[None, :], p[None, :], x[None, :])
         pred = prediction_of(self.design)
         z = pred.Phi @ z0[0] + pred.Gamma @ c[0]
         centres = z + pred.Phi @ (x - z0[0])
