@@ -96,6 +96,18 @@ def test_design_json_prints_only_json(tmp_path: Path,
     assert doc["K"] == on_disk["K"] and doc["sets"] == on_disk["sets"]
 
 
+def test_failed_design_json_is_one_document(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """A ✗ (Mayne–Langson's smaller domain excludes Ex. 3.1's x₀) is exit 1, design.json
+    is still written, and stdout under --json holds the error as its only document."""
+    code, out, _ = run(capsys, "design", EX31, "-o", tmp_path, "--method",
+                       "tube-mayne-langson", "--json")
+    assert code == 1
+    doc = json.loads(out)  # raises on a second document
+    assert doc["exit_code"] == 1 and doc["error"]["type"] == "AssumptionError"
+    assert (tmp_path / "design.json").is_file()
+
+
 def test_design_quiet_prints_nothing(tmp_path: Path,
                                      capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "design", EX31, "-o", tmp_path, "--quiet")

@@ -183,3 +183,14 @@ def test_too_small_facet_budget_names_max_facets_not_normals(tmp_path: Path) -> 
         design_function("tube-rigid")(load_problem(spec))
     assert "controller.options.max_facets" in str(e.value)
     assert "controller.normals" not in str(e.value)
+
+
+def test_flat_w_template_is_strictly_certified() -> None:
+    """w = E d (a force on one channel): facets ⊥ range E have h(W, a) = 0, where scaling
+    cannot repair a rounding-level defect; the (I − Λ)⁻¹1 shift must give margin ≥ 0."""
+    problem = load_problem(ROOT / "configs" / "examples" / "cart3_force.yaml",
+                           method="tube-rigid")
+    d = design_function("tube-rigid")(problem)
+    assert d.ok
+    assert d.sets_info["S"]["certified_margin"] >= 0.0
+    assert certify_rpi(problem.A + problem.B @ d.K, d.sets["S"], problem.W).worst >= 0.0

@@ -65,9 +65,11 @@ def register(app: typer.Typer) -> None:
         o.print(table("timings", ["step", "ms"],
                       [[k, f"{1e3 * v:.2f}"] for k, v in d.timings_s.items()]))
         o.print(f"wrote [bold]{run.path}[/bold]")
-        o.result(run.document)
         if junit is not None:
             from umpc_cli.report.junit import write_junit
 
             write_junit(junit, run.document)
-        assert_checks(d)  # a ✗ is a negative answer: exit 1, after design.json is written
+        # a ✗ is a negative answer: exit 1 after design.json is written, and with --json the
+        # error is then the one document on stdout
+        assert_checks(d)
+        o.result(run.document)

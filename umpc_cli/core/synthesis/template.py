@@ -294,11 +294,17 @@ def contractive_normals(A_K: np.ndarray, X0: HPolytope, max_facets: int, name: s
 
 def certified(A_K: np.ndarray, R: HPolytope, W: ConvexSet | None,
               tol: Tolerances = DEFAULT_TOLERANCES) -> tuple[HPolytope, float]:
-    """``R`` (or ``θR``, θ slightly > 1) with a nonnegative RPI certificate margin.
+    """``R`` (or ``θR``, θ slightly > 1, or ``R`` shifted by ``t``) with a nonnegative RPI
+    certificate margin where a rounding-level repair gives one.
 
     If the fresh per-facet LPs find margins ``b_i − h(R, A_Kᵀa_i) − h(W, a_i) ≥ −τ`` with
     ``τ`` a rounding-level defect, ``θR`` with ``θ = max_i d_i / (d_i − τ)`` (``d_i =
     h(W, a_i) > 0``) has margin ``≥ 0``: ``θ(b − h(R, ·)) − d ≥ θ(d − τ) − d ≥ 0``.
+    Facets with ``d_i ≤ τ`` (a flat W = E D, normals ⊥ range E) cannot be repaired so;
+    there ``R_t = {x : Ax ≤ b + t·v}`` is tried with ``v = (I − Λ)⁻¹1`` (:func:`_perron_shift`):
+    ``h(R_t, A_Kᵀa_i) ≤ h(R, A_Kᵀa_i) + t·λ_iᵀv``, so every margin grows by
+    ``t(v − Λv)_i = t``. Each candidate is kept only if the independent certificate gives
+    it a margin ``≥ 0``.
     """
     cert = certify_rpi(A_K, R, W)
     worst = cert.worst
@@ -306,11 +312,39 @@ def certified(A_K: np.ndarray, R: HPolytope, W: ConvexSet | None,
         return R, worst
     d = W.support(R.A)
     tau = -worst * (1.0 + 1e-3) + 1e-12
-    if np.any(d <= tau):
-        return R, worst  # cannot be repaired by scaling; the caller's check reports it
-    theta = float(np.max(d / (d - tau)))
-    R2 = HPolytope(R.A, theta * R.b)
-    return R2, certify_rpi(A_K, R2, W).worst
+    if np.all(d > tau):
+        theta = float(np.max(d / (d - tau)))
+        R2 = HPolytope(R.A, theta * R.b)
+        return R2, certify_rpi(A_K, R2, W).worst
+    scale = max(1.0, float(np.abs(R.b).max()))
+    v = _perron_shift(A_K, R, tol)
+    for t in (10.0 * tau, 1e3 * tau, 1e-9 * scale, 1e-7 * scale):
+        R2 = HPolytope(R.A, R.b + t * v)
+        m2 = certify_rpi(A_K, R2, W).worst
+        if m2 >= 0:
+            return R2, m2
+    return R, worst  # not repairable at rounding level: the caller's check reports it
+
+
+def _perron_shift(A_K: np.ndarray, R: HPolytope, tol: Tolerances) -> np.ndarray:
+    """``v = (I − Λ)⁻¹1 / max`` with ``Λ`` the multipliers of ``h(R, A_Kᵀa_i)`` (rows):
+    positive where ``ρ(Λ) < 1``; the all-ones direction where it cannot be formed."""
+    lp = PolytopeLP(R.A, R.b, tol=tol)
+    PA = R.A @ A_K
+    r = R.A.shape[0]
+    Lam = np.zeros((r, r))
+    for i in range(r):
+        res = lp.maximize(PA[i])
+        if not res.ok:
+            return np.ones(r)
+        Lam[i] = _multipliers(R.A, R.b, res, PA[i])
+    try:
+        v = np.linalg.solve(np.eye(r) - Lam, np.ones(r))
+    except np.linalg.LinAlgError:
+        return np.ones(r)
+    if not np.all(np.isfinite(v)) or np.any(v <= 0):
+        return np.ones(r)
+    return v / float(v.max())
 
 
 def adaptive_ppi(A_K: np.ndarray, E: ConvexSet, rows: np.ndarray, *,

@@ -222,7 +222,7 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
         hS = S.support(base.eta)
     s_info["certified_margin"] = cert.worst
     checks.append(Check("S robustly positively invariant (certificate)",
-                        cert.worst >= -1e-7 * max(1.0, float(np.abs(S.b).max())), cert.worst,
+                        cert.worst >= 0.0, cert.worst,
                         f"worst facet margin {cert.worst:.3g} over {S.n_facets} facets"))
     checks.append(tightening_checks("tightened constraints nonempty: h(S, η_i) < 1", 1 - hS,
                                     lambda i: base.Y.labels[i]))
