@@ -45,7 +45,12 @@ def number(v: Any, where: str, *, allow_inf: bool = False) -> float:  # noqa: AN
         if isinstance(v, str) and v.strip().lower() in _INF_WORDS:
             hint = " (write .inf or -.inf for infinity)"
         raise _fail(f"{where}expected a number, got {describe(v)}{hint}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:
+        digits = int(abs(v).bit_length() * math.log10(2)) + 1
+        raise _fail(f"{where}an integer of about {digits} digits is too large for a float "
+                    "(|x| ≤ 1.8e308)") from None
     if math.isnan(x):
         raise _fail(f"{where}NaN is not allowed")
     if math.isinf(x) and not allow_inf:

@@ -20,6 +20,8 @@ from umpc_cli.spec.models import (
     Spec,
     TruncatedGaussianDist,
 )
+from umpc_cli.spec.sizes import MAX_SYSTEM_ENTRY, size_issues
+from umpc_cli.spec.to_problem import discretize
 
 Issue = tuple[str, str]
 _ORIGIN = (
@@ -92,6 +94,7 @@ def check_spec(spec: Spec) -> list[Issue]:
         return c.issues
     m = B.shape[1]
     dims = f" (n = {n})"
+    _check_system(c, spec, A, B, a_name, b_name)
     _check_cost(c, spec, n, m)
     for key, K in (("K", spec.feedback.K), ("K_f", spec.feedback.K_f)):
         if not isinstance(K, str):
@@ -109,7 +112,33 @@ def check_spec(spec: Spec) -> list[Issue]:
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
+    if not c.issues:
+        c.issues += size_issues(spec, n, m)
     return c.issues
+
+
+def _check_system(c: _Collector, spec: Spec, A: np.ndarray, B: np.ndarray, a_name: str,
+                  b_name: str) -> None:
+    """Entries of sane magnitude (≤ :data:`MAX_SYSTEM_ENTRY`), and a finite sampled system."""
+    big = False
+    for name, M in ((a_name, A), (b_name, B)):
+        worst = float(np.abs(M).max())
+        if worst > MAX_SYSTEM_ENTRY:
+            i, j = np.unravel_index(int(np.abs(M).argmax()), M.shape)
+            c.add(f"system.{name}", f"entries must be at most {MAX_SYSTEM_ENTRY:g} in "
+                  f"magnitude, got {M[i, j]:.3g} at [{i}][{j}]; rescale the states or inputs")
+            big = True
+    sysm = spec.system
+    if big or not isinstance(sysm, ContinuousSystem):
+        return
+    with np.errstate(all="ignore"):
+        Ad, Bd = discretize(A, B, sysm.dt, sysm.discretization)
+    if not (np.isfinite(Ad).all() and np.isfinite(Bd).all()):
+        c.add("system.dt", f"{sysm.discretization} with dt = {sysm.dt:g} gives a non-finite "
+              "sampled A or B (overflow); use a smaller dt")
+    elif max(float(np.abs(Ad).max()), float(np.abs(Bd).max())) > MAX_SYSTEM_ENTRY:
+        c.add("system.dt", f"{sysm.discretization} with dt = {sysm.dt:g} gives sampled A, B "
+              f"entries above {MAX_SYSTEM_ENTRY:g} in magnitude; use a smaller dt")
 
 
 def _check_cost(c: _Collector, spec: Spec, n: int, m: int) -> None:
@@ -243,6 +272,24 @@ def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
     if dist.distribution is not None:
         _check_distribution(c, "disturbance.distribution", dist.distribution, dist.set, q,
                             dim_name)
+        _nonsingular_for_ppi(c, spec, dist.distribution)
+
+
+def _nonsingular_for_ppi(c: _Collector, spec: Spec, d: object) -> None:
+    """smpc-ppi's Chebyshev ellipsoid (4.12) and its origin margin ``1 − μᵀΣ⁻¹μ ε/q`` take
+    Σ⁻¹ (of d when ``disturbance.input`` is given): a singular cov is refused here."""
+    if spec.controller.method != "smpc-ppi" or not isinstance(d, GaussianDist | MomentsDist):
+        return
+    cov = _arr(d.cov)
+    if cov.shape[0] != cov.shape[1] or asymmetry(cov) > DEFAULT_TOLERANCES.symmetry:
+        return  # reported by the shape and symmetry checks
+    lam = min_eig_sym(cov)
+    if lam > 1e-12 * max(1.0, float(np.abs(cov).max())):
+        return
+    c.add("disturbance.distribution.cov",
+          f"smpc-ppi needs a positive definite covariance (min eigenvalue {lam:.3g}); for a "
+          "disturbance acting only in some directions give disturbance.input (E, n×q) and "
+          "the q×q covariance of d")
 
 
 def _check_labels(c: _Collector, spec: Spec, n: int, m: int) -> None:

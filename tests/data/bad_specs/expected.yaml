@@ -23,3 +23,11 @@ missing_samples_file.yaml: {exit: 2, contains: ["disturbance.distribution.file (
 disturbance_input_rows.yaml: {exit: 2, contains: ["disturbance.input (line 7, col 10)", "expected 2 rows (E is n×q, n = 2), got 1"]}
 disturbance_input_set_dim.yaml: {exit: 2, contains: ["disturbance.set.box.lower (line 8, col 22)", "expected 1 entries (q = 1), got 2"]}
 names_length.yaml: {exit: 2, contains: ["names.states (line 9, col 17)", "expected 2 entries (n = 2), got 1", "units.inputs (line 10, col 35)"]}
+ppi_singular_cov.yaml: {exit: 2, contains: ["disturbance.distribution.cov (line 10, col 61)", "smpc-ppi needs a positive definite covariance", "disturbance.input"]}
+huge_integer.yaml: {exit: 2, contains: ["system.A (line 4, col 6)", "too large for a float"]}
+large_entry.yaml: {exit: 2, contains: ["system.A (line 4, col 6)", "entries must be at most 1e+10 in magnitude", "1e+300 at [0][0]"]}
+zoh_overflow.yaml: {exit: 2, contains: ["system.dt (line 6, col 7)", "non-finite sampled A or B"]}
+horizon_too_long.yaml: {exit: 2, contains: ["horizon (line 11, col 10)", "1.49e+04 GiB", "budget of 4 GiB"]}
+grid_too_large.yaml: {exit: 2, contains: ["controller.grid.states (line 18, col 18)", "2.31e+03 GiB", "budget of 4 GiB"]}
+normals_too_many.yaml: {exit: 2, contains: ["controller.normals (line 15, col 41)", "at most 100000 are allowed"]}
+estimate_samples_too_many.yaml: {exit: 2, contains: ["controller.mission.estimate_samples (line 19, col 31)", "246 GiB", "budget of 4 GiB"]}
