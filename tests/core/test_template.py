@@ -194,3 +194,26 @@ def test_flat_w_template_is_strictly_certified() -> None:
     assert d.ok
     assert d.sets_info["S"]["certified_margin"] >= 0.0
     assert certify_rpi(problem.A + problem.B @ d.K, d.sets["S"], problem.W).worst >= 0.0
+
+
+def test_smpc_ppi_terminal_set_beyond_budget_is_a_scaled_ppi_set(tmp_path: Path) -> None:
+    """ch. 4's Z_f with a facet budget: when the maximal PI set (4.27) is cut short, θ·R_x
+    (K_f = K) is PI by certificate and lies inside the exact maximal PI set."""
+    text = CART_G.read_text().replace("  method: smpc-ppi\n",
+                                      "  method: smpc-ppi\n  max_iterations: 2\n")
+    spec = tmp_path / "g.yaml"
+    spec.write_text(text)
+    d = design_function("smpc-ppi")(load_problem(spec))
+    assert d.ok, [c.name for c in d.checks if not c.ok]
+    Z_f, p = d.sets["Z_f"], d.problem
+    assert Z_f.n_facets == d.sets["R_x"].n_facets <= 100
+    A_Kf = p.A + p.B @ d.K_f
+    assert certify_rpi(A_Kf, Z_f, None).worst >= 0.0
+    from umpc_cli.core.sets.invariant import max_pi
+    from umpc_cli.core.sets.polytope import HPolytope
+
+    Z, V = d.sets["Z"], d.sets["V"]
+    Y = HPolytope(np.vstack([Z.A, V.A @ d.K_f]), np.concatenate([Z.b, V.b]))
+    Z_max = max_pi(A_Kf, Y).set
+    D = directions(3, 500)
+    assert np.all(Z_f.support(D) <= Z_max.support(D) + 1e-9)

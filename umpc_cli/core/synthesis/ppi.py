@@ -218,6 +218,59 @@ def terminal_set(
     return max_pi(A_Kf, Y, tol=tol, max_iter=max_iter, name="Z_f")
 
 
+@dataclass(frozen=True, eq=False)
+class TerminalSet:
+    """``Z_f`` and how it was found: the maximal PI set (4.27) when it is finitely
+    determined within the facet budget, else a scaled PI template inside it."""
+
+    set: HPolytope
+    iterations: int
+    exact_maximal: bool
+    how: str
+
+
+def bounded_terminal_set(
+    A_Kf: np.ndarray, K_f: np.ndarray, Z: HPolytope, V: HPolytope, R: HPolytope,
+    A_K: np.ndarray, *, max_facets: int, tol: Tolerances = DEFAULT_TOLERANCES,
+    max_iter: int = 200,
+) -> TerminalSet:
+    """``Z_f`` with at most ``max_facets`` facets (Assumption 4.5-1).
+
+    The maximal PI set (:func:`terminal_set`) when it fits; otherwise, where ``K_f = K``,
+    ``θR`` with ``R`` the PPI polytope (RPI for ``A_K`` and a set containing 0, hence PI:
+    ``A_K R ⊆ A_K R ⊕ E ⊆ R``) and ``θ = min_i b_i / h(R, y_i)`` over the rows ``y_iᵀz ≤
+    b_i`` of ``Z ∩ {z : K_f z ∈ V}``: PI, inside the constraints, so inside the maximal PI
+    set, with R's facet count.
+    """
+    from umpc_cli.errors import NotConvergedError
+
+    Y = HPolytope(np.vstack([Z.A, V.A @ K_f]), np.concatenate([Z.b, V.b]))
+    try:
+        res = max_pi(A_Kf, Y, tol=tol, max_iter=max_iter, name="Z_f")
+    except NotConvergedError:
+        res = None
+    if res is not None and res.set.n_facets <= max_facets:
+        return TerminalSet(res.set, res.iterations, True,
+                           f"maximal PI set, {res.iterations} iterations, "
+                           f"{res.set.n_facets} inequalities")
+    why = ("the maximal PI set was not finitely determined within the iteration budget"
+           if res is None else f"the maximal PI set has {res.set.n_facets} > max_facets "
+           f"= {max_facets} facets")
+    if not np.array_equal(A_Kf, A_K) or R.n_facets > max_facets:
+        if res is None:
+            raise NotConvergedError(f"Z_f: {why}; raise controller.options.max_iterations")
+        raise AssumptionError(f"Z_f: {why}, and no template fallback applies (it needs "
+                              "K_f = K): raise controller.options.max_facets",
+                              check="Z_f within max_facets",
+                              field="controller.options.max_facets")
+    h = R.support(Y.A)
+    theta = float(np.min(Y.b / np.maximum(h, 1e-300)))
+    Z_f = HPolytope(R.A, theta * (1.0 - 1e-9) * R.b)
+    return TerminalSet(Z_f, 0 if res is None else res.iterations, False,
+                       f"θ·(PPI polytope R_x), θ = {theta:.4g}, {Z_f.n_facets} inequalities: "
+                       + why)
+
+
 def decrease_margin(
     A_Kf: np.ndarray, K_f: np.ndarray, P: np.ndarray, Q: np.ndarray, R: np.ndarray
 ) -> float:

@@ -21,11 +21,13 @@ from umpc_cli.core.linalg import min_eig_sym
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import LinearImage
+from umpc_cli.core.sets.invariant import certify_rpi
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.synthesis import ppi
 from umpc_cli.core.synthesis.common import Timer, gains, schur_check
 from umpc_cli.core.synthesis.registry import Design, register
+from umpc_cli.core.synthesis.tube import max_facets
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError
 
@@ -351,12 +353,14 @@ def design(problem: Problem) -> Design:
     checks.append(_nonempty_check("Z nonempty, 0 ∈ int Z (Assumption 4.4)", Z, "constraints.state"))
     checks.append(_nonempty_check("V nonempty, 0 ∈ int V (Assumption 4.4)", V, "constraints.input"))
     with timer("Z_f (maximal PI)"):
-        zf = ppi.terminal_set(A_Kf, K_f, Z, V, tol=problem.tolerances,
-                              max_iter=int(problem.options.get("max_iterations", 200)))
+        zf = ppi.bounded_terminal_set(
+            A_Kf, K_f, Z, V, res_x.R, A_K, max_facets=max_facets(problem),
+            tol=problem.tolerances, max_iter=int(problem.options.get("max_iterations", 200)))
     Z_f = zf.set
-    checks.append(Check("Z_f nonempty, finitely determined (Assumption 4.5-1)",
-                        bool(Z_f.b.min() > 0), float(zf.iterations),
-                        f"{zf.iterations} iterations, {Z_f.n_facets} inequalities"))
+    zc = certify_rpi(A_Kf, Z_f, None).worst
+    checks.append(Check("Z_f nonempty, PI (certificate), within max_facets (Assumption 4.5-1)",
+                        bool(Z_f.b.min() > 0) and (zf.exact_maximal or zc >= 0.0), zc,
+                        f"{zf.how}; worst PI margin {zc:.3g}"))
     dm = ppi.decrease_margin(A_Kf, K_f, P, problem.Q, problem.R)
     dtol = ppi.DECREASE_RTOL * max(1.0, float(np.linalg.norm(P, 2)))
     checks.append(Check(
