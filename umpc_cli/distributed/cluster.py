@@ -182,11 +182,11 @@ class DaskExecutor:
             return f
 
         first = [f for f in (submit_next() for _ in range(self.window)) if f is not None]
-        done = as_completed(first, loop=client.loop)
+        done = as_completed(first, with_results=True, loop=client.loop)
 
         def results() -> Iterator[tuple[int, Arrays]]:
-            for f in done:
-                index, version, worker, arrays = f.result()
+            for f, result in done:  # results gathered as they finish: no round trip each
+                index, version, worker, arrays = result
                 if version != __version__:
                     raise _refuse(worker, version)
                 live.pop(f.key, None)
