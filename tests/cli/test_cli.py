@@ -191,6 +191,22 @@ def test_simulate_artifacts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert doc["mission_success_rate"] == 1.0
 
 
+def test_simulation_json_says_which_law_was_simulated(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A --disturbance vertices run is not mistaken for one of the spec's law."""
+    code, _, _ = run(capsys, "simulate", EX31, "-o", tmp_path / "v", "--runs", "20",
+                     "--steps", "5", "--disturbance", "vertices", "-q")
+    assert code == 0
+    law = json.loads((tmp_path / "v" / "simulation.json").read_text())["disturbance_law"]
+    assert law == {"distribution": "uniform over 4 vertices of the set",
+                   "source": "--disturbance"}
+    code, _, _ = run(capsys, "simulate", EX31, "-o", tmp_path / "s", "--runs", "20",
+                     "--steps", "5", "-q")
+    assert code == 0
+    law = json.loads((tmp_path / "s" / "simulation.json").read_text())["disturbance_law"]
+    assert law == {"distribution": "uniform on the set", "source": "spec"}
+
+
 def test_simulate_same_seed_same_numbers(tmp_path: Path,
                                          capsys: pytest.CaptureFixture[str]) -> None:
     d1, a1 = simulate(tmp_path, capsys, "s1", "--seed", "7")

@@ -26,7 +26,7 @@ from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
-from umpc_cli.spec import load_problem
+from umpc_cli.spec import describe_law, load_problem
 
 
 def output_dir(out: Path | None, problem: Problem) -> Path:
@@ -239,6 +239,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
         timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
         doc = simulation_document(design, summary, timings)
         doc["workers"] = executor.workers
+        doc["disturbance_law"] = {"distribution": describe_law(problem),
+                                  "source": "--disturbance" if disturbance else "spec"}
         with artifact_set(folder, "simulate", spec_sha256=problem.spec_sha256,
                           runs=problem.runs, seed=problem.seed, method=problem.method,
                           run_key=store.key) as staged:

@@ -272,6 +272,10 @@ class SimulationDoc(Header):
     """Units of the states and inputs."""
     dt: float | None = Field(default=None, gt=0.0)
     """Sampling time in seconds, when the spec gave one."""
+    disturbance_law: dict[str, str] | None = None
+    """The law the disturbances of this run were drawn from: ``distribution`` in words (of
+    d with ``disturbance.input``) and ``source``: ``spec`` or ``--disturbance`` (an override
+    such as ``vertices``, the worst case for robust checks)."""
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:

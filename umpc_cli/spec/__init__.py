@@ -40,6 +40,7 @@ from umpc_cli.spec.yaml_io import YamlDocument, join_path, parse_yaml, read_text
 
 __all__ = [
     "LoadedSpec",
+    "describe_law",
     "Spec",
     "load_document",
     "load_problem",
@@ -244,6 +245,11 @@ def _disturbance_rows(problem: Problem) -> list[tuple[str, str]]:
         ("D (set of d)", _set_text(problem.d_set)),
         ("distribution of d", _dist_text(problem.d_distribution)),
     ]
+
+
+def describe_law(problem: Problem) -> str:
+    """The law w (or d, with ``disturbance.input``) is drawn from, in words."""
+    return _dist_text(problem.distribution if problem.E is None else problem.d_distribution)
 
 
 def _set_text(S: ConvexSet | None) -> str:
