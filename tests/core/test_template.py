@@ -209,11 +209,8 @@ def test_smpc_ppi_terminal_set_beyond_budget_is_a_scaled_ppi_set(tmp_path: Path)
     assert Z_f.n_facets == d.sets["R_x"].n_facets <= 100
     A_Kf = p.A + p.B @ d.K_f
     assert certify_rpi(A_Kf, Z_f, None).worst >= 0.0
-    from umpc_cli.core.sets.invariant import max_pi
-    from umpc_cli.core.sets.polytope import HPolytope
+    from umpc_cli.core.synthesis.ppi import terminal_set
 
-    Z, V = d.sets["Z"], d.sets["V"]
-    Y = HPolytope(np.vstack([Z.A, V.A @ d.K_f]), np.concatenate([Z.b, V.b]))
-    Z_max = max_pi(A_Kf, Y).set
+    Z_max = terminal_set(A_Kf, d.K_f, d.sets["Z"], d.sets["V"]).set
     D = directions(3, 500)
     assert np.all(Z_f.support(D) <= Z_max.support(D) + 1e-9)

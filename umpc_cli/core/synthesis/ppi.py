@@ -214,8 +214,13 @@ def terminal_set(
     tol: Tolerances = DEFAULT_TOLERANCES, max_iter: int = 200,
 ) -> InvariantSetResult:
     """``Z_f``: maximal PI set of ``z⁺ = A_{K_f} z`` in ``Z ∩ {z : K_f z ∈ V}`` (4.27)."""
-    Y = HPolytope(np.vstack([Z.A, V.A @ K_f]), np.concatenate([Z.b, V.b]))
-    return max_pi(A_Kf, Y, tol=tol, max_iter=max_iter, name="Z_f")
+    return max_pi(A_Kf, terminal_constraints(K_f, Z, V), tol=tol, max_iter=max_iter,
+                  name="Z_f")
+
+
+def terminal_constraints(K_f: np.ndarray, Z: HPolytope, V: HPolytope) -> HPolytope:
+    """``Z ∩ {z : K_f z ∈ V}``, the set Z_f must lie in (4.27)."""
+    return HPolytope(np.vstack([Z.A, V.A @ K_f]), np.concatenate([Z.b, V.b]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,9 +249,9 @@ def bounded_terminal_set(
     """
     from umpc_cli.errors import NotConvergedError
 
-    Y = HPolytope(np.vstack([Z.A, V.A @ K_f]), np.concatenate([Z.b, V.b]))
+    Y = terminal_constraints(K_f, Z, V)
     try:
-        res = max_pi(A_Kf, Y, tol=tol, max_iter=max_iter, name="Z_f")
+        res = terminal_set(A_Kf, K_f, Z, V, tol=tol, max_iter=max_iter)
     except NotConvergedError:
         res = None
     if res is not None and res.set.n_facets <= max_facets:
