@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from umpc_cli.cli.app import main
+from . import run
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 BAD_SPECS = DATA / "bad_specs"
@@ -26,12 +26,6 @@ def corpus(folder: Path) -> dict[str, dict]:
 
 SPEC_CASES = corpus(BAD_SPECS)
 DESIGN_CASES = corpus(BAD_DESIGNS)
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.parametrize("name", sorted(SPEC_CASES))

@@ -12,18 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from umpc_cli.cli.app import main
+from . import run
 
 ROOT = Path(__file__).resolve().parents[2]
 EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
 HEADER = ("umpc_version", "kind", "spec_name", "spec_sha256", "method", "created")
 DESIGN_FIELDS = (*HEADER, "K", "P", "sets", "tightening", "checks", "qp_size", "timings_s")
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def spec_with(tmp_path: Path, old: str, new: str) -> Path:

@@ -9,16 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from umpc_cli.cli.app import main
+from . import run
 
 CFG = Path(__file__).resolve().parents[2] / "configs" / "thesis"
 EX31 = CFG / "ch3_ex1_double_integrator.yaml"
-
-
-def run(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, str, str]:
-    code = main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_design_prints_the_gain(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

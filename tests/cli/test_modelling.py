@@ -9,20 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from umpc_cli.cli.app import main
 from umpc_cli.errors import SpecError
 from umpc_cli.spec import load_problem
+
+from . import run
 
 ROOT = Path(__file__).resolve().parents[2]
 CART = ROOT / "configs" / "examples" / "cart3_force.yaml"
 CART_SMPC = ROOT / "configs" / "examples" / "cart3_force_smpc.yaml"
 EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> tuple[int, str, str]:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_defaults_without_names_or_units():
