@@ -41,3 +41,93 @@ def test_x_f_check_fails_on_any_negative_margin(defect: float,
     monkeypatch.setattr(tube, "max_rpi", worse)
     with pytest.raises(AssumptionError, match="X_f robustly positively invariant"):
         design_function("tube-tvcs")(load_problem(THESIS / "ch3_ex1_double_integrator.yaml"))
+
+
+EXAMPLES = THESIS.parent / "examples"
+
+
+@pytest.mark.parametrize(("config", "method"), [
+    (THESIS / "ch3_ex1_double_integrator.yaml", "tube-rigid"),
+    (THESIS / "ch3_ex1_double_integrator.yaml", "tube-mayne-langson"),
+    (EXAMPLES / "cart3.yaml", "tube-rigid"),
+])
+def test_rigid_z_f_is_strictly_pi_and_inside(config: Path, method: str) -> None:
+    """Z_f's PI margin and its margin inside the tightened set, both from fresh LPs, are ≥ 0
+    and reported in sets_info."""
+    d = design_function(method)(load_problem(config, method=method))
+    info = d.sets_info["Z_f"]
+    assert info["certified_margin"] >= 0.0 and info["containment_margin"] >= 0.0
+    K_f = d.K_f
+    A_Kf = d.problem.A + d.problem.B @ K_f
+    assert certify_rpi(A_Kf, d.sets["Z_f"], None).worst >= 0.0
+    Y = d.data["Y"]
+    rows = (Y.C + Y.D @ K_f) / (1 - d.tightening["h_S"])[:, None]
+    assert np.min(1.0 - d.sets["Z_f"].support(rows)) >= 0.0
+
+
+def test_rigid_z_f_fails_on_a_rounding_level_excursion(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Z_f built 1e-12 outside the tightened set: the check must fail (it passed on
+    margins ≥ −1e-7 before)."""
+    monkeypatch.setattr(tube, "ROOM", -1e-12)
+    with pytest.raises(AssumptionError, match="Z_f PI"):
+        design_function("tube-rigid")(load_problem(
+            THESIS / "ch3_ex1_double_integrator.yaml", method="tube-rigid"))
+
+
+def test_rigid_z_f_fails_on_a_negative_pi_margin(monkeypatch: pytest.MonkeyPatch) -> None:
+    real = tube.certify_rpi
+
+    def worse(A, Omega, W):  # noqa: ANN001, ANN202, N803
+        cert = real(A, Omega, W)
+        return cert if W is not None else RPICertificate(np.minimum(cert.margins, -1e-12))
+
+    monkeypatch.setattr(tube, "certify_rpi", worse)
+    with pytest.raises(AssumptionError, match="Z_f PI"):
+        design_function("tube-rigid")(load_problem(
+            THESIS / "ch3_ex1_double_integrator.yaml", method="tube-rigid"))
+
+
+@pytest.mark.parametrize("config", [THESIS / "ch4_dcdc.yaml",
+                                    EXAMPLES / "cart3_force_ppi.yaml"])
+def test_smpc_ppi_sets_are_strictly_certified(config: Path) -> None:
+    """R_x, R_u pass (4.17) on a fresh-LP margin ≥ 0 (DC-DC's Trodden optimum had −9e-17,
+    passed on a tolerance before); Z_f is PI and inside Z ∩ {K_f z ∈ V} on margins ≥ 0."""
+    from umpc_cli.core.synthesis import ppi
+
+    d = design_function("smpc-ppi")(load_problem(config))
+    assert d.ok, [c.name for c in d.checks if not c.ok]
+    p = d.problem
+    A_Kf = p.A + p.B @ d.K_f
+    for label in ("x", "u"):
+        info = d.sets_info[f"R_{label}"]
+        assert info["certified_margin"] >= 0.0
+        assert info["facets"] == d.sets[f"R_{label}"].n_facets
+    zf = d.sets_info["Z_f"]
+    assert zf["certified_margin"] >= 0.0 and zf["containment_margin"] >= 0.0
+    assert certify_rpi(A_Kf, d.sets["Z_f"], None).worst >= 0.0
+    Y = ppi.terminal_constraints(d.K_f, d.sets["Z"], d.sets["V"])
+    assert np.min(Y.b - d.sets["Z_f"].support(Y.A)) >= 0.0
+
+
+def test_smpc_ppi_r_check_fails_on_a_rounding_level_defect(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A (4.17) margin of −1e-12 is a failed check (it passed on ≥ −1e-7·max|q| before)."""
+    from umpc_cli.core.synthesis import ppi
+
+    real = ppi.ppi_margins
+    monkeypatch.setattr(ppi, "ppi_margins",
+                        lambda *a: np.minimum(real(*a), -1e-12))
+    d = design_function("smpc-ppi")(load_problem(THESIS / "ch4_dcdc.yaml"))
+    failed = [c.name for c in d.checks if not c.ok]
+    assert failed and failed[0].startswith("R_x PPI")
+
+
+def test_smpc_ppi_z_f_fails_outside_its_constraints(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Z_f built 1e-12 outside Z ∩ {K_f z ∈ V} is a failed check."""
+    from umpc_cli.core import tolerances
+    from umpc_cli.core.synthesis import ppi
+
+    monkeypatch.setattr(ppi, "CERTIFICATE_ROOM", -1e-12)
+    assert tolerances.CERTIFICATE_ROOM > 0
+    d = design_function("smpc-ppi")(load_problem(THESIS / "ch4_dcdc.yaml"))
+    assert [c.name for c in d.checks if not c.ok][0].startswith("Z_f nonempty, PI")

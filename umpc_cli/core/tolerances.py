@@ -35,3 +35,11 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+
+
+CERTIFICATE_ROOM = 1e-9
+"""Relative room by which a claimed set's right-hand sides are shrunk before it is
+certified (rows normalized to b ≈ 1): a set built *inside* its bound by this much is seen
+inside it by the independent LPs with a margin ≥ 0, where a set built *on* its bound gives
+margins of ±1e-16 and a check could pass only on a tolerance. Far above the rounding of an
+LP at a basic solution (≈ 1e-14 here) and far below any printed digit of the thesis."""

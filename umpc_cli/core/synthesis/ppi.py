@@ -25,7 +25,7 @@ from umpc_cli.core.sets.invariant import InvariantSetResult, max_pi
 from umpc_cli.core.sets.lp import PolytopeLP, solve_lp
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.status import SolveStatus
-from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
+from umpc_cli.core.tolerances import CERTIFICATE_ROOM, DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError, BadInputError, SolverError
 
 #: Relative tolerance of the decrease condition (4.28), times ``‖P‖₂``: matrices printed to
@@ -213,14 +213,21 @@ def terminal_set(
     A_Kf: np.ndarray, K_f: np.ndarray, Z: HPolytope, V: HPolytope, *,
     tol: Tolerances = DEFAULT_TOLERANCES, max_iter: int = 200,
 ) -> InvariantSetResult:
-    """``Z_f``: maximal PI set of ``z⁺ = A_{K_f} z`` in ``Z ∩ {z : K_f z ∈ V}`` (4.27)."""
-    return max_pi(A_Kf, terminal_constraints(K_f, Z, V), tol=tol, max_iter=max_iter,
-                  name="Z_f")
+    """``Z_f``: maximal PI set of ``z⁺ = A_{K_f} z`` in ``Z ∩ {z : K_f z ∈ V}`` (4.27),
+    shrunk by the certificate room (:func:`terminal_constraints` with ``room=True``)."""
+    return max_pi(A_Kf, terminal_constraints(K_f, Z, V, room=True), tol=tol,
+                  max_iter=max_iter, name="Z_f")
 
 
-def terminal_constraints(K_f: np.ndarray, Z: HPolytope, V: HPolytope) -> HPolytope:
-    """``Z ∩ {z : K_f z ∈ V}``, the set Z_f must lie in (4.27)."""
-    return HPolytope(np.vstack([Z.A, V.A @ K_f]), np.concatenate([Z.b, V.b]))
+def terminal_constraints(K_f: np.ndarray, Z: HPolytope, V: HPolytope, *,
+                         room: bool = False) -> HPolytope:
+    """``Z ∩ {z : K_f z ∈ V}``, the set Z_f must lie in (4.27); with ``room``, every
+    right-hand side lowered by ``CERTIFICATE_ROOM·max(1, |b_i|)``, so that a Z_f built in
+    it is seen inside the exact set by fresh LPs with a margin ≥ 0 (never ±1e-16)."""
+    b = np.concatenate([Z.b, V.b])
+    if room:
+        b = b - CERTIFICATE_ROOM * np.maximum(1.0, np.abs(b))
+    return HPolytope(np.vstack([Z.A, V.A @ K_f]), b)
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,7 +256,7 @@ def bounded_terminal_set(
     """
     from umpc_cli.errors import NotConvergedError
 
-    Y = terminal_constraints(K_f, Z, V)
+    Y = terminal_constraints(K_f, Z, V, room=True)
     try:
         res = terminal_set(A_Kf, K_f, Z, V, tol=tol, max_iter=max_iter)
     except NotConvergedError:
@@ -270,7 +277,7 @@ def bounded_terminal_set(
                               field="controller.options.max_facets")
     h = R.support(Y.A)
     theta = float(np.min(Y.b / np.maximum(h, 1e-300)))
-    Z_f = HPolytope(R.A, theta * (1.0 - 1e-9) * R.b)
+    Z_f = HPolytope(R.A, theta * R.b)  # Y has the room: h(Z_f, y_i) ≤ b_i − room
     return TerminalSet(Z_f, 0 if res is None else res.iterations, False,
                        f"θ·(PPI polytope R_x), θ = {theta:.4g}, {Z_f.n_facets} inequalities: "
                        + why)

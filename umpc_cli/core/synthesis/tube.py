@@ -27,7 +27,13 @@ from umpc_cli.core.synthesis.common import (
     tightening_checks,
 )
 from umpc_cli.core.synthesis.registry import Design
-from umpc_cli.core.synthesis.template import DEFAULT_MAX_FACETS, base_normals, template_rpi
+from umpc_cli.core.synthesis.template import (
+    DEFAULT_MAX_FACETS,
+    base_normals,
+    certified,
+    template_rpi,
+)
+from umpc_cli.core.tolerances import CERTIFICATE_ROOM as ROOM
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import NotConvergedError
 
@@ -194,7 +200,14 @@ def cross_section(problem: Problem, base: RobustBase, timer: Timer) -> tuple[HPo
     A_K = problem.A + problem.B @ base.gains.K
     budget = max_facets(problem)
     if problem.n == 2 and base.W.is_polytopic and base.X_O.n_facets <= budget:
-        return base.X_O, dict(base.X_O_info)
+        # the explicit polygon is RPI in exact arithmetic, its margins 0 ± rounding on some
+        # facets (Ex. 3.1 at ε = 1e-6: −5.6e-17); θ·X_O, θ − 1 of that order, passes on ≥ 0
+        with timer("S certificate"):
+            S, _ = certified(A_K, base.X_O, base.W, problem.tolerances)
+        info = dict(base.X_O_info)
+        if S is not base.X_O:
+            info["scaled_from_X_O"] = float(np.max(S.b / base.X_O.b))
+        return S, info
     with timer("S (template RPI)"):
         t = template_rpi(A_K, base.W, base.mrpi.set, base.eta, max_facets=budget,
                          tol=problem.tolerances, name="S", progress=problem.budget.tick)
@@ -231,10 +244,13 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     rows = (base.Y.C + base.Y.D @ K_f) / (1 - hS)[:, None]
     budget = int(problem.options.get("max_iterations", 200))
     A_Kf = problem.A + problem.B @ K_f
-    Y_f = HPolytope(rows, np.ones(rows.shape[0]))
+    # Z_f is built inside the tightened set Y_f = {rows·z ≤ 1} shrunk by ROOM: its own rows
+    # then lie ROOM inside Y_f, and the independent containment LPs below see a margin ≥ 0
+    # (a set built on the bound gives ±1e-16, which only a tolerance would pass)
+    Y_in = HPolytope(rows, np.full(rows.shape[0], 1.0 - ROOM))
     with timer("Z_f (maximal PI)"):
         try:
-            res = max_pi(A_Kf, Y_f, max_iter=budget, name="Z_f", progress=problem.budget.tick)
+            res = max_pi(A_Kf, Y_in, max_iter=budget, name="Z_f", progress=problem.budget.tick)
         except NotConvergedError:
             res = None
     if res is not None and res.set.n_facets <= max_facets(problem):
@@ -242,7 +258,7 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
         how = f"maximal PI set, {iterations} iterations, {Z_f.n_facets} facets"
     else:  # bounded complexity: a scaled PI template inside the maximal PI set
         with timer("Z_f (scaled template)"):
-            Z_f = scaled_terminal_set(problem, base, S, A_Kf, Y_f)
+            Z_f = scaled_terminal_set(problem, base, S, A_Kf, Y_in)
         iterations = 0 if res is None else res.iterations
         how = (f"θ·(template PI set), {Z_f.n_facets} facets: the maximal PI set "
                + ("was not finitely determined within the budget" if res is None else
@@ -250,13 +266,15 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     with timer("Z_f certificate"):
         zc = certify_rpi(A_Kf, Z_f, None).worst
         inside = float(np.min(1.0 - Z_f.support(rows)))
-    rtol = problem.tolerances.containment  # LP rounding, relative to the rows (b ≈ 1)
     checks.append(Check("Z_f PI (certificate), 0 ∈ int Z_f, Z_f in the tightened set",
-                        bool(np.all(Z_f.b > 0)) and zc >= -rtol and inside >= -rtol, zc,
-                        f"{how}; worst PI margin {zc:.3g}, tightened-set margin {inside:.3g}"))
+                        bool(np.all(Z_f.b > 0)) and zc >= 0.0 and inside >= 0.0,
+                        min(zc, inside),
+                        f"{how}; worst PI margin {zc:.3g}, tightened-set margin {inside:.3g} "
+                        "(fresh LPs over Z_f; both must be ≥ 0)"))
     raise_on_failure(checks, method)
     info = {"S": s_info, "X_O": dict(base.X_O_info),
             "Z_f": {"facets": Z_f.n_facets, "certified_margin": zc,
+                    "containment_margin": inside,
                     "exact_maximal": res is not None and Z_f is res.set}}
     return RigidTube(S, hS, Z_f, iterations, checks, info)
 
@@ -277,7 +295,7 @@ def scaled_terminal_set(problem: Problem, base: RobustBase, S: HPolytope, A_Kf: 
         R = template_rpi(A_Kf, base.W, F, Y_f.A, max_facets=max_facets(problem),
                          tol=problem.tolerances, name="Z_f template",
                          progress=problem.budget.tick).set
-    theta = float(np.min(1.0 / R.support(Y_f.A)))
+    theta = float(np.min(Y_f.b / R.support(Y_f.A)))
     return HPolytope(R.A, theta * R.b)
 
 

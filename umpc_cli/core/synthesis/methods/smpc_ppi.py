@@ -12,7 +12,7 @@ equality right-hand side ``z_{0|k} = z_k`` changes.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -181,7 +181,7 @@ def confidence_set(problem: Problem, mu: np.ndarray, Sigma: np.ndarray, eps: flo
 
 def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
          normals: np.ndarray | None, label: str, problem: Problem, checks: list[Check],
-         rows: np.ndarray | None = None) -> ppi.TroddenResult:
+         rows: np.ndarray | None = None, sets_info: dict | None = None) -> ppi.TroddenResult:
     """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked.
 
     ``eps = None`` (hard constraints): R is RPI for every ``w ∈ W`` (the same LP with
@@ -210,9 +210,12 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
                         if res.lp_iterations else f"Σc* = {res.c.sum():.6g} on "
                         f"{res.R.n_facets} adaptive normals (fixed point of (4.23) by policy "
                         "iteration)"))
+    res = _strict(A_K, res, E)
     margins = ppi.ppi_margins(A_K, res.R, E)
     worst = float(margins.min())
-    ok = worst >= -problem.tolerances.containment * max(1.0, float(np.abs(res.q).max()))
+    ok = worst >= 0.0
+    if sets_info is not None:
+        sets_info[f"R_{label}"] = {"facets": res.R.n_facets, "certified_margin": worst}
     why = ("w ∈ W almost surely" if eps is None
            else "Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)")
     checks.append(Check(
@@ -224,6 +227,17 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
                         "finite support on ±e_i (the normals span ℝⁿ positively)",
                         "controller.normals"))
     return res
+
+
+def _strict(A_K: np.ndarray, res: ppi.TroddenResult, E: ConvexSet) -> ppi.TroddenResult:
+    """``R`` with an independent (4.17) margin ≥ 0: the LP (4.23)'s optimum ``q*`` is a fixed
+    point, so its active rows have margin 0 ± rounding (DC-DC: −9e-17); ``θR``, θ − 1 of
+    the order of that defect (:func:`~umpc_cli.core.synthesis.template.certified`), has
+    margin ≥ 0 by fresh LPs. The caller's check passes on that margin, never a tolerance."""
+    from umpc_cli.core.synthesis.template import certified
+
+    R, _ = certified(A_K, res.R, E)
+    return res if R is res.R else replace(res, R=R, q=R.b)
 
 
 def _r_set(A_K: np.ndarray, E: ConvexSet, normals: np.ndarray | None, label: str,
@@ -345,9 +359,12 @@ def design(problem: Problem) -> Design:
                ppi.template_normals(n, r, np.random.default_rng(NORMALS_SEED)))
     with timer("R_x, R_u (Trodden LP + PPI check)"):
         rows = np.vstack([X.A, problem.U.A @ K])  # directions of the tightenings (4.26)
-        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks, rows)
+        sets_info: dict = {}
+        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks, rows, sets_info)
         res_u = res_x if eps_u == eps_x else _ppi(A_K, mu, Sigma, eps_u, normals, "u",
-                                                  problem, checks, rows)
+                                                  problem, checks, rows, sets_info)
+        if res_u is res_x:
+            sets_info["R_u"] = dict(sets_info["R_x"])
     with timer("Z, V (4.26)"):
         Z, V = ppi.tightened_sets(X, problem.U, K, res_x.R, res_u.R)
     checks.append(_nonempty_check("Z nonempty, 0 ∈ int Z (Assumption 4.4)", Z, "constraints.state"))
@@ -358,9 +375,15 @@ def design(problem: Problem) -> Design:
             tol=problem.tolerances, max_iter=int(problem.options.get("max_iterations", 200)))
     Z_f = zf.set
     zc = certify_rpi(A_Kf, Z_f, None).worst
-    checks.append(Check("Z_f nonempty, PI (certificate), within max_facets (Assumption 4.5-1)",
-                        bool(Z_f.b.min() > 0) and (zf.exact_maximal or zc >= 0.0), zc,
-                        f"{zf.how}; worst PI margin {zc:.3g}"))
+    Y = ppi.terminal_constraints(K_f, Z, V)
+    inside = float(np.min(Y.b - Z_f.support(Y.A)))
+    sets_info["Z_f"] = {"facets": Z_f.n_facets, "certified_margin": zc,
+                        "containment_margin": inside, "exact_maximal": zf.exact_maximal}
+    checks.append(Check("Z_f nonempty, PI (certificate), within max_facets, in Z ∩ {K_f z ∈ V} "
+                        "(Assumption 4.5-1)",
+                        bool(Z_f.b.min() > 0) and zc >= 0.0 and inside >= 0.0, min(zc, inside),
+                        f"{zf.how}; worst PI margin {zc:.3g}, margin inside Z ∩ {{K_f z ∈ V}} "
+                        f"{inside:.3g} (fresh LPs over Z_f; both must be ≥ 0)"))
     dm = ppi.decrease_margin(A_Kf, K_f, P, problem.Q, problem.R)
     dtol = ppi.DECREASE_RTOL * max(1.0, float(np.linalg.norm(P, 2)))
     checks.append(Check(
@@ -386,6 +409,7 @@ def design(problem: Problem) -> Design:
         tightening={"h_x": X.b - Z.b, "h_u": problem.U.b - V.b, "q_x": res_x.q,
                     "q_u": res_u.q},
         checks=checks, qp_size=ocp.size, timings_s=timer.timings, info=info,
+        sets_info=sets_info,
         data={"ocp": ocp, "normals": normals},
     )
 
