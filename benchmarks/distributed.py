@@ -40,7 +40,7 @@ from threadpoolctl import threadpool_limits  # noqa: E402
 from umpc_cli.artifacts.runs import ChunkStore  # noqa: E402
 from umpc_cli.core.verification.mwps import MissionCounts, combine  # noqa: E402
 from umpc_cli.distributed.chunks import InProcess, run_chunks  # noqa: E402
-from umpc_cli.distributed.cluster import ClusterOptions, open_executor  # noqa: E402
+from umpc_cli.distributed.cluster import MAX_BATCH, ClusterOptions, open_executor  # noqa: E402
 from umpc_cli.distributed.tasks import MissionChunks  # noqa: E402
 from umpc_cli.spec import load_problem  # noqa: E402
 
@@ -88,8 +88,9 @@ def overhead(executor, chunks: int, workers: int) -> float:  # noqa: ANN001
         return max(1, workers) * (time.perf_counter() - t) / chunks
 
 
-def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts]:  # noqa: ANN001
-    """(wall seconds, Σ chunk compute seconds, counts) of one run, chunk files in a temp dir."""
+def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts, int]:  # noqa: ANN001
+    """(wall seconds, Σ chunk compute seconds, counts, tasks) of one run, chunk files in a
+    temp dir; tasks = chunks in-process, Dask tasks (of one or more chunks) on a cluster."""
     parts: list[MissionCounts] = []
     compute = [0.0]
 
@@ -99,10 +100,12 @@ def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts
 
     with tempfile.TemporaryDirectory() as tmp:
         store = ChunkStore(tmp, "bench", {"chunk": work.chunk, "missions": work.missions})
+        tasks0 = getattr(executor, "tasks", 0)
         t = time.perf_counter()
         run_chunks(Timed(work), executor=executor, store=store, on_chunk=take)
         wall = time.perf_counter() - t
-    return wall, compute[0], combine(parts)
+    tasks = getattr(executor, "tasks", tasks0 + work.n_chunks) - tasks0
+    return wall, compute[0], combine(parts), tasks
 
 
 def main() -> None:
@@ -142,13 +145,20 @@ def main() -> None:
         with open_executor(ClusterOptions(args.workers, None, 10.0)) as ex:
             print(f"local cluster of {ex.workers} workers started in "
                   f"{time.perf_counter() - t:.2f} s")
+            ex.max_batch = 1
+            o_task = statistics.median(overhead(ex, args.empty_chunks, ex.workers)
+                                       for _ in range(args.repeats))
+            ex.max_batch = MAX_BATCH
             o_dk = statistics.median(overhead(ex, args.empty_chunks, ex.workers)
                                      for _ in range(args.repeats))
-            print(f"empty chunks on {ex.workers} workers: {1e3 * o_dk:.2f} ms of a worker per "
-                  f"chunk (workers × wall / chunks)")
+            print(f"empty chunks on {ex.workers} workers (workers × wall / chunks): "
+                  f"{1e3 * o_task:.2f} ms of a worker per task of one chunk; "
+                  f"{1e3 * o_dk:.2f} ms per chunk when batched into tasks")
             runs = [run_once(w, ex) for _ in range(args.repeats)]
             t_dk = statistics.median(r[0] for r in runs)
             over = statistics.median((ex.workers * r[0] - r[1]) / w.n_chunks for r in runs)
+            over_task = statistics.median((ex.workers * r[0] - r[1]) / r[3] for r in runs)
+            tasks = statistics.median(r[3] for r in runs)
             same = all(r[2].successes == local[0][2].successes
                        and np.array_equal(r[2].stage_safe, local[0][2].stage_safe)
                        and r[2].chunk_successes == local[0][2].chunk_successes for r in runs)
@@ -157,15 +167,18 @@ def main() -> None:
                   f"(ideal {ex.workers}×); counts identical: {same} "
                   f"({local[0][2].successes}/{args.missions})")
             print(f"per chunk: compute {1e3 * per_chunk:.1f} ms on a worker, overhead "
-                  f"{1e3 * over:.2f} ms (workers × wall − Σ compute, per chunk)")
+                  f"{1e3 * over:.2f} ms (workers × wall − Σ compute, per chunk); "
+                  f"{tasks:g} tasks of {w.n_chunks / tasks:.1f} chunks on average, "
+                  f"{1e3 * over_task:.1f} ms overhead per task")
             print(f"load average now: {os.getloadavg()[0]:.2f}")
             print(f"chunk-size sweep, {args.sweep_missions} missions on {ex.workers} workers:")
             best = None
             for size in (int(s) for s in args.sizes.split(",")):
                 sw = work(args.sweep_missions, size)
-                walls = [run_once(sw, ex)[0] for _ in range(args.repeats)]
-                med = statistics.median(walls)
-                print(f"  chunk {size:6d} ({sw.n_chunks:5d} chunks): {med:.2f} s")
+                rs = [run_once(sw, ex) for _ in range(args.repeats)]
+                med = statistics.median(r[0] for r in rs)
+                print(f"  chunk {size:6d} ({sw.n_chunks:5d} chunks, "
+                      f"{statistics.median(r[3] for r in rs):g} tasks): {med:.2f} s")
                 best = (med, size) if best is None or med < best[0] else best
             print(f"fastest chunk size: {best[1]} ({best[0]:.2f} s)")
 

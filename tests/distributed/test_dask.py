@@ -161,3 +161,58 @@ def test_a_worker_with_another_umpc_version_is_refused(tmp_path: Path, cluster, 
     assert code == 2
     err = capsys.readouterr().err
     assert "refused" in err and "0.0.0-other" in err
+
+
+class Noise:
+    """Chunk i: a pure function of i (its own seed), fast enough to be batched."""
+
+    n_chunks = 90
+
+    def size(self, index: int) -> int:
+        return 10
+
+    def compute(self, index: int) -> dict[str, np.ndarray]:
+        return {"v": np.random.default_rng([7, index]).standard_normal(10)}
+
+
+def test_chunks_batched_into_tasks_arrive_whole_and_in_order(cluster) -> None:  # noqa: ANN001
+    """Fast chunks go several to a task; each is still stored and delivered one by one, in
+    index order, equal to the in-process chunk; ``stop`` cancels the batches in flight."""
+    from umpc_cli.distributed.chunks import InProcess, run_chunks
+    from umpc_cli.distributed.cluster import DaskExecutor
+
+    ex = DaskExecutor(cluster[1], cluster[0].scheduler_address, 10.0)
+    local: list[tuple[int, np.ndarray]] = []
+    run_chunks(Noise(), executor=InProcess(), store=None,
+               on_chunk=lambda i, a: local.append((i, a["v"])))
+    got: list[tuple[int, np.ndarray]] = []
+    run = run_chunks(Noise(), executor=ex, store=None,
+                     on_chunk=lambda i, a: got.append((i, a["v"])))
+    assert [i for i, _ in got] == list(range(Noise.n_chunks)) and run.computed == 90
+    assert all(np.array_equal(a, b) for (_, a), (_, b) in zip(local, got, strict=True))
+    assert ex.tasks < Noise.n_chunks  # batches happened
+    before = ex.tasks
+    stopped = run_chunks(Noise(), executor=ex, store=None, on_chunk=lambda i, a: None,
+                         stop=lambda i, a: i == 40)
+    assert stopped.stopped and stopped.delivered == 41
+    assert ex.tasks - before < Noise.n_chunks
+
+
+def _worker_settings() -> tuple[str | None, bool, str | None]:
+    import dask
+
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+            bool(dask.config.get("distributed.worker.profile.enabled")),
+            os.environ.get("OMP_NUM_THREADS"))
+
+
+def test_local_workers_run_without_the_profiler_and_the_malloc_trim() -> None:
+    """``--workers``: no statistical profiler and no MALLOC_TRIM_THRESHOLD_ (which froze
+    glibc's mmap threshold: ≈ 25 % of a chunk in system time), single-threaded BLAS."""
+    from umpc_cli.distributed.cluster import ClusterOptions, open_executor
+    from umpc_cli.distributed.malloc import keep_freed_memory
+
+    with open_executor(ClusterOptions(1, None, 10.0)) as ex:
+        [settings] = ex.client.run(_worker_settings).values()
+    assert settings == (None, False, "1")
+    assert keep_freed_memory()  # Linux/glibc here: the thresholds are set

@@ -27,6 +27,7 @@ from typing import Protocol
 import numpy as np
 
 from umpc_cli.artifacts.runs import ChunkStore
+from umpc_cli.distributed.malloc import keep_freed_memory
 from umpc_cli.errors import InterruptedRun
 
 Arrays = dict[str, np.ndarray]
@@ -58,13 +59,16 @@ class Executor(Protocol):
 
 
 class InProcess:
-    """Computes chunks one after the other in this process, only when asked for."""
+    """Computes chunks one after the other in this process, only when asked for (with the
+    allocator thresholds of :func:`~umpc_cli.distributed.malloc.keep_freed_memory`, as on a
+    Dask worker)."""
 
     workers = 0
 
     @contextmanager
     def stream(self, work: ChunkWork, indices: list[int]
                ) -> Iterator[Iterator[tuple[int, Arrays]]]:
+        keep_freed_memory()
         yield ((i, work.compute(i)) for i in indices)
 
 

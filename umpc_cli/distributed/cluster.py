@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import os
 import re
+import time
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -29,6 +30,7 @@ from typing import Any
 
 from umpc_cli import __version__
 from umpc_cli.distributed.chunks import Arrays, ChunkWork, Executor, InProcess
+from umpc_cli.distributed.malloc import keep_freed_memory
 from umpc_cli.errors import BadInputError
 
 DEFAULT_CONNECT_TIMEOUT_S = 5.0
@@ -39,6 +41,20 @@ _ADDRESS = re.compile(
     r":(?P<port>\d{1,5})$")
 _SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                       "MKL_NUM_THREADS": "1"}
+# A local cluster shares the machine with the client: single-threaded BLAS, but not Dask's
+# MALLOC_TRIM_THRESHOLD_ (see umpc_cli.distributed.malloc), no statistical profiler sampling
+# the task every 10 ms, and the periodic monitors (memory, system, work stealing, event-loop
+# ticks) at 1-5 s instead of 20-500 ms: measured idle, 8 % of a core → 2 % over 3 processes.
+_LOCAL_CLUSTER_CONFIG = {
+    "distributed.nanny.pre-spawn-environ": dict(_SINGLE_THREAD_ENV),
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1000ms",
+    "distributed.admin.system-monitor.interval": "5000ms",
+    "distributed.scheduler.work-stealing-interval": "1000ms",
+    "distributed.admin.tick.interval": "1000ms",
+}
+TARGET_TASK_S = 0.5
+MAX_BATCH = 32
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,13 +105,15 @@ def open_executor(options: ClusterOptions | None) -> Iterator[Executor]:
     if options is None:
         yield InProcess()
         return
+    import dask
     from distributed import Client, LocalCluster
 
     cluster = None
     if options.workers is not None:
-        cluster = LocalCluster(n_workers=options.workers, threads_per_worker=1,
-                               processes=True, host="127.0.0.1", dashboard_address=None,
-                               silence_logs=logging.ERROR, env=dict(_SINGLE_THREAD_ENV))
+        with dask.config.set(_LOCAL_CLUSTER_CONFIG):
+            cluster = LocalCluster(n_workers=options.workers, threads_per_worker=1,
+                                   processes=True, host="127.0.0.1", dashboard_address=None,
+                                   silence_logs=logging.ERROR, env=dict(_SINGLE_THREAD_ENV))
         address = cluster.scheduler_address
     else:
         address = str(options.scheduler)
@@ -120,14 +138,35 @@ def _worker_version() -> str:
     return __version__
 
 
-def _run_chunk(work: ChunkWork, index: int) -> tuple[int, str, str, Arrays]:
-    """One task: chunk ``index`` of the scattered ``work``, BLAS single-threaded; returns
-    ``(index, umpc version, worker address, arrays)``."""
+def _run_chunks(work: ChunkWork, indices: tuple[int, ...]
+                ) -> tuple[tuple[int, ...], str, str, list[Arrays], float]:
+    """One task: chunks ``indices`` of the scattered ``work``, BLAS single-threaded; returns
+    ``(indices, umpc version, worker address, arrays per chunk, compute seconds)``."""
     from distributed import get_worker
     from threadpoolctl import threadpool_limits
 
+    keep_freed_memory()
+    t = time.perf_counter()
     with threadpool_limits(limits=1):
-        return index, __version__, get_worker().address, work.compute(index)
+        out = [work.compute(i) for i in indices]
+    return indices, __version__, get_worker().address, out, time.perf_counter() - t
+
+
+def batch_size(per_chunk_s: float | None, remaining: int, threads: int,
+               max_batch: int = MAX_BATCH) -> int:
+    """Chunks per task: enough for :data:`TARGET_TASK_S` of compute, so that Dask's
+    per-task cost (a few ms of scheduler, transfer and bookkeeping) is spread over several
+    chunks, but at most ``remaining / (2 · threads)`` so that every worker thread still gets
+    about two tasks of what is left (balance at the end), and at most ``max_batch``.
+    Before any chunk has been timed, one chunk per task.
+
+    The batching changes no result: a chunk is a pure function of the work and its index,
+    and chunks are still stored and delivered one by one, in index order.
+    """
+    if per_chunk_s is None or remaining <= 0:
+        return 1
+    want = int(TARGET_TASK_S / max(per_chunk_s, 1e-6))
+    return max(1, min(want, remaining // (2 * max(1, threads)), max_batch))
 
 
 def _refuse(worker: str, version: Any) -> BadInputError:  # noqa: ANN401
@@ -137,8 +176,9 @@ def _refuse(worker: str, version: Any) -> BadInputError:  # noqa: ANN401
 
 
 class DaskExecutor:
-    """Chunks as Dask tasks; at most ``window`` in flight (more are submitted as they
-    finish, in index order), the rest cancelled when the caller stops early."""
+    """Chunks as Dask tasks of one or more consecutive chunks (:func:`batch_size`); at most
+    ``window`` tasks in flight (more are submitted as they finish, in index order), the
+    rest cancelled when the caller stops early."""
 
     def __init__(self, client: Any, address: str, timeout_s: float) -> None:  # noqa: ANN401
         self.client, self.address = client, address
@@ -159,8 +199,10 @@ class DaskExecutor:
                 raise _refuse(worker, version)
         info = client.scheduler_info()["workers"]
         self.workers = len(info)
-        threads = sum(int(w.get("nthreads", 1)) for w in info.values())
-        self.window = max(4, 4 * threads)
+        self.threads = sum(int(w.get("nthreads", 1)) for w in info.values())
+        self.window = max(4, 4 * self.threads)
+        self.max_batch = MAX_BATCH  # 1: a task per chunk
+        self.tasks = 0  # tasks submitted (chunks / tasks is the mean batch)
 
     @contextmanager
     def stream(self, work: ChunkWork, indices: list[int]
@@ -170,15 +212,23 @@ class DaskExecutor:
         client = self.client
         [handle] = client.scatter([work], broadcast=True, hash=False)
         tag = uuid.uuid4().hex[:12]
-        todo = iter(indices)
+        todo = list(indices)
+        pos = [0]
+        timing = {"chunks": 0, "seconds": 0.0}
         live: dict[str, Any] = {}
 
         def submit_next() -> Any | None:  # noqa: ANN401 - a distributed.Future
-            i = next(todo, None)
-            if i is None:
+            remaining = len(todo) - pos[0]
+            if remaining <= 0:
                 return None
-            f = client.submit(_run_chunk, handle, i, key=f"umpc-chunk-{tag}-{i}", pure=False)
+            per_chunk = (timing["seconds"] / timing["chunks"]) if timing["chunks"] else None
+            b = batch_size(per_chunk, remaining, self.threads, self.max_batch)
+            batch = tuple(todo[pos[0]:pos[0] + b])
+            pos[0] += b
+            f = client.submit(_run_chunks, handle, batch, pure=False,
+                              key=f"umpc-chunks-{tag}-{batch[0]}-{batch[-1]}")
             live[f.key] = f
+            self.tasks += 1
             return f
 
         first = [f for f in (submit_next() for _ in range(self.window)) if f is not None]
@@ -186,15 +236,17 @@ class DaskExecutor:
 
         def results() -> Iterator[tuple[int, Arrays]]:
             for f, result in done:  # results gathered as they finish: no round trip each
-                index, version, worker, arrays = result
+                batch, version, worker, arrays, seconds = result
                 if version != __version__:
                     raise _refuse(worker, version)
                 live.pop(f.key, None)
                 f.release()
+                timing["chunks"] += len(batch)
+                timing["seconds"] += seconds
                 nxt = submit_next()
                 if nxt is not None:
                     done.add(nxt)
-                yield index, arrays
+                yield from zip(batch, arrays, strict=True)
 
         try:
             yield results()
