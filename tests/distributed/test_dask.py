@@ -198,21 +198,27 @@ def test_chunks_batched_into_tasks_arrive_whole_and_in_order(cluster) -> None:  
     assert ex.tasks - before < Noise.n_chunks
 
 
-def _worker_settings() -> tuple[str | None, bool, str | None]:
+def _worker_settings() -> tuple[str | None, str | None, bool, str | None, list[bool]]:
     import dask
 
-    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+    from umpc_cli.distributed import malloc
+
+    return (os.environ.get("MALLOC_TRIM_THRESHOLD_"), os.environ.get("MALLOC_MMAP_THRESHOLD_"),
             bool(dask.config.get("distributed.worker.profile.enabled")),
-            os.environ.get("OMP_NUM_THREADS"))
+            os.environ.get("OMP_NUM_THREADS"), list(malloc._applied))
 
 
-def test_local_workers_run_without_the_profiler_and_the_malloc_trim() -> None:
-    """``--workers``: no statistical profiler and no MALLOC_TRIM_THRESHOLD_ (which froze
-    glibc's mmap threshold: ≈ 25 % of a chunk in system time), single-threaded BLAS."""
+def test_local_workers_run_without_the_profiler_and_dasks_malloc_trim() -> None:
+    """``--workers``: no statistical profiler, glibc's thresholds fixed (Dask's
+    MALLOC_TRIM_THRESHOLD_=65536 froze the mmap threshold: ≈ 25 % of a chunk in system
+    time), single-threaded BLAS; a chunk sets the thresholds on any worker too."""
+    from umpc_cli.distributed.chunks import run_chunks
     from umpc_cli.distributed.cluster import ClusterOptions, open_executor
-    from umpc_cli.distributed.malloc import keep_freed_memory
+    from umpc_cli.distributed.malloc import MMAP_THRESHOLD_B, TRIM_THRESHOLD_B
 
     with open_executor(ClusterOptions(1, None, 10.0)) as ex:
-        [settings] = ex.client.run(_worker_settings).values()
-    assert settings == (None, False, "1")
-    assert keep_freed_memory()  # Linux/glibc here: the thresholds are set
+        [before] = ex.client.run(_worker_settings).values()
+        run_chunks(Noise(), executor=ex, store=None, on_chunk=lambda i, a: None)
+        [after] = ex.client.run(_worker_settings).values()
+    assert before == (str(TRIM_THRESHOLD_B), str(MMAP_THRESHOLD_B), False, "1", [])
+    assert after[-1] == [True]

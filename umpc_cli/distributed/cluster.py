@@ -30,7 +30,7 @@ from typing import Any
 
 from umpc_cli import __version__
 from umpc_cli.distributed.chunks import Arrays, ChunkWork, Executor, InProcess
-from umpc_cli.distributed.malloc import keep_freed_memory
+from umpc_cli.distributed.malloc import MMAP_THRESHOLD_B, TRIM_THRESHOLD_B, keep_freed_memory
 from umpc_cli.errors import BadInputError
 
 DEFAULT_CONNECT_TIMEOUT_S = 5.0
@@ -41,12 +41,15 @@ _ADDRESS = re.compile(
     r":(?P<port>\d{1,5})$")
 _SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
                       "MKL_NUM_THREADS": "1"}
-# A local cluster shares the machine with the client: single-threaded BLAS, but not Dask's
-# MALLOC_TRIM_THRESHOLD_ (see umpc_cli.distributed.malloc), no statistical profiler sampling
+# A local cluster shares the machine with the client: single-threaded BLAS, glibc's malloc
+# thresholds of umpc_cli.distributed.malloc instead of Dask's MALLOC_TRIM_THRESHOLD_=65536
+# (the nanny also writes these into this process's os.environ), no statistical profiler sampling
 # the task every 10 ms, and the periodic monitors (memory, system, work stealing, event-loop
 # ticks) at 1-5 s instead of 20-500 ms: measured idle, 8 % of a core → 2 % over 3 processes.
 _LOCAL_CLUSTER_CONFIG = {
-    "distributed.nanny.pre-spawn-environ": dict(_SINGLE_THREAD_ENV),
+    "distributed.nanny.pre-spawn-environ": {
+        **_SINGLE_THREAD_ENV, "MALLOC_TRIM_THRESHOLD_": str(TRIM_THRESHOLD_B),
+        "MALLOC_MMAP_THRESHOLD_": str(MMAP_THRESHOLD_B)},
     "distributed.worker.profile.enabled": False,
     "distributed.worker.memory.monitor-interval": "1000ms",
     "distributed.admin.system-monitor.interval": "5000ms",
