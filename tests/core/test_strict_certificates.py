@@ -131,3 +131,45 @@ def test_smpc_ppi_z_f_fails_outside_its_constraints(monkeypatch: pytest.MonkeyPa
     assert tolerances.CERTIFICATE_ROOM > 0
     d = design_function("smpc-ppi")(load_problem(THESIS / "ch4_dcdc.yaml"))
     assert [c.name for c in d.checks if not c.ok][0].startswith("Z_f nonempty, PI")
+
+
+def test_remove_redundancy_keeps_a_row_that_cuts_by_less_than_a_tolerance() -> None:
+    """x + y ≤ 2 − 1e-8 cuts the corner (1, 1) of the unit box: it must stay (dropped before,
+    as implied within 1e-7, which enlarged the set); x + y ≤ 2 is implied and goes; of two
+    copies of a row the smaller right-hand side stays."""
+    from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
+
+    box = np.vstack([np.eye(2), -np.eye(2)])
+    cut = HPolytope(np.vstack([box, [[1.0, 1.0]]]), np.array([1, 1, 1, 1, 2 - 1e-8]))
+    P = remove_redundancy(cut)
+    assert P.n_facets == 5
+    k = int(np.argmax(P.A @ np.array([1.0, 1.0])))
+    assert np.allclose(P.A[k], np.sqrt(0.5)) and P.b[k] * np.sqrt(2) <= 2 - 1e-8 + 1e-15
+    touch = HPolytope(np.vstack([box, [[1.0, 1.0]]]), np.array([1, 1, 1, 1, 2.0]))
+    assert remove_redundancy(touch).n_facets == 4
+    dup = HPolytope(np.vstack([box, [[2.0, 0.0]]]), np.array([1, 1, 1, 1, 2 - 2e-9]))
+    Q = remove_redundancy(dup)
+    assert Q.n_facets == 4 and Q.b[np.argmax(Q.A[:, 0])] == 1 - 1e-9
+
+
+def test_smpc_prs_x_f_is_strictly_rpi(monkeypatch: pytest.MonkeyPatch) -> None:
+    """smpc-prs's X_f had no invariance check: now its certificate margin is reported and
+    checked ≥ 0 (a margin of −1e-12 fails)."""
+    from umpc_cli.core.synthesis.methods import smpc_prs
+
+    d = design_function("smpc-prs")(load_problem(THESIS / "ch5_prs.yaml"))
+    p = d.problem
+    A_K = p.A + p.B @ d.K
+    assert d.sets_info["X_f"]["certified_margin"] >= 0.0
+    assert certify_rpi(A_K, d.sets["X_f"], p.W).worst >= 0.0
+    real = smpc_prs.max_rpi
+
+    def worse(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        res = real(*args, **kwargs)
+        return replace(res, certificate=RPICertificate(
+            np.minimum(res.certificate.margins, -1e-12)))
+
+    monkeypatch.setattr(smpc_prs, "max_rpi", worse)
+    d = design_function("smpc-prs")(load_problem(THESIS / "ch5_prs.yaml"))
+    assert [c.name for c in d.checks if not c.ok] == [
+        "X_f robustly positively invariant (certificate)"]

@@ -8,6 +8,7 @@ discretization error the design reports (the change of the MWPS on a finer grid)
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -272,10 +273,29 @@ def test_lp_is_the_convex_envelope_of_deterministic_policies_when_binding(tiny) 
     assert not lag.slack
     assert lp.cost <= best_det + 1e-9  # LP ≤ best deterministic policy
     assert abs(lp.cost - _hull_value(bf, alpha)) < 1e-7  # = best randomized (hull)
-    assert abs(ev.cost - lp.cost) < 1e-6 and ev.mwps >= alpha - 1e-7  # extracted policy
+    assert abs(ev.cost - lp.cost) < 1e-6 and ev.mwps >= alpha  # extracted policy, no slack
+    assert lp.policy_mwps == ev.mwps and lp.solved_at >= alpha
     assert abs(lag.mixture_cost - lp.cost) < 1e-7  # mixture of the λ* brackets ([40])
     assert lag.up.cost >= lp.cost - 1e-9 and lag.up.mwps >= alpha
     assert abs(lp.lam - lag.lam) < 1e-4 * (1 + lag.lam) or lag.low.lam <= lp.lam <= lag.up.lam
+
+
+def test_lp_policy_meets_alpha_when_highs_misses_the_row(tiny, monkeypatch) -> None:
+    """HiGHS meets the MWPS row only within its feasibility tolerance: emulated by solving
+    at α − 1e-8. The extracted policy is evaluated and the LP re-solved at a raised level,
+    so the returned policy has MWPS ≥ α exactly (the test accepted α − 1e-7 before)."""
+    from umpc_cli.core.synthesis.mwcc_dp import occupation_lp
+
+    real = occupation_lp.solve_lp
+
+    def sloppy(c, A_ub, b_ub, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN202
+        return real(c, A_ub, b_ub + 1e-8, *args, **kwargs)  # row −MWPS ≤ −α + 1e-8
+
+    monkeypatch.setattr(occupation_lp, "solve_lp", sloppy)
+    p, m, act, a0, bf = tiny
+    alpha = 0.5 * (min(bf)[1] + max(v for _, v, _ in bf))
+    lag, lp, ev = _solve(m, act, a0, alpha)
+    assert ev.mwps >= alpha and lp.policy_mwps == ev.mwps and lp.solved_at > alpha
 
 
 # --- thesis toy example ------------------------------------------------------------------
@@ -312,6 +332,25 @@ def test_toy_optimal_cost_is_2_2078() -> None:
     assert dp["policies"]["lp"]["mwps"] > 1 - 1e-8
     assert dp["policies"]["lagrangian"]["lambda"] == 0.0
     assert d.ok
+    gap = next(c for c in d.checks if c.name == "LP cost ≤ Lagrangian cost")
+    assert gap.ok and gap.value == dp["policies"]["lagrangian"]["cost"] - J >= 0.0
+
+
+def test_lp_cost_check_fails_when_the_lp_policy_costs_more(monkeypatch) -> None:
+    """The LP policy 1e-9 costlier than the Lagrangian one is a failed check (it passed on
+    gap ≥ −1e-6·(1 + cost) before)."""
+    from umpc_cli.core.synthesis.methods import mwcc_dp
+
+    real = mwcc_dp.evaluate_policy
+
+    def costlier(kernel, safe, cost, policy):  # noqa: ANN001, ANN202
+        v = real(kernel, safe, cost, policy)
+        return replace(v, cost=v.cost + 1e-9) if policy.name == "lp" else v
+
+    monkeypatch.setattr(mwcc_dp, "evaluate_policy", costlier)
+    d = design_mwcc_dp(load("ch6_toy"))
+    gap = next(c for c in d.checks if c.name == "LP cost ≤ Lagrangian cost")
+    assert not gap.ok and gap.value < 0
 
 
 # --- binding 1-D case --------------------------------------------------------------------
@@ -332,14 +371,14 @@ def test_binding_constraint_lp_vs_lagrangian(binding) -> None:
     # designed at ε′ < ε: 1 − ε is met on the grid, on a 3× finer grid and in Monte Carlo,
     # each on a margin (no tolerance below 1 − ε)
     assert dp["design_risk"] < dp["risk"]
-    assert pol["lp"]["mwps"] >= 1 - dp["design_risk"] - 1e-9 and pol["lp"]["mwps"] >= alpha
+    assert pol["lp"]["mwps"] >= 1 - dp["design_risk"] and pol["lp"]["mwps"] >= alpha
     assert dp["refined"]["lp"] >= alpha
     assert dp["margin"]["monte_carlo"]["lower_bound"] >= alpha
     # the optimum at ε itself misses 1 − ε off the grid (the reason for the margin) and is
     # cheaper than the claimed policy
-    assert dp["at_risk"]["refined_mwps"] < alpha <= dp["at_risk"]["mwps"] + 1e-6
+    assert dp["at_risk"]["refined_mwps"] < alpha <= dp["at_risk"]["mwps"]
     assert dp["at_risk"]["cost"] < pol["lp"]["cost"]
-    assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"] + 1e-6
+    assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"]
     assert pol["lp"]["cost"] > pol["unconstrained"]["cost"]
     assert abs(pol["lp"]["lp_value"] - pol["mixture"]["cost"]) < 1e-5
     assert binding.ok, [c for c in binding.checks if not c.ok]
@@ -462,7 +501,7 @@ def test_two_state_binding_example() -> None:
     e = dp["discretization_error"]["mwps_refinement_change"]
     assert pol["unconstrained"]["mwps"] < alpha - 5 * e
     assert pol["lp"]["mwps"] >= alpha  # designed at ε′ < ε
-    assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"] + 1e-6
+    assert pol["lp"]["cost"] <= pol["lagrangian"]["cost"]
     assert abs(pol["lp"]["lp_value"] - pol["mixture"]["cost"]) < 1e-5
     assert pol["lp"]["source"] == "occupation LP"
     k, _ = monte_carlo(d, "lp", 100_000, seed=2)

@@ -166,13 +166,32 @@ def _dedupe(P: HPolytope, decimals: int = 9) -> HPolytope:
     return HPolytope(A[idx], b[idx])
 
 
+def _dedupe_exact(P: HPolytope, decimals: int = 14) -> HPolytope:
+    """Rows scaled to unit norm; of rows equal up to the rounding of that scaling (unit
+    normals equal to ``decimals`` digits) the smallest ``b`` is kept, in first-occurrence
+    order: the copies' half-spaces differ by rounding only, and the kept one is the
+    tightest (:func:`_dedupe`, for Qhull's facets, merges up to 1e-9 and keeps the first)."""
+    norms = np.linalg.norm(P.A, axis=1)
+    A = P.A / norms[:, None]
+    b = P.b / norms
+    _, first, inv = np.unique(np.round(A, decimals), axis=0, return_index=True,
+                              return_inverse=True)
+    inv = np.asarray(inv).ravel()
+    bmin = np.full(first.size, np.inf)
+    np.minimum.at(bmin, inv, b)
+    order = np.argsort(first)
+    return HPolytope(A[first[order]], bmin[order])
+
+
 def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPolytope:
     """Irredundant H-representation: drop each row implied by the others (one LP per row).
 
-    Zero rows with ``b ≥ 0`` and duplicated rows (after scaling to unit norm) are dropped
-    first. A row ``a_iᵀx ≤ b_i`` is redundant when ``max aᵢᵀx`` over the other rows is
-    ``≤ b_i`` (within ``tol.containment``, relative to ``|b_i|``). Rows are tested in order
-    and removed as they are found redundant, so duplicates keep one copy.
+    Zero rows with ``b ≥ 0`` and exact duplicates (the same unit-norm row; the smallest
+    ``b`` is kept) are dropped first. A row ``a_iᵀx ≤ b_i`` is redundant when ``max aᵢᵀx``
+    over the other rows is ``≤ b_i``, with no tolerance: dropping a row that cuts by τ > 0
+    would enlarge the set by τ (a claimed X_f could leave X_0), so a row implied only "up
+    to a tolerance" is kept (an extra inequality is safe, a lost one is not). Rows are
+    tested in order and removed as they are found redundant, so near-duplicates keep one.
 
     Raises
     ------
@@ -184,15 +203,17 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPo
     if np.any(zero & (P.b < 0)):
         raise EmptySetError("a zero row with negative right-hand side: the set is empty",
                             check="nonempty")
-    Q = _dedupe(HPolytope(P.A[~zero], P.b[~zero]))
+    Q = _dedupe_exact(HPolytope(P.A[~zero], P.b[~zero]))
     m = Q.n_facets
     if m <= 1:
         return Q
     keep = np.ones(m, dtype=bool)
     lp = _RowLP(Q.A, Q.b, tol)
+    if lp.plp.maximize(np.zeros(Q.dim)).status is SolveStatus.INFEASIBLE:
+        raise EmptySetError("polytope is empty", check="nonempty")
     for i in range(m):
         value = lp.max_without(i)
-        if value is not None and value <= Q.b[i] + tol.containment * max(1.0, abs(Q.b[i])):
+        if value is not None and value <= Q.b[i]:
             keep[i] = False
             lp.drop(i)
     return HPolytope(Q.A[keep], Q.b[keep])

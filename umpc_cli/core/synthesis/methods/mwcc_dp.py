@@ -302,7 +302,9 @@ def design_mwcc_dp(problem: Problem) -> Design:
     mc = _monte_carlo(Design("mwcc-dp", problem, None, model.P, None, data=data), M, mc_seed,
                       conf)
     t["monte_carlo_check"] = time.perf_counter() - s
-    gap = vals["lagrangian"].cost - lp.cost
+    # both policies' costs evaluated exactly by (6.5) on the grid chain (not HiGHS's LP value,
+    # which the extracted policy may exceed by its rounding): the check passes on gap ≥ 0
+    gap = vals["lagrangian"].cost - vals["lp"].cost
     checks = [
         Check("n ≤ 2 (grid DP)", True, float(problem.n), f"{problem.n} state(s) on a grid"),
         Check("grid covers 𝕊", bool(g.safe.any()), float(g.margin.min()),
@@ -338,8 +340,9 @@ def design_mwcc_dp(problem: Problem) -> Design:
         Check("MWPS discretization error", mwps_err <= max_err, mwps_err,
               f"change of the policies' MWPS on a ×{r} finer grid; limit {max_err:g}; rigorous "
               f"bound (N−1)·TV = {err['mwps_bound']:.3g}", "controller.grid.states"),
-        Check("LP cost ≤ Lagrangian cost", gap >= -1e-6 * (1 + abs(lp.cost)), gap,
-              "duality gap of the feasible Lagrangian policy to the LP optimum"),
+        Check("LP cost ≤ Lagrangian cost", gap >= 0.0, gap,
+              f"cost of the feasible Lagrangian policy minus that of the LP policy, both "
+              f"evaluated on the grid chain (LP value {lp.cost:.8g}); must be ≥ 0"),
     ]
     dp = {
         "grid": {"states": list(g.shape), "inputs": list(model.inputs.shape),

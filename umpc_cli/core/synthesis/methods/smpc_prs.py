@@ -232,6 +232,10 @@ def design(problem: Problem) -> Design:
     checks.append(Check("X_f nonempty, finitely determined", bool(X_f.b.min() > 0),
                         float(xf.iterations), f"{xf.iterations} iterations, "
                         f"{X_f.n_facets} inequalities"))
+    cert = xf.certificate  # independent: fresh LPs over X_f, inside max_rpi
+    checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= 0.0,
+                        cert.worst, f"worst facet margin {cert.worst:.3g} over {X_f.n_facets} "
+                        "facets (one LP per facet over x ∈ X_f, w ∈ W); must be ≥ 0"))
     with timer("tightenings α, β, γ"):
         F_x = support_sums(A_K, W, X.A, N)  # F_x[k, i] = h(F_k, f_i)
         alpha = F_x[1:] - W.support(X.A)[None, :] + h_R[None, :]  # k = 1..N
@@ -258,6 +262,7 @@ def design(problem: Problem) -> Design:
         method=METHOD, problem=problem, K=K, P=P, K_f=K,
         sets={"X_f": X_f, "X_1": X_1, "R_p": R_p},
         tightening={"alpha": alpha, "beta": beta, "gamma": gamma, "h_R_p": h_R},
+        sets_info={"X_f": {"facets": X_f.n_facets, "certified_margin": cert.worst}},
         checks=checks, qp_size=ocp.size, timings_s=timer.timings, info=info,
         data={"ocp": ocp, "W": W},
     )

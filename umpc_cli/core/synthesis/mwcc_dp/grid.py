@@ -181,7 +181,9 @@ def _finish(S: HPolytope, lower: np.ndarray, upper: np.ndarray, shape: tuple[int
                        indexing="ij")
     pts = np.column_stack([a.ravel() for a in axes])
     scale = _TOL * (1.0 + np.abs(S.b).max())
-    safe = S.contains(pts, scale)
+    safe = S.contains(pts)  # a centre counts as safe only inside 𝕊, never within a tolerance
+    # straddle: a corner on a face (margin 0 ± rounding, the grid is built to align) is on
+    # ∂𝕊, not across it; this only labels cells for the report and the boundary-mass bound
     corners = np.array(list(itertools.product((-0.5, 0.5), repeat=n))) * h
     marg = np.stack([S.margin(pts + c) for c in corners], axis=1)
     straddle = (marg.max(axis=1) > scale) & (marg.min(axis=1) < -scale)

@@ -29,7 +29,7 @@ import scipy.sparse as sp
 
 from umpc_cli.core.sets.lp import solve_lp
 from umpc_cli.core.solvers.status import SolveStatus
-from umpc_cli.core.synthesis.mwcc_dp.evaluate import GridPolicy, StageCost
+from umpc_cli.core.synthesis.mwcc_dp.evaluate import GridPolicy, StageCost, evaluate_policy
 from umpc_cli.core.synthesis.mwcc_dp.transitions import Kernel
 from umpc_cli.errors import SolverError
 
@@ -45,6 +45,8 @@ class OccupationLPResult:
     policy: GridPolicy
     size: dict[str, int]
     solve_time_s: float
+    policy_mwps: float = float("nan")  # the extracted policy's MWPS, evaluated exactly (6.5)
+    solved_at: float = float("nan")  # the level the returned LP was solved at (≥ α)
 
 
 def _blocks(kernel: Kernel, safe: np.ndarray, cost: StageCost, N: int, C_failed: np.ndarray):
@@ -67,6 +69,14 @@ def solve_occupation_lp(kernel: Kernel, safe: np.ndarray, cost: StageCost, N: in
                         fallback: GridPolicy, *, mass_tol: float = 1e-10
                         ) -> OccupationLPResult:
     """Solve the occupation-measure LP with :func:`solve_lp` and extract its policy.
+
+    The claim is about the extracted policy, not the LP's point: HiGHS meets the MWPS row
+    within its feasibility tolerance and the extraction drops measure below ``mass_tol``, so
+    the policy's exact MWPS (:func:`evaluate_policy`, (6.5)) may miss α by ~1e-9. It is
+    therefore evaluated, and while it misses α the LP is solved again at α raised by twice
+    the shortfall (at most 3 times, never above 1): the returned policy has MWPS ≥ α on a
+    margin, or, where no raised level is feasible, the shortfall shows in ``policy_mwps``
+    (the caller's checks compare that value, never the LP's row).
 
     ``fallback`` gives the action where the optimal measure is zero (states the optimal
     policy never visits) and on the grid cells at k = 0 (the LP knows only x₀).
@@ -98,17 +108,35 @@ def solve_occupation_lp(kernel: Kernel, safe: np.ndarray, cost: StageCost, N: in
     a_ub = np.zeros(nv)
     a_ub[off[N - 1]:] = -blk[N - 1][2]
     c = np.concatenate([b[1] for b in blk])
-    t0 = time.perf_counter()
-    res = solve_lp(c, sp.csr_matrix(a_ub), np.array([-alpha]), A_eq, b_eq,
-                   lower=np.zeros(nv))
-    dt = time.perf_counter() - t0
     size = {"variables": nv, "equalities": int(A_eq.shape[0]), "inequalities": 1,
             "nnz": int(A_eq.nnz + n_u)}
-    if not res.ok:
-        raise SolverError(f"occupation-measure LP: HiGHS returned {res.status.value}"
-                          + ("" if res.status is not SolveStatus.INFEASIBLE else
-                             " (no policy reaches MWPS ≥ 1 − ε on the grid)"),
-                          status=res.status.value)
+    t0 = time.perf_counter()
+    level, best = alpha, None
+    for _ in range(4):
+        res = solve_lp(c, sp.csr_matrix(a_ub), np.array([-level]), A_eq, b_eq,
+                       lower=np.zeros(nv))
+        if not res.ok:
+            if best is not None:  # a raised level is infeasible: keep the last policy
+                break
+            raise SolverError(f"occupation-measure LP: HiGHS returned {res.status.value}"
+                              + ("" if res.status is not SolveStatus.INFEASIBLE else
+                                 " (no policy reaches MWPS ≥ 1 − ε on the grid)"),
+                              status=res.status.value)
+        out = _extract(res, a_ub, idx, off, n_u, n_s, N, fallback, failed, mass_tol)
+        v = evaluate_policy(kernel, safe, cost, out[3]).mwps
+        best = (res, level, v, *out)
+        if v >= alpha or level >= 1.0:
+            break
+        level = min(1.0, level + 2.0 * (alpha - v) + 1e-12)
+    dt = time.perf_counter() - t0
+    res, level, v, lam, value, row, pol = best
+    return OccupationLPResult(res.status, value, row, lam, pol, size, dt, v, level)
+
+
+def _extract(res, a_ub: np.ndarray, idx: np.ndarray, off: np.ndarray, n_u: int, n_s: int,  # noqa: ANN001
+             N: int, fallback: GridPolicy, failed: np.ndarray, mass_tol: float
+             ) -> tuple[float, float, float, GridPolicy]:
+    """λ*, the LP value, its MWPS row and the policy ``π_k(u | x) = μ_k(x, u) / Σ_u μ``."""
     mu = np.maximum(res.x, 0.0)
     safe_pi = fallback.safe.copy()
     for k in range(1, N):
@@ -118,8 +146,7 @@ def solve_occupation_lp(kernel: Kernel, safe: np.ndarray, cost: StageCost, N: in
     pi0 = _normalize(m0[None, :])[0]
     pol = GridPolicy(safe_pi, pi0, failed, "lp")
     lam = float(-res.row_dual[0]) if res.row_dual is not None else float("nan")
-    return OccupationLPResult(res.status, float(res.value), float(-(a_ub @ mu)), lam, pol,
-                              size, dt)
+    return lam, float(res.value), float(-(a_ub @ mu)), pol
 
 
 def _normalize(M: np.ndarray, tol: float = 1e-9) -> np.ndarray:
