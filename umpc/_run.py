@@ -15,11 +15,17 @@ from umpc._design import Design
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
-from umpc_cli.cli.certify import certifies, design_target, method_guarantee
+from umpc_cli.cli.certify import (
+    CERTIFY_CHUNK,
+    DEFAULT_MAX_MISSIONS,
+    certifies,
+    design_target,
+    method_guarantee,
+)
 from umpc_cli.cli.pipeline import assert_checks, check_initial_state, simulate_chunks
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
-from umpc_cli.core.verification import mwps
+from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.distributed.chunks import InProcess, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
@@ -116,15 +122,30 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
 
 
-def verify_mwps(design: Design, missions: int | None = None, confidence: float = 0.99,
+def verify_mwps(design: Design, missions: int | str | None = None, confidence: float = 0.99,
                 threshold: float | None = None, *, length: int | None = None,
-                seed: int | None = None) -> dict[str, Any]:
-    """The mission-wide probability of safety of ``design``'s closed loop: ``missions``
-    independent missions (default: the spec's ``simulation.runs``) of ``length`` steps,
-    their success estimate and the exact one-sided Clopper–Pearson lower bound at
-    ``confidence``, certified iff it is ≥ ``threshold`` (default: the design's MWPS
-    target, S or 1 − risk). Returns the ``certificate.json`` document; a certificate that does not
-    hold is a result (``certified: False``), not an exception.
+                seed: int | None = None, max_missions: int | None = None) -> dict[str, Any]:
+    """The mission-wide probability of safety of ``design``'s closed loop, certified at
+    ``confidence`` against ``threshold`` (default: the design's MWPS target, S or 1 − risk),
+    over missions of ``length`` steps from the spec's x₀, mission i drawing from
+    ``SeedSequence(seed, spawn_key=(i, ·))``: the same certificate as ``umpc verify-mwps``
+    with the same options. Returns the ``certificate.json`` document; a certificate that does
+    not hold is a result (``certified: False``, ``decision`` "refuted" or "undecided"), not
+    an exception.
+
+    * ``missions=N`` (default: the spec's ``simulation.runs``): N missions, fixed before
+      any is run, and the exact one-sided Clopper–Pearson bounds (``procedure``
+      ``"clopper-pearson"``).
+    * ``missions="auto"``: the anytime-valid sequential certificate of ``--missions auto``
+      (Robbins' beta-binomial mixture confidence sequence, ``procedure``
+      ``"beta-binomial-mixture-cs"``), checked after every chunk of missions, stopping as
+      soon as the lower bound clears the threshold (``decision`` "certified") or the upper
+      bound falls below it ("refuted"), or when ``max_missions`` (default 1,000,000) are
+      spent ("undecided"). Its error guarantee holds whatever the stopping time.
+
+    ``decision``, ``procedure``, ``lower_bound``, ``upper_bound`` and ``guarantee`` are as
+    in ``certificate.json``; ``sequential`` (auto only) gives the prior, the checks made
+    and the missions per check.
 
     Raises
     ------
@@ -136,10 +157,20 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
     p = design.core.problem
     if not 0.0 < confidence < 1.0:
         raise BadInputError(f"confidence must lie in (0, 1), got {confidence}")
+    if threshold is not None and not 0.0 < threshold < 1.0:
+        raise BadInputError(f"threshold must lie in (0, 1), got {threshold}")
+    auto = isinstance(missions, str)
+    if auto and missions != "auto":
+        raise BadInputError(f"missions: expected an integer or 'auto', got {missions!r}")
+    if auto:
+        count = _count(max_missions, DEFAULT_MAX_MISSIONS, "max_missions")
+    else:
+        if max_missions is not None:
+            raise BadInputError("max_missions goes with missions='auto'")
+        count = _count(missions, p.runs, "missions")
     assert_checks(design.core)
     if p.X is None:
         raise BadInputError("verify_mwps needs a safe set: constraints.state")
-    count = _count(missions, p.runs, "missions")
     seed = _count(seed, p.seed, "seed", 0)
     mission = p.options.get("mission") or {}
     length = _count(length, int(mission.get("length") or p.steps), "length")
@@ -149,18 +180,38 @@ def verify_mwps(design: Design, missions: int | None = None, confidence: float =
         raise BadInputError("threshold is required: this method states no MWPS target")
     x = _x0(design, None)
     check_initial_state(design.core, x)
-    work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X)
     parts: list[mwps.MissionCounts] = []
-    run_chunks(work, executor=InProcess(), store=None,
-               on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, CHUNK)))
-    counts = mwps.combine(parts)
-    cert = mwps.certify(counts, confidence, float(thr))
+    extra: dict[str, Any] = {}
+    if auto:
+        state = sequential.start(float(thr), confidence, count)
+        size = sequential.check_size(float(thr), largest=CERTIFY_CHUNK)
+
+        def stop(i: int, arrays: dict[str, np.ndarray]) -> bool:
+            nonlocal state
+            state = sequential.update(state, parts[-1].successes, parts[-1].missions)
+            return state.done
+
+        work = MissionChunks(design.core, x, count, length, seed, size, p.X)
+        run_chunks(work, executor=InProcess(), store=None, stop=stop,
+                   on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, size)))
+        counts = mwps.combine(parts)
+        mwps.require_independent(counts)
+        cert = mwps.sequential_certificate(state)
+        extra["sequential"] = {k: v for k, v in state.as_dict().items()
+                               if k in ("prior", "checks", "max_missions")} | {
+            "missions_per_check": size}
+    else:
+        work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X)
+        run_chunks(work, executor=InProcess(), store=None,
+                   on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, CHUNK)))
+        counts = mwps.combine(parts)
+        cert = mwps.certify(counts, confidence, float(thr))
     extra = {"mission_length": length, "seed": seed,
              "threshold_source": "threshold" if threshold is not None else source,
              "stagewise": mwps.stagewise(counts, float(thr), confidence),
              "certifies": certifies(replace(p, seed=seed), design.core, design.spec.data,
                                     design.spec.folder, length),
-             "method_guarantee": method_guarantee(design.core)}
+             "method_guarantee": method_guarantee(design.core)} | extra
     doc = certificate_document(design.core, cert, extra)
     return to_jsonable(validate_document("certificate", doc))
 

@@ -183,3 +183,61 @@ def test_export_from_a_dict_spec_and_the_reference(tmp_path: Path) -> None:
             assert region == 0 and np.abs(u - sim.u[r, k]).max() <= 1e-9
     with pytest.raises(umpc.errors.ArtifactError):
         umpc.load_controller(paths[0])  # design.json is not a controller
+
+
+_CERT_FIELDS = ("decision", "procedure", "certified", "missions", "successes", "estimate",
+                "lower_bound", "upper_bound", "guarantee", "confidence", "threshold",
+                "sequential", "certifies", "stagewise", "mission_length", "seed")
+
+
+def _cli_certificate(spec: Path, out: Path, *args: str) -> tuple[int, dict]:
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["verify-mwps", str(spec), "-o", str(out), "--json", *args])
+    return code, json.loads(buf.getvalue())
+
+
+@pytest.mark.parametrize(("max_missions", "decision"), [(None, "certified"),
+                                                         (100, "undecided")])
+def test_verify_mwps_auto_is_the_commands_certificate(ex31: umpc.Design, tmp_path: Path,
+                                                      max_missions: int | None,
+                                                      decision: str) -> None:
+    """missions="auto": the anytime-valid sequential certificate of `--missions auto`, field
+    for field (same spec, seed, threshold)."""
+    extra = [] if max_missions is None else ["--max-missions", str(max_missions)]
+    code, cli = _cli_certificate(EX31, tmp_path, "--missions", "auto", "--threshold", "0.99",
+                                 *extra)
+    api = umpc.verify_mwps(ex31, missions="auto", threshold=0.99, max_missions=max_missions)
+    assert api["decision"] == cli["decision"] == decision
+    assert code == (0 if decision == "certified" else 1)
+    assert api["procedure"] == "beta-binomial-mixture-cs"
+    for k in _CERT_FIELDS:
+        assert api[k] == cli[k], k
+
+
+@pytest.mark.slow
+def test_verify_mwps_auto_refutes_like_the_command(tmp_path: Path) -> None:
+    """A threshold above the true MWPS (ch6_binding, ≈ 0.91): refuted by both, after the
+    same missions, with failures in them (a non-trivial confidence sequence)."""
+    spec = ROOT / "configs" / "thesis" / "ch6_binding.yaml"
+    d = umpc.design(umpc.load_spec(spec))
+    code, cli = _cli_certificate(spec, tmp_path, "--missions", "auto", "--threshold", "0.95")
+    api = umpc.verify_mwps(d, missions="auto", threshold=0.95)
+    assert code == 1 and api["decision"] == cli["decision"] == "refuted"
+    assert 0 < api["successes"] < api["missions"] and api["upper_bound"] < 0.95
+    for k in _CERT_FIELDS:
+        assert api[k] == cli[k], k
+
+
+def test_verify_mwps_auto_options(ex31: umpc.Design) -> None:
+    with pytest.raises(umpc.errors.BadInputError, match="auto"):
+        umpc.verify_mwps(ex31, missions="many", threshold=0.9)
+    with pytest.raises(umpc.errors.BadInputError, match="max_missions"):
+        umpc.verify_mwps(ex31, missions=10, threshold=0.9, max_missions=100)
+    with pytest.raises(umpc.errors.BadInputError, match="max_missions"):
+        umpc.verify_mwps(ex31, missions="auto", threshold=0.9, max_missions=0)
+    with pytest.raises(umpc.errors.BadInputError, match="threshold"):
+        umpc.verify_mwps(ex31, missions="auto", threshold=1.0)

@@ -44,6 +44,10 @@ class CertificateRun:
 DEFAULT_MAX_MISSIONS = 1_000_000
 """``--max-missions`` default of ``--missions auto``."""
 
+CERTIFY_CHUNK = 2000
+"""Missions per chunk of ``verify-mwps`` (and the largest check of ``--missions auto``, so
+``umpc.verify_mwps(missions="auto")`` checks after the same missions)."""
+
 
 def design_target(design: Design, problem: Problem) -> tuple[float | None, str]:
     """The default threshold: the MWPS the design is built for, and where it comes from.
@@ -99,7 +103,7 @@ def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Pa
 def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confidence: float,
                     threshold: float | None, seed: int | None, method: str | None,
                     length: int | None = None, policy: str | None = None,
-                    max_missions: int | None = None, chunk: int = 2000,
+                    max_missions: int | None = None, chunk: int = CERTIFY_CHUNK,
                     progress=None,  # noqa: ANN001
                     executor: Executor | None = None,
                     notice=None) -> CertificateRun:  # noqa: ANN001
