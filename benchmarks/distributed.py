@@ -108,6 +108,39 @@ def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts
     return wall, compute[0], combine(parts), tasks
 
 
+def _plain_part(missions: int, chunk: int, part: int, parts: int, barrier) -> float:  # noqa: ANN001
+    """In a fresh process: design, wait for the others, then compute chunks
+    ``part, part + parts, …`` in-process (no Dask, no chunk files); returns their wall time."""
+    from umpc_cli.cli.pipeline import make_design
+    from umpc_cli.distributed.malloc import keep_freed_memory
+
+    keep_freed_memory()
+    with threadpool_limits(limits=1):
+        p = load_problem(SPEC)
+        design = make_design(p)
+        w = MissionChunks(design, np.asarray(p.x0, dtype=float), missions, p.steps, p.seed,
+                          chunk, p.X)
+        barrier.wait()
+        t = time.perf_counter()
+        for i in range(part, w.n_chunks, parts):
+            w.compute(i)
+        return time.perf_counter() - t
+
+
+def ceiling(missions: int, chunk: int, parts: int) -> float:
+    """Wall time of the missions split over ``parts`` plain processes started at once: what
+    this machine allows without any executor (cores shared caches, memory, clock)."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn")
+    with ctx.Manager() as manager, ProcessPoolExecutor(parts, mp_context=ctx) as pool:
+        barrier = manager.Barrier(parts)
+        futures = [pool.submit(_plain_part, missions, chunk, k, parts, barrier)
+                   for k in range(parts)]
+        return max(f.result() for f in futures)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--missions", type=int, default=1_000_000)
@@ -140,6 +173,10 @@ def main() -> None:
         over_in = statistics.median((r[0] - r[1]) / w.n_chunks for r in local)
         print(f"in-process: {args.missions} missions in {w.n_chunks} chunks of {args.chunk}: "
               f"{t_in:.2f} s (median of {args.repeats}); overhead {1e3 * over_in:.2f} ms/chunk")
+        t_plain = statistics.median(ceiling(args.missions, args.chunk, args.workers)
+                                    for _ in range(args.repeats))
+        print(f"ceiling: the same chunks split over {args.workers} plain processes (no Dask, no "
+              f"chunk files): {t_plain:.2f} s, {t_in / t_plain:.2f}× (what the cores allow)")
 
         t = time.perf_counter()
         with open_executor(ClusterOptions(args.workers, None, 10.0)) as ex:
