@@ -70,12 +70,17 @@ def design_identity(design: Any) -> str:  # noqa: ANN401 - a core Design
 
 #: Problem fields that do not change a single number (the wall-clock budget of this call).
 NOT_RESULTS = ("budget",)
+#: Problem fields added later, left out while unset (``None``) so that the keys of runs
+#: that do not use them stay what they were (a point x₀ has no ``initial_state`` law).
+OPTIONAL_FIELDS = ("initial_state",)
 
 
 def problem_identity(problem: Any) -> str:  # noqa: ANN401 - a core Problem
-    """sha256 of the normalized problem's content, but :data:`NOT_RESULTS`."""
+    """sha256 of the normalized problem's content (the law of x₀ included), but
+    :data:`NOT_RESULTS`."""
     return fingerprint({f.name: getattr(problem, f.name) for f in dataclasses.fields(problem)
-                        if f.name not in NOT_RESULTS})
+                        if f.name not in NOT_RESULTS
+                        and not (f.name in OPTIONAL_FIELDS and getattr(problem, f.name) is None)})
 
 
 def run_identity(command: str, problem: Any, design: Any, **settings: Any) -> dict[str, Any]:  # noqa: ANN401

@@ -85,7 +85,7 @@ def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Pa
     pools = design.info.get("pools")
     out: dict[str, Any] = {
         "method": design.method, "design_seed": problem.seed,
-        "x0": inputs.initial_state_law(data), "length": length,
+        "x0": inputs.initial_state_law(data, problem.initial_state), "length": length,
         "disturbance": inputs.disturbance_law(data),
         "inputs_sha256": inputs.input_hashes(data, folder), "mission_seed": problem.seed,
     }

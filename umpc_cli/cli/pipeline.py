@@ -17,16 +17,22 @@ from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.initial_state import InitialState, PointState, is_point
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
-from umpc_cli.core.verification.checks import Check, initial_state_in_constraints
+from umpc_cli.core.verification.checks import (
+    Check,
+    initial_law_in_constraints,
+    initial_state_in_constraints,
+)
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
-from umpc_cli.spec import describe_law, load_problem
+from umpc_cli.spec import describe_law, load_document, load_problem
+from umpc_cli.spec.inputs import initial_state_law
 
 
 def output_dir(out: Path | None, problem: Problem) -> Path:
@@ -83,8 +89,11 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
 def initial_state_checks(design: Design) -> list[Check]:
     """The spec's x₀, checked by ``design``: inside the state constraints (unless the method
     constrains only t ≥ 1, ``info["x0_outside_X_allowed"]``, as smpc-ppi's (4.24)) and
-    feasible for the online problem (unless the method checks that on simulation.x0)."""
+    feasible for the online problem (unless the method checks that on simulation.x0).
+    A law of x₀ is checked on its whole support (:func:`initial_law_checks`)."""
     problem = design.problem
+    if problem.initial_state is not None:
+        return initial_law_checks(design, problem.initial_state)
     if problem.x0 is None:
         return []
     x0 = np.asarray(problem.x0, dtype=float)
@@ -102,16 +111,46 @@ def initial_state_checks(design: Design) -> list[Check]:
     return out
 
 
-def initial_state(problem: Problem) -> np.ndarray:
+def initial_law_checks(design: Design, law: InitialState) -> list[Check]:
+    """A law D of x₀, checked on its support: ``supp D ⊆ 𝕏`` by support values (margin ≥ 0),
+    and the online problem feasible at every extreme point of supp D (the vertices of the
+    box or polytope, the sample rows on their convex hull). The online problems' feasible
+    sets are convex in x (linear constraints: a projection of a polyhedron), so feasibility
+    at the extreme points is feasibility on the whole convex hull of the support."""
+    problem = design.problem
+    out = ([initial_law_in_constraints(problem.X, law)]
+           if problem.X is not None and not design.info.get("x0_outside_X_allowed") else [])
+    pts = law.extreme_points()
+    name = "online problem feasible on supp x₀"
+    try:
+        check_initial_state(design, law)
+        out.append(Check(name, True, None,
+                         f"the {design.method} online problem is feasible at all {len(pts)} "
+                         f"extreme points of supp x₀ ({law.describe()}), hence on their "
+                         "convex hull (its feasible set is convex)", "simulation.x0"))
+    except InfeasibleStateError as exc:
+        out.append(Check(name, False, None, str(exc), "simulation.x0"))
+    return out
+
+
+def initial_state(problem: Problem) -> np.ndarray | InitialState:
+    """The x₀ runs start from: the spec's point, or its law (each run draws its own)."""
+    if problem.initial_state is not None:
+        return problem.initial_state
     if problem.x0 is None:
         raise BadInputError("simulation.x0 is not set in the spec")
     return np.asarray(problem.x0, dtype=float)
 
 
-def check_initial_state(design: Design, x0: np.ndarray,
+def check_initial_state(design: Design, x0: np.ndarray | InitialState,
                         controller: Controller | None = None) -> Controller:
     """Refuse to simulate from an x₀ where the online problem is infeasible (exit 1);
-    returns the controller it built (or was given), for the runs that follow."""
+    returns the controller it built (or was given), for the runs that follow. For a law,
+    every extreme point of its support is checked (the first infeasible one is named)."""
+    if not is_point(x0):
+        return _check_extreme_points(design, x0, controller)
+    if isinstance(x0, PointState):
+        x0 = np.asarray(x0.x, dtype=float)
     ctrl = controller if controller is not None else build_controller(design)
     rng = np.random.default_rng(0)
     ctrl.reset(x0[None, :], [rng])
@@ -124,6 +163,26 @@ def check_initial_state(design: Design, x0: np.ndarray,
             f"({design.problem.describe_state(x0)}) is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}); choose another "
             "simulation.x0, a longer horizon, or a method with a larger domain")
+    return ctrl
+
+
+def _check_extreme_points(design: Design, law: InitialState,
+                          controller: Controller | None) -> Controller:
+    ctrl = controller if controller is not None else build_controller(design)
+    pts = np.asarray(law.extreme_points(), dtype=float)
+    ctrl.reset(pts, [np.random.default_rng(0) for _ in range(len(pts))])
+    r = ctrl.step(0, pts)
+    bad = np.flatnonzero(np.asarray(r.status) != SolveStatus.OPTIMAL.code)
+    if bad.size:
+        j = int(bad[0])
+        name = list(SolveStatus)[int(r.status[j])].value
+        raise InfeasibleStateError(
+            f"{law.point_label(j)} x0 = {np.array2string(pts[j], precision=4)} "
+            f"({design.problem.describe_state(pts[j])}) is outside the feasible set of the "
+            f"{design.method} online problem (solver status: {name}); {bad.size} of "
+            f"{len(pts)} extreme points of supp x₀ ({law.describe()}) are: shrink the set "
+            "of initial states in simulation.x0, a longer horizon, or a method with a "
+            "larger domain")
     return ctrl
 
 
@@ -150,7 +209,8 @@ def _concat(parts: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
-def simulate_chunks(design: Design, x0: np.ndarray, *, runs: int, steps: int, seed: int,
+def simulate_chunks(design: Design, x0: np.ndarray | InitialState, *, runs: int, steps: int,
+                    seed: int,
                     disturbance, store: ChunkStore | None, chunk: int,  # noqa: ANN001
                     advance=None, controller: Controller | None = None,  # noqa: ANN001
                     executor: Executor | None = None,
@@ -238,6 +298,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
         arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
         timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
         doc = simulation_document(design, summary, timings)
+        if problem.initial_state is not None:  # the law as written (samples: file, rows)
+            doc["x0"] = initial_state_law(load_document(spec).doc.data, problem.initial_state)
         doc["workers"] = executor.workers
         doc["disturbance_law"] = {"distribution": describe_law(problem),
                                   "source": "--disturbance" if disturbance else "spec"}

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,6 +19,9 @@ from umpc_cli.core.distributions import Distribution, LinearMap
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
+
+if TYPE_CHECKING:
+    from umpc_cli.core.simulation.initial_state import InitialState
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +55,10 @@ class Problem:
     assumptions on the disturbance are checked on d (:attr:`d_set`, :attr:`d_distribution`).
     ``names``/``units`` label states and inputs (``x1``…, ``u1``… and ``""`` by default);
     ``dt`` is the sampling period in seconds when the spec gives one.
+
+    ``x0`` is the spec's initial state when it is a point; when ``simulation.x0`` is a
+    law of initial states, ``x0`` is ``None`` and ``initial_state`` holds the law
+    (:mod:`umpc_cli.core.simulation.initial_state`), each run drawing its own x₀.
     """
 
     name: str
@@ -82,6 +89,7 @@ class Problem:
     names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     dt: float | None = None
+    initial_state: InitialState | None = None
 
     @property
     def n(self) -> int:
@@ -145,6 +153,11 @@ class Problem:
         for name, unit, v in zip(self.state_names, self.state_units, np.ravel(x), strict=True):
             parts.append(f"{name} = {float(v):.{precision}g}" + (f" {unit}" if unit else ""))
         return ", ".join(parts)
+
+    @property
+    def x0_law(self) -> np.ndarray | InitialState | None:
+        """The initial state as the simulation takes it: the law, else the point x0."""
+        return self.initial_state if self.initial_state is not None else self.x0
 
     def stage_constraints(self) -> StageConstraints:
         """All constraints as normalized rows ``c_iᵀx + d_iᵀu ≤ 1`` (3.3).

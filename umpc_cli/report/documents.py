@@ -10,6 +10,7 @@ import numpy as np
 from umpc_cli import __version__
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.simulation.initial_state import initial_state_data
 from umpc_cli.core.synthesis.registry import Design
 
 
@@ -95,7 +96,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
     s = summary
     doc = header("simulation", design.problem, design.method)
     doc.update({
-        "runs": s.runs, "steps": s.steps, "seed": s.seed, "x0": s.x0,
+        "runs": s.runs, "steps": s.steps, "seed": s.seed, "x0": initial_state_data(s.x0),
         "state_violation_rate": s.state_violation_rate,
         "input_violation_rate": s.input_violation_rate,
         "state_violation_interval": {"lower": s.state_interval[0], "upper": s.state_interval[1]},

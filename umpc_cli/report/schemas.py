@@ -50,6 +50,28 @@ class Header(_Open):
     created: str = Field(description="ISO 8601 time of writing")
 
 
+class InitialStateLawDoc(BaseModel):
+    """A law of initial states (``simulation.x0`` as a distribution): exactly one of
+    ``uniform`` (a set: box, polytope, vertices, ball) or ``samples`` (``file``, ``rows``);
+    ``given`` (``rows``) for per-run states passed to the Python API."""
+
+    model_config = ConfigDict(extra="forbid", use_attribute_docstrings=True,
+                              json_schema_extra={"minProperties": 1, "maxProperties": 1})
+
+    uniform: dict[str, Any] | None = None
+    """The set x₀ is uniform on, as written in the spec."""
+    samples: dict[str, Any] | None = None
+    """``{file, rows}``: x₀ drawn with replacement from the rows of ``file``."""
+    given: dict[str, Any] | None = None
+    """``{rows}``: one given x₀ per run."""
+
+    @model_validator(mode="after")
+    def _one(self) -> InitialStateLawDoc:
+        if sum(v is not None for v in (self.uniform, self.samples, self.given)) != 1:
+            raise ValueError("a law of x0 has exactly one of uniform, samples, given")
+        return self
+
+
 class Polytope(_Open):
     """``{x : A x ≤ b}``."""
 
@@ -237,8 +259,11 @@ class SimulationDoc(Header):
     """Closed-loop steps per run."""
     seed: int = Field(ge=0)
     """Root seed: the same seed gives the same disturbances and artifacts."""
-    x0: Vector
-    """Initial state of every run."""
+    x0: Vector | InitialStateLawDoc
+    """Initial state of every run, or the law each run drew its x₀ from (simulation.x0 as
+    written, e.g. ``{"uniform": {"box": {"lower": [...], "upper": [...]}}}`` or
+    ``{"samples": {"file": "x0.npy", "rows": k}}``; trajectories.npz ``x[:, 0]`` holds the
+    drawn states)."""
     state_violation_rate: list[float]
     """Per step k = 1..T: fraction of runs with x_k outside the state constraints."""
     input_violation_rate: list[float]
@@ -342,8 +367,9 @@ class ComparisonDoc(Header):
     """Closed-loop steps per run."""
     seed: int = Field(ge=0)
     """Root seed of the shared disturbances."""
-    x0: Vector
-    """Common initial state."""
+    x0: Vector | InitialStateLawDoc
+    """Common initial state, or the law of x₀ (each run drew its own: the same draws for
+    every method)."""
 
 
 class CertificateDoc(Header):

@@ -300,8 +300,9 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
     inputs = ", ".join(problem.input_label(i) for i in range(m_))
     period = ("discrete time (no dt: time in steps)" if problem.dt is None
               else f"dt = {problem.dt:g} s ({1 / problem.dt:.4g} Hz)")
-    x0 = _fmt(problem.x0) if problem.x0 is None else (
-        f"{_fmt(problem.x0)}  ({problem.describe_state(problem.x0)})")
+    x0 = (problem.initial_state.describe() if problem.initial_state is not None
+          else _fmt(problem.x0) if problem.x0 is None
+          else f"{_fmt(problem.x0)}  ({problem.describe_state(problem.x0)})")
     return [
         ("name", problem.name),
         ("system", f"n = {n_} states, m = {m_} inputs"),

@@ -32,6 +32,13 @@ def disturbance_law(data: Mapping[str, Any]) -> dict[str, Any]:
     return dict(data.get("disturbance") or {})
 
 
-def initial_state_law(data: Mapping[str, Any]) -> Any:  # noqa: ANN401
-    """``simulation.x0`` as written: a point, or a distribution of initial states."""
-    return (data.get("simulation") or {}).get("x0")
+def initial_state_law(data: Mapping[str, Any], law: Any = None) -> Any:  # noqa: ANN401
+    """``simulation.x0`` as written: a point, or a distribution of initial states, e.g.
+    ``{"uniform": {"box": {...}}}``; for samples, ``{"samples": {"file": F, "rows": k}}``
+    (``law``, the problem's :class:`~umpc_cli.core.simulation.initial_state.InitialState`,
+    gives k; the file's sha256 is in :func:`input_hashes`)."""
+    x0 = (data.get("simulation") or {}).get("x0")
+    if isinstance(x0, Mapping) and isinstance(x0.get("samples"), Mapping):
+        rows = getattr(getattr(law, "data", None), "shape", (None,))[0]
+        x0 = {"samples": {**x0["samples"], **({"rows": int(rows)} if rows else {})}}
+    return x0

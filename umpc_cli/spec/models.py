@@ -342,10 +342,55 @@ class Controller(_Model):
     options: GeneralOptions | None = None
 
 
-class Simulation(_Model):
-    """Closed-loop Monte Carlo defaults."""
+class InitialStateSamples(_Model):
+    """Initial states as the rows of a ``.npy`` file (k × n, or n entries for k = 1;
+    relative to the spec's folder), drawn i.i.d. with replacement."""
 
-    x0: Vector | None = None
+    file: Annotated[str, Field(pattern=r"\.npy$", min_length=5)]
+
+
+INITIAL_STATE_LAWS: tuple[str, ...] = ("uniform", "samples")
+_X0_HELP = ("a vector of n numbers, or a distribution of initial states with exactly one key: "
+            "{uniform: SET} (a box, polytope or vertices) or {samples: {file: X0.npy}}")
+
+
+class InitialStateLaw(_Model):
+    """``simulation.x0`` as a law of initial states: uniform on a set, or samples."""
+
+    model_config = ConfigDict(json_schema_extra={"minProperties": 1, "maxProperties": 1})
+
+    uniform: SetSpec | None = None
+    samples: InitialStateSamples | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _exactly_one(cls, v: Any) -> Any:  # noqa: ANN401
+        if isinstance(v, dict) and (len(v) != 1 or not set(v) <= set(INITIAL_STATE_LAWS)):
+            got = ", ".join(map(str, v)) if v else "an empty mapping"
+            raise PydanticCustomError("x0_law", "expected {help}; got {got}",
+                                      {"help": _X0_HELP, "got": got})
+        return v
+
+    @property
+    def kind(self) -> str:
+        """``uniform`` or ``samples``."""
+        return "uniform" if self.uniform is not None else "samples"
+
+
+def _x0_kind(v: Any) -> str:  # noqa: ANN401
+    return "law" if isinstance(v, dict | InitialStateLaw) else "point"
+
+
+InitialStateSpec = Annotated[
+    Annotated[Vector, Tag("point")] | Annotated[InitialStateLaw, Tag("law")],
+    Discriminator(_x0_kind),
+]
+
+
+class Simulation(_Model):
+    """Closed-loop Monte Carlo defaults; ``x0`` a point or a law of initial states."""
+
+    x0: InitialStateSpec | None = None
     steps: Annotated[int, Field(ge=1)] = 20
     runs: Annotated[int, Field(ge=1)] = 100
     seed: Annotated[int, Field(ge=0)] = 0

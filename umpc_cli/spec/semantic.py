@@ -10,11 +10,13 @@ from pydantic_core import PydanticCustomError
 
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
+from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
 from umpc_cli.spec.matrices import matrix_of, vector_of
 from umpc_cli.spec.models import (
     ContinuousSystem,
     GaussianDist,
+    InitialStateLaw,
     MomentsDist,
     SetSpec,
     Spec,
@@ -99,7 +101,9 @@ def check_spec(spec: Spec) -> list[Issue]:
     for key, K in (("K", spec.feedback.K), ("K_f", spec.feedback.K_f)):
         if not isinstance(K, str):
             c.shape(f"feedback.{key}", _arr(K), m, n, f" (K is m×n = {m}×{n})")
-    if spec.simulation.x0 is not None:
+    if isinstance(spec.simulation.x0, InitialStateLaw):
+        _check_initial_law(c, spec, spec.simulation.x0, n)
+    elif spec.simulation.x0 is not None:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
     _check_constraints(c, spec, n, m)
     _check_disturbance(c, spec, n)
@@ -115,6 +119,27 @@ def check_spec(spec: Spec) -> list[Issue]:
     if not c.issues:
         c.issues += size_issues(spec, n, m)
     return c.issues
+
+
+def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int) -> None:
+    """``simulation.x0`` as a law: a polytopic set of the right size (its boundedness and
+    full dimension are checked where the sampler is built), or a samples file (checked
+    when loaded). mwcc-dp designs its policy for one x₀, so it refuses a law."""
+    if spec.controller.method == "mwcc-dp":
+        c.add("simulation.x0", MWCC_DP_NEEDS_POINT)
+    if law.uniform is None:
+        return
+    S = law.uniform
+    if not _polytopic(S):
+        c.add(f"simulation.x0.uniform.{S.kind}",
+              f"uniform initial states need a polytopic set (box, polytope, vertices or a "
+              f"ball of norm 1 or inf), not a {S.kind}"
+              + (" of norm 2" if S.kind == "ball" else ""))
+        return
+    _check_set(c, "simulation.x0.uniform", S, n, "n", constraint=False,
+               what="a set of initial states")
+
+
 
 
 def _check_system(c: _Collector, spec: Spec, A: np.ndarray, B: np.ndarray, a_name: str,
@@ -176,7 +201,8 @@ def _positive_rhs(c: _Collector, path: str, b: np.ndarray) -> None:
 
 
 def _check_set(
-    c: _Collector, path: str, S: SetSpec, dim: int, dim_name: str, *, constraint: bool
+    c: _Collector, path: str, S: SetSpec, dim: int, dim_name: str, *, constraint: bool,
+    what: str = "a disturbance set",
 ) -> None:
     """Dimension, well-formedness, and (constraint) polytopic with 0 inside / (W) bounded."""
     kind, v = S.kind, S.value
@@ -196,7 +222,7 @@ def _check_set(
         else:
             for name, x in (("lower", lo), ("upper", up)):
                 for i in np.flatnonzero(~np.isfinite(x)):
-                    c.add(f"{p}.{name}[{i}]", "a disturbance set must be bounded (finite bounds)")
+                    c.add(f"{p}.{name}[{i}]", f"{what} must be bounded (finite bounds)")
     elif kind == "ball":
         center = np.zeros(dim) if v.center is None else _arr(v.center)
         if v.center is not None and not c.length(f"{p}.center", center, dim, why):
@@ -228,7 +254,7 @@ def _check_set(
         if constraint:
             _positive_rhs(c, f"{p}.b", b)
         else:
-            _bounded(c, p, HPolytope(H, b))
+            _bounded(c, p, HPolytope(H, b), what)
     else:  # vertices
         V = _arr(v)
         if not c.shape(p, V, None, dim, why) or not constraint:
@@ -244,11 +270,11 @@ def _check_set(
             c.add(p, f"the origin is not strictly inside conv(vertices); {_ORIGIN}")
 
 
-def _bounded(c: _Collector, path: str, P: HPolytope) -> None:
+def _bounded(c: _Collector, path: str, P: HPolytope, what: str = "a disturbance set") -> None:
     if P.is_empty():
         c.add(path, "the polytope is empty")
     elif not P.is_bounded():
-        c.add(path, "a disturbance set must be bounded; this polytope is not")
+        c.add(path, f"{what} must be bounded; this polytope is not")
 
 
 _POLYTOPIC = ("box", "polytope", "vertices")

@@ -29,6 +29,12 @@ from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
+from umpc_cli.core.simulation.initial_state import (
+    EmpiricalStates,
+    InitialState,
+    UniformBox,
+    uniform_on_polytope,
+)
 from umpc_cli.errors import BadInputError, SpecError, UmpcWarning
 from umpc_cli.spec.files import contained, npy_problem
 from umpc_cli.spec.models import (
@@ -37,6 +43,8 @@ from umpc_cli.spec.models import (
     ContinuousSystem,
     GaussianDist,
     GeneralOptions,
+    InitialStateLaw,
+    InitialStateSamples,
     SamplesDist,
     SetSpec,
     Spec,
@@ -118,7 +126,9 @@ def set_vertices(W: ConvexSet) -> np.ndarray:
     raise BadInputError(f"a {type(W).__name__} has no vertices (it is not polytopic)")
 
 
-def _load_samples(d: SamplesDist, path: str, n: int, loaded: LoadedSpec) -> np.ndarray:
+def _load_samples(d: SamplesDist | InitialStateSamples, path: str, n: int, loaded: LoadedSpec,
+                  one_row_ok: bool = False) -> np.ndarray:
+    """The rows of a samples file (k × n); ``one_row_ok``: n entries are one row."""
     file, refused = contained(loaded.folder, d.file)
     if refused is None:
         refused = npy_problem(file)
@@ -132,16 +142,45 @@ def _load_samples(d: SamplesDist, path: str, n: int, loaded: LoadedSpec) -> np.n
         raise SpecError([issue], loaded.source) from None
     if data.ndim == 1 and n == 1:
         data = data.reshape(-1, 1)
+    elif data.ndim == 1 and one_row_ok and data.size == n:
+        data = data.reshape(1, n)
     problem = None
     if not np.issubdtype(data.dtype, np.number) or data.ndim != 2:
         problem = f"must hold a 2-D numeric array (samples × {n}), got shape {data.shape}"
     elif data.shape[1] != n or data.shape[0] < 1:
-        problem = f"expected shape (samples, {n}), got {data.shape}"
+        problem = (f"expected shape (samples, {n})" + (f" or ({n},)" if one_row_ok else "")
+                   + f", got {data.shape}")
     elif not np.all(np.isfinite(data)):
         problem = "contains NaN or infinite values"
     if problem:
         raise SpecError([loaded.issue(f"{path}.file", f"'{d.file}' {problem}")], loaded.source)
     return data.astype(float)
+
+
+def initial_state_law(loaded: LoadedSpec, n: int) -> InitialState | None:
+    """``simulation.x0`` as a core law (``None`` for a point or no x₀): a box exactly, any
+    other polytope by rejection (refused, exit 2, if hopeless), samples from their file."""
+    law = loaded.spec.simulation.x0
+    if not isinstance(law, InitialStateLaw):
+        return None
+    if law.samples is not None:
+        return EmpiricalStates(_load_samples(law.samples, "simulation.x0.samples", n, loaded,
+                                             one_row_ok=True))
+    S = law.uniform
+    path = f"simulation.x0.uniform.{S.kind}"
+    from scipy.spatial import QhullError
+
+    try:
+        if S.kind == "box":
+            return UniformBox(np.array(S.value.lower), np.array(S.value.upper))
+        return uniform_on_polytope(constraint_polytope(S, n))
+    except BadInputError as e:
+        raise SpecError([loaded.issue(path, e.message)], loaded.source) from None
+    except (QhullError, ValueError):
+        raise SpecError([loaded.issue(path, "the vertices do not span a full-dimensional "
+                                      "polytope: a uniform law on a flat set cannot be drawn "
+                                      "by rejection; give samples instead")],
+                        loaded.source) from None
 
 
 ROBUST_METHODS = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
@@ -303,7 +342,8 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         method=spec.controller.method,
         options={**spec.controller.model_dump(exclude={"method", "options"}, exclude_none=True),
                  **(spec.controller.options or GeneralOptions()).model_dump(exclude_none=True)},
-        x0=None if sim.x0 is None else np.array(sim.x0),
+        x0=None if sim.x0 is None or isinstance(sim.x0, InitialStateLaw) else np.array(sim.x0),
+        initial_state=initial_state_law(loaded, n),
         steps=sim.steps,
         runs=sim.runs,
         seed=sim.seed,

@@ -57,8 +57,10 @@ def register(app: typer.Typer) -> None:
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]
+        law = run.problem.initial_state
         o.print(table(f"{run.problem.name} · {run.design.method}: {doc['runs']} runs × "
                       f"{doc['steps']} steps", ["quantity", "value"], [
+            *([["initial states", law.describe()]] if law is not None else []),
             ["max state violation rate", f"{sv.max(initial=0):.4g}"],
             ["max input violation rate", f"{uv.max(initial=0):.4g}"],
             ["mission success rate", f"{doc['mission_success_rate']:.6g}"],

@@ -86,7 +86,8 @@ def register(app: typer.Typer) -> None:
             ["certifies", f"{what['method']}, design seed {what['design_seed']}"
              + (f", pool seed {what['pool_seed']} ({what['pools']})" if "pool_seed" in what
                 else "") + f", mission seed {what['mission_seed']}"],
-            ["  initial state", str(what["x0"])],
+            ["  initial state", str(what["x0"]) if run.problem.initial_state is None
+             else run.problem.initial_state.describe()],
             ["  disturbance", str(what["disturbance"])],
         ]
         rows += [[f"  {f} sha256", h] for f, h in what["inputs_sha256"].items()]
@@ -104,7 +105,9 @@ def register(app: typer.Typer) -> None:
                 "continuing it is allowed)" if d["procedure"] != "clopper-pearson" else
                 "use --missions auto, which may go on until it decides; a fixed-n rerun "
                 "with more missions of this seed re-uses these missions and voids its bound"))
-        o.print(f"{verdict}: wrote [bold]{run.path}[/bold]")
+        law = run.problem.initial_state
+        o.print(f"{verdict}" + (f" for {law.describe()}" if law is not None else "")
+                + f": wrote [bold]{run.path}[/bold]")
         o.result(d)
         if junit is not None:
             from umpc_cli.report.junit import write_junit

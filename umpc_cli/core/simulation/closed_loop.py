@@ -2,7 +2,8 @@
 
 All runs advance together (one ``Controller.step`` per time step for the whole batch),
 so methods that can vectorize across runs do. Disturbances are drawn per run from that
-run's own stream (see :mod:`seeding`).
+run's own stream (see :mod:`seeding`), and so is x₀ when it is a law
+(:mod:`initial_state`): run j's x₀ is a function of (seed, j) alone.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import Distribution
+from umpc_cli.core.simulation.initial_state import InitialState, initial_states
 from umpc_cli.core.simulation.seeding import (
     CONTROLLER_STREAM,
     DISTURBANCE_STREAM,
@@ -56,7 +58,7 @@ def draw_disturbances(dist: Distribution, seed: int, first_run: int, runs: int, 
 
 def run_closed_loop(
     design: Design,
-    x0: np.ndarray,
+    x0: np.ndarray | InitialState,
     *,
     steps: int,
     runs: int,
@@ -68,7 +70,10 @@ def run_closed_loop(
 ) -> ClosedLoopResult:
     """Simulate ``runs`` closed-loop trajectories of ``steps`` steps from ``x0``.
 
-    ``x0`` is one state (n,) or one per run (runs, n). ``disturbance`` overrides the
+    ``x0`` is one state (n,), one per run (runs, n), or a law of x₀
+    (:class:`~umpc_cli.core.simulation.initial_state.InitialState`: run ``first_run + i``
+    draws its own, see :func:`~umpc_cli.core.simulation.initial_state.initial_states`).
+    ``disturbance`` overrides the
     problem's distribution (e.g. vertices of W). ``progress(k)`` is called after step k.
 
     Raises
@@ -82,7 +87,7 @@ def run_closed_loop(
         raise AssumptionError("no disturbance distribution to simulate with",
                               check="disturbance.distribution")
     n, m = p.n, p.m
-    X0 = np.broadcast_to(np.asarray(x0, dtype=float), (runs, n)).copy()
+    X0 = np.broadcast_to(initial_states(x0, seed, first_run, runs), (runs, n)).copy()
     W = draw_disturbances(dist, seed, first_run, runs, steps)
     ctrl = controller if controller is not None else build_controller(design)
     ctrl.reset(X0, RunStreams(seed, first_run, runs, CONTROLLER_STREAM))

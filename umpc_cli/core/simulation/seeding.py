@@ -1,8 +1,9 @@
 """Per-run random streams from one root seed (NumPy's SeedSequence spawning scheme).
 
 Run i draws its disturbances from ``SeedSequence(seed, spawn_key=(i, 0))`` and gives its
-controller ``SeedSequence(seed, spawn_key=(i, 1))``: results do not depend on how runs
-are chunked, batched or resumed.
+controller ``SeedSequence(seed, spawn_key=(i, 1))``; when ``simulation.x0`` is a law (not a
+point) run i draws its x₀ from ``SeedSequence(seed, spawn_key=(i, 2))``. Results do not
+depend on how runs are chunked, batched or resumed.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import numpy as np
 
 DISTURBANCE_STREAM = 0
 CONTROLLER_STREAM = 1
+INITIAL_STATE_STREAM = 2
 
 
 def run_generator(seed: int, run: int, stream: int) -> np.random.Generator:

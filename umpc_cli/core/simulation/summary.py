@@ -10,6 +10,7 @@ import numpy as np
 
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.initial_state import InitialState, is_point
 from umpc_cli.core.solvers.status import STATUS_LEGEND, SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.stats import clopper_pearson, clopper_pearson_vec
@@ -24,7 +25,7 @@ class SimulationSummary:
     runs: int
     steps: int
     seed: int
-    x0: np.ndarray
+    x0: np.ndarray | InitialState  # a point, or the law each run drew its x₀ from
     state_violation_rate: np.ndarray  # steps 1..T
     input_violation_rate: np.ndarray  # steps 0..T-1
     state_interval: tuple[np.ndarray, np.ndarray]
@@ -166,7 +167,8 @@ CLOSED_LOOP_CHECKS = {
 }
 
 
-def summarize(design: Design, res: ClosedLoopResult, *, seed: int, x0: np.ndarray,
+def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
+              x0: np.ndarray | InitialState,
               controller_stats: dict | None = None, confidence: float = 0.99
               ) -> SimulationSummary:
     """Summary of one Monte Carlo run of ``design``."""
@@ -203,7 +205,7 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int, x0: np.ndarra
     total = np.where(solved, res.value, 0.0).sum(axis=0)
     mean_value = np.where(count > 0, total / np.maximum(count, 1), np.nan)
     return SimulationSummary(
-        runs=R, steps=T, seed=seed, x0=np.asarray(x0),
+        runs=R, steps=T, seed=seed, x0=np.asarray(x0) if is_point(x0) else x0,
         state_violation_rate=ks / R, input_violation_rate=ku / R,
         state_interval=(s_lo, s_hi), input_interval=(u_lo, u_hi),
         mission_success_rate=float(mission.mean()),

@@ -103,6 +103,10 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> Gri
     if problem.X is None or not problem.X.is_bounded():
         raise AssumptionError("mwcc-dp needs a bounded state constraint set X (the safe set 𝕊)",
                               check="grid covers 𝕊")
+    if problem.initial_state is not None:
+        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
+
+        raise BadInputError(f"simulation.x0: {MWCC_DP_NEEDS_POINT}")
     if problem.x0 is None:
         raise BadInputError("mwcc-dp needs the mission's initial state simulation.x0")
     check_weights(problem.Q, problem.R, problem.tolerances)
