@@ -24,6 +24,7 @@ from umpc_cli.cli.certify import (
 )
 from umpc_cli.cli.pipeline import assert_checks, check_initial_state, simulate_chunks
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.initial_state import GivenStates, InitialState
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.distributed.chunks import InProcess, run_chunks
@@ -32,6 +33,7 @@ from umpc_cli.errors import BadInputError
 from umpc_cli.report.documents import certificate_document, simulation_document
 from umpc_cli.report.html import build_report
 from umpc_cli.report.schemas import validate_document
+from umpc_cli.spec.inputs import initial_state_law
 from umpc_cli.spec.to_problem import override_distribution
 
 CHUNK = 1000
@@ -68,12 +70,28 @@ class Simulation:
             return staged.write_json("simulation.json", s)
 
 
-def _x0(design: Design, x0: np.ndarray | None) -> np.ndarray:
-    x = design.core.problem.x0 if x0 is None else np.asarray(x0, dtype=float)
-    if x is None:
-        raise BadInputError("x0: not given and simulation.x0 is not set in the spec")
-    if x.shape != (design.core.problem.n,) or not np.all(np.isfinite(x)):
-        raise BadInputError(f"x0: expected {design.core.problem.n} finite numbers, got {x}")
+def _x0(design: Design, x0: np.ndarray | None, runs: int | None = None
+        ) -> np.ndarray | InitialState:
+    """The x₀ of the runs: ``x0`` (one state (n,), or one per run (runs, n)), else the
+    spec's ``simulation.x0`` (a point, or a law each run draws from)."""
+    p = design.core.problem
+    if x0 is None:
+        if p.initial_state is not None:
+            return p.initial_state
+        if p.x0 is None:
+            raise BadInputError("x0: not given and simulation.x0 is not set in the spec")
+        return np.asarray(p.x0, dtype=float)
+    x = np.asarray(x0, dtype=float)
+    n = p.n
+    if x.ndim == 2 and x.shape[1] == n and runs is not None:
+        if x.shape[0] != runs or not np.all(np.isfinite(x)):
+            raise BadInputError(f"x0: one initial state per run needs a finite ({runs}, {n}) "
+                                f"array, got shape {x.shape}")
+        return GivenStates(x.copy())
+    if x.shape != (n,) or not np.all(np.isfinite(x)):
+        raise BadInputError(f"x0: expected {n} finite numbers"
+                            + (f" or a ({runs}, {n}) array" if runs is not None else "")
+                            + f", got {x}")
     return x
 
 
@@ -88,7 +106,9 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
              seed: int | None = None, *, x0: np.ndarray | None = None,
              disturbance: str | None = None) -> Simulation:
     """``runs`` closed-loop runs of ``steps`` steps from ``x0`` (defaults: the spec's
-    ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``:
+    ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``
+    (and, when ``simulation.x0`` is a law, its x₀ from ``(i, 2)``). ``x0`` may be one state
+    (n,) or one per run (runs, n); a (runs, n) array is checked at every row:
     the same numbers as ``umpc simulate`` with the same options. ``disturbance`` draws w
     another way (``"vertices"``: from the vertices of the bounded set, the worst case).
 
@@ -103,7 +123,7 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     runs = _count(runs, p.runs, "runs")
     steps = _count(steps, p.steps, "steps")
     seed = _count(seed, p.seed, "seed", 0)
-    x = _x0(design, x0)
+    x = _x0(design, x0, runs)
     dist = None if disturbance is None else override_distribution(disturbance, p.distribution,
                                                                   p.W)
     t0 = time.perf_counter()
@@ -118,6 +138,8 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     doc = simulation_document(design.core, summary,
                               {"simulation": time.perf_counter() - t0,
                                "design": float(design.core.timings_s.get("total", 0.0))})
+    if x is p.initial_state:  # the law as written (samples: file, rows)
+        doc["x0"] = initial_state_law(design.spec.data, p.initial_state)
     doc = to_jsonable(validate_document("simulation", doc))
     return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
 

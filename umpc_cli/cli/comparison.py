@@ -19,6 +19,7 @@ from umpc_cli.cli.pipeline import (
 )
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
+from umpc_cli.core.simulation.initial_state import initial_state_data
 from umpc_cli.core.simulation.summary import trajectory_stage_costs
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.distributed.chunks import Executor, InProcess
@@ -50,6 +51,16 @@ def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
     return doc
 
 
+def _x0_doc(spec: Path, base: Problem, start: Any) -> Any:  # noqa: ANN401
+    """The shared x₀ for comparison.json: a point, or the spec's law as written."""
+    if start is base.initial_state and start is not None:
+        from umpc_cli.spec import load_document
+        from umpc_cli.spec.inputs import initial_state_law
+
+        return initial_state_law(load_document(spec).doc.data, start)
+    return initial_state_data(start)
+
+
 def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
                    steps: int | None, seed: int | None, x0: list[float] | None,
                    progress=None, executor: Executor | None = None  # noqa: ANN001
@@ -59,9 +70,9 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
     executor = executor if executor is not None else InProcess()
     base = load_problem(spec, runs=runs, steps=steps, seed=seed)
     start = np.asarray(x0, dtype=float) if x0 is not None else initial_state(base)
-    if start.size != base.n:
+    if isinstance(start, np.ndarray) and start.size != base.n:
         raise BadInputError(f"--x0: expected {base.n} numbers, got {start.size}")
-    if not np.all(np.isfinite(start)):
+    if isinstance(start, np.ndarray) and not np.all(np.isfinite(start)):
         raise BadInputError(f"--x0: expected finite numbers, got {start.tolist()}")
     problems = {name: load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
                 for name in methods}  # every --methods name checked before any work
@@ -99,7 +110,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                           "infeasible_steps": int((~ok).sum())})
             result[name] = entry
     doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
-                                             "seed": base.seed, "x0": start,
+                                             "seed": base.seed,
+                                             "x0": _x0_doc(spec, base, start),
                                              "workers": executor.workers})
     doc = validate_document("comparison", doc)
     folder = output_dir(out, base)

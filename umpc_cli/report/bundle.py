@@ -71,7 +71,7 @@ class Bundle:
         if self.trajectories is not None:
             return int(self.trajectories["x"].shape[2])
         for doc in (self.simulation, self.comparison):
-            if doc is not None:
+            if doc is not None and isinstance(doc["x0"], list):
                 return len(doc["x0"])
         if self.design is not None:
             if self.design.get("K"):

@@ -35,6 +35,31 @@ def _vec(v: Any, names: list[str] | None = None) -> str:  # noqa: ANN401
     return "(" + ", ".join(vals) + ")"
 
 
+def x0_phrase(v: Any, names: list[str] | None = None) -> str:  # noqa: ANN401
+    """``x₀ = (…)`` for a point, ``x₀ ~ uniform on the box […] × […]`` (or on a polytope,
+    or drawn from k samples of a file) for a law of initial states."""
+    if not isinstance(v, dict):
+        return f"x₀ = {_vec(v, names)}"
+    if isinstance(v.get("uniform"), dict):
+        S = v["uniform"]
+        if isinstance(S.get("box"), dict):
+            return (f"x₀ ~ uniform on the box {_vec(S['box'].get('lower', []))} – "
+                    f"{_vec(S['box'].get('upper', []))}")
+        kind = next(iter(S), "set")
+        extra = (f" with {len(S['vertices'])} vertices" if kind == "vertices"
+                 else f" of {len(S['polytope'].get('b', []))} inequalities"
+                 if kind == "polytope" and isinstance(S.get("polytope"), dict) else "")
+        return f"x₀ ~ uniform on a {'polytope' if kind == 'vertices' else kind}{extra}"
+    if isinstance(v.get("samples"), dict):
+        smp = v["samples"]
+        rows = f"{smp['rows']} " if "rows" in smp else ""
+        src = f" of {smp['file']}" if "file" in smp else ""
+        return f"x₀ drawn with replacement from the {rows}samples{src}"
+    if isinstance(v.get("given"), dict):
+        return f"x₀ given per run ({v['given'].get('rows', '?')} states)"
+    return f"x₀ drawn as {json.dumps(v)}"
+
+
 def _default(name: str, i: int) -> bool:
     return name in ("", f"x{i + 1}", f"u{i + 1}")
 
@@ -105,8 +130,8 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
     cc = {k: v for k, v in (m.get("chance_constraints") or {}).items() if k != "mission"}
     mission = (m.get("chance_constraints") or {}).get("mission") or {}
     checks = m.get("closed_loop_checks") or []
-    x0 = _vec(m["x0"], _names(b, "states"))
-    text = f"Simulated: {R} closed-loop runs of {T} steps{_seconds(T, dt)} from x₀ = {x0}. "
+    x0 = x0_phrase(m["x0"], _names(b, "states"))
+    text = f"Simulated: {R} closed-loop runs of {T} steps{_seconds(T, dt)} from {x0}. "
     if not sv.any() and not uv.any():
         text += "No run left the state or input constraint set at any step"
         ok = True
@@ -149,7 +174,7 @@ def _certificate_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[s
     L = what.get("length", c.get("mission_length"))
     x0 = what.get("x0")
     start = (f"started at x₀ = {_vec(x0, _names(b, 'states'))}" if isinstance(x0, list)
-             else f"started from x₀ drawn as {_dist(x0)}" if x0 is not None else "")
+             else f"started from {x0_phrase(x0)}" if x0 is not None else "")
     dist = what.get("disturbance")
     decision = c.get("decision", "certified" if c["certified"] else "undecided")
     text = ("Certified quantity: the mission-wide probability of safety (MWPS) — the "
@@ -187,7 +212,7 @@ def _comparison_part(b: Bundle, words: list[str]) -> None:
     ranked = sorted((v, k) for k, v in costs.items() if v is not None)
     out = [k for k, v in costs.items() if v is None]
     text = (f"Compared {len(c['methods'])} methods on the same {c['runs']} disturbance "
-            f"sequences from x₀ = {_vec(c['x0'], _names(b, 'states'))}")
+            f"sequences from {x0_phrase(c['x0'], _names(b, 'states'))}")
     if ranked:
         text += (": by the common closed-loop cost Σ_k ℓ(x_k, u_k), cheapest first, "
                  + ", ".join(f"{k} {v:.6g}" for v, k in ranked))

@@ -10,6 +10,7 @@ import numpy as np
 
 from umpc_cli.report import schemas
 from umpc_cli.report.bundle import MAX_DRAWN_RUNS, Bundle, Cell, Section, Table
+from umpc_cli.report.overview import x0_phrase
 
 # --- formatting --------------------------------------------------------------------------
 
@@ -203,7 +204,9 @@ def _summary(b: Bundle) -> Section:
     if b.simulation is not None:
         m = b.simulation
         rows += [("simulation", f"{m['runs']} runs × {m['steps']} steps, seed {m['seed']}"),
-                 ("x₀", _mat(m["x0"])), ("mission success rate", m["mission_success_rate"]),
+                 ("x₀", _mat(m["x0"]) if isinstance(m["x0"], list)
+                  else Cell(x0_phrase(m["x0"]), "")),
+                 ("mission success rate", m["mission_success_rate"]),
                  ("mean closed-loop cost", m["mean_cost"])]
     hashes = {x["spec_sha256"] for x in (b.design, b.simulation, b.comparison, b.certificate)
               if x is not None}
@@ -575,8 +578,10 @@ def _domains(b: Bundle) -> Section | None:
     polys = {name: np.asarray(m["domain"]["vertices"], float)
              for name, m in c["methods"].items()
              if m.get("domain") and m["domain"].get("vertices")}
-    if polys and len(c["x0"]) == 2:
-        s.figures.append(domains_figure("domains", polys, np.asarray(c["x0"], float),
+    point = isinstance(c["x0"], list)  # a law of x₀ has no one point to mark
+    if polys and next(iter(polys.values())).shape[1] == 2 and (not point or len(c["x0"]) == 2):
+        s.figures.append(domains_figure("domains", polys,
+                                        np.asarray(c["x0"], float) if point else None,
                                         "Effective domains 𝒞_N (the states where the online "
                                         "problem is feasible) of the compared methods "
                                         "(thesis Fig. 3.1)."))
@@ -669,22 +674,22 @@ def _value(b: Bundle) -> Section | None:
     label = rf"$\bar V_{{{N}}}^0(x_k)$"
     s = Section("value", "Averaged value function")
     if b.simulation is not None and b.simulation.get("mean_value_per_step"):
-        x0 = _vec(b.simulation["x0"])
+        x0 = x0_phrase(b.simulation["x0"])
         s.figures.append(value_figure("value", {b.simulation["method"]: b.simulation[
             "mean_value_per_step"]}, label, f"Mean over the {b.simulation['runs']} simulated "
-            f"runs from x₀ = {x0} of the optimal value V_{N}⁰(x_k) per closed-loop step "
-            "(thesis Fig. 3.3).", subtitle=f"simulate, x₀ = {x0}"))
+            f"runs from {x0} of the optimal value V_{N}⁰(x_k) per closed-loop step "
+            "(thesis Fig. 3.3).", subtitle=f"simulate, {x0}"))
     if b.comparison is not None:
         curves = {k: m["mean_cost_per_step"] for k, m in b.comparison["methods"].items()
                   if m.get("mean_cost_per_step")}
         if curves:
-            x0 = _vec(b.comparison["x0"])
+            x0 = x0_phrase(b.comparison["x0"])
             s.figures.append(value_figure(
                 "value-compare", curves, label, f"Averaged value function per step of each "
-                f"compared method from x₀ = {x0}, {b.comparison['runs']} runs with the same "
+                f"compared method from {x0}, {b.comparison['runs']} runs with the same "
                 "disturbance samples (thesis Fig. 3.3). Each method's own value: their cost "
                 "definitions differ; comparison.json's closed_loop_cost ranks them by one "
-                "stage cost.", subtitle=f"compare, x₀ = {x0}"))
+                "stage cost.", subtitle=f"compare, {x0}"))
     return s if s.figures else None
 
 
