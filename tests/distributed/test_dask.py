@@ -222,3 +222,21 @@ def test_local_workers_run_without_the_profiler_and_dasks_malloc_trim() -> None:
         [after] = ex.client.run(_worker_settings).values()
     assert before == (str(TRIM_THRESHOLD_B), str(MMAP_THRESHOLD_B), False, "1", [])
     assert after[-1] == [True]
+
+def test_x0_law_on_two_workers_like_in_process(tmp_path: Path, cluster) -> None:  # noqa: ANN001
+    """Each mission draws its x₀ from its own stream (seed, mission index): the 2 workers of
+    the cluster give the certificate and trajectories of the in-process run."""
+    example = CONFIGS.parent / "examples" / "mwps_double_integrator_x0_box.yaml"
+    addr = cluster[0].scheduler_address
+    args = ["verify-mwps", str(example), "--missions", "7000", "--quiet"]
+    assert main([*args, "-o", str(tmp_path / "a")]) == 0
+    assert main([*args, "-o", str(tmp_path / "b"), "--scheduler", addr]) == 0
+    a, b = _doc(tmp_path / "a" / "certificate.json"), _doc(tmp_path / "b" / "certificate.json")
+    assert a == b and a["certifies"]["x0"] == {"uniform": {"box": {"lower": [-8.5, -0.5],
+                                                                   "upper": [-7.5, 0.5]}}}
+    sim = ["simulate", str(example), "--runs", "2500", "--steps", "4", "--quiet"]
+    assert main([*sim, "-o", str(tmp_path / "c")]) == 0
+    assert main([*sim, "-o", str(tmp_path / "d"), "--scheduler", addr]) == 0
+    tc, td = np.load(tmp_path / "c" / "trajectories.npz"), np.load(tmp_path / "d" /
+                                                                   "trajectories.npz")
+    assert np.array_equal(tc["x"], td["x"]) and len(np.unique(tc["x"][:, 0], axis=0)) == 2500

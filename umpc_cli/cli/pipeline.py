@@ -179,10 +179,10 @@ def _check_extreme_points(design: Design, law: InitialState,
         raise InfeasibleStateError(
             f"{law.point_label(j)} x0 = {np.array2string(pts[j], precision=4)} "
             f"({design.problem.describe_state(pts[j])}) is outside the feasible set of the "
-            f"{design.method} online problem (solver status: {name}); {bad.size} of "
-            f"{len(pts)} extreme points of supp x₀ ({law.describe()}) are: shrink the set "
-            "of initial states in simulation.x0, a longer horizon, or a method with a "
-            "larger domain")
+            f"{design.method} online problem (solver status: {name}; infeasible at {bad.size} "
+            f"of the {len(pts)} extreme points of supp x₀, {law.describe()}); shrink the "
+            "set of initial states in simulation.x0, or choose a longer horizon or a method "
+            "with a larger domain")
     return ctrl
 
 

@@ -103,10 +103,6 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> Gri
     if problem.X is None or not problem.X.is_bounded():
         raise AssumptionError("mwcc-dp needs a bounded state constraint set X (the safe set 𝕊)",
                               check="grid covers 𝕊")
-    if problem.initial_state is not None:
-        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
-
-        raise BadInputError(f"simulation.x0: {MWCC_DP_NEEDS_POINT}")
     if problem.x0 is None:
         raise BadInputError("mwcc-dp needs the mission's initial state simulation.x0")
     check_weights(problem.Q, problem.R, problem.tolerances)
@@ -245,6 +241,10 @@ def _monte_carlo(design: Design, missions: int, seed: int, confidence: float) ->
 def design_mwcc_dp(problem: Problem) -> Design:
     """Unconstrained, Lagrangian and LP-optimal grid policies with their cost and MWPS."""
     t: dict[str, float] = {}
+    if problem.initial_state is not None:
+        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
+
+        raise BadInputError(f"simulation.x0: {MWCC_DP_NEEDS_POINT}")
     eps = _opt(problem, "mission", "risk", None)
     if eps is None or not 0.0 <= float(eps) <= 1.0:
         raise BadInputError("controller.mission.risk: the risk bound ε ∈ [0, 1] is required")
