@@ -21,6 +21,7 @@ from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import Distribution
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.simulation.initial_state import InitialState
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps
 
@@ -37,7 +38,7 @@ class SimulationChunks:
     fallback count and, under ``stats.*``, the controller's :meth:`chunk_stats`."""
 
     design: Design
-    x0: np.ndarray
+    x0: np.ndarray | InitialState  # a law: run j draws its x₀ from (seed, j, 2)
     runs: int
     steps: int
     seed: int
@@ -72,7 +73,7 @@ class MissionChunks:
     ``missions``, ``successes``, ``stage_safe`` (per stage), ``independent``."""
 
     design: Design
-    x0: np.ndarray
+    x0: np.ndarray | InitialState  # a law: run j draws its x₀ from (seed, j, 2)
     missions: int
     length: int
     seed: int

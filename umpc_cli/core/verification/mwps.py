@@ -22,6 +22,7 @@ from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import contains
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.simulation.initial_state import InitialState
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.sequential import SequentialState
 from umpc_cli.core.verification.stats import (
@@ -93,10 +94,12 @@ def mission_outcomes(x: np.ndarray, safe_set: ConvexSet) -> tuple[np.ndarray, np
     return inside.all(axis=1), inside
 
 
-def run_chunk(design: Design, x0: np.ndarray, *, index: int, chunk: int, missions: int,
-              length: int, seed: int, safe_set: ConvexSet,
+def run_chunk(design: Design, x0: np.ndarray | InitialState, *, index: int, chunk: int,
+              missions: int, length: int, seed: int, safe_set: ConvexSet,
               controller: Controller | None = None) -> MissionCounts:
-    """Missions ``index·chunk … min(missions, (index+1)·chunk) − 1`` (one chunk)."""
+    """Missions ``index·chunk … min(missions, (index+1)·chunk) − 1`` (one chunk); for a law
+    of x₀, mission j draws its own from ``SeedSequence(seed, spawn_key=(j, 2))``, so the
+    MWPS is that of x₀ ~ D and the counts do not depend on the chunk size."""
     first = index * chunk
     runs = min(chunk, missions - first)
     if runs <= 0:
