@@ -291,7 +291,10 @@ class Polytope(ConvexSet):
         return self.H.is_empty()
 
     def is_subset_of(self, other: Polytope, tol: float = 1e-9) -> bool:
-        """``P ⊆ Q`` by support functions (one LP per row of Q)."""
+        """``P ⊆ Q`` by support functions (one LP per row of Q), up to ``tol``: True when
+        every ``b_i − h(P, a_i) ≥ −tol``, so with the default a P up to 1e-9 outside Q (in
+        Q's row units) counts as inside. ``tol=0`` is the strict test (a shared face may
+        then fail on rounding); ``min(Q.b − P.support(Q.A))`` is the margin itself."""
         return _ops.is_subset(self.core, other.H, tol)
 
     def chebyshev_ball(self) -> tuple[np.ndarray, float]:

@@ -92,11 +92,17 @@ def schur_check(name: str, M: np.ndarray, problem: Problem, field: str) -> Check
 
 def lyapunov_check(A_K: np.ndarray, P: np.ndarray, L: np.ndarray, name: str,
                    rtol: float = 1e-6) -> Check:
-    """``λ_max(A_KᵀPA_K − P + L) ≤ rtol·‖P‖`` (a tolerance: printed 4-digit P's round)."""
+    """``λ_max(A_KᵀPA_K − P + L) ≤ rtol·‖P‖`` (a tolerance: printed 4-digit P's round).
+
+    Not a safety claim (no set, bound or constraint rests on it: it is the cost decrease
+    behind convergence), and for P from the DARE the inequality holds with equality, so a
+    margin ≥ 0 is not attainable in floating point; the detail says when it holds only up
+    to the tolerance."""
     lam = float(np.linalg.eigvalsh(A_K.T @ P @ A_K - P + L).max())
     tol = rtol * max(1.0, np.linalg.norm(P, 2))
+    note = "; holds only up to rounding" if 0.0 < lam <= tol else ""
     return Check(name, lam <= tol, lam, f"λ_max(A_KᵀPA_K − P + Q + KᵀRK) = {lam:.3g} "
-                 f"(tolerance {tol:.1e})", "cost.P")
+                 f"(tolerance {tol:.1e}{note})", "cost.P")
 
 
 def disturbance_set(problem: Problem, method: str) -> tuple[ConvexSet, list[Check]]:
