@@ -22,7 +22,12 @@ from umpc_cli.cli.certify import (
     design_target,
     method_guarantee,
 )
-from umpc_cli.cli.pipeline import assert_checks, check_initial_state, simulate_chunks
+from umpc_cli.cli.pipeline import (
+    assert_checks,
+    check_initial_state,
+    require_initial_law,
+    simulate_chunks,
+)
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.initial_state import GivenStates, InitialState
 from umpc_cli.core.simulation.summary import summarize
@@ -201,6 +206,7 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     if thr is None:
         raise BadInputError("threshold is required: this method states no MWPS target")
     x = _x0(design, None)
+    require_initial_law(design.core)  # a law: supp x₀ ⊆ 𝕏 and feasible on it
     check_initial_state(design.core, x)
     parts: list[mwps.MissionCounts] = []
     extra: dict[str, Any] = {}

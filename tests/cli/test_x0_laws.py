@@ -247,3 +247,18 @@ def test_another_law_is_another_resume_key(tmp_path: Path) -> None:
                                        "upper: [-7.5, 0.4]}}}"))
     c = load_problem(CH7)
     assert len({problem_identity(a), problem_identity(b), problem_identity(c)}) == 3
+
+
+def test_verify_mwps_refuses_a_law_partly_outside_X(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """x₁..x_N̄ are what a mission tests; a set of initial states reaching outside 𝕏 is
+    still refused before any mission (exit 1), as design refuses it."""
+    bad = with_x0(tmp_path, "{uniform: {box: {lower: [-10.25, -0.5], upper: [-7.5, 0.5]}}}")
+    code, _, err = run(capsys, "verify-mwps", bad, "--missions", "500", "-o", tmp_path / "c")
+    assert code == 1 and "supp x₀ ⊆ 𝕏" in err and "violated by 0.25" in err, err
+    assert not (tmp_path / "c" / "certificate.json").exists()
+    import umpc
+
+    d = umpc.design(umpc.load_spec(bad))
+    with pytest.raises(umpc.errors.AssumptionError, match="supp x₀ ⊆ 𝕏"):
+        umpc.verify_mwps(d, missions=500)

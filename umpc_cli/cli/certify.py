@@ -20,6 +20,7 @@ from umpc_cli.cli.pipeline import (
     initial_state,
     make_design,
     output_dir,
+    require_initial_law,
     select_policy,
 )
 from umpc_cli.core.problem import Problem
@@ -139,6 +140,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     if problem.X is None:
         raise BadInputError("verify-mwps needs a safe set: constraints.state")
     x0 = initial_state(problem)
+    require_initial_law(design)  # a law: supp x₀ ⊆ 𝕏 and feasible on it, else exit 1
     check_initial_state(design, x0)
     target, source = design_target(design, problem)
     thr = threshold if threshold is not None else target

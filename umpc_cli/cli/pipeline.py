@@ -133,6 +133,19 @@ def initial_law_checks(design: Design, law: InitialState) -> list[Check]:
     return out
 
 
+def require_initial_law(design: Design) -> None:
+    """Before certifying over a law of x₀: every check of :func:`initial_law_checks` must
+    pass (exit 1 naming the failed check, as ``design`` would); a point is left to
+    :func:`check_initial_state`."""
+    law = design.problem.initial_state
+    if law is None:
+        return
+    for c in initial_law_checks(design, law):
+        if not c.ok:
+            raise AssumptionError(f"{design.method}: check '{c.name}' failed: {c.detail}",
+                                  check=c.name)
+
+
 def initial_state(problem: Problem) -> np.ndarray | InitialState:
     """The x₀ runs start from: the spec's point, or its law (each run draws its own)."""
     if problem.initial_state is not None:
