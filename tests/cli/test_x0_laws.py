@@ -262,3 +262,22 @@ def test_verify_mwps_refuses_a_law_partly_outside_X(
     d = umpc.design(umpc.load_spec(bad))
     with pytest.raises(umpc.errors.AssumptionError, match="supp x₀ ⊆ 𝕏"):
         umpc.verify_mwps(d, missions=500)
+
+
+def test_simulated_x0_draws_do_not_depend_on_the_chunk_size(tmp_path: Path) -> None:
+    from contextlib import nullcontext
+
+    from umpc_cli.cli.pipeline import run_simulation
+
+    def progress(*_a: object):  # noqa: ANN202
+        return nullcontext(lambda _k: None)
+
+    xs = []
+    for chunk in (1000, 300):
+        r = run_simulation(EXAMPLE, tmp_path / f"s{chunk}", method=None, runs=1100, steps=3,
+                           seed=None, disturbance=None, progress=progress, chunk=chunk)
+        xs.append(np.load(r.out / "trajectories.npz")["x"])
+    assert np.array_equal(xs[0][:, 0], xs[1][:, 0])  # the draws: bitwise
+    # the states after: as for a point x₀, batched QP solves agree to rounding (README)
+    assert np.allclose(xs[0], xs[1], rtol=0, atol=1e-9)
+    assert len(np.unique(xs[0][:, 0], axis=0)) == 1100
