@@ -238,3 +238,162 @@ def test_certify_rpi_mutation_of_example_3_1_xf() -> None:
         b = X_f.b.copy()
         b[i] *= 0.99
         assert certify_rpi(A_K_EX31, HPolytope(X_f.A, b), W_EX31).worst < -1e-4
+
+
+# --- more dimensions, progress, unbounded X_0 ------------------------------------------------
+
+
+def _sphere_directions(count: int, seed: int = 0) -> np.ndarray:
+    D = np.random.default_rng(seed).normal(size=(count, 3))
+    return D / np.linalg.norm(D, axis=1, keepdims=True)
+
+
+def test_max_rpi_3d_box_rows_implied_by_the_bounding_box_need_no_lp() -> None:
+    """A_K = ½I₃, X_0 = [−1, 1]³, W = [−0.1, 0.1]³: step 1's rows |x_i|/2 ≤ 0.9 are implied
+    by X_0's bounding box (½ ≤ 0.9), so no LP runs in the iteration; X_f = X_0 (RPI with
+    margin 1 − ½ − 0.1 = 0.4) and only the final redundancy removal spends LPs (6 rows)."""
+    W = Box(-0.1 * np.ones(3), 0.1 * np.ones(3))
+    X0 = Box(-np.ones(3), np.ones(3)).to_hpolytope()
+    res = max_rpi(0.5 * np.eye(3), X0, W)
+    assert res.iterations == 1 and res.tightened == 0.0
+    assert res.lp_count == 6
+    D = _sphere_directions(50)
+    np.testing.assert_allclose(res.set.support(D), X0.support(D), atol=1e-9)
+    np.testing.assert_allclose(res.certificate.margins, 0.4, atol=1e-9)
+
+
+def test_max_rpi_3d_matches_the_long_intersection() -> None:
+    """A 3-D case with a slanted facet (rows not implied by the bounding box): X_f equals
+    the long intersection ⋂_{l≤L} {H A_Kˡ x ≤ h − Σ_{t<l} h(W, (A_Kᵗ)ᵀHᵀ)}."""
+    A_K = np.array([[0.6, 0.3, 0.0], [-0.2, 0.5, 0.1], [0.0, 0.4, -0.3]])
+    W = Box(-0.05 * np.ones(3), 0.05 * np.ones(3))
+    H = np.vstack([np.eye(3), -np.eye(3), [[1.0, 1.0, 1.0]], [[1.0, -2.0, 0.5]]])
+    h = np.array([1.0, 1, 1, 1, 1, 1, 1.2, 1.5])
+    X0 = HPolytope(H, h)
+    res = max_rpi(A_K, X0, W)
+    assert res.iterations > 1  # the test has signal: X_f ≠ X_0
+    rows, rhs, M, shift = [], [], np.eye(3), np.zeros(h.size)
+    for _ in range(60):
+        rows.append(H @ M)
+        rhs.append(h - shift)
+        shift = shift + W.support(H @ M)
+        M = M @ A_K
+    exact = HPolytope(np.vstack(rows), np.concatenate(rhs))
+    D = _sphere_directions(200, seed=1)
+    gap = exact.support(D) - res.set.support(D)
+    assert gap.min() >= -1e-8  # X_f ⊆ the exact set
+    assert gap.max() <= 10 * res.iterations * res.tightened + 1e-8  # and no smaller
+    strictly_certified(res, A_K, W)
+
+
+def test_max_rpi_3d_unbounded_x0_skips_the_bounding_box() -> None:
+    """X_0 = {|x₁| ≤ 1, |x₂| ≤ 1} in ℝ³ (x₃ free: no bounding box), A_K = ½I₃, no W:
+    X_f = X_0, each of step 1's 4 rows |x_i|/2 ≤ 1 found implied by an LP."""
+    X0 = HPolytope(np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]]), np.ones(4))
+    res = max_pi(0.5 * np.eye(3), X0)
+    assert res.iterations == 1 and res.lp_count == 4 + 4
+    np.testing.assert_allclose(res.certificate.margins, 0.5, atol=1e-9)
+
+
+def test_max_rpi_reports_each_iteration_to_progress() -> None:
+    A_K = np.array([[0.0, 1.0], [0.0, 0.0]])
+    seen: list[str] = []
+    res = max_rpi(A_K, box([-1, -10], [1, 10]), W_EX31, name="Ω", progress=seen.append)
+    # the plain iteration (2 steps) and the δ-tightened rerun (2 steps)
+    assert res.tightened > 0 and len(seen) == 2 * res.iterations
+    assert seen[0] == "Ω: iteration 1 of at most 200, 4 rows"
+    assert seen[1] == "Ω: iteration 2 of at most 200, 6 rows"  # |x₂| ≤ 0.9 kept
+
+
+def test_max_rpi_empty_message_names_the_step_and_row() -> None:
+    with pytest.raises(EmptySetError) as exc:
+        max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.6, -0.6], [0.6, 0.6]),
+                name="X_f")
+    assert exc.value.message.startswith("X_f is empty: after 3 step(s) row ")
+    # row coordinates: 1 − 0.6(1 + ½ + ¼) = −0.05 (the −0.4 above is 2³ times that)
+    assert "right-hand side -0.05 < 0" in exc.value.message
+
+
+def test_rpi_certificate_of_no_facets_is_zero() -> None:
+    from umpc_cli.core.sets.invariant import RPICertificate
+
+    assert RPICertificate(np.zeros(0)).worst == 0.0
+    assert RPICertificate(np.array([0.3, -0.2, 0.1])).worst == -0.2
+
+
+# --- ε-outer mRPI: other W, explicit sets of asymmetric and degenerate terms -----------------
+
+
+def _contraction_by_directions(A_s: np.ndarray, W, count: int = 20000) -> float:  # noqa: ANN001
+    """max_d h(A_s W, d)/h(W, d) over many unit directions: the smallest α with A_s W ⊆ α W
+    (from below, up to the discretization)."""
+    t = 2 * np.pi * np.arange(count) / count
+    D = np.column_stack([np.cos(t), np.sin(t)])
+    return float(np.max(W.support(D @ A_s) / W.support(D)))
+
+
+def test_mrpi_outer_ellipsoid_contraction_factor() -> None:
+    from umpc_cli.core.sets.basic import Ellipsoid
+
+    A_K = np.array([[0.5, 0.3], [-0.1, 0.4]])
+    W = Ellipsoid(np.array([[4.0, 1.0], [1.0, 0.5]]), np.zeros(2), radius=0.1)
+    res = mrpi_outer(A_K, W, 1e-4)
+    ref = _contraction_by_directions(np.linalg.matrix_power(A_K, res.s), W)
+    assert ref - 1e-12 <= res.alpha <= ref * (1 + 1e-6)
+    assert res.epsilon <= 1e-4
+
+
+def test_mrpi_outer_rejects_an_off_centre_two_norm_ball() -> None:
+    with pytest.raises(AssumptionError) as exc:
+        mrpi_outer(0.5 * np.eye(2), NormBall(2, 1.0, np.array([0.1, 0.0])), 1e-3)
+    assert exc.value.check == "W supported by mRPI"
+
+
+def test_mrpi_outer_explicit_set_needs_a_polytopic_w() -> None:
+    res = mrpi_outer(0.5 * np.eye(2), NormBall(2, 1.0, np.zeros(2)), 1e-3)
+    with pytest.raises(AssumptionError, match="polytopic W"):
+        res.to_hpolytope()
+    res3 = mrpi_outer(0.5 * np.eye(3), NormBall(2, 1.0, np.zeros(3)), 1e-3)
+    with pytest.raises(AssumptionError, match="polytopic W"):
+        res3.to_hpolytope()
+
+
+TRIANGLE = [[-0.1, -0.1], [0.2, -0.1], [-0.1, 0.15]]  # not centrally symmetric, 0 inside
+
+
+@pytest.mark.parametrize("A_K", [
+    np.array([[0.5, 0.2], [0.0, -0.4]]),   # det < 0: odd powers reverse orientation
+    np.array([[0.5, 1.0], [0.0, 0.0]]),    # singular: every A_Kⁱ W is a segment
+    np.array([[0.6, -0.3], [0.3, 0.6]]),   # a contracting rotation
+], ids=["reflecting", "singular", "rotating"])
+def test_mrpi_outer_explicit_polytope_of_an_asymmetric_w_is_exact(A_K: np.ndarray) -> None:
+    """The explicit F(α, s) has the implicit set's support in every direction (up to the
+    merging of near-parallel normals), so it is neither an inner nor a loose outer set."""
+    from umpc_cli.core.sets.basic import VPolytope
+
+    W = VPolytope(np.array(TRIANGLE))
+    res = mrpi_outer(A_K, W, 1e-5)
+    S = res.to_hpolytope()
+    t = 2 * np.pi * np.arange(720) / 720
+    D = np.column_stack([np.cos(t), np.sin(t)])
+    gap = S.support(D) - res.set.support(D)
+    assert gap.min() >= -1e-10  # S ⊇ F(α, s)
+    assert gap.max() <= 1e-5    # and tight
+    assert 0 <= res.excess(S) <= 1e-5
+    assert certify_rpi(A_K, S, W).worst >= -1e-9
+
+
+def test_unique_directions_merges_near_parallel_ones_across_the_cut() -> None:
+    """Angles just below π and just above −π are the same direction: they merge."""
+    from umpc_cli.core.sets.invariant import _unique_directions
+
+    a = np.pi - 1e-4
+    N = np.array([[np.cos(a), np.sin(a)], [np.cos(-a), np.sin(-a)], [1.0, 0.0], [0.0, 2.0],
+                  [0.0, 1.0 + 1e-9]])
+    U = _unique_directions(N)
+    assert len(U) == 3
+    np.testing.assert_allclose(np.linalg.norm(U, axis=1), 1.0)
+    assert np.any(np.all(np.abs(U - [0.0, 1.0]) < 1e-12, axis=1))
+    assert np.any(np.all(np.abs(U - [1.0, 0.0]) < 1e-12, axis=1))
+    V = _unique_directions(np.array([[1.0, 0.0], [np.cos(2e-3), np.sin(2e-3)]]))
+    assert len(V) == 2  # 2e-3 rad apart: kept

@@ -199,8 +199,15 @@ class MRPIResult:
         return hull_to_hpolytope(V * self.set.scale)
 
 
+def _polytopic_image(t: ConvexSet) -> bool:
+    """``t = M W`` with W a polytope given by vertices (a 2-norm ball has a ``vertices``
+    method too, which raises: ``is_polytopic`` tells them apart)."""
+    return (isinstance(t, LinearImage) and t.inner.is_polytopic
+            and hasattr(t.inner, "vertices"))
+
+
 def _term_vertices(t: ConvexSet) -> np.ndarray:
-    if isinstance(t, LinearImage) and hasattr(t.inner, "vertices"):
+    if _polytopic_image(t):
         return t.inner.vertices() @ t.M.T
     raise AssumptionError(
         "an explicit outer mRPI set needs a polytopic W", check="W polytopic"
@@ -221,7 +228,7 @@ def _edge_normals_2d(t: ConvexSet) -> np.ndarray:
     inverse of M is needed: nearly singular ``A_Kⁱ`` (fast modes) are fine; an edge that
     collapses to a point is dropped, and a term collapsed to a segment gives both normals.
     """
-    if not isinstance(t, LinearImage) or not hasattr(t.inner, "vertices"):
+    if not _polytopic_image(t):
         raise AssumptionError("an explicit outer mRPI set needs a polytopic W",
                               check="W polytopic")
     V = t.inner.vertices()
