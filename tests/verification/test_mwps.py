@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import stats
@@ -23,8 +25,8 @@ from umpc_cli.core.verification.mwps import (
     stagewise,
     stagewise_level,
 )
-from umpc_cli.core.verification.stats import clopper_pearson_lower
-from umpc_cli.errors import BadInputError
+from umpc_cli.core.verification.stats import clopper_pearson_lower, clopper_pearson_vec
+from umpc_cli.errors import AssumptionError, BadInputError
 
 
 def box(lower, upper) -> HPolytope:  # noqa: ANN001
@@ -76,17 +78,47 @@ def test_stagewise_bound_7_8() -> None:
     assert r["stage_lower"][1] < 0.95 < r["stage_upper"][1]
 
 
-@pytest.mark.parametrize(("est", "thr", "conf"), [(0.99, 0.95, 0.99), (0.9986, 0.99, 0.95),
-                                                  (0.8, 0.5, 0.999)])
-def test_missions_needed_is_the_first_certifying_count(est: float, thr: float, conf: float) -> None:
+def _lower_at_expected(est: float, M: np.ndarray, conf: float) -> np.ndarray:
+    """The one-sided Clopper–Pearson lower bound at the expected count e·M (scipy)."""
+    return stats.beta.ppf(1 - conf, est * M, M - est * M + 1)
+
+
+@pytest.mark.parametrize(("est", "thr", "conf"), [
+    (0.99, 0.95, 0.99), (0.9986, 0.99, 0.95), (0.8, 0.5, 0.999), (0.95, 0.9, 0.99),
+    (0.9818, 0.9, 0.9), (0.9995, 0.999, 0.99), (0.55, 0.5, 0.9)])
+def test_missions_needed_is_the_smallest_certifying_count(est: float, thr: float,
+                                                          conf: float) -> None:
+    """Against a brute-force scan of every M: the smallest one, and every larger M also
+    certifies (the bound at the expected count increases with M)."""
     M = missions_needed(est, thr, conf)
+    grid = np.arange(1, 3 * M + 10)
+    lower = _lower_at_expected(est, grid, conf)
+    assert np.all(np.diff(lower) > 0)
+    assert M == int(grid[np.argmax(lower >= thr)])
 
-    def ok(m: int) -> bool:
-        return clopper_pearson_lower(round(est * m), m, conf) >= thr
 
-    assert ok(M) and not ok(M - 1)
-    assert missions_needed(thr, thr, conf) is None
-    assert missions_needed(0.5, 0.9, conf) is None
+@pytest.mark.parametrize(("thr", "conf"), [(0.9, 0.9), (0.9, 0.99), (0.99, 0.99),
+                                           (0.999, 0.95), (0.5, 0.999)])
+def test_missions_needed_all_successes_closed_form(thr: float, conf: float) -> None:
+    """e = 1: the bound (1 − conf)^(1/M) ≥ q  ⟺  M ≥ ln(1 − conf)/ln q."""
+    M = missions_needed(1.0, thr, conf)
+    assert M == math.ceil(math.log(1 - conf) / math.log(thr) - 1e-12)
+    # a threshold equal to the bound at M itself is cleared at M (≥, not >)
+    exact = float(stats.beta.ppf(1 - conf, M, 1))
+    assert missions_needed(1.0, exact, conf) == M
+
+
+def test_missions_needed_none_cases_and_budget() -> None:
+    assert missions_needed(0.9, 0.9, 0.99) is None
+    assert missions_needed(0.5, 0.9, 0.99) is None
+    # even at a low confidence, where a count equal to the threshold would clear it
+    # (all-success bound 0.7^(1/4) = 0.915 ≥ 0.9 at M = 4), estimate = threshold is None
+    assert missions_needed(0.9, 0.9, 0.3) is None
+    M = missions_needed(0.95, 0.9, 0.99)
+    assert missions_needed(0.95, 0.9, 0.99, max_missions=M) == M
+    assert missions_needed(0.95, 0.9, 0.99, max_missions=M - 1) is None
+    assert missions_needed(1.0, 0.5, 0.75) == 2 == missions_needed(1.0, 0.5, 0.75, 2)
+    assert missions_needed(1.0, 0.5, 0.5) == 1 == missions_needed(1.0, 0.5, 0.5, 1)
 
 
 def test_mission_outcomes_ignore_x0() -> None:
@@ -146,3 +178,119 @@ def test_certificate_of_a_chapter_3_design() -> None:
     cert = certify(counts, 0.99, 0.95)
     assert cert.certified and cert.lower_bound == pytest.approx(0.01 ** (1 / 200))
     assert not certify(counts, 0.99, 0.99).certified
+
+
+# --- the certificate's fields, decisions and input checks ------------------------------------
+
+
+def _exact_one_sided(k: int, n: int, conf: float) -> tuple[float, float]:
+    """scipy's exact one-sided bounds: (lower of 'greater', upper of 'less')."""
+    lo = stats.binomtest(k, n, alternative="greater").proportion_ci(conf, "exact").low
+    hi = stats.binomtest(k, n, alternative="less").proportion_ci(conf, "exact").high
+    return lo, hi
+
+
+def test_certificate_fields_against_scipy() -> None:
+    c = certificate(95, 100, 0.9, 0.8)
+    lo, hi = _exact_one_sided(95, 100, 0.9)
+    assert (c.lower_bound, c.upper_bound) == pytest.approx((lo, hi), abs=1e-12)
+    assert (c.missions, c.successes, c.estimate, c.confidence, c.threshold) == (
+        100, 95, 0.95, 0.9, 0.8)
+    assert c.certified and c.decision == "certified" and c.procedure == "clopper-pearson"
+    assert "≥ 0.9 " in c.guarantee and "≤ 0.1;" in c.guarantee  # α = 1 − confidence
+    assert c.as_dict() == {
+        "missions": 100, "successes": 95, "estimate": 0.95, "confidence": 0.9,
+        "lower_bound": c.lower_bound, "upper_bound": c.upper_bound, "threshold": 0.8,
+        "certified": True, "decision": "certified", "procedure": "clopper-pearson",
+        "guarantee": c.guarantee}
+
+
+def test_certificate_decisions_and_their_boundaries() -> None:
+    refuted = certificate(50, 100, 0.99, 0.9)
+    assert refuted.upper_bound < 0.9 and refuted.decision == "refuted"
+    assert not refuted.certified
+    undecided = certificate(90, 100, 0.99, 0.9)
+    assert undecided.lower_bound < 0.9 < undecided.upper_bound
+    assert undecided.decision == "undecided" and not undecided.certified
+    lo, hi = _exact_one_sided(90, 100, 0.99)
+    at_lower = certificate(90, 100, 0.99, certificate(90, 100, 0.99, 0.5).lower_bound)
+    assert at_lower.certified and at_lower.decision == "certified"  # lower ≥ threshold
+    at_upper = certificate(90, 100, 0.99, certificate(90, 100, 0.99, 0.5).upper_bound)
+    assert at_upper.decision == "undecided"  # refuted needs upper < threshold
+    assert at_lower.lower_bound == pytest.approx(lo) and at_upper.upper_bound == pytest.approx(hi)
+
+
+def test_certificate_accepts_every_valid_count() -> None:
+    none = certificate(0, 10, 0.99, 0.5)  # zero successes: lower 0, upper 1 − 0.01^(1/10)
+    assert none.lower_bound == 0.0 and none.upper_bound == pytest.approx(1 - 0.01 ** 0.1)
+    assert none.decision == "refuted"
+    one = certificate(1, 1, 0.99, 0.005)  # one mission: lower = 1 − 0.99 = 0.01
+    assert one.lower_bound == pytest.approx(0.01) and one.certified
+    with pytest.raises(BadInputError, match="successes ≤ missions"):
+        certificate(-1, 10, 0.99, 0.5)
+    with pytest.raises(BadInputError, match="missions ≥ 1"):
+        certificate(0, 0, 0.99, 0.5)
+    for conf in (0.0, 1.0):
+        with pytest.raises(BadInputError, match=r"confidence must lie in \(0, 1\)"):
+            certificate(5, 10, conf, 0.5)
+
+
+def test_coupled_missions_are_refused_with_the_fix() -> None:
+    counts = MissionCounts(10, 10, np.full(3, 10), independent=False)
+    with pytest.raises(AssumptionError, match="pools: per-mission") as exc:
+        certify(counts, 0.99, 0.5)
+    assert exc.value.check == "independent missions"
+    assert "not independent" in exc.value.message
+
+
+def test_combine_sums_per_stage_and_keeps_the_chunk_size() -> None:
+    a = MissionCounts(4, 2, np.array([4, 3, 2]), (2,), 4)
+    b = MissionCounts(3, 3, np.array([3, 3, 3]), (3,), 4, independent=False)
+    c = combine([a, b])
+    assert (c.missions, c.successes, c.chunk_successes, c.chunk_size) == (7, 5, (2, 3), 4)
+    assert c.stage_safe.tolist() == [7, 6, 5] and not c.independent
+    assert c.estimate == 5 / 7 and c.stage_probabilities.tolist() == [1.0, 6 / 7, 5 / 7]
+    assert combine([a]).independent
+    with pytest.raises(BadInputError, match="no mission chunks"):
+        combine([])
+
+
+def test_stagewise_uses_the_confidence_asked_for() -> None:
+    counts = MissionCounts(100, 90, np.array([100, 95, 92]))
+    r = stagewise(counts, 0.8, confidence=0.9)
+    lo, hi = clopper_pearson_vec(np.array([100, 95, 92]), 100, 0.9)
+    assert r["stage_lower"] == pytest.approx(lo.tolist()) and r["stage_upper"] == pytest.approx(
+        hi.tolist())
+    assert r["stagewise_level_needed"] == pytest.approx((2 + 0.8) / 3)
+    assert r["min_stage_probability"] == 0.92
+    assert set(r) == {"stage_probabilities", "stage_lower", "stage_upper", "boole_mwps_bound",
+                      "stagewise_level_needed", "min_stage_probability"}
+
+
+@pytest.fixture(scope="module")
+def small_design():  # noqa: ANN201
+    return design_function("smpc-mwps")(_small_mwps_problem("per-mission"))
+
+
+def test_run_chunk_counts_per_stage_and_refuses_an_empty_chunk(small_design) -> None:  # noqa: ANN001
+    x0 = np.array([1.9, 1.95])
+    part = run_chunk(small_design, x0, index=3, chunk=7, missions=24, length=4, seed=3,
+                     safe_set=SAFE)  # the last chunk: runs 21..23
+    assert part.missions == 3 and part.chunk_size == 7 and part.stage_safe.shape == (4,)
+    assert part.chunk_successes == (part.successes,) and part.independent
+    with pytest.raises(BadInputError, match="chunk 4 is empty"):  # runs 28.. do not exist
+        run_chunk(small_design, x0, index=4, chunk=7, missions=24, length=4, seed=3,
+                  safe_set=SAFE)
+    with pytest.raises(BadInputError, match="chunk 3 is empty"):  # first = 21 = missions
+        run_chunk(small_design, x0, index=3, chunk=7, missions=21, length=4, seed=3,
+                  safe_set=SAFE)
+
+
+def test_run_missions_smallest_valid_arguments(small_design) -> None:  # noqa: ANN001
+    one = run_missions(small_design, np.array([-1.0, 0]), missions=1, length=1, seed=0,
+                       chunk=1, safe_set=SAFE)
+    assert one.missions == 1 and one.stage_safe.shape == (1,)
+    for bad in ({"missions": 0}, {"chunk": 0}, {"length": 0}):
+        args = {"missions": 2, "chunk": 1, "length": 1, **bad}
+        with pytest.raises(BadInputError, match="must be ≥ 1"):
+            run_missions(small_design, np.zeros(2), seed=0, safe_set=SAFE, **args)

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hs
 from scipy import stats
 
 from umpc_cli.core.verification.sequential import (
@@ -113,3 +115,102 @@ def test_time_uniform_coverage_seeded() -> None:
         cp_lo = np.where(s > 0, stats.beta.ppf(alpha / 2, np.maximum(s, 1), t - s + 1), 0.0)
         cp_hi = np.where(s < t, stats.beta.ppf(1 - alpha / 2, s + 1, np.maximum(t - s, 1)), 1.0)
     assert float(((cp_lo > p) | (cp_hi < p)).any(axis=1).mean()) > 2 * alpha
+
+
+# --- the interval's ends: outside C_t (safe side), inside [0, 1] ----------------------------
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(hs.integers(1, 10**6), hs.floats(0.0, 1.0), hs.sampled_from([0.5, 0.9, 0.99, 0.999]),
+       hs.sampled_from([0.1, 0.01, 1e-4]))
+def test_bounds_are_outside_the_confidence_sequence(t: int, frac: float, q: float,
+                                                    alpha: float) -> None:
+    """L_t and U_t are not in C_t = {p : M_t(p) < 1/α} (so C_t ⊆ [L_t, U_t]), each within
+    a hair of the crossing, and 0 ≤ L_t ≤ S/t ≤ U_t ≤ 1."""
+    s = int(round(frac * t))
+    a, b = prior_for(q)
+    lo, hi = cs_bounds(s, t, alpha, a, b)
+    assert 0.0 <= lo <= s / t <= hi <= 1.0
+    level = math.log(1 / alpha)
+
+    def logm(p: float) -> float:
+        return float(log_mixture_martingale(s, t - s, p, a, b))
+
+    if lo > 0.0:
+        assert logm(lo) >= level
+        assert logm(min(lo + 1e-9, s / t)) < level or lo + 1e-9 > s / t
+    if hi < 1.0:
+        assert logm(hi) >= level
+        assert logm(max(hi - 1e-9, s / t)) < level or hi - 1e-9 < s / t
+
+
+def test_bounds_with_one_success_or_failure() -> None:
+    """s = 1 of 10 under Beta(1, 1): M(p) = (1/110)/(p(1 − p)⁹) crosses 100 at a p > 0,
+    so L > 0 (and symmetrically U < 1 for one failure)."""
+    lo, hi = cs_bounds(1, 10, 0.01, 1.0, 1.0)
+    assert 0.0 < lo < 0.1 < hi < 1.0
+    assert lo * (1 - lo) ** 9 == pytest.approx(1 / 11000, rel=1e-9)
+    lo2, hi2 = cs_bounds(9, 10, 0.01, 1.0, 1.0)
+    assert (lo2, hi2) == pytest.approx((1 - hi, 1 - lo), abs=1e-12)
+
+
+def test_upper_bound_near_one_stays_at_most_one() -> None:
+    """10⁶ successes and 1 failure under Beta(1, 1): M(p) ≈ 10⁻¹²/(1 − p), so the upper
+    crossing lies within ~10⁻¹⁴ of 1; the outward move must not leave [0, 1]."""
+    lo, hi = cs_bounds(10**6, 10**6 + 1, 0.01, 1.0, 1.0)
+    assert lo < 1.0 and hi <= 1.0
+
+
+# --- decisions at the boundary, as_dict, validation ------------------------------------------
+
+
+def test_decision_boundaries() -> None:
+    """certified iff L ≥ q (equality certifies), refuted iff U < q (equality does not)."""
+    from dataclasses import replace
+
+    st0 = start(0.9, 0.99, 10**6)
+    at_q = update(replace(st0, lower=0.9), 1, 2)  # this chunk's own L is far below 0.9
+    assert at_q.lower == 0.9 and at_q.decision == "certified"
+    at_u = update(replace(st0, upper=0.9), 2, 2)  # U = q: not below the threshold
+    assert at_u.upper == 0.9 and at_u.decision is None and not at_u.done
+    below = update(replace(st0, upper=0.9 - 1e-12), 2, 2)
+    assert below.decision == "refuted"
+
+
+def test_checks_count_and_budget() -> None:
+    st = start(0.9, 0.99, 30)
+    for i in range(1, 4):
+        st = update(st, 9, 10)
+        assert st.checks == i and st.missions == 10 * i and st.successes == 9 * i
+    assert st.decision == "undecided"  # 30 missions spent, estimate 0.9 = threshold
+    one = start(0.5, 0.9, 1)
+    assert update(one, 1, 1).done  # max_missions = 1 is a valid budget
+
+
+def test_as_dict_is_the_certificate_json_block() -> None:
+    st = update(start(0.99, 0.95, 10**6), 50, 50)
+    a, b = prior_for(0.99)
+    d = st.as_dict()
+    assert d["procedure"] == PROCEDURE == "beta-binomial-mixture-cs"
+    assert d["decision"] == "undecided"  # still running: None is reported as undecided
+    assert (d["lower_bound"], d["upper_bound"]) == (st.lower, st.upper)
+    assert d["prior"] == {"a": a, "b": b} and d["checks"] == 1 and d["max_missions"] == 10**6
+    assert "≥ 0.95" in d["guarantee"] and "≤ 0.05" in d["guarantee"]
+    done = st
+    while not done.done:
+        done = update(done, 50, 50)
+    assert done.as_dict()["decision"] == "certified"
+
+
+def test_start_and_update_validation() -> None:
+    for conf in (0.0, 1.0, 1.5):
+        with pytest.raises(ValueError, match="confidence must lie in"):
+            start(0.9, conf, 10)
+    with pytest.raises(ValueError, match="max_missions must be"):
+        start(0.9, 0.99, 0)
+    with pytest.raises(ValueError, match="threshold in"):
+        start(0.0, 0.99, 10)
+    st = update(start(0.9, 0.99, 100), 0, 10)  # zero successes is a valid chunk
+    assert st.successes == 0 and st.missions == 10
+    with pytest.raises(ValueError, match="successes ≤ missions"):
+        update(start(0.9, 0.99, 10), -1, 10)

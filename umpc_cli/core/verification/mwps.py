@@ -218,7 +218,15 @@ def stagewise(counts: MissionCounts, threshold: float, confidence: float = 0.99)
 
 def missions_needed(estimate: float, threshold: float, confidence: float,
                     max_missions: int = 10**12) -> int | None:
-    """Smallest M with ``lower(round(estimate·M), M) ≥ threshold``; None if estimate ≤ threshold.
+    """Smallest M whose one-sided Clopper–Pearson lower bound at the expected number of
+    successes clears the threshold, ``Beta⁻¹(1 − confidence; e·M, (1 − e)·M + 1) ≥ threshold``
+    with e = ``estimate`` (the bound of :func:`clopper_pearson_lower`, continuous in the
+    count); None if ``estimate ≤ threshold`` or no M ≤ ``max_missions`` qualifies.
+
+    At a fixed ratio e the bound increases with M, so doubling then bisection finds the
+    smallest M. (A count rounded to an integer, ``round(e·M)``, makes the predicate jump up
+    and down in M: a bisection then returns one of several crossings, in a check up to 1.7× the
+    smallest, and the smallest is then a lucky rounding rather than a sample size.)
 
     The fixed-n Clopper–Pearson count an oracle knowing the MWPS would pick (the yardstick of
     ``benchmarks/certify.py``). Not a hint for a rerun: choosing M from missions of the same
@@ -226,22 +234,21 @@ def missions_needed(estimate: float, threshold: float, confidence: float,
     """
     if estimate <= threshold:
         return None
+    from scipy import stats
 
     def ok(M: int) -> bool:
-        return clopper_pearson_lower(int(round(estimate * M)), M, confidence) >= threshold
+        k = estimate * M
+        return float(stats.beta.ppf(1.0 - confidence, k, M - k + 1.0)) >= threshold
 
-    hi = 1
+    lo, hi = 1, 1  # not ok(M) for every M < lo; ok(hi) once the doubling stops
     while not ok(hi):
-        hi *= 2
-        if hi > max_missions:
+        if hi >= max_missions:
             return None
-    lo = hi // 2 + 1 if hi > 1 else 1
-    while lo < hi:  # bisection on the (near-)monotone predicate, then the exact first M
+        lo, hi = hi + 1, min(2 * hi, max_missions)
+    while lo < hi:
         mid = (lo + hi) // 2
         if ok(mid):
             hi = mid
         else:
             lo = mid + 1
-    while hi > 1 and ok(hi - 1):
-        hi -= 1
     return hi
