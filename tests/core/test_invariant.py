@@ -3,6 +3,8 @@ the RPI certificate, on cases whose answer can be derived by hand."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -248,15 +250,14 @@ def _sphere_directions(count: int, seed: int = 0) -> np.ndarray:
     return D / np.linalg.norm(D, axis=1, keepdims=True)
 
 
-def test_max_rpi_3d_box_rows_implied_by_the_bounding_box_need_no_lp() -> None:
+def test_max_rpi_3d_box_rows_implied_by_the_bounding_box() -> None:
     """A_K = ½I₃, X_0 = [−1, 1]³, W = [−0.1, 0.1]³: step 1's rows |x_i|/2 ≤ 0.9 are implied
-    by X_0's bounding box (½ ≤ 0.9), so no LP runs in the iteration; X_f = X_0 (RPI with
-    margin 1 − ½ − 0.1 = 0.4) and only the final redundancy removal spends LPs (6 rows)."""
+    by X_0's bounding box (½ ≤ 0.9, no LP needed); X_f = X_0, RPI with margin
+    1 − ½ − 0.1 = 0.4 (no tightening)."""
     W = Box(-0.1 * np.ones(3), 0.1 * np.ones(3))
     X0 = Box(-np.ones(3), np.ones(3)).to_hpolytope()
     res = max_rpi(0.5 * np.eye(3), X0, W)
     assert res.iterations == 1 and res.tightened == 0.0
-    assert res.lp_count == 6
     D = _sphere_directions(50)
     np.testing.assert_allclose(res.set.support(D), X0.support(D), atol=1e-9)
     np.testing.assert_allclose(res.certificate.margins, 0.4, atol=1e-9)
@@ -291,7 +292,7 @@ def test_max_rpi_3d_unbounded_x0_skips_the_bounding_box() -> None:
     X_f = X_0, each of step 1's 4 rows |x_i|/2 ≤ 1 found implied by an LP."""
     X0 = HPolytope(np.array([[1.0, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]]), np.ones(4))
     res = max_pi(0.5 * np.eye(3), X0)
-    assert res.iterations == 1 and res.lp_count == 4 + 4
+    assert res.iterations == 1 and res.set.n_facets == 4
     np.testing.assert_allclose(res.certificate.margins, 0.5, atol=1e-9)
 
 
@@ -397,3 +398,174 @@ def test_unique_directions_merges_near_parallel_ones_across_the_cut() -> None:
     assert np.any(np.all(np.abs(U - [1.0, 0.0]) < 1e-12, axis=1))
     V = _unique_directions(np.array([[1.0, 0.0], [np.cos(2e-3), np.sin(2e-3)]]))
     assert len(V) == 2  # 2e-3 rad apart: kept
+
+
+# --- budgets, names, the strictness rule ----------------------------------------------------
+
+NILPOTENT = np.array([[0.0, 1.0], [0.0, 0.0]])
+
+
+def test_max_rpi_budget_equal_to_the_iterations_needed_suffices() -> None:
+    """The nilpotent case is determined at step 2: max_iter = 2 is enough, 1 is not."""
+    res = max_rpi(NILPOTENT, box([-1, -10], [1, 10]), W_EX31, max_iter=2)
+    assert res.iterations == 2
+    with pytest.raises(NotConvergedError, match="within 1 iterations") as exc:
+        max_rpi(NILPOTENT, box([-1, -10], [1, 10]), W_EX31, max_iter=1)
+    assert exc.value.context == {"iterations": 1}
+    with pytest.raises(NotConvergedError, match="Z_f: .* within 1 iterations"):
+        max_pi(NILPOTENT, box([-1, -10], [1, 10]), max_iter=1)
+
+
+def test_default_names_and_budget_in_messages() -> None:
+    seen: list[str] = []
+    max_pi(0.5 * np.eye(2), box([-1, -1], [1, 1]), progress=seen.append)
+    assert seen == ["Z_f: iteration 1 of at most 200, 4 rows"]
+    with pytest.raises(EmptySetError, match="^X_f is empty"):
+        max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.6, -0.6], [0.6, 0.6]))
+
+
+def test_progress_hears_both_passes() -> None:
+    seen: list[str] = []
+    res = max_rpi(NILPOTENT, box([-1, -10], [1, 10]), W_EX31, name="Ω", progress=seen.append)
+    assert res.tightened > 0  # margin exactly 0: the δ-tightened second pass ran
+    assert seen[2] == "Ω: iteration 1 of at most 200, 4 rows"
+
+
+def test_max_rpi_empty_names_the_worst_row() -> None:
+    """W = [−0.1, 0.1] × [−0.6, 0.6], A_K = ½I: only the x₂ rows (1 and 3 of the box)
+    turn negative, at step 3 (1 − 0.6·1.75 = −0.05); row 0 stays at 1 − 0.175."""
+    with pytest.raises(EmptySetError, match=r"after 3 step\(s\) row (1|3) of X_0"):
+        max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.1, -0.6], [0.1, 0.6]))
+
+
+def test_max_rpi_margin_just_above_the_room_is_kept() -> None:
+    """A_K = 0, X_0 = [−1, 1]², W = [−w, w]² with w = 1 − 5·10⁻¹⁰: x⁺ = w ∈ X_0, so
+    X_f = X_0 with margin 5·10⁻¹⁰ ≥ 10⁻¹⁰·max(1, |h|): kept as it is (not tightened, not
+    empty although the step-1 right-hand sides are 5·10⁻¹⁰ < the LP feasibility tol)."""
+    w = 1 - 5e-10
+    res = max_rpi(np.zeros((2, 2)), box([-1, -1], [1, 1]), Box([-w, -w], [w, w]))
+    assert res.tightened == 0.0
+    np.testing.assert_allclose(res.certificate.margins, 5e-10, atol=1e-15)
+    same_set(res.set, box([-1, -1], [1, 1]))
+
+
+def test_max_rpi_margin_below_the_room_is_not_accepted() -> None:
+    """The same with X_0 = [−10, 10]² and margin 5·10⁻¹⁰ < 10⁻¹⁰·10: the rerun tightens
+    by δ = 2·10⁻⁷·10 per step, more than the margin, so no strictly certified set exists."""
+    w = 10 - 5e-10
+    with pytest.raises(EmptySetError):
+        max_rpi(np.zeros((2, 2)), box([-10, -10], [10, 10]), Box([-w, -w], [w, w]))
+
+
+def test_tightening_is_twice_the_containment_tolerance_times_the_scale() -> None:
+    """δ = 2 τ max(1, max|h|): with max|h| = ½ the scale is 1; a custom tolerance is used."""
+    from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
+
+    res = max_pi(NILPOTENT, box([-0.5, -0.5], [0.5, 0.5]))
+    assert res.tightened == pytest.approx(2e-7)
+    tol = replace(DEFAULT_TOLERANCES, containment=1e-6)
+    res = max_pi(NILPOTENT, box([-0.5, -0.5], [0.5, 0.5]), tol=tol)
+    assert res.tightened == pytest.approx(2e-6)
+    same_set(res.set, box([-0.5, -0.5], [0.5, 0.5]), inner=2 * res.tightened + 1e-12)
+    strictly_certified(res, NILPOTENT, None)
+
+
+def test_max_rpi_3d_asymmetric_x0_matches_the_long_intersection() -> None:
+    """X_0 = [−1, 0.4] × [−1, 0.6] × [−0.5, 1] with a slanted row: a wrong bounding box
+    (e.g. lo = −up) would call rows implied that are not."""
+    A_K = np.array([[0.6, 0.3, 0.0], [-0.2, 0.5, 0.1], [0.0, 0.4, -0.3]])
+    W = Box(-0.05 * np.ones(3), 0.05 * np.ones(3))
+    H = np.vstack([np.eye(3), -np.eye(3), [[1.0, 1.0, 1.0]]])
+    h = np.array([0.4, 0.6, 1.0, 1.0, 1.0, 0.5, 1.2])
+    res = max_rpi(A_K, HPolytope(H, h), W)
+    rows, rhs, M, shift = [], [], np.eye(3), np.zeros(h.size)
+    for _ in range(60):
+        rows.append(H @ M)
+        rhs.append(h - shift)
+        shift = shift + W.support(H @ M)
+        M = M @ A_K
+    exact = HPolytope(np.vstack(rows), np.concatenate(rhs))
+    D = _sphere_directions(300, seed=2)
+    gap = exact.support(D) - res.set.support(D)
+    assert gap.min() >= -1e-8 and gap.max() <= 10 * res.iterations * res.tightened + 1e-8
+    strictly_certified(res, A_K, W)
+
+
+# --- mRPI: budget, requested ε, Raković's conditions for an asymmetric W, excess ------------
+
+
+def test_mrpi_outer_budget_and_requested_epsilon() -> None:
+    res = mrpi_outer(A_K_EX31, W_EX31, 1e-4)
+    assert res.requested == 1e-4
+    again = mrpi_outer(A_K_EX31, W_EX31, 1e-4, max_s=res.s)  # a budget of exactly s suffices
+    assert again.s == res.s
+    with pytest.raises(NotConvergedError, match=f"no s ≤ {res.s - 1} reaches ε = 0.0001"):
+        mrpi_outer(A_K_EX31, W_EX31, 1e-4, max_s=res.s - 1)
+
+
+def test_mrpi_outer_rakovic_conditions_for_an_asymmetric_w() -> None:
+    """M(s) = max_j h(F_s, ±e_j) over both signs: for a triangle W the two differ."""
+    from umpc_cli.core.sets.basic import VPolytope
+
+    W = VPolytope(np.array(TRIANGLE))
+    A_K = np.array([[0.5, 0.2], [0.0, -0.4]])
+    eps = 1e-5
+    res = mrpi_outer(A_K, W, eps)
+    E = np.vstack([np.eye(2), -np.eye(2)])
+
+    def M_of(k: int) -> float:
+        return float(reachable_set(A_K, W, k).support(E).max())
+
+    # the triangle's facets by hand: −y ≤ 0.1, −x ≤ 0.1, 0.25x + 0.3y ≤ 0.02
+    Fa, Fb = np.array([[0.0, -1.0], [-1.0, 0.0], [0.25, 0.3]]), np.array([0.1, 0.1, 0.02])
+
+    def alpha_of(k: int) -> float:  # smallest α with A_Kᵏ v ∈ α W for every vertex v
+        AV = np.array(TRIANGLE) @ np.linalg.matrix_power(A_K, k).T
+        return float(np.max(AV @ Fa.T / Fb))
+
+    assert res.alpha == pytest.approx(alpha_of(res.s), rel=1e-12)
+    sampled = _contraction_by_directions(np.linalg.matrix_power(A_K, res.s), W)
+    assert sampled - 1e-15 <= res.alpha
+    assert res.alpha <= eps / (eps + M_of(res.s))
+    assert alpha_of(res.s - 1) > eps / (eps + M_of(res.s - 1))
+    assert res.epsilon == pytest.approx(res.alpha / (1 - res.alpha) * M_of(res.s), rel=1e-12)
+
+
+def test_mrpi_outer_off_centre_ellipsoid_is_not_supported() -> None:
+    from umpc_cli.core.sets.basic import Ellipsoid
+
+    W = Ellipsoid(np.eye(2), np.array([0.1, 0.0]), radius=1.0)
+    with pytest.raises(AssumptionError, match="ellipsoid centred at 0") as exc:
+        mrpi_outer(0.5 * np.eye(2), W, 1e-3)
+    assert exc.value.check == "W supported by mRPI"
+
+
+def test_excess_is_the_largest_support_gap() -> None:
+    """P = the exact box [−2w, 2w]² pushed out by 0.1 on the −x₁ side: excess 0.1, found
+    in the direction (−1, 0)."""
+    w = 0.1
+    res = mrpi_outer(0.5 * np.eye(2), Box([-w, -w], [w, w]), 1e-6)
+    P = HPolytope(np.vstack([np.eye(2), -np.eye(2)]), np.array([2 * w, 2 * w, 2 * w + 0.1,
+                                                                  2 * w]))
+    assert res.excess(P) == pytest.approx(0.1, abs=1e-9)
+    assert res.excess(res.to_hpolytope()) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_mrpi_outer_explicit_polytope_of_an_asymmetric_w_in_3d() -> None:
+    from umpc_cli.core.sets.basic import VPolytope
+
+    W = VPolytope(np.array([[-0.1, -0.1, -0.1], [0.2, -0.1, -0.1], [-0.1, 0.15, -0.1],
+                            [-0.1, -0.1, 0.25]]))
+    A_K = np.diag([0.5, 0.2, -0.3])
+    res = mrpi_outer(A_K, W, 1e-4)
+    S = res.to_hpolytope()
+    D = _sphere_directions(200, seed=3)
+    np.testing.assert_allclose(S.support(D), res.set.support(D), rtol=1e-7, atol=1e-10)
+
+
+def test_unique_directions_two_across_the_cut_merge_into_one() -> None:
+    from umpc_cli.core.sets.invariant import _unique_directions
+
+    a = np.pi - 1e-4
+    U = _unique_directions(np.array([[np.cos(a), np.sin(a)], [np.cos(-a), np.sin(-a)]]))
+    assert len(U) == 1

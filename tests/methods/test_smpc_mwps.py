@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy import stats
 from threadpoolctl import threadpool_limits
 
 from umpc_cli.core.controllers.base import build_controller
@@ -103,6 +104,49 @@ def test_d_k_readings() -> None:
         d_k(11, 0, 2, 1, "neither")
     with pytest.raises(ValueError, match="bound"):
         sample_size(0.1, 1e-6, 2, "other")
+
+
+def test_d_k_states_and_inputs_at_a_later_time() -> None:
+    assert d_k(11, 3, 2, 1, "states-and-inputs") == (11 - 3) * 3
+    assert d_k(11, 3, 2, 1) == 8
+
+
+def test_sample_size_is_the_first_n_with_the_tail_at_most_beta() -> None:
+    """d = 1: B(N, ε, 1) = (1 − ε)^N. With β equal to B(N₀) itself, N₀ qualifies (≤ β)."""
+    eps, N0 = 0.05, 200
+    beta = campi_garatti_tail(N0, eps, 1)
+    assert beta == pytest.approx(0.95 ** N0, rel=1e-10)
+    assert sample_size_campi_garatti(eps, beta, 1) == N0
+    beta_p = float(stats.binom.cdf(2, N0, eps) - stats.binom.pmf(0, N0, eps))
+    assert sample_size_printed_sum(eps, beta_p, 2) == N0
+
+
+def test_sample_size_argument_checks() -> None:
+    assert sample_size_thesis(1.0, 0.5, 0) == math.ceil(2 * math.log(2))  # ε = 1 is valid
+    for eps, beta, d, what in [(0.0, 0.1, 1, "ε = 1 − S_k must lie in"),
+                               (1.5, 0.1, 1, "ε = 1 − S_k must lie in"),
+                               (0.1, 0.0, 1, "β must lie in"), (0.1, 1.0, 1, "β must lie in"),
+                               (0.1, 0.1, -1, "d must be ≥ 0")]:
+        for f in (sample_size_thesis, sample_size_campi_garatti, sample_size_printed_sum):
+            with pytest.raises(ValueError, match=what):
+                f(eps, beta, d)
+
+
+def test_remaining_safe_and_sorted_pool_count_equality_as_safe() -> None:
+    """(7.24) is ``≤``: a rollout exactly on its slack is safe (ties between rollouts and
+    slacks, as integer data make them, are not violations)."""
+    Hs = np.array([[[1.0]], [[2.0]], [[3.0]]])
+    slack = np.array([[[2.0]], [[0.5]], [[3.0]]])
+    assert remaining_safe(Hs, slack[0]).tolist() == [True, True, False]
+    out = SortedPool(Hs, direct_above=10.0).failures(slack)  # the sorted (light) path
+    assert out.tolist() == [1, 3, 0] and np.issubdtype(out.dtype, np.integer)
+    out = SortedPool(Hs, direct_above=0.0).failures(slack)  # the direct (heavy) path
+    assert out.tolist() == [1, 3, 0] and np.issubdtype(out.dtype, np.integer)
+    rng = np.random.default_rng(4)
+    Hs = rng.integers(0, 5, size=(40, 3, 2)).astype(float)
+    slack = rng.integers(2, 6, size=(15, 3, 2)).astype(float)
+    direct = np.array([40 - remaining_safe(Hs, s).sum() for s in slack])
+    np.testing.assert_array_equal(SortedPool(Hs).failures(slack), direct)
 
 
 # --- error process and tightening -------------------------------------------------------

@@ -36,7 +36,6 @@ class InvariantSetResult:
 
     set: HPolytope
     iterations: int
-    lp_count: int
     certificate: RPICertificate | None = None
     tightened: float = 0.0
 
@@ -97,7 +96,6 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
     kept_A, kept_b = [H], [h]
     M = np.eye(A_K.shape[0])  # A_Kʲ
     shift = np.zeros(h.size)
-    lp_count = 0
     for j in range(1, max_iter + 1):
         if progress is not None:
             progress(f"{name}: iteration {j} of at most {max_iter}, "
@@ -120,7 +118,6 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
             implied = np.maximum(rows * lo, rows * up).sum(axis=1) <= rhs
         todo = np.flatnonzero(~implied)
         values, statuses = lp.maximize_many(rows[todo]) if todo.size else (np.zeros(0), [])
-        lp_count += todo.size
         new = []
         for i, value, st in zip(todo, values, statuses, strict=True):
             if st is SolveStatus.OPTIMAL:
@@ -131,7 +128,7 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
             new.append(i)
         if not new:
             P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
-            return InvariantSetResult(P, j, lp_count + P.n_facets)
+            return InvariantSetResult(P, j)
         lp.add_rows(rows[new], rhs[new])
         kept_A.append(rows[new])
         kept_b.append(rhs[new])
