@@ -15,7 +15,7 @@ from umpc_cli.artifacts.atomic import dumps, to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.base import Controller as CoreController
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
 from umpc_cli.core.controllers.export import ReferenceController
 from umpc_cli.core.simulation.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.solvers.status import SolveStatus
@@ -171,7 +171,7 @@ class Controller:
         self._k += 1
         self.status = [_STATUS_NAMES[int(c)] for c in r.status]
         self.value = np.asarray(r.value)
-        return np.asarray(r.u, dtype=float)
+        return applied_input(np.asarray(r.u, dtype=float), input_box(self.design.core.problem.U))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The input ``(m,)`` at state ``x`` ``(n,)`` (one run)."""

@@ -173,3 +173,33 @@ def test_smpc_prs_x_f_is_strictly_rpi(monkeypatch: pytest.MonkeyPatch) -> None:
     d = design_function("smpc-prs")(load_problem(THESIS / "ch5_prs.yaml"))
     assert [c.name for c in d.checks if not c.ok] == [
         "X_f robustly positively invariant (certificate)"]
+
+
+def test_a_violation_is_any_excess() -> None:
+    """simulate counts a point 1e-12 outside as a violation (it counted as inside up to 1e-7,
+    while verify-mwps counted the same mission failed)."""
+    from umpc_cli.core.sets.polytope import HPolytope
+    from umpc_cli.core.simulation.summary import violations
+
+    box = HPolytope(np.vstack([np.eye(2), -np.eye(2)]), np.ones(4))
+    X = np.array([[1.0 + 1e-12, 0.0], [1.0, -1.0], [0.5, 0.5]])
+    assert violations(box, X).tolist() == [True, False, False]
+
+
+def test_applied_inputs_lie_in_a_box_u_exactly() -> None:
+    """AC9's inputs at saturation exceeded |u| ≤ bound by up to 4.3e-13 (868 of 6000
+    steps): the applied input is put on the bound, so u ∈ U holds with no tolerance, and a
+    real excess (1e-6) is left to be counted."""
+    import umpc
+    from umpc_cli.core.controllers.base import applied_input, input_box
+
+    d = umpc.design(umpc.load_spec(THESIS / "ch3_ex2_ac9.yaml"))
+    U = d.core.problem.U
+    sim = umpc.simulate(d, runs=60)
+    assert float(np.max(sim.u @ U.A.T - U.b)) <= 0.0
+    assert max(sim.summary["input_violation_rate"]) == 0.0
+    lo, hi = input_box(U)
+    u = np.vstack([hi + 1e-13, hi + 1e-6, lo - 1e-13])
+    out = applied_input(u, (lo, hi))
+    assert np.array_equal(out[0], hi) and np.array_equal(out[1], hi + 1e-6)
+    assert np.array_equal(out[2], lo)

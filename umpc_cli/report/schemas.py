@@ -147,6 +147,9 @@ class SetInfo(BaseModel):
     """Margin of the certificate behind the set (≥ 0 certifies; RPI/PI sets: worst facet margin)."""
     epsilon_achieved: float | None = None
     """For an ε-outer minimal RPI set: the ε it achieves."""
+    containment_margin: float | None = None
+    """For a terminal set Z_f: ``min_i b_i − h(Z_f, a_i)`` over the rows of the set it must
+    lie in (fresh LPs; ≥ 0 certifies the containment)."""
 
 
 class Labels(_Open):

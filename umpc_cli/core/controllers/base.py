@@ -111,3 +111,45 @@ def _load() -> None:
 
     for mod in pkgutil.iter_modules(pkg.__path__):
         importlib.import_module(f"{pkg.__name__}.{mod.name}")
+
+
+INPUT_ROUNDING = 1e-9
+"""Largest excess of an input over a bound of a box U, relative to ``1 + |bound|``, that is
+rounding: the online law puts u on the bound when that constraint is active, and the tube
+algebra returns it up to rounding (measured ≤ 4.3e-13 on AC9, 2.2e-14 on Ex. 3.1 under
+vertex disturbances). :func:`applied_input` puts such an input on the bound."""
+
+
+def input_box(U) -> tuple[np.ndarray, np.ndarray] | None:  # noqa: ANN001 - HPolytope | None
+    """``(lower, upper)`` of U when every row of U is ``±c·e_i`` (c > 0), else ``None``."""
+    if U is None or U.A.size == 0:
+        return None
+    m = U.A.shape[1]
+    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+    for a, b in zip(U.A, U.b, strict=True):
+        nz = np.flatnonzero(a)
+        if nz.size != 1:
+            return None
+        i = int(nz[0])
+        if a[i] > 0:
+            hi[i] = min(hi[i], b / a[i])
+        else:
+            lo[i] = max(lo[i], b / a[i])
+    return lo, hi
+
+
+def applied_input(u: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """The input applied to the plant: ``u`` with each component outside the box U by at
+    most :data:`INPUT_ROUNDING` put on the bound, so that ``u ∈ U`` holds exactly (the
+    simulations count a violation on any excess, with no tolerance); a larger excess is
+    left as it is, and counted."""
+    if box is None:
+        return u
+    lo, hi = box
+    with np.errstate(invalid="ignore"):
+        up = (u > hi) & (u <= hi + INPUT_ROUNDING * (1.0 + np.abs(hi)))
+        down = (u < lo) & (u >= lo - INPUT_ROUNDING * (1.0 + np.abs(lo)))
+    if not (up.any() or down.any()):
+        return u
+    hi_, lo_ = np.broadcast_to(hi, u.shape), np.broadcast_to(lo, u.shape)
+    return np.where(up, hi_, np.where(down, lo_, u))

@@ -13,7 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import Controller, build_controller
+from umpc_cli.core.controllers.base import (
+    Controller,
+    applied_input,
+    build_controller,
+    input_box,
+)
 from umpc_cli.core.distributions import Distribution
 from umpc_cli.core.simulation.initial_state import InitialState, initial_states
 from umpc_cli.core.simulation.seeding import (
@@ -100,9 +105,11 @@ def run_closed_loop(
     times = np.empty((runs, steps))
     fallbacks = 0
     AT, BT = p.A.T, p.B.T
+    box = input_box(p.U)
     for k in range(steps):
         r = ctrl.step(k, X[:, k])
-        U[:, k] = r.u
+        u = applied_input(r.u, box)  # rounding-level excesses over a box U put on the bound
+        U[:, k] = u
         if r.z is not None:
             if Z is None:
                 Z = np.full((runs, steps, n), np.nan)
@@ -111,7 +118,7 @@ def run_closed_loop(
         value[:, k] = r.value
         times[:, k] = r.solve_time_s
         fallbacks += r.fallbacks
-        X[:, k + 1] = X[:, k] @ AT + r.u @ BT + W[:, k]
+        X[:, k + 1] = X[:, k] @ AT + u @ BT + W[:, k]
         if progress is not None:
             progress(k)
     return ClosedLoopResult(X, U, W, Z, status, value, times, fallbacks, first_run)

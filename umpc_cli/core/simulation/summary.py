@@ -15,7 +15,11 @@ from umpc_cli.core.solvers.status import STATUS_LEGEND, SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.stats import clopper_pearson, clopper_pearson_vec
 
-VIOLATION_TOL = 1e-7
+VIOLATION_TOL = 0.0
+"""A point counts as a violation when it is outside its constraint set by any amount (as
+``verify-mwps`` counts a mission failed): applied inputs are put on a box U's bound when
+they exceed it by rounding only (:func:`~umpc_cli.core.controllers.base.applied_input`);
+a tolerance here would count a state 1e-8 outside as safe."""
 
 
 @dataclass(frozen=True, eq=False)
