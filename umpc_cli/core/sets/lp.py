@@ -290,11 +290,16 @@ def solve_lp(
     return _HighsLP(c, A, rl, ru, cl, cu, maximize, tol).solve()
 
 
+_POLYGON_MAX_ROWS = 200  # pairwise vertices above this: ~20 000 pairs x 200 rows, 32 MB
+
+
 def polygon_vertices(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndarray | None:
     """Vertices of a bounded 2-D polygon ``{x : A x ≤ b}`` by pairwise row intersections.
 
     Returns ``None`` when the polygon is unbounded (the row normals leave an angular gap
-    ≥ π) — callers then use HiGHS — and an empty array when it is empty. The support
+    ≥ π) or has more than ``_POLYGON_MAX_ROWS`` rows (the pairs cost O(m³) time and O(m³)
+    memory: 465 GiB for 5000 rows) — callers then use HiGHS — and an empty array when it
+    is empty. The support
     function of a bounded polygon is the maximum over its vertices, so this is an exact
     2-D LP solver (every candidate vertex is checked against all rows).
     """
@@ -305,7 +310,7 @@ def polygon_vertices(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndar
     if np.any(~keep & (b < -tol)):
         return np.zeros((0, 2))
     A, b = A[keep], b[keep]
-    if A.shape[0] < 3:
+    if A.shape[0] < 3 or A.shape[0] > _POLYGON_MAX_ROWS:
         return None
     ang = np.sort(np.arctan2(A[:, 1], A[:, 0]))
     gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * np.pi]]))

@@ -1,0 +1,30 @@
+"""QA of laws of initial states as a user meets them: odd but well-formed inputs get one
+clear message and the contract's exit code (2 bad input, 1 negative answer), never an
+internal error or a traceback."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.cli import run
+from tests.cli.test_x0_laws import with_x0
+
+
+def _circle_polytope(m: int, centre: tuple[float, float], r: float) -> str:
+    t = np.linspace(0.0, 2.0 * np.pi, m, endpoint=False)
+    A = np.c_[np.cos(t), np.sin(t)].round(6)
+    b = (r + A @ np.array(centre)).round(6)
+    return json.dumps({"uniform": {"polytope": {"A": A.tolist(), "b": b.tolist()}}})
+
+
+def test_a_polytope_of_x0_with_thousands_of_facets_is_exit_2_not_an_internal_error(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # 5000 facets in 2-D: more vertices than the documented 4096, so exit 2 naming
+    # simulation.x0 (it was exit 3, MemoryError of 465 GiB in the pairwise 2-D vertices)
+    code, _, err = run(capsys, "validate", with_x0(tmp_path, _circle_polytope(5000, (-8, 0), 0.3)))
+    assert code == 2, err
+    assert "simulation.x0" in err and "Traceback" not in err and "MemoryError" not in err, err
