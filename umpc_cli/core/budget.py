@@ -30,6 +30,13 @@ class Budget:
         self.start = clock()
         self.stage = "reading the spec"
 
+    def __getstate__(self) -> dict:
+        """Picklable (a problem sent to Dask workers): ``report`` is this process's callback
+        (it holds the console and its lock) and stays behind; the limit travels."""
+        state = dict(self.__dict__)
+        state["report"] = None
+        return state
+
     @property
     def elapsed(self) -> float:
         return self.clock() - self.start
