@@ -203,3 +203,24 @@ def test_applied_inputs_lie_in_a_box_u_exactly() -> None:
     out = applied_input(u, (lo, hi))
     assert np.array_equal(out[0], hi) and np.array_equal(out[1], hi + 1e-6)
     assert np.array_equal(out[2], lo)
+
+
+def test_rpi_certificate_uses_the_lps_certified_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A solver whose optimal value is 1e-9 short (within its accepted accuracy) must not
+    make a certificate margin larger: the reach is the weak-duality bound from the solver's
+    own multipliers. Ω = the unit cube, x⁺ = 0.5·x + w, w ∈ 0.1·cube: every margin 0.4."""
+    from umpc_cli.core.sets import lp as lpmod
+    from umpc_cli.core.sets.basic import Box
+    from umpc_cli.core.sets.polytope import HPolytope
+
+    real = lpmod.PolytopeLP.maximize
+
+    def short(self, y):  # noqa: ANN001, ANN202
+        r = real(self, y)
+        return replace(r, value=r.value - 1e-9) if r.ok else r
+
+    monkeypatch.setattr(lpmod.PolytopeLP, "maximize", short)
+    cube = HPolytope(np.vstack([np.eye(3), -np.eye(3)]), np.ones(6))
+    W = Box(-0.1 * np.ones(3), 0.1 * np.ones(3))
+    cert = certify_rpi(0.5 * np.eye(3), cube, W)
+    assert np.all(cert.margins <= 0.4 + 1e-12) and cert.worst >= 0.4 - 1e-12

@@ -323,9 +323,12 @@ class RPICertificate:
 def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None) -> RPICertificate:
     """Independent RPI check of ``Ω``: one LP per facet over ``x ∈ Ω`` plus ``h(W, a_i)``.
 
-    Built from scratch (a fresh LP over Ω), not from the iteration that produced Ω.
+    Built from scratch (a fresh LP over Ω), not from the iteration that produced Ω. The
+    reach ``max_{x∈Ω} a_iᵀA_K x`` is the LP's certified upper bound
+    (:meth:`~umpc_cli.core.sets.lp.PolytopeLP.support_upper`: weak duality with the
+    solver's own multipliers), so a margin ≥ 0 holds whatever the solver's accuracy.
     """
     lp = PolytopeLP(Omega.A, Omega.b)
-    reach = lp.support(Omega.A @ A_K, what="RPI certificate")
+    reach = lp.support_upper(Omega.A @ A_K, what="RPI certificate")
     dist = W.support(Omega.A) if W is not None else 0.0
     return RPICertificate(Omega.b - reach - dist)

@@ -350,6 +350,7 @@ class PolytopeLP:
         self._b_gap = np.where(np.isfinite(b), b, 0.0)
         self._V: np.ndarray | None = None
         self._V_stale = True
+        self._box_cache: tuple[np.ndarray, np.ndarray] | None = None
 
     def __getstate__(self) -> dict:
         """Picklable (a design sent to other processes): the HiGHS object is rebuilt lazily."""
@@ -393,6 +394,7 @@ class PolytopeLP:
         self._b = np.concatenate([self._b, b])
         self._b_gap = np.where(np.isfinite(self._b), self._b, 0.0)
         self._V_stale = True
+        self._box_cache = None
 
     def set_upper(self, i: int, value: float) -> None:
         """Change the right-hand side of row i (``inf`` relaxes the row)."""
@@ -404,6 +406,7 @@ class PolytopeLP:
         self._b[i] = value
         self._b_gap[i] = value if np.isfinite(value) else 0.0
         self._V_stale = True
+        self._box_cache = None
 
     def maximize_many(self, Y: np.ndarray) -> tuple[np.ndarray, list[SolveStatus]]:
         """``max yᵀx`` for each row of Y: values (NaN where not optimal) and statuses."""
@@ -451,6 +454,52 @@ class PolytopeLP:
         if max(res) > self.tol.optimality:
             return LPResult(SolveStatus.INACCURATE, None, None, residuals=res)
         return LPResult(SolveStatus.OPTIMAL, x, value, dual, res)
+
+    def support_upper(self, Y: np.ndarray, *, what: str = "support function") -> np.ndarray:
+        """Certified upper bounds of ``h(P, y)`` for each row ``y`` of ``Y`` (P bounded).
+
+        HiGHS path: by weak duality, for any x ∈ P and row duals ``λ ≥ 0`` (negative ones
+        clipped), ``yᵀx = λᵀAx + rᵀx ≤ λᵀb + max_{x ∈ box} rᵀx`` with ``r = y − Aᵀλ`` and
+        the box P's bounding box (inflated by 1e-9 relative), so the bound holds whatever
+        the solver's accuracy; the larger of it and the primal value is returned (for a P
+        unbounded along some ±eᵢ the residual term is left out: λᵀb covers the gap only). 2-D
+        bounded polygons: the vertex maximum (:meth:`support`), exact up to rounding.
+
+        Raises
+        ------
+        SolverError
+            As :meth:`support`.
+        """
+        Y = np.atleast_2d(np.asarray(Y, dtype=float))
+        V = self._vertices()
+        if V is not None and len(V) and self._vertex_residual(V) <= self.tol.optimality:
+            return (Y @ V.T).max(axis=1)
+        try:
+            lo, up = self._box(what)
+        except SolverError:  # P unbounded along some ±e_i: no box for the residual term
+            lo = up = None
+        out = np.empty(len(Y))
+        for k, y in enumerate(Y):
+            r = self.maximize(y)
+            if not r.ok or r.row_dual is None:
+                raise SolverError(f"{what}: LP in direction {np.array2string(y, precision=4)} "
+                                  f"returned {r.status.value} (HiGHS)", status=r.status.value)
+            lam = np.maximum(r.row_dual, 0.0)
+            res = y - lam @ self._A
+            dual = float(lam @ self._b_gap)
+            if lo is not None:
+                dual += float(np.maximum(res * lo, res * up).sum())
+            out[k] = max(float(r.value), dual)
+        return out
+
+    def _box(self, what: str) -> tuple[np.ndarray, np.ndarray]:
+        """P's bounding box by 2n LPs, inflated by 1e-9·(1 + |value|) (cached)."""
+        if getattr(self, "_box_cache", None) is None:
+            E = np.vstack([np.eye(self.dim), -np.eye(self.dim)])
+            v = self.support(E, what=f"{what} (bounding box)")
+            v = v + 1e-9 * (1.0 + np.abs(v))
+            self._box_cache = (-v[self.dim:], v[: self.dim])
+        return self._box_cache
 
     def support(self, Y: np.ndarray, *, what: str = "support function") -> np.ndarray:
         """Support values ``h(P, y)`` for each row ``y`` of ``Y``; raises unless all optimal.

@@ -192,7 +192,7 @@ def ppi_margins(A_K: np.ndarray, R: HPolytope, E: ConvexSet) -> np.ndarray:
     """``q_j − h(R, A_Kᵀp_j) − h(E, p_j)`` per normal: all ≥ 0 iff (4.17)
     ``A_K R ⊕ E ⊆ R`` holds (Proposition 4.3). Fresh LPs over R, independent of (4.23)."""
     lp = PolytopeLP(R.A, R.b)
-    reach = lp.support(R.A @ A_K, what="PPI check (4.17)")
+    reach = lp.support_upper(R.A @ A_K, what="PPI check (4.17)")  # certified upper bounds
     return R.b - reach - E.support(R.A)
 
 
