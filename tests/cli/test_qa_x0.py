@@ -28,3 +28,24 @@ def test_a_polytope_of_x0_with_thousands_of_facets_is_exit_2_not_an_internal_err
     code, _, err = run(capsys, "validate", with_x0(tmp_path, _circle_polytope(5000, (-8, 0), 0.3)))
     assert code == 2, err
     assert "simulation.x0" in err and "Traceback" not in err and "MemoryError" not in err, err
+
+
+def test_an_internal_error_is_one_short_message(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # Dask's 'Could not serialize object' carried the repr of the whole design (~50 kB of
+    # arrays) into the one-line error; the console message keeps its head, --debug the rest
+    import umpc_cli.spec
+
+    def boom(*_: object, **__: object) -> None:
+        raise TypeError("Could not serialize object of type X", "X(" + "a" * 100_000 + ")")
+
+    monkeypatch.setattr(umpc_cli.spec, "load_problem", boom)
+    spec = with_x0(tmp_path, "[-8, 0]")
+    code, _, err = run(capsys, "validate", spec)
+    assert code == 3, err
+    assert "InternalError" in err and "Could not serialize object of type X" in err, err
+    assert "--debug" in err and len(err) < 1500, len(err)
+    code, out, err = run(capsys, "validate", spec, "--json")
+    doc = json.loads(out)
+    assert doc["exit_code"] == 3 and len(doc["error"]["message"]) < 1500

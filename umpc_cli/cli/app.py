@@ -65,6 +65,8 @@ def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
     return code
 
 
+INTERNAL_MESSAGE_CHARS = 600  # an unexpected exception's text on the one error line
+
 INTERRUPTED = ("interrupted: nothing half-written was published — the output folder keeps its "
                "previous complete artifacts and every finished Monte Carlo chunk; run the same "
                "command again to resume")
@@ -157,8 +159,11 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # noqa: BLE001 - the top-level boundary: never a bare traceback
         if debug:
             traceback.print_exc()
+        text = str(exc)
+        if len(text) > INTERNAL_MESSAGE_CHARS:  # e.g. a repr of a whole design: its head
+            text = text[:INTERNAL_MESSAGE_CHARS] + f" … ({len(text)} characters in all)"
         code = _fail(int(ExitCode.NUMERICAL), "InternalError",
-                     f"{type(exc).__name__}: {exc} (re-run with --debug for a traceback)",
+                     f"{type(exc).__name__}: {text} (re-run with --debug for a traceback)",
                      as_json)
     if argv is None:
         sys.exit(code)
