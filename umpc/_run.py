@@ -86,18 +86,38 @@ def _x0(design: Design, x0: np.ndarray | None, runs: int | None = None
         if p.x0 is None:
             raise BadInputError("x0: not given and simulation.x0 is not set in the spec")
         return np.asarray(p.x0, dtype=float)
-    x = np.asarray(x0, dtype=float)
     n = p.n
+    want = f"{n} finite numbers" + (f" or a ({runs}, {n}) array" if runs is not None else "")
+    try:
+        raw = np.asarray(x0)
+    except ValueError:  # ragged lists
+        raise BadInputError(f"x0: expected {want}, got a ragged sequence") from None
+    if raw.dtype.kind not in "iuf":  # complex, strings, objects (a mapping, a law)
+        what = "complex numbers (x0 must be real)" if raw.dtype.kind == "c" else \
+            f"a {type(x0).__name__}" + (" (a law of x0 goes in the spec's simulation.x0)"
+                                        if isinstance(x0, dict) else "")
+        raise BadInputError(f"x0: expected {want}, got {what}")
+    x = raw.astype(float)
     if x.ndim == 2 and x.shape[1] == n and runs is not None:
-        if x.shape[0] != runs or not np.all(np.isfinite(x)):
+        if x.shape[0] != runs:
             raise BadInputError(f"x0: one initial state per run needs a finite ({runs}, {n}) "
                                 f"array, got shape {x.shape}")
+        if not np.all(np.isfinite(x)):
+            bad = int(np.flatnonzero(~np.isfinite(x).all(axis=1))[0])
+            raise BadInputError(f"x0: row {bad} is not finite ({x[bad].tolist()}); one "
+                                f"initial state per run needs a finite ({runs}, {n}) array")
         return GivenStates(x.copy())
-    if x.shape != (n,) or not np.all(np.isfinite(x)):
-        raise BadInputError(f"x0: expected {n} finite numbers"
-                            + (f" or a ({runs}, {n}) array" if runs is not None else "")
-                            + f", got {x}")
+    if x.shape != (n,):
+        raise BadInputError(f"x0: expected {want}, got shape {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise BadInputError(f"x0: {x.tolist()} is not finite; expected {want}")
     return x
+
+
+def _probability(value: object) -> bool:
+    """A real number strictly between 0 and 1 (not a bool, a string or NaN)."""
+    return isinstance(value, int | float | np.integer | np.floating) and \
+        not isinstance(value, bool) and 0.0 < float(value) < 1.0
 
 
 def _count(value: int | None, default: int, name: str, minimum: int = 1) -> int:
@@ -182,10 +202,10 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
         No safe set (``constraints.state``), no threshold, or a bad option.
     """
     p = design.core.problem
-    if not 0.0 < confidence < 1.0:
-        raise BadInputError(f"confidence must lie in (0, 1), got {confidence}")
-    if threshold is not None and not 0.0 < threshold < 1.0:
-        raise BadInputError(f"threshold must lie in (0, 1), got {threshold}")
+    if not _probability(confidence):
+        raise BadInputError(f"confidence must lie in (0, 1), got {confidence!r}")
+    if threshold is not None and not _probability(threshold):
+        raise BadInputError(f"threshold must lie in (0, 1), got {threshold!r}")
     auto = isinstance(missions, str)
     if auto and missions != "auto":
         raise BadInputError(f"missions: expected an integer or 'auto', got {missions!r}")
