@@ -49,3 +49,16 @@ def test_an_internal_error_is_one_short_message(
     code, out, err = run(capsys, "validate", spec, "--json")
     doc = json.loads(out)
     assert doc["exit_code"] == 3 and len(doc["error"]["message"]) < 1500
+
+
+def test_an_infeasible_x0_is_written_as_a_vector_not_numpys_repr(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.cli.test_x0_laws import EX31
+
+    code, _, err = run(capsys, "design", with_x0(tmp_path, "[48, -9.5]", base=EX31),
+                       "-o", tmp_path / "p")
+    assert code == 1 and "x0 = [48, -9.5] (x1 = 48, x2 = -9.5)" in err, err
+    law = "{uniform: {box: {lower: [48, -9.5], upper: [50, -8]}}}"
+    code, _, err = run(capsys, "simulate", with_x0(tmp_path, law, base=EX31),
+                       "-o", tmp_path / "b", "--runs", "5")
+    assert code == 1 and "vertex 0 of the box x0 = [48, -9.5] (x1 = 48" in err, err

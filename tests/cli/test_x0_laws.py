@@ -133,7 +133,7 @@ def test_design_names_the_infeasible_vertex(tmp_path: Path,
     p = with_x0(tmp_path, "{uniform: {box: {lower: [48, -9], upper: [60, -8]}}}", base=EX31)
     code, _, err = run(capsys, "design", p, "-o", tmp_path / "o")
     assert code == 1 and "online problem feasible on supp x₀" in err, err
-    assert "vertex 0 of the box x0 = [48. -9.]" in err and "3 of the 4" in err, err
+    assert "vertex 0 of the box x0 = [48, -9]" in err and "3 of the 4" in err, err
     checks = {c["name"]: c for c in json.loads((tmp_path / "o" / "design.json").read_text())[
         "checks"]}
     assert checks["supp x₀ ⊆ 𝕏 (state constraints)"]["ok"] is True

@@ -172,11 +172,16 @@ def check_initial_state(design: Design, x0: np.ndarray | InitialState,
     if code != SolveStatus.OPTIMAL.code:
         name = list(SolveStatus)[code].value
         raise InfeasibleStateError(
-            f"x0 = {np.array2string(x0, precision=4)} "
+            f"x0 = {_vector(x0)} "
             f"({design.problem.describe_state(x0)}) is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}); choose another "
             "simulation.x0, a longer horizon, or a method with a larger domain")
     return ctrl
+
+
+def _vector(x: np.ndarray) -> str:
+    """``[48, -9.5]``: a state as the spec writes it (numpy's repr is ``[48.  -9.5]``)."""
+    return "[" + ", ".join(f"{float(v):.6g}" for v in np.ravel(x)) + "]"
 
 
 def _check_extreme_points(design: Design, law: InitialState,
@@ -190,7 +195,7 @@ def _check_extreme_points(design: Design, law: InitialState,
         j = int(bad[0])
         name = list(SolveStatus)[int(r.status[j])].value
         raise InfeasibleStateError(
-            f"{law.point_label(j)} x0 = {np.array2string(pts[j], precision=4)} "
+            f"{law.point_label(j)} x0 = {_vector(pts[j])} "
             f"({design.problem.describe_state(pts[j])}) is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}; infeasible at {bad.size} "
             f"of the {len(pts)} extreme points of supp x₀, {law.describe()}); shrink the "
