@@ -62,3 +62,42 @@ def test_an_infeasible_x0_is_written_as_a_vector_not_numpys_repr(
     code, _, err = run(capsys, "simulate", with_x0(tmp_path, law, base=EX31),
                        "-o", tmp_path / "b", "--runs", "5")
     assert code == 1 and "vertex 0 of the box x0 = [48, -9.5] (x1 = 48" in err, err
+
+
+SIX = """version: 1
+name: six-states
+system:
+  A: [[1, 0.2, 0, 0, 0, 0], [0, 1, 0.02, 0, 0, 0], [0, 0, 1, 0.2, 0, 0],
+      [0, 0, 0, 1, 0.02, 0], [0, 0, 0, 0, 1, 0.2], [0, 0, 0, 0, 0, 1]]
+  B: [[0.02, 0, 0], [0.2, 0, 0], [0, 0.02, 0], [0, 0.2, 0], [0, 0, 0.02], [0, 0, 0.2]]
+constraints:
+  state: {box: {lower: [-2, -1, -2, -1, -2, -1], upper: [2, 1, 2, 1, 2, 1]}}
+  input: {box: {lower: [-1, -1, -1], upper: [1, 1, 1]}}
+disturbance:
+  set: {box: {lower: [-0.01, -0.01, -0.01, -0.01, -0.01, -0.01],
+              upper: [0.01, 0.01, 0.01, 0.01, 0.01, 0.01]}}
+  distribution: {type: uniform}
+cost: {Q: {eye: 6, scale: 1}, R: {eye: 3, scale: 0.1}}
+horizon: 8
+controller: {method: tube-tvcs}
+simulation: {x0: {samples: {file: x0.npy}}, steps: 5, runs: 20, seed: 3}
+"""
+
+
+def test_samples_in_six_dimensions_check_every_row_in_blocks(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rng = np.random.default_rng(0)
+    rows = np.array([0.75, 0, -0.75, 0, 1.25, 0]) + 0.1 * rng.uniform(-1, 1, (5000, 6))
+    (tmp_path / "spec.yaml").write_text(SIX, encoding="utf-8")
+    np.save(tmp_path / "x0.npy", rows)
+    code, _, err = run(capsys, "design", tmp_path / "spec.yaml", "-o", tmp_path / "a")
+    assert code == 0, err
+    checks = {c["name"]: c for c in json.loads((tmp_path / "a" / "design.json").read_text())[
+        "checks"]}
+    detail = checks["online problem feasible on supp x₀"]["detail"]
+    assert "all 5000 sample rows (every extreme point of supp x₀ is one)" in detail, detail
+    rows[4500] = [1.95, 0.99, 0, 0, 0, 0]  # inside 𝕏, but it cannot stop before x1 = 2
+    np.save(tmp_path / "x0.npy", rows)
+    code, _, err = run(capsys, "design", tmp_path / "spec.yaml", "-o", tmp_path / "b")
+    assert code == 1 and "sample row 4500 x0 = [1.95, 0.99, 0, 0, 0, 0]" in err, err
+    assert "1 of the 5000 sample rows" in err, err

@@ -103,3 +103,19 @@ def test_a_point_draws_nothing() -> None:
     assert initial_states(x, 0, 0, 5) is not None
     assert np.array_equal(initial_states(x, 0, 0, 5), x)
     assert np.array_equal(initial_states(PointState(x), 0, 0, 5), x)
+
+
+def test_samples_in_high_dimension_skip_the_hull_and_keep_every_row() -> None:
+    """qhull's cost explodes with n (2000 Gaussian rows in 8-D: 58 s and ~10⁶ facets, beyond
+    --time-limit's reach inside C); from n = 6 every row is an extreme-point candidate,
+    which still contains every vertex of the hull (feasibility on them is on the hull)."""
+    import time
+
+    data = np.random.default_rng(0).normal(size=(2000, 8))
+    law = EmpiricalStates(data)
+    t = time.perf_counter()
+    pts = law.extreme_points()
+    assert time.perf_counter() - t < 1.0
+    assert np.array_equal(pts, data) and not law.reduced_to_hull
+    low = EmpiricalStates(np.random.default_rng(0).normal(size=(2000, 3)))
+    assert len(low.extreme_points()) < 2000 and low.reduced_to_hull

@@ -17,7 +17,12 @@ from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
-from umpc_cli.core.simulation.initial_state import InitialState, PointState, is_point
+from umpc_cli.core.simulation.initial_state import (
+    EmpiricalStates,
+    InitialState,
+    PointState,
+    is_point,
+)
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
@@ -126,7 +131,7 @@ def initial_law_checks(design: Design, law: InitialState) -> list[Check]:
         check_initial_state(design, law)
         out.append(Check(name, True, None,
                          f"the {design.method} online problem is feasible at all {len(pts)} "
-                         f"extreme points of supp x₀ ({law.describe()}), hence on their "
+                         f"{_points_phrase(law)} ({law.describe()}), hence on their "
                          "convex hull (its feasible set is convex)", "simulation.x0"))
     except InfeasibleStateError as exc:
         out.append(Check(name, False, None, str(exc), "simulation.x0"))
@@ -179,6 +184,17 @@ def check_initial_state(design: Design, x0: np.ndarray | InitialState,
     return ctrl
 
 
+EXTREME_POINTS_BLOCK = 4096  # points per batched feasibility solve (2·10⁵ at once: 0.8 GB)
+
+
+def _points_phrase(law: InitialState) -> str:
+    """What the feasibility check solves at: the extreme points, or (samples in high
+    dimension, no hull) every sample row, a superset of them."""
+    if isinstance(law, EmpiricalStates) and not law.reduced_to_hull:
+        return "sample rows (every extreme point of supp x₀ is one)"
+    return "extreme points of supp x₀"
+
+
 def _vector(x: np.ndarray) -> str:
     """``[48, -9.5]``: a state as the spec writes it (numpy's repr is ``[48.  -9.5]``)."""
     return "[" + ", ".join(f"{float(v):.6g}" for v in np.ravel(x)) + "]"
@@ -188,17 +204,20 @@ def _check_extreme_points(design: Design, law: InitialState,
                           controller: Controller | None) -> Controller:
     ctrl = controller if controller is not None else build_controller(design)
     pts = np.asarray(law.extreme_points(), dtype=float)
-    ctrl.reset(pts, [np.random.default_rng(0) for _ in range(len(pts))])
-    r = ctrl.step(0, pts)
-    bad = np.flatnonzero(np.asarray(r.status) != SolveStatus.OPTIMAL.code)
+    status = np.empty(len(pts), dtype=int)
+    for lo in range(0, len(pts), EXTREME_POINTS_BLOCK):  # memory bounded by the block
+        block = pts[lo:lo + EXTREME_POINTS_BLOCK]
+        ctrl.reset(block, [np.random.default_rng(0) for _ in range(len(block))])
+        status[lo:lo + len(block)] = np.asarray(ctrl.step(0, block).status)
+    bad = np.flatnonzero(status != SolveStatus.OPTIMAL.code)
     if bad.size:
         j = int(bad[0])
-        name = list(SolveStatus)[int(r.status[j])].value
+        name = list(SolveStatus)[int(status[j])].value
         raise InfeasibleStateError(
             f"{law.point_label(j)} x0 = {_vector(pts[j])} "
             f"({design.problem.describe_state(pts[j])}) is outside the feasible set of the "
             f"{design.method} online problem (solver status: {name}; infeasible at {bad.size} "
-            f"of the {len(pts)} extreme points of supp x₀, {law.describe()}); shrink the "
+            f"of the {len(pts)} {_points_phrase(law)}, {law.describe()}); shrink the "
             "set of initial states in simulation.x0, or choose a longer horizon or a method "
             "with a larger domain")
     return ctrl

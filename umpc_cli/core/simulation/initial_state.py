@@ -29,6 +29,7 @@ from umpc_cli.errors import BadInputError
 MIN_ACCEPTANCE = 1e-3
 """Rejection sampling from the bounding box is refused below this acceptance rate."""
 MAX_VERTICES = 4096
+HULL_MAX_DIM = 5  # qhull above: 2000 rows in 8-D took 58 s (~10⁶ facets); then every row
 """Most vertices enumerated for the design checks (a box up to n = 12)."""
 
 MWCC_DP_NEEDS_POINT = (
@@ -268,7 +269,7 @@ class EmpiricalStates:
             if n == 1:
                 rows = np.unique([int(np.argmin(self.data[:, 0])),
                                   int(np.argmax(self.data[:, 0]))])
-            elif k > n + 1:
+            elif n + 1 < k and n <= HULL_MAX_DIM:
                 from scipy.spatial import ConvexHull, QhullError
 
                 try:
@@ -280,6 +281,12 @@ class EmpiricalStates:
 
     def extreme_points(self) -> np.ndarray:
         return self.data[self._hull_rows()]
+
+    @property
+    def reduced_to_hull(self) -> bool:
+        """Whether :meth:`extreme_points` are fewer rows than the data: the hull's vertices
+        (else every row, a superset: for n > ``HULL_MAX_DIM`` or where qhull failed)."""
+        return len(self._hull_rows()) < len(self.data)
 
     def describe(self) -> str:
         return f"x₀ drawn with replacement from {len(self.data)} samples"
