@@ -101,3 +101,11 @@ def test_samples_in_six_dimensions_check_every_row_in_blocks(
     code, _, err = run(capsys, "design", tmp_path / "spec.yaml", "-o", tmp_path / "b")
     assert code == 1 and "sample row 4500 x0 = [1.95, 0.99, 0, 0, 0, 0]" in err, err
     assert "1 of the 5000 sample rows" in err, err
+
+
+def test_the_vertex_outside_X_is_written_as_a_vector(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    law = "{uniform: {box: {lower: [-11, -0.5], upper: [-7.5, 0.5]}}}"
+    code, _, err = run(capsys, "design", with_x0(tmp_path, law), "-o", tmp_path / "o")
+    assert code == 1 and "violated by 1 on the support, e.g. at vertex 0 of the box " \
+        "[-11, -0.5]" in err, err

@@ -61,6 +61,6 @@ def initial_law_in_constraints(X, law) -> Check:  # noqa: ANN001 - HPolytope, In
         j = int(np.argmax(pts @ X.A[i]))
         detail = (f"{law.describe()}: row {i} of constraints.state is violated by "
                   f"{-margin:.6g} on the support, e.g. at {law.point_label(j)} "
-                  f"{np.array2string(pts[j], precision=6, separator=', ')}")
+                  f"[{', '.join(f'{float(v):.6g}' for v in pts[j])}]")
     return Check("supp x₀ ⊆ 𝕏 (state constraints)", margin >= 0.0, margin, detail,
                  "simulation.x0")
