@@ -109,3 +109,16 @@ def test_the_vertex_outside_X_is_written_as_a_vector(
     code, _, err = run(capsys, "design", with_x0(tmp_path, law), "-o", tmp_path / "o")
     assert code == 1 and "violated by 1 on the support, e.g. at vertex 0 of the box " \
         "[-11, -0.5]" in err, err
+
+
+def test_a_flat_box_fixes_its_coordinate_as_the_readme_says(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    law = "{uniform: {box: {lower: [-8.5, -0.5], upper: [-8.5, 0.5]}}}"
+    code, _, err = run(capsys, "simulate", with_x0(tmp_path, law), "-o", tmp_path / "o",
+                       "--runs", "50", "--steps", "2")
+    assert code == 0, err
+    x0 = np.load(tmp_path / "o" / "trajectories.npz")["x"][:, 0]
+    assert np.all(x0[:, 0] == -8.5) and np.ptp(x0[:, 1]) > 0.5
+    flat = "{uniform: {vertices: [[-8.5, -0.5], [-8.5, 0.5]]}}"  # the same segment
+    code, _, err = run(capsys, "validate", with_x0(tmp_path, flat))
+    assert code == 2 and "full-dimensional" in err, err
