@@ -21,7 +21,8 @@ Decision after each check: **certified** when L ≥ q (P(certified | p < q) ≤ 
 **refuted** when U < q (P(refuted | p ≥ q) ≤ α), **undecided** when the mission budget is
 spent first. The prior Beta(q/(1−q)·b, b), b = 1, has its mean at the threshold: it puts the
 mixture's mass where the decision is made, measured (``benchmarks/certify.py``) to need on
-average 1.8–1.9× the missions of a fixed-n Clopper–Pearson run of the oracle's size.
+average 1.88–1.91× the missions of a fixed-n Clopper–Pearson run of the oracle's size
+(:func:`~umpc_cli.core.verification.mwps.missions_needed`).
 """
 
 from __future__ import annotations
