@@ -31,6 +31,7 @@ from umpc_cli.core.synthesis.scenario import (
     sample_size,
     sample_size_campi_garatti,
     sample_size_printed_sum,
+    sample_size_table,
     sample_size_thesis,
     scenario_tightening,
 )
@@ -119,6 +120,16 @@ def test_sample_size_is_the_first_n_with_the_tail_at_most_beta() -> None:
     assert sample_size_campi_garatti(eps, beta, 1) == N0
     beta_p = float(stats.binom.cdf(2, N0, eps) - stats.binom.pmf(0, N0, eps))
     assert sample_size_printed_sum(eps, beta_p, 2) == N0
+
+
+def test_sample_size_table_per_epsilon_with_cap() -> None:
+    """ε ≤ 0 (S_k = 1: no finite N) maps to the cap, and the cap clips large sizes."""
+    eps = np.array([[0.02, 0.0], [-0.1, 0.01]])
+    T = sample_size_table(eps, 1e-6, 11, "thesis", 3000)
+    assert T.shape == (2, 2) and T.dtype == np.int64
+    assert T.tolist() == [[2482, 3000], [3000, 3000]]  # (7.25) at ε = 0.01 is 4964 > cap
+    assert sample_size_table(np.array([0.02]), 1e-6, 11, "campi-garatti", 10**6).tolist() == [
+        1710]
 
 
 def test_sample_size_argument_checks() -> None:

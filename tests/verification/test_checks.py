@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from umpc_cli.core.sets.basic import Box
-from umpc_cli.core.verification.checks import Check, first_failure, initial_state_in_constraints
+from umpc_cli.core.verification.checks import (
+    Check,
+    first_failure,
+    initial_law_in_constraints,
+    initial_state_in_constraints,
+)
 
 X = Box([-1.0, -2.0], [1.0, 2.0]).to_hpolytope()
 
@@ -37,3 +43,30 @@ def test_first_failure_and_as_dict() -> None:
     assert b.as_dict() == {"name": "b", "ok": False, "detail": "why", "value": 1.5}
     assert a.as_dict() == {"name": "a", "ok": True, "detail": ""}  # no value, no key
     assert Check("z", True, 0.0).as_dict()["value"] == 0.0  # a zero value is still reported
+
+
+def test_law_inside_reports_its_margin() -> None:
+    from umpc_cli.core.simulation.initial_state import UniformBox
+
+    law = UniformBox([-0.5, -1.0], [0.5, 1.5])  # margins 0.5, 0.5 (x₂ ≤ 2), 0.5, 1.0
+    c = initial_law_in_constraints(X, law)
+    assert c.ok and c.value == pytest.approx(0.5)
+    assert c.field == "simulation.x0" and c.name == "supp x₀ ⊆ 𝕏 (state constraints)"
+    assert c.detail.startswith(law.describe() + ": margin")
+    touching = initial_law_in_constraints(X, UniformBox([-1.0, -2.0], [1.0, 2.0]))
+    assert touching.ok and touching.value == 0.0  # the support on the boundary: margin 0
+
+
+def test_law_outside_names_the_row_and_a_violating_point() -> None:
+    """x₂ up to 2.3 > 2: row 1 (x₂ ≤ 2) violated by 0.3, at a vertex with x₂ = 2.3."""
+    from umpc_cli.core.simulation.initial_state import PointState, UniformBox
+
+    law = UniformBox([-0.5, 0.0], [0.5, 2.3])
+    c = initial_law_in_constraints(X, law)
+    assert not c.ok and c.value == pytest.approx(-0.3)
+    assert "row 1 of constraints.state is violated by 0.3 on the support" in c.detail
+    j = int(c.detail.split("e.g. at vertex ")[1].split(" ")[0])
+    assert law.extreme_points()[j][1] == 2.3
+    p = initial_law_in_constraints(X, PointState(np.array([0.0, -2.5])))
+    assert not p.ok and p.value == pytest.approx(-0.5) and "row 3 " in p.detail
+    assert "e.g. at x₀ [" in p.detail and "-2.5]" in p.detail

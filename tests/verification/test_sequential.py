@@ -214,3 +214,23 @@ def test_start_and_update_validation() -> None:
     assert st.successes == 0 and st.missions == 10
     with pytest.raises(ValueError, match="successes ≤ missions"):
         update(start(0.9, 0.99, 10), -1, 10)
+
+
+def test_sequential_certificate_reports_the_state() -> None:
+    from umpc_cli.core.verification.mwps import sequential_certificate
+    from umpc_cli.errors import BadInputError
+
+    for chunk_successes, decision in [(50, "certified"), (45, "refuted"), (495, "undecided")]:
+        st = start(0.99, 0.99, 1000)
+        while not st.done:
+            st = update(st, chunk_successes, 50 if chunk_successes < 100 else 500)
+        c = sequential_certificate(st)
+        assert (c.missions, c.successes, c.confidence, c.threshold) == (
+            st.missions, st.successes, 0.99, 0.99)
+        assert c.estimate == st.successes / st.missions
+        assert (c.lower_bound, c.upper_bound) == (st.lower, st.upper)
+        assert c.decision == decision == st.decision
+        assert c.certified == (decision == "certified")
+        assert c.procedure == PROCEDURE and c.guarantee == st.as_dict()["guarantee"]
+    with pytest.raises(BadInputError, match="saw no missions"):
+        sequential_certificate(start(0.9, 0.99, 10))
