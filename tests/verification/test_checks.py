@@ -19,21 +19,23 @@ X = Box([-1.0, -2.0], [1.0, 2.0]).to_hpolytope()
 def test_x0_inside_reports_its_margin() -> None:
     c = initial_state_in_constraints(X, [0.5, -1.5])  # margins 0.5, 1.5, 3.5, 0.5 → 0.5
     assert c.ok and c.value == pytest.approx(0.5)
+    assert c.name == "x₀ ∈ 𝕏 (state constraints)"
     assert c.field == "simulation.x0" and "margin" in c.detail
 
 
 def test_x0_on_the_boundary_passes_with_margin_zero() -> None:
     c = initial_state_in_constraints(X, [1.0, 2.0])
     assert c.ok and c.value == 0.0
+    assert c.detail == "margin min_i (b_i − a_iᵀx₀) = 0"
 
 
 def test_x0_outside_by_a_hair_fails_and_names_the_row() -> None:
-    """No tolerance in the unsafe direction: 1e-12 outside is outside."""
-    c = initial_state_in_constraints(X, [0.0, -2.0 - 1e-12])
+    """No tolerance in the unsafe direction: 2⁻⁴⁰ ≈ 9.1e-13 outside is outside."""
+    c = initial_state_in_constraints(X, [0.0, -2.0 - 2.0**-40])
     assert not c.ok and c.value < 0
     i = next(i for i, (a, b) in enumerate(zip(X.A, X.b, strict=True))
-             if a @ [0.0, -2.0 - 1e-12] > b)
-    assert f"row {i} " in c.detail and "violated" in c.detail
+             if a @ [0.0, -2.0 - 2.0**-40] > b)
+    assert c.detail == f"row {i} of constraints.state is violated by 9.09495e-13"
 
 
 def test_first_failure_and_as_dict() -> None:

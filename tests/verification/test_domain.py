@@ -67,7 +67,34 @@ def test_refinement_adds_a_vertex_a_coarse_start_misses() -> None:
     D = effective_domain(A, np.zeros((16, 0)), np.full(16, np.cos(np.pi / 16)))
     assert len(D.vertices) == 16  # the unit-radius vertices at angles (i + ½)·2π/16
     assert {tuple(np.round(v, 9)) for v in D.vertices} == {tuple(np.round(v, 9)) for v in V}
+    # LPs: 4 (±e_i) + 8 start directions (an octagon) + 8 that each add a missed vertex
+    # + 16 that confirm an edge, each edge once
+    assert D.lps == 4 + 8 + 8 + 16
     assert D.area == pytest.approx(0.5 * 16 * np.sin(2 * np.pi / 16), rel=1e-9)
+
+
+def test_a_tiny_polygon_is_refined_too() -> None:
+    """The same 16-gon at radius 10⁻⁶: a chord misses its vertex by 10⁻⁶(1 − cos(π/16)) ≈
+    2·10⁻⁸, above the tolerance 10⁻⁹, so all 16 vertices are found (unit normals)."""
+    A = np.column_stack([np.cos(2 * np.pi * np.arange(16) / 16),
+                         np.sin(2 * np.pi * np.arange(16) / 16)])
+    D = effective_domain(A, np.zeros((16, 0)), np.full(16, 1e-6 * np.cos(np.pi / 16)))
+    assert len(D.vertices) == 16
+    assert D.area == pytest.approx(1e-12 * 0.5 * 16 * np.sin(2 * np.pi / 16), rel=1e-6)
+
+
+def test_an_off_centre_polygon_is_ordered_counter_clockwise() -> None:
+    """The hexagon, written by its facets (|x_i| ≤ 3, |x₁ − x₂| ≤ 2, no d), moved to (10, 5):
+    same area and shape, vertices in counter-clockwise order around its own centre."""
+    A = np.array([[1.0, 0], [0, 1], [-1, 0], [0, -1], [1, -1], [-1, 1]])
+    b = np.array([3.0, 3, 3, 3, 2, 2]) + A @ np.array([10.0, 5.0])
+    D = effective_domain(A, np.zeros((6, 0)), b)
+    assert {tuple(np.round(v - [10, 5], 9)) for v in D.vertices} == HEXAGON
+    assert D.area == pytest.approx(20.0, abs=1e-9)
+    V = D.vertices
+    e = np.roll(V, -1, axis=0) - V
+    f = np.roll(e, -1, axis=0)
+    assert np.all(e[:, 0] * f[:, 1] - e[:, 1] * f[:, 0] > 0)
 
 
 def test_higher_dimension_gives_the_support_only() -> None:
@@ -77,6 +104,7 @@ def test_higher_dimension_gives_the_support_only() -> None:
     D = effective_domain(G_p, G, np.ones(12))
     np.testing.assert_allclose(D.support, np.full(6, 2.0), atol=1e-9)
     assert D.vertices is None and D.area is None and D.lps == 6
+    np.testing.assert_array_equal(D.directions, np.vstack([np.eye(3), -np.eye(3)]))
 
 
 def test_unbounded_domain_is_a_solver_error() -> None:

@@ -98,9 +98,11 @@ def test_missions_needed_is_the_smallest_certifying_count(est: float, thr: float
 
 
 @pytest.mark.parametrize(("thr", "conf"), [(0.9, 0.9), (0.9, 0.99), (0.99, 0.99),
-                                           (0.999, 0.95), (0.5, 0.999)])
+                                           (0.999, 0.95), (0.5, 0.999),
+                                           (0.4, 0.9), (0.6, 0.9), (0.87, 0.9)])  # 3, 5, 17
 def test_missions_needed_all_successes_closed_form(thr: float, conf: float) -> None:
-    """e = 1: the bound (1 − conf)^(1/M) ≥ q  ⟺  M ≥ ln(1 − conf)/ln q."""
+    """e = 1: the bound (1 − conf)^(1/M) ≥ q  ⟺  M ≥ ln(1 − conf)/ln q (including answers
+    2ᵏ + 1, just past a doubling step)."""
     M = missions_needed(1.0, thr, conf)
     assert M == math.ceil(math.log(1 - conf) / math.log(thr) - 1e-12)
     # a threshold equal to the bound at M itself is cleared at M (≥, not >)
