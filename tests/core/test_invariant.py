@@ -200,7 +200,7 @@ def test_mrpi_outer_two_norm_ball() -> None:
 
 
 def test_mrpi_outer_needs_origin_in_interior_of_w() -> None:
-    with pytest.raises(AssumptionError) as exc:
+    with pytest.raises(AssumptionError, match="origin in its interior") as exc:
         mrpi_outer(A_K_EX31, Box([0.05, 0.05], [0.1, 0.1]), 1e-4)
     assert exc.value.check == "0 ∈ int W"
 
@@ -513,7 +513,7 @@ def test_mrpi_outer_rakovic_conditions_for_an_asymmetric_w() -> None:
     """M(s) = max_j h(F_s, ±e_j) over both signs: for a triangle W the two differ."""
     from umpc_cli.core.sets.basic import VPolytope
 
-    W = VPolytope(np.array(TRIANGLE))
+    W = VPolytope(-np.array(TRIANGLE))  # widest on the −e_j side
     A_K = np.array([[0.5, 0.2], [0.0, -0.4]])
     eps = 1e-5
     res = mrpi_outer(A_K, W, eps)
@@ -522,11 +522,11 @@ def test_mrpi_outer_rakovic_conditions_for_an_asymmetric_w() -> None:
     def M_of(k: int) -> float:
         return float(reachable_set(A_K, W, k).support(E).max())
 
-    # the triangle's facets by hand: −y ≤ 0.1, −x ≤ 0.1, 0.25x + 0.3y ≤ 0.02
-    Fa, Fb = np.array([[0.0, -1.0], [-1.0, 0.0], [0.25, 0.3]]), np.array([0.1, 0.1, 0.02])
+    # −W's facets by hand: y ≤ 0.1, x ≤ 0.1, −0.25x − 0.3y ≤ 0.02
+    Fa, Fb = np.array([[0.0, 1.0], [1.0, 0.0], [-0.25, -0.3]]), np.array([0.1, 0.1, 0.02])
 
     def alpha_of(k: int) -> float:  # smallest α with A_Kᵏ v ∈ α W for every vertex v
-        AV = np.array(TRIANGLE) @ np.linalg.matrix_power(A_K, k).T
+        AV = -np.array(TRIANGLE) @ np.linalg.matrix_power(A_K, k).T
         return float(np.max(AV @ Fa.T / Fb))
 
     assert res.alpha == pytest.approx(alpha_of(res.s), rel=1e-12)

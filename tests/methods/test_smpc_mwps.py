@@ -110,6 +110,21 @@ def test_d_k_readings() -> None:
 def test_d_k_states_and_inputs_at_a_later_time() -> None:
     assert d_k(11, 3, 2, 1, "states-and-inputs") == (11 - 3) * 3
     assert d_k(11, 3, 2, 1) == 8
+    assert d_k(11, 3, 2, 2) == 16  # (N̄ − k)·m with two inputs
+
+
+def test_no_decision_variables_need_no_samples() -> None:
+    """d = 0: the sum Σ_{i<0} is empty, B = 0 ≤ β at N = 0."""
+    assert campi_garatti_tail(10, 0.1, 0) == 0.0
+    assert sample_size_campi_garatti(0.1, 1e-3, 0) == 0
+    assert sample_size(0.1, 1e-3, 2) == sample_size_thesis(0.1, 1e-3, 2)  # default: (7.25)
+
+
+def test_smallest_n_grows_the_bracket_when_needed() -> None:
+    from umpc_cli.core.synthesis.scenario import _smallest_n
+
+    assert _smallest_n(lambda N: N >= 100, 1, 3) == 100  # the answer lies beyond hi
+    assert _smallest_n(lambda N: N >= 7, 1, 64) == 7
 
 
 def test_sample_size_is_the_first_n_with_the_tail_at_most_beta() -> None:

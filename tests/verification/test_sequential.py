@@ -234,3 +234,48 @@ def test_sequential_certificate_reports_the_state() -> None:
         assert c.procedure == PROCEDURE and c.guarantee == st.as_dict()["guarantee"]
     with pytest.raises(BadInputError, match="saw no missions"):
         sequential_certificate(start(0.9, 0.99, 10))
+
+
+def test_prior_has_its_mean_at_the_threshold() -> None:
+    """Beta(a, b) with a = q·b/(1 − q): mean a/(a + b) = q; b = 1 by default."""
+    for q in (0.5, 0.9, 0.99, 0.999):
+        a, b = prior_for(q)
+        assert b == 1.0 and a == pytest.approx(q / (1 - q), rel=1e-12)
+        assert a / (a + b) == pytest.approx(q, rel=1e-12)
+        a3, b3 = prior_for(q, b=3.0)
+        assert b3 == 3.0 and a3 / (a3 + b3) == pytest.approx(q, rel=1e-12)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(hs.integers(1, 40), hs.floats(0.0, 1.0), hs.floats(0.05, 0.95),
+       hs.floats(0.01, 0.9), hs.floats(0.2, 20.0), hs.floats(0.2, 20.0))
+def test_rejects_agrees_with_bounds_for_any_prior(t: int, frac: float, q: float, alpha: float,
+                                                 a: float, b: float) -> None:
+    """From one mission on, any prior and level: certified ⟺ L ≥ q, refuted ⟺ U < q."""
+    s = int(round(frac * t))
+    lo, hi = cs_bounds(s, t, alpha, a, b)
+    if min(abs(lo - q), abs(hi - q)) < 1e-9:
+        return  # q on the interval's end: the two computations may round apart
+    c, r = rejects(s, t - s, q, alpha, a, b)
+    assert bool(c) == (lo >= q) and bool(r) == (hi < q)
+
+
+def test_bounds_at_a_hundred_million_missions() -> None:
+    """One failure in 10⁸ under the q = 0.99 prior: M_t(p) < 1/α all the way to 1 − ε_mach,
+    so U = 1 (no root to find); symmetrically one success gives L = 0."""
+    a, b = prior_for(0.99)
+    lo, hi = cs_bounds(10**8 - 1, 10**8, 0.01, a, b)
+    assert lo < 1 - 1e-8 and hi == 1.0
+    lo, hi = cs_bounds(1, 10**8, 0.01, b, a)
+    assert lo == 0.0 and hi > 1e-8
+
+
+def test_one_mission_can_decide_at_a_low_level() -> None:
+    """t = 1, one success, Beta(9, 1), α = 0.7: M(p) = B(10, 1)/(B(9, 1) p) = 0.9/p, so
+    C_1 = {p > 0.9·0.7 = 0.63} and q = 0.6 is rejected on the low side (certified)."""
+    lo, hi = cs_bounds(1, 1, 0.7, 9.0, 1.0)
+    assert lo == pytest.approx(0.63, abs=1e-12) and hi == 1.0
+    c, r = rejects(1, 0, 0.6, 0.7, 9.0, 1.0)
+    assert bool(c) and not bool(r)
+    c, r = rejects(0, 1, 0.4, 0.7, 1.0, 9.0)  # the mirror image: refuted
+    assert not bool(c) and bool(r)
