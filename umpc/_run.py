@@ -133,7 +133,8 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     """``runs`` closed-loop runs of ``steps`` steps from ``x0`` (defaults: the spec's
     ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``
     (and, when ``simulation.x0`` is a law, its x₀ from ``(i, 2)``). ``x0`` may be one state
-    (n,) or one per run (runs, n); a (runs, n) array is checked at every row:
+    (n,) or one per run (runs, n), which makes ``runs`` its rows unless given; a (runs, n)
+    array is checked at every row:
     the same numbers as ``umpc simulate`` with the same options. ``disturbance`` draws w
     another way (``"vertices"``: from the vertices of the bounded set, the worst case).
 
@@ -145,6 +146,13 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
         A bad option.
     """
     p = design.core.problem
+    if runs is None and x0 is not None and isinstance(x0, np.ndarray | list | tuple):
+        try:
+            given = np.shape(x0)
+        except ValueError:  # ragged: _x0 says so
+            given = ()
+        if len(given) == 2 and given[0] >= 1:  # one x₀ per run: as many runs
+            runs = int(given[0])
     runs = _count(runs, p.runs, "runs")
     steps = _count(steps, p.steps, "steps")
     seed = _count(seed, p.seed, "seed", 0)

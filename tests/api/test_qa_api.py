@@ -46,3 +46,13 @@ def test_a_bad_x0_is_bad_input_on_one_line(design: umpc.Design, x0: object,
 def test_a_bad_confidence_or_threshold_is_bad_input(design: umpc.Design, kw: dict) -> None:
     with pytest.raises(umpc.errors.BadInputError, match=next(iter(kw))):
         umpc.verify_mwps(design, missions=10, **kw)
+
+
+def test_one_x0_per_run_sets_the_number_of_runs(design: umpc.Design) -> None:
+    # the spec says runs: 100000; 3 given states are 3 runs, not a shape error
+    X0 = np.array([[-8.0, 0.0], [-8.2, 0.1], [-7.9, -0.2]])
+    s = umpc.simulate(design, steps=2, x0=X0)
+    assert s.x.shape == (3, 3, 2) and np.array_equal(s.x[:, 0], X0)
+    assert s.summary["runs"] == 3
+    with pytest.raises(umpc.errors.BadInputError, match=r"\(4, 2\) array"):
+        umpc.simulate(design, runs=4, steps=2, x0=X0)  # an explicit runs= still rules
