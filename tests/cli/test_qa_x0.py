@@ -122,3 +122,19 @@ def test_a_flat_box_fixes_its_coordinate_as_the_readme_says(
     flat = "{uniform: {vertices: [[-8.5, -0.5], [-8.5, 0.5]]}}"  # the same segment
     code, _, err = run(capsys, "validate", with_x0(tmp_path, flat))
     assert code == 2 and "full-dimensional" in err, err
+
+
+def test_a_box_of_x0_reads_as_a_product_of_intervals(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # "[[-8.5, -0.5], [-7.5, 0.5]]" read as two points (or a matrix); the console and the
+    # report now write the same interval product
+    from tests.cli.test_x0_laws import EXAMPLE
+
+    out = tmp_path / "o"
+    code, stdout, err = run(capsys, "verify-mwps", EXAMPLE, "--missions", "200", "-o", out)
+    assert code == 0, err
+    assert "certified for x₀ ~ uniform on the box [-8.5, -7.5] × [-0.5, 0.5]" in stdout + err
+    code, _, err = run(capsys, "report", out)
+    assert code == 0, err
+    html = (out / "report.html").read_text(encoding="utf-8")
+    assert "x₀ ~ uniform on the box [-8.5, -7.5] × [-0.5, 0.5]" in html

@@ -152,7 +152,7 @@ def test_verify_mwps_certifies_for_x0_drawn_from_a_box(
     code, out, err = run(capsys, "verify-mwps", EXAMPLE, "--missions", "4000",
                          "-o", tmp_path / "box")
     assert code == 0, err
-    assert "certified for x₀ ~ uniform on the box [[-8.5, -0.5], [-7.5, 0.5]]" in out + err
+    assert "certified for x₀ ~ uniform on the box [-8.5, -7.5] × [-0.5, 0.5]" in out + err
     d = _cert(tmp_path / "box" / "certificate.json")
     assert d["certifies"]["x0"] == {"uniform": {"box": {"lower": [-8.5, -0.5],
                                                         "upper": [-7.5, 0.5]}}}

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc_cli.core.simulation.initial_state import interval_product
 from umpc_cli.report.bundle import Bundle, Cell, Section, Table
 
 METHOD_WORDS = {  # what each method is, for the summary sentence (thesis chapters)
@@ -43,8 +44,9 @@ def x0_phrase(v: Any, names: list[str] | None = None) -> str:  # noqa: ANN401
     if isinstance(v.get("uniform"), dict):
         S = v["uniform"]
         if isinstance(S.get("box"), dict):
-            return (f"x₀ ~ uniform on the box {_vec(S['box'].get('lower', []))} – "
-                    f"{_vec(S['box'].get('upper', []))}")
+            box = S["box"]
+            product = interval_product(box.get("lower", []), box.get("upper", []))
+            return f"x₀ ~ uniform on the box {product}"
         kind = next(iter(S), "set")
         extra = (f" with {len(S['vertices'])} vertices" if kind == "vertices"
                  else f" of {len(S['polytope'].get('b', []))} inequalities"

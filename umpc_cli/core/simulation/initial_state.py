@@ -73,6 +73,12 @@ def _fmt(x: np.ndarray) -> str:
     return "[" + ", ".join(f"{float(v):.6g}" for v in np.ravel(x)) + "]"
 
 
+def interval_product(lower: object, upper: object) -> str:
+    """``[-8.5, -7.5] × [-0.5, 0.5]``: a box as the product of its coordinate intervals."""
+    return " × ".join(f"[{float(lo):.6g}, {float(up):.6g}]"
+                      for lo, up in zip(np.ravel(lower), np.ravel(upper), strict=True))
+
+
 @dataclass(frozen=True, eq=False)
 class PointState:
     """``x₀ = x`` surely (the spec's vector): draws nothing."""
@@ -137,7 +143,7 @@ class UniformBox:
         return np.unique(np.array(list(corners), dtype=float), axis=0)
 
     def describe(self) -> str:
-        return f"x₀ ~ uniform on the box [{_fmt(self.lower)}, {_fmt(self.upper)}]"
+        return f"x₀ ~ uniform on the box {interval_product(self.lower, self.upper)}"
 
     def support(self, Y: np.ndarray) -> np.ndarray:
         Y = np.atleast_2d(Y)
@@ -184,7 +190,7 @@ class UniformPolytope:
 
     def describe(self) -> str:
         return (f"x₀ ~ uniform on a polytope with {len(self.vertices)} vertices in "
-                f"[{_fmt(self.lower)}, {_fmt(self.upper)}]")
+                f"{interval_product(self.lower, self.upper)}")
 
     def support(self, Y: np.ndarray) -> np.ndarray:
         """By LP on ``{x : A x ≤ b}`` (not from the enumerated vertices)."""
