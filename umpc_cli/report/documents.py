@@ -102,6 +102,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         "state_violation_interval": {"lower": s.state_interval[0], "upper": s.state_interval[1]},
         "input_violation_interval": {"lower": s.input_interval[0], "upper": s.input_interval[1]},
         "mission_success_rate": s.mission_success_rate,
+        "max_excess": s.max_excess,
         "mean_cost": s.mean_cost,
         "mean_value_per_step": [None if not np.isfinite(v) else float(v) for v in s.mean_value],
         "entry_step": s.entry_step,

@@ -277,6 +277,10 @@ class SimulationDoc(Header):
     """Exact Clopper–Pearson interval of each per-step input violation rate."""
     mission_success_rate: float = Probability
     """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set."""
+    max_excess: dict[str, float | None] | None = None
+    """``state``/``input``: the largest amount by which any x_k (u_k) of any run lies outside
+    its constraints, max over rows of ``A x − b``, floored at 0 (null: no such constraint).
+    A violation counts at any excess, so a rate caused by rounding shows here as ~1e-15."""
     mean_cost: float
     """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost."""
     mean_value_per_step: list[float | None] | None = None

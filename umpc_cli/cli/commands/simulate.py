@@ -63,6 +63,8 @@ def register(app: typer.Typer) -> None:
             *([["initial states", law.describe()]] if law is not None else []),
             ["max state violation rate", f"{sv.max(initial=0):.4g}"],
             ["max input violation rate", f"{uv.max(initial=0):.4g}"],
+            *[[f"max {k} excess (A x − b)", f"{v:.3g}"]
+              for k, v in doc["max_excess"].items() if v is not None and v > 0],
             ["mission success rate", f"{doc['mission_success_rate']:.6g}"],
             ["mean closed-loop cost", f"{doc['mean_cost']:.6g}"],
             *[[f"entry step into {k}", str(v)] for k, v in doc["entry_step"].items()],

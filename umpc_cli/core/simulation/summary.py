@@ -42,6 +42,7 @@ class SimulationSummary:
     solver: dict[str, Any]
     chance: dict[str, Any] = field(default_factory=dict)
     closed_loop_checks: list[dict[str, Any]] = field(default_factory=list)
+    max_excess: dict[str, float | None] = field(default_factory=dict)
 
 
 def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # noqa: ANN001
@@ -49,6 +50,17 @@ def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # n
     if P is None:
         return np.zeros(X.shape[:-1], dtype=bool)
     return np.max(X @ P.A.T - P.b, axis=-1) > tol
+
+
+def max_excess(P, X: np.ndarray) -> float | None:  # noqa: ANN001
+    """The largest amount by which a point of X (…, dim) lies outside the polytope P,
+    ``max (A x − b)`` over points and rows, floored at 0 (0: none outside; None: no P).
+    Beside a violation rate it tells a real violation from one of rounding (~1e-15)."""
+    if P is None:
+        return None
+    if X.size == 0:
+        return 0.0
+    return max(0.0, float(np.max(X @ P.A.T - P.b)))
 
 
 def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dict]:
@@ -220,4 +232,5 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         chance=dict(chance, mission={"successes": int(mission.sum()), "lower": mi.lower,
                                      "upper": mi.upper, "confidence": confidence}),
         closed_loop_checks=checks,
+        max_excess={"state": max_excess(p.X, res.x[:, 1:]), "input": max_excess(p.U, res.u)},
     )
