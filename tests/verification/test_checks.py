@@ -55,8 +55,10 @@ def test_law_inside_reports_its_margin() -> None:
     assert c.ok and c.value == pytest.approx(0.5)
     assert c.field == "simulation.x0" and c.name == "supp x₀ ⊆ 𝕏 (state constraints)"
     assert c.detail.startswith(law.describe() + ": margin")
-    touching = initial_law_in_constraints(X, UniformBox([-1.0, -2.0], [1.0, 2.0]))
+    touching_law = UniformBox([-1.0, -2.0], [1.0, 2.0])
+    touching = initial_law_in_constraints(X, touching_law)
     assert touching.ok and touching.value == 0.0  # the support on the boundary: margin 0
+    assert touching.detail.startswith(touching_law.describe() + ": margin")
 
 
 def test_law_outside_names_the_row_and_a_violating_point() -> None:

@@ -234,6 +234,13 @@ def test_sequential_certificate_reports_the_state() -> None:
         assert c.procedure == PROCEDURE and c.guarantee == st.as_dict()["guarantee"]
     with pytest.raises(BadInputError, match="saw no missions"):
         sequential_certificate(start(0.9, 0.99, 10))
+    one = sequential_certificate(update(start(0.9, 0.99, 1), 1, 1))  # one mission is enough
+    assert one.missions == 1 and one.decision == "undecided"
+    from dataclasses import replace
+
+    at_q = sequential_certificate(replace(start(0.9, 0.99, 10), missions=5, successes=5,
+                                          lower=0.9, upper=1.0, decision="certified"))
+    assert at_q.certified and at_q.decision == "certified"  # lower = threshold certifies
 
 
 def test_prior_has_its_mean_at_the_threshold() -> None:
