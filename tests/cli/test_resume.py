@@ -64,3 +64,34 @@ def test_changed_seed_does_not_reuse_chunks(tmp_path: Path, monkeypatch: pytest.
     calls = _interrupt_after(monkeypatch, 99)
     assert main([*args, "--seed", "7"]) == 0
     assert calls == [0, 1000, 2000]  # another seed: a fresh run, old chunks untouched
+
+
+def test_interrupted_comparison_resumes(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    """``compare`` keeps each method's finished chunks on Ctrl-C, as the README's exit-code
+    table says of every Monte Carlo command, and the same command computes only the rest."""
+    args = ["compare", str(EX31), "--methods", "tube-tvcs,tube-chisci", "--runs", "2500",
+            "--steps", "5", "--quiet"]
+    ref = tmp_path / "ref"
+    assert main([*args, "-o", str(ref)]) == 0
+    out = tmp_path / "run"
+    _interrupt_after(monkeypatch, 4)  # tvcs's 3 chunks, then one of chisci's
+    assert main([*args, "-o", str(out)]) == 130
+    assert "resume" in capsys.readouterr().err
+    assert not (out / "comparison.json").exists()
+    assert len(list((out / ".chunks").rglob("chunk-*.npz"))) == 4
+    monkeypatch.undo()
+    calls = _interrupt_after(monkeypatch, 99)
+    assert main([*args, "-o", str(out)]) == 0
+    assert calls == [1000, 2000]  # only chisci's two missing chunks were computed
+    assert not (out / ".chunks").exists()
+
+    def doc(folder: Path) -> dict:
+        d = json.loads((folder / "comparison.json").read_text())
+        for key in ("created", "timings_s"):
+            d.pop(key, None)
+        for entry in d["methods"].values():
+            entry.pop("solve_time_s")
+        return d
+
+    assert doc(ref) == doc(out)

@@ -8,8 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from umpc_cli.artifacts.identity import run_identity
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.runs import ChunkStore, simulation_check
 from umpc_cli.cli.pipeline import (
     check_initial_state,
     initial_state,
@@ -61,6 +63,10 @@ def _x0_doc(spec: Path, base: Problem, start: Any) -> Any:  # noqa: ANN401
     return initial_state_data(start)
 
 
+COMPARE_CHUNK = 1000
+"""Runs per chunk of each method's simulation (chunk files under ``DIR/.chunks/compare-*``)."""
+
+
 def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
                    steps: int | None, seed: int | None, x0: list[float] | None,
                    progress=None, executor: Executor | None = None  # noqa: ANN001
@@ -77,7 +83,11 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
     problems = {name: load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
                 for name in methods}  # every --methods name checked before any work
     result: dict[str, dict[str, Any]] = {}
-    with progress("comparing methods", len(methods) * base.runs) as advance:
+    x0_doc = _x0_doc(spec, base, start)
+    folder = output_dir(out, base)
+    stores: list[ChunkStore] = []
+    with folder_lock(folder), \
+            progress("comparing methods", len(methods) * base.runs) as advance:
         for name, problem in problems.items():
             design = make_design(problem)
             ctrl = build_controller(design)
@@ -91,10 +101,15 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                 advance(base.runs)
                 result[name] = entry
                 continue
+            store = ChunkStore(folder, "compare", run_identity(
+                "compare", problem, design, seed=problem.seed, runs=problem.runs,
+                steps=problem.steps, x0=x0_doc), runs=problem.runs, chunk=COMPARE_CHUNK,
+                check=simulation_check(problem.steps, problem.n, problem.m))
+            stores.append(store)  # Ctrl-C keeps each method's finished chunks: resume
             arrays, fallbacks, _ = simulate_chunks(
                 design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
-                disturbance=None, store=None, chunk=1000, advance=advance, controller=ctrl,
-                executor=executor)
+                disturbance=None, store=store, chunk=COMPARE_CHUNK, advance=advance,
+                controller=ctrl, executor=executor)
             ok = arrays["status"] == SolveStatus.OPTIMAL.code
             count = ok.sum(axis=0)
             total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
@@ -109,14 +124,13 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                           "fallbacks": fallbacks,
                           "infeasible_steps": int((~ok).sum())})
             result[name] = entry
-    doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
-                                             "seed": base.seed,
-                                             "x0": _x0_doc(spec, base, start),
-                                             "workers": executor.workers})
-    doc = validate_document("comparison", doc)
-    folder = output_dir(out, base)
-    with folder_lock(folder), artifact_set(folder, "compare", spec_sha256=base.spec_sha256,
-                                           runs=base.runs, seed=base.seed,
-                                           methods=list(methods)) as staged:
-        path = staged.write_json("comparison.json", doc)
+        doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
+                                                 "seed": base.seed, "x0": x0_doc,
+                                                 "workers": executor.workers})
+        doc = validate_document("comparison", doc)
+        with artifact_set(folder, "compare", spec_sha256=base.spec_sha256, runs=base.runs,
+                          seed=base.seed, methods=list(methods)) as staged:
+            path = staged.write_json("comparison.json", doc)
+        for store in stores:
+            store.clear()
     return ComparisonRun(base, doc, path)
