@@ -364,6 +364,9 @@ def test_mrpi_outer_explicit_set_needs_a_polytopic_w() -> None:
 TRIANGLE = [[-0.1, -0.1], [0.2, -0.1], [-0.1, 0.15]]  # not centrally symmetric, 0 inside
 WIDE = [[-0.1, -0.01], [0.5, -0.01], [0.6, 0.05], [-0.1, 0.05]]  # centroid far from 0
 TALL = [[-0.01, -0.1], [0.02, -0.1], [0.02, 0.6], [-0.01, 0.5]]
+# 0 inside, centroid far from it: the angular order around the centroid's reflections
+# (−c₀, c₁), (c₀, −c₁) or (c₁, c₁) is not the cyclic order of the vertices
+SKEWED = [[-0.442, 0.096], [-1.077, -0.541], [-0.303, -0.209], [0.203, 0.041]]
 
 
 @pytest.mark.parametrize("A_K", [
@@ -371,7 +374,8 @@ TALL = [[-0.01, -0.1], [0.02, -0.1], [0.02, 0.6], [-0.01, 0.5]]
     np.array([[0.5, 1.0], [0.0, 0.0]]),    # singular: every A_Kⁱ W is a segment
     np.array([[0.6, -0.3], [0.3, 0.6]]),   # a contracting rotation
 ], ids=["reflecting", "singular", "rotating"])
-@pytest.mark.parametrize("shape", [TRIANGLE, WIDE, TALL], ids=["triangle", "wide", "tall"])
+@pytest.mark.parametrize("shape", [TRIANGLE, WIDE, TALL, SKEWED],
+                         ids=["triangle", "wide", "tall", "skewed"])
 def test_mrpi_outer_explicit_polytope_of_an_asymmetric_w_is_exact(A_K: np.ndarray,
                                                                   shape: list) -> None:
     """The explicit F(α, s) has the implicit set's support in every direction (up to the
