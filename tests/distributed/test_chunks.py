@@ -171,11 +171,11 @@ def test_parametric_controllers_are_not_chunk_independent() -> None:
     assert ParametricController.chunk_independent is False
 
 
-def test_batch_size_aims_at_half_a_second_and_keeps_work_for_every_worker() -> None:
+def test_batch_size_aims_at_the_target_and_keeps_work_for_every_worker() -> None:
     from umpc_cli.distributed.cluster import MAX_BATCH, TARGET_TASK_S, batch_size
 
     assert batch_size(None, 1000, 2) == 1  # nothing timed yet: one chunk per task
-    assert batch_size(TARGET_TASK_S / 5, 1000, 2) == 5  # 5 chunks make half a second
+    assert batch_size(TARGET_TASK_S / 5, 1000, 2) == 5  # 5 chunks make the target
     assert batch_size(TARGET_TASK_S / 5 * 1.01, 1000, 2) == 4  # never more than the target
     assert batch_size(2 * TARGET_TASK_S, 1000, 2) == 1  # slow chunks: one per task
     assert batch_size(1e-9, 10**6, 2) == MAX_BATCH

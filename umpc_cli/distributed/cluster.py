@@ -56,7 +56,7 @@ _LOCAL_CLUSTER_CONFIG = {
     "distributed.scheduler.work-stealing-interval": "1000ms",
     "distributed.admin.tick.interval": "1000ms",
 }
-TARGET_TASK_S = 0.5
+TARGET_TASK_S = 1.0
 MAX_BATCH = 32
 
 
