@@ -69,10 +69,15 @@ def test_ctrl_c_during_design_says_what_was_kept(tmp_path: Path,
 
 def test_sigint_in_a_real_process_is_130_with_one_line(tmp_path: Path) -> None:
     p = subprocess.Popen([sys.executable, "-m", "umpc_cli", "simulate", str(EX1), "--runs",
-                          "200000", "--steps", "6", "-o", str(tmp_path / "o")],
+                          "1000000", "--steps", "6", "-o", str(tmp_path / "o")],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          env={**os.environ, "COLUMNS": "200"})
-    time.sleep(4.0)
+    chunks = tmp_path / "o" / ".chunks"
+    deadline = time.monotonic() + 60
+    while p.poll() is None and time.monotonic() < deadline:  # signal once a chunk is kept:
+        if chunks.exists() and any(chunks.rglob("chunk-*.npz")):  # mid-run, whatever the load
+            break
+        time.sleep(0.05)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 130, err
