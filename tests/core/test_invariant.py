@@ -250,6 +250,19 @@ def _sphere_directions(count: int, seed: int = 0) -> np.ndarray:
     return D / np.linalg.norm(D, axis=1, keepdims=True)
 
 
+def _long_intersection(A_K: np.ndarray, H: np.ndarray, h: np.ndarray, W: Box,
+                       steps: int = 60) -> HPolytope:
+    """⋂_{j<steps} {x : H A_Kʲ x ≤ h − Σ_{i<j} h(W, (H A_Kⁱ)ᵀ)}: the maximal RPI set of
+    {H x ≤ h}, written out to ``steps`` (exact up to ρ(A_K)^steps)."""
+    rows, rhs, M, shift = [], [], np.eye(A_K.shape[0]), np.zeros(h.size)
+    for _ in range(steps):
+        rows.append(H @ M)
+        rhs.append(h - shift)
+        shift = shift + W.support(H @ M)
+        M = M @ A_K
+    return HPolytope(np.vstack(rows), np.concatenate(rhs))
+
+
 def test_max_rpi_3d_box_rows_implied_by_the_bounding_box() -> None:
     """A_K = ½I₃, X_0 = [−1, 1]³, W = [−0.1, 0.1]³: step 1's rows |x_i|/2 ≤ 0.9 are implied
     by X_0's bounding box (½ ≤ 0.9, no LP needed); X_f = X_0, RPI with margin
@@ -273,13 +286,7 @@ def test_max_rpi_3d_matches_the_long_intersection() -> None:
     X0 = HPolytope(H, h)
     res = max_rpi(A_K, X0, W)
     assert res.iterations > 1  # the test has signal: X_f ≠ X_0
-    rows, rhs, M, shift = [], [], np.eye(3), np.zeros(h.size)
-    for _ in range(60):
-        rows.append(H @ M)
-        rhs.append(h - shift)
-        shift = shift + W.support(H @ M)
-        M = M @ A_K
-    exact = HPolytope(np.vstack(rows), np.concatenate(rhs))
+    exact = _long_intersection(A_K, H, h, W)
     D = _sphere_directions(200, seed=1)
     gap = exact.support(D) - res.set.support(D)
     assert gap.min() >= -1e-8  # X_f ⊆ the exact set
@@ -488,13 +495,7 @@ def test_max_rpi_3d_asymmetric_x0_matches_the_long_intersection() -> None:
     H = np.vstack([np.eye(3), -np.eye(3), [[1.0, 1.0, 1.0]]])
     h = np.array([0.4, 0.6, 1.0, 1.0, 1.0, 0.5, 1.2])
     res = max_rpi(A_K, HPolytope(H, h), W)
-    rows, rhs, M, shift = [], [], np.eye(3), np.zeros(h.size)
-    for _ in range(60):
-        rows.append(H @ M)
-        rhs.append(h - shift)
-        shift = shift + W.support(H @ M)
-        M = M @ A_K
-    exact = HPolytope(np.vstack(rows), np.concatenate(rhs))
+    exact = _long_intersection(A_K, H, h, W)
     D = _sphere_directions(300, seed=2)
     gap = exact.support(D) - res.set.support(D)
     assert gap.min() >= -1e-8 and gap.max() <= 10 * res.iterations * res.tightened + 1e-8

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from umpc_cli.core.sets.polytope import axis_bounds
 from umpc_cli.core.synthesis.registry import Design
 
 
@@ -124,18 +125,7 @@ def input_box(U) -> tuple[np.ndarray, np.ndarray] | None:  # noqa: ANN001 - HPol
     """``(lower, upper)`` of U when every row of U is ``±c·e_i`` (c > 0), else ``None``."""
     if U is None or U.A.size == 0:
         return None
-    m = U.A.shape[1]
-    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
-    for a, b in zip(U.A, U.b, strict=True):
-        nz = np.flatnonzero(a)
-        if nz.size != 1:
-            return None
-        i = int(nz[0])
-        if a[i] > 0:
-            hi[i] = min(hi[i], b / a[i])
-        else:
-            lo[i] = max(lo[i], b / a[i])
-    return lo, hi
+    return axis_bounds(U)
 
 
 def applied_input(u: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:

@@ -242,3 +242,20 @@ class _RowLP:
     def drop(self, i: int) -> None:
         self.b[i] = np.inf
         self.plp.set_upper(i, np.inf)
+
+
+def axis_bounds(P: HPolytope, rtol: float = 0.0) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lower, upper)`` of P when every row is ±(a multiple of) a unit vector, entries below
+    ``rtol·max|a|`` counting as zero (bounds a row does not give are ∓inf); else ``None``."""
+    n = P.dim
+    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+    for a, b in zip(P.A, P.b, strict=True):
+        nz = np.flatnonzero(np.abs(a) > rtol * np.abs(a).max())
+        if nz.size != 1:
+            return None
+        i = int(nz[0])
+        if a[i] > 0:
+            hi[i] = min(hi[i], b / a[i])
+        else:
+            lo[i] = max(lo[i], b / a[i])
+    return lo, hi

@@ -79,6 +79,11 @@ def interval_product(lower: object, upper: object) -> str:
                       for lo, up in zip(np.ravel(lower), np.ravel(upper), strict=True))
 
 
+def _row_support(rows: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``h(conv rows, y) = max_j yᵀ rows_j`` per row of Y."""
+    return np.max(np.atleast_2d(Y) @ rows.T, axis=1)
+
+
 @dataclass(frozen=True, eq=False)
 class PointState:
     """``x₀ = x`` surely (the spec's vector): draws nothing."""
@@ -298,7 +303,7 @@ class EmpiricalStates:
         return f"x₀ drawn with replacement from {len(self.data)} samples"
 
     def support(self, Y: np.ndarray) -> np.ndarray:
-        return np.max(np.atleast_2d(Y) @ self.data.T, axis=1)
+        return _row_support(self.data, Y)
 
     def point_label(self, i: int) -> str:
         return f"sample row {int(self._hull_rows()[i])}"
@@ -328,7 +333,7 @@ class GivenStates:
         return f"x₀ given per run ({len(self.rows)} rows)"
 
     def support(self, Y: np.ndarray) -> np.ndarray:
-        return np.max(np.atleast_2d(Y) @ self.rows.T, axis=1)
+        return _row_support(self.rows, Y)
 
     def point_label(self, i: int) -> str:
         return f"run {i}'s x₀"

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.sets.polytope import HPolytope, axis_bounds
 from umpc_cli.errors import AssumptionError, BadInputError
 
 _TOL = 1e-9
@@ -109,21 +109,12 @@ class InputGrid:
 
 
 def box_bounds(P: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(lower, upper)`` if every row of P is ±(a multiple of) a unit vector, else None."""
-    n = P.dim
-    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
-    for a, b in zip(P.A, P.b, strict=True):
-        nz = np.flatnonzero(np.abs(a) > _TOL * np.abs(a).max())
-        if nz.size != 1:
-            return None
-        d = int(nz[0])
-        if a[d] > 0:
-            hi[d] = min(hi[d], b / a[d])
-        else:
-            lo[d] = max(lo[d], b / a[d])
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+    """``(lower, upper)`` if every row of P is ±(a multiple of) a unit vector and P is
+    bounded, else None."""
+    box = axis_bounds(P, _TOL)
+    if box is None or not (np.all(np.isfinite(box[0])) and np.all(np.isfinite(box[1]))):
         return None
-    return lo, hi
+    return box
 
 
 def bounding_box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:
