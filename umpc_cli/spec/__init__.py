@@ -32,8 +32,9 @@ from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.errors import SpecError, SpecIssue
+from umpc_cli.spec.keys import keys_at
 from umpc_cli.spec.matrices import describe
-from umpc_cli.spec.models import Spec, all_field_names
+from umpc_cli.spec.models import Spec
 from umpc_cli.spec.semantic import check_spec, raw_shape_issues
 from umpc_cli.spec.to_problem import load_problem
 from umpc_cli.spec.yaml_io import YamlDocument, join_path, parse_yaml, read_text
@@ -140,7 +141,6 @@ _TYPE_WORDS = {
     "model_attributes_type": "a mapping",
     "list_type": "a list",
 }
-_FIELDS = sorted(all_field_names())
 
 
 def _suggest(word: str, options: list[str]) -> str:
@@ -151,8 +151,8 @@ def _suggest(word: str, options: list[str]) -> str:
 def _message(err: dict[str, Any]) -> str:
     kind, value, ctx = err["type"], err.get("input"), err.get("ctx") or {}
     if kind == "extra_forbidden":
-        key = str(err["loc"][-1])
-        return f"unknown key '{key}'{_suggest(key, _FIELDS)}"
+        key = str(err["loc"][-1])  # suggest only keys valid at this place
+        return f"unknown key '{key}'{_suggest(key, keys_at(tuple(err['loc'])))}"
     if kind == "missing":
         return "required key is missing"
     if kind in _TYPE_WORDS:

@@ -446,13 +446,3 @@ class Spec(_Model):
             )
         return v
 
-
-def all_field_names() -> set[str]:
-    """Every key a spec may use (for did-you-mean hints)."""
-    names: set[str] = set()
-    stack: list[type[BaseModel]] = [_Model]
-    while stack:
-        for sub in stack.pop().__subclasses__():
-            names |= set(sub.model_fields)
-            stack.append(sub)
-    return names
