@@ -86,6 +86,7 @@ class Problem:
     spec_sha256: str = ""
     budget: Budget = field(default_factory=Budget)  # time limit, progress (set by the edge)
     E: np.ndarray | None = None
+    E_form: str = ""  # how E was obtained (given discrete, or sampled from Ec), for validate
     names: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     dt: float | None = None

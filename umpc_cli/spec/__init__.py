@@ -242,6 +242,7 @@ def _disturbance_rows(problem: Problem) -> list[tuple[str, str]]:
     return [
         ("disturbance input E", f"{_fmt(problem.E)}  (w = E d, d ∈ ℝ^{problem.q}; "
                                 f"W = E D is {rank}-dimensional in ℝ^{problem.n})"),
+        *([("E from", problem.E_form)] if problem.E_form else []),
         ("D (set of d)", _set_text(problem.d_set)),
         ("distribution of d", _dist_text(problem.d_distribution)),
     ]

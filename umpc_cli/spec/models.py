@@ -228,10 +228,13 @@ class Disturbance(_Model):
     """Bounded support (when there is one) and how w is drawn.
 
     With ``input`` (a matrix E, n × q) the disturbance is ``w = E d``: ``set`` and
-    ``distribution`` then describe the q-dimensional d, and W = E D may be flat.
+    ``distribution`` then describe the q-dimensional d, and W = E D may be flat. With a
+    continuous-time system, ``input_c`` (Ec, ẋ = Ac x + Bc u + Ec d) is sampled with it
+    instead (d held over each period); the two are exclusive.
     """
 
     input: Matrix | None = None
+    input_c: Matrix | None = None
     set: SetSpec | None = None
     distribution: DistributionSpec | None = None
 

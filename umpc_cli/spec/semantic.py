@@ -286,13 +286,25 @@ def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
     if dist is None:
         return
     q, dim_name = n, "n"
-    if dist.input is not None:
-        E = _arr(dist.input)
-        if not c.shape("disturbance.input", E, n, None, f" (E is n×q, n = {n})"):
+    key, given = ("input_c", dist.input_c) if dist.input_c is not None else ("input", dist.input)
+    if dist.input is not None and dist.input_c is not None:
+        c.add("disturbance.input_c", "give disturbance.input (a discrete-time E) or "
+              "disturbance.input_c (a continuous-time Ec, sampled with the system), not both")
+        return
+    if key == "input_c" and not isinstance(spec.system, ContinuousSystem):
+        c.add("disturbance.input_c", "a continuous-time Ec needs a continuous-time system "
+              "{Ac, Bc, dt, discretization} to be sampled with; for a discrete system give "
+              "disturbance.input (E)")
+        return
+    if given is not None:
+        name = "Ec" if key == "input_c" else "E"
+        E = _arr(given)
+        if not c.shape(f"disturbance.{key}", E, n, None, f" ({name} is n×q, n = {n})"):
             return
         q, dim_name = E.shape[1], "q"
         for j in np.flatnonzero(~np.any(E != 0, axis=0)):
-            c.add("disturbance.input", f"column {j} of E is zero (d[{j}] would have no effect)")
+            c.add(f"disturbance.{key}",
+                  f"column {j} of {name} is zero (d[{j}] would have no effect)")
     if dist.set is not None:
         _check_set(c, "disturbance.set", dist.set, q, dim_name, constraint=False)
     if dist.distribution is not None:

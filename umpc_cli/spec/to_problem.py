@@ -1,6 +1,7 @@
 """Validated spec → :class:`umpc_cli.core.problem.Problem` (the only module that knows both).
 
-Continuous time is discretized (Euler or zero-order hold), constraint sets become
+Continuous time is discretized (Euler or zero-order hold, with ``disturbance.input_c``
+jointly with the system), constraint sets become
 H-polytopes, the disturbance set and law become core sets and distributions, and the CLI
 overrides (``--method``, ``--disturbance``, ``--runs``, ``--steps``, ``--seed``,
 ``--horizon``) are applied and validated.
@@ -56,22 +57,29 @@ if TYPE_CHECKING:
 
 
 def discretize(
-    Ac: np.ndarray, Bc: np.ndarray, dt: float, method: str
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(A, B)`` of ``ẋ = Ac x + Bc u`` sampled with period ``dt``.
+    Ac: np.ndarray, Bc: np.ndarray, dt: float, method: str, Ec: np.ndarray | None = None
+) -> tuple[np.ndarray, ...]:
+    """``(A, B)`` of ``ẋ = Ac x + Bc u`` sampled with period ``dt``; ``(A, B, E)`` with a
+    continuous-time disturbance input ``Ec`` (``ẋ = Ac x + Bc u + Ec d``).
 
-    Euler: ``A = I + dt Ac``, ``B = dt Bc``. Zero-order hold: the blocks of
-    ``expm([[Ac, Bc], [0, 0]] dt) = [[A, B], [0, I]]``.
+    u and d are held over each period. Euler: ``A = I + dt Ac``, ``B = dt Bc``,
+    ``E = dt Ec``. Zero-order hold of ``[Ac Bc Ec]`` jointly: the blocks of
+    ``expm([[Ac, Bc, Ec], [0, 0, 0], [0, 0, 0]] dt) = [[A, B, E], [0, I, 0], [0, 0, I]]``,
+    i.e. ``A = e^{Ac dt}``, ``[B E] = ∫₀^dt e^{Ac s} ds [Bc Ec]``.
     """
+    G = Bc if Ec is None else np.hstack([Bc, Ec])
     n, m = Bc.shape
     if method == "euler":
-        return np.eye(n) + dt * Ac, dt * Bc
-    from scipy.linalg import expm
+        Ad, Gd = np.eye(n) + dt * Ac, dt * G
+    else:
+        from scipy.linalg import expm
 
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = Ac, Bc
-    E = expm(M * dt)
-    return E[:n, :n], E[:n, n:]
+        k = G.shape[1]
+        M = np.zeros((n + k, n + k))
+        M[:n, :n], M[:n, n:] = Ac, G
+        X = expm(M * dt)
+        Ad, Gd = X[:n, :n], X[:n, n:]
+    return (Ad, Gd) if Ec is None else (Ad, Gd[:, :m], Gd[:, m:])
 
 
 def constraint_polytope(S: SetSpec, dim: int) -> HPolytope | None:
@@ -296,10 +304,23 @@ def to_problem(loaded: LoadedSpec) -> Problem:
     """The core problem of a validated spec, as written (no overrides)."""
     spec: Spec = loaded.spec
     sysm = spec.system
+    dist = spec.disturbance
+    Ec = None if dist is None or dist.input_c is None else np.array(dist.input_c, dtype=float)
+    E, E_form = None, ""
     if isinstance(sysm, ContinuousSystem):
-        A, B = discretize(np.array(sysm.Ac), np.array(sysm.Bc), sysm.dt, sysm.discretization)
+        sampled = discretize(np.array(sysm.Ac), np.array(sysm.Bc), sysm.dt,
+                             sysm.discretization, Ec)
+        A, B = sampled[:2]
+        if Ec is not None:
+            E = sampled[2]
+            E_form = (f"{'ZOH' if sysm.discretization == 'zoh' else 'Euler'} of "
+                      f"disturbance.input_c (Ec) with the system, dt = {sysm.dt:g} s, d held "
+                      "over each period")
     else:
         A, B = np.array(sysm.A), np.array(sysm.B)
+    if dist is not None and dist.input is not None:
+        E = np.array(dist.input, dtype=float)
+        E_form = "disturbance.input, discrete time as given"
     n = A.shape[0]
     con = spec.constraints
     X = constraint_polytope(con.state, n) if con.state is not None else None
@@ -307,10 +328,8 @@ def to_problem(loaded: LoadedSpec) -> Problem:
     mixed = None
     if con.mixed is not None:
         mixed = tuple(np.array(a) for a in (con.mixed.C, con.mixed.D, con.mixed.b))
-    W, D, E = None, None, None
-    if spec.disturbance is not None:
-        dist = spec.disturbance
-        E = None if dist.input is None else np.array(dist.input, dtype=float)
+    W, D = None, None
+    if dist is not None:
         q = n if E is None else E.shape[1]
         if dist.set is not None:
             W = core_set(dist.set, q)
@@ -349,6 +368,7 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         seed=sim.seed,
         spec_sha256=loaded.sha256,
         E=E,
+        E_form=E_form,
         names=_labels(spec.names),
         units=_labels(spec.units),
         dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
