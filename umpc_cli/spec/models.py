@@ -210,12 +210,13 @@ SampleAs = Annotated[
 
 
 class MomentsDist(_Model):
-    """Only mean and covariance are known to the design; simulation draws from ``sample_as``."""
+    """Only mean and covariance are known to the design; simulation draws from ``sample_as``
+    (default without ``disturbance.set``: the Gaussian with these moments)."""
 
     type: Literal["moments"]
     mean: Vector
     cov: Matrix
-    sample_as: SampleAs
+    sample_as: SampleAs | None = None
 
 
 DistributionSpec = Annotated[

@@ -365,8 +365,14 @@ def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, 
             f"{path}.cov", cov, "cov"
         ):
             c.definite(f"{path}.cov", cov, False, "cov")
-    if isinstance(d, MomentsDist):
-        _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n, dim_name)
+    if isinstance(d, MomentsDist) and d.sample_as is None and S is not None:
+        c.add(f"{path}.sample_as", "how simulation draws w is needed with a disturbance.set: "
+              "the default, the Gaussian with these moments, leaves the set; give sample_as "
+              "(e.g. {type: truncated_gaussian, mean, cov} or {type: uniform}), or drop the "
+              "set")
+    elif isinstance(d, MomentsDist):
+        if d.sample_as is not None:
+            _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n, dim_name)
 
 
 def _polytopic(S: SetSpec) -> bool:

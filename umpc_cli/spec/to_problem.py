@@ -243,6 +243,8 @@ def core_distribution(
         return G
     if isinstance(d, TruncatedGaussianDist):
         return TruncatedGaussian(G, W)
+    if d.sample_as is None:  # the Gaussian with these moments (no set: checked before)
+        return Moments(G.mu, G.sigma, G)
     return Moments(G.mu, G.sigma, core_distribution(d.sample_as, W, n, loaded, f"{path}.sample_as"))
 
 

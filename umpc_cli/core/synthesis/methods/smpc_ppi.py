@@ -18,6 +18,7 @@ import numpy as np
 
 from umpc_cli.core.distributions import Distribution, Gaussian, Moments
 from umpc_cli.core.linalg import min_eig_sym
+from umpc_cli.core.moments import DesignMoments, design_moments
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import LinearImage
@@ -143,16 +144,56 @@ def nominal_ocp(problem: Problem, P: np.ndarray, Z: HPolytope, V: HPolytope,
     return NominalOCP(H, A_eq, np.vstack(rows), np.concatenate(rhs), n, m, N)
 
 
-def moments(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
-    """``(μ, Σ)`` of d (Assumption 4.1-3; ``d = w`` without a disturbance input);
-    nothing else of the law is used."""
+def moments(problem: Problem) -> DesignMoments:
+    """The mean and covariance of d the design uses (Assumption 4.1-3; ``d = w`` without a
+    disturbance input): exact where the law has them in closed form, else a safe pair
+    ``M ⪰ E[(d − c)(d − c)ᵀ]`` (:mod:`umpc_cli.core.moments`); nothing else of the law is
+    used. :func:`requirements` ran before, so a pair exists."""
+    got = design_moments(problem.d_distribution)
+    assert got is not None  # noqa: S101 - requirements() refused the spec otherwise
+    return got
+
+
+def requirements(problem: Problem) -> None:
+    """Everything the method needs, checked at once: one message names every gap.
+
+    Raises
+    ------
+    AssumptionError
+        The law of d has no known mean and covariance, ``constraints.mixed`` is given, no
+        input polytope U, or hard input constraints (no ``input_risk``) without a bounded law.
+    """
+    needs: list[tuple[str, str]] = []
     d = problem.d_distribution
-    if d is None or d.mean is None or d.cov is None:
-        raise AssumptionError(
-            f"{METHOD} needs the mean and covariance of w (Assumption 4.1-3): give "
-            "disturbance.distribution with known moments (e.g. {type: moments, mean, cov})",
-            check="disturbance.distribution", field="disturbance.distribution")
-    return np.asarray(d.mean, dtype=float), np.atleast_2d(np.asarray(d.cov, dtype=float))
+    if design_moments(d) is None:
+        needs.append(("disturbance.distribution",
+                      "the mean and covariance of w (Assumption 4.1-3): give a law that has "
+                      "them, e.g. {type: gaussian, mean, cov}, {type: truncated_gaussian, "
+                      "mean, cov} on disturbance.set, {type: uniform} on a full-dimensional "
+                      "set, or {type: moments, mean, cov}"))
+    if problem.mixed is not None:
+        needs.append(("constraints.mixed", "no mixed constraints (ch. 4 has state and input "
+                      "constraints only): remove constraints.mixed"))
+    if problem.U is None:
+        needs.append(("constraints.input", "an input constraint polytope U "
+                      "(Assumption 4.1-2)"))
+    _, eps_u = risks(problem)
+    if eps_u is None and problem.U is not None and (problem.W is None or not bounded_law(d)):
+        why = ("w is drawn from a law with unbounded support (Gaussian)" if not bounded_law(d)
+               else "no bounded disturbance.set is given")
+        needs.append(("controller.chance.input_risk",
+                      "a chance constraint on u, controller.chance.input_risk (e.g. 0.2 as in "
+                      f"§4.5): inputs are hard without it, and {why}; or else a bounded law "
+                      "(disturbance.set with type uniform, truncated_gaussian, vertices or "
+                      "samples)"))
+    if needs:
+        listed = ("; ".join(f"({i}) {what} [{field}]" for i, (field, what) in
+                            enumerate(needs, 1)) if len(needs) > 1
+                  else f"{needs[0][1]} [{needs[0][0]}]")
+        head = f"{METHOD} needs " + (f"{len(needs)} more things: " if len(needs) > 1 else "")
+        raise AssumptionError(head + listed,
+                              check=needs[0][0], field=needs[0][0],
+                              fields=[f for f, _ in needs])
 
 
 def risks(problem: Problem) -> tuple[float, float | None]:
@@ -322,18 +363,13 @@ def design(problem: Problem) -> Design:
     Raises
     ------
     AssumptionError
-        No moments of w, mixed constraints or no U (outside ch. 4), an unbounded Trodden
+        Anything :func:`requirements` names (every gap at once), an unbounded Trodden
         LP (``A_K`` not stable), or an empty ``Z_f`` (:class:`EmptySetError`).
     """
     timer = Timer(problem.budget)
-    mu, Sigma = moments(problem)
-    if problem.mixed is not None:
-        raise AssumptionError(f"{METHOD} handles state and input constraints only (ch. 4); "
-                              "constraints.mixed is not supported", check="constraints.mixed",
-                              field="constraints.mixed")
-    if problem.U is None:
-        raise AssumptionError(f"{METHOD} needs an input constraint polytope U "
-                              "(Assumption 4.1-2)", check="U given", field="constraints.input")
+    requirements(problem)
+    mom = moments(problem)
+    mu, Sigma = mom.mean, mom.cov
     A, B, n = problem.A, problem.B, problem.n
     X = problem.X if problem.X is not None else HPolytope(np.zeros((0, n)), np.zeros(0))
     eps_x, eps_u = risks(problem)
@@ -347,6 +383,10 @@ def design(problem: Problem) -> Design:
         Check("Σ_d ≻ 0 (Assumption 4.1-3, on d)" if problem.E is not None else
               "Σ_ω ≻ 0 (Assumption 4.1-3)", min_eig_sym(Sigma) > 0, min_eig_sym(Sigma),
               f"min eigenvalue {min_eig_sym(Sigma):.3g}", "disturbance.distribution"),
+        Check("mean and covariance of d (Assumption 4.1-3)" if problem.E is not None else
+              "mean and covariance of w (Assumption 4.1-3)", True, None,
+              mom.how + ("" if mom.exact else "; the Chebyshev bound (4.12) holds for any "
+                        "M ⪰ E[(w − c)(w − c)ᵀ]"), "disturbance.distribution"),
         Check("Q ≻ 0, R ≻ 0 (4.25)", min(min_eig_sym(problem.Q), min_eig_sym(problem.R)) > 0,
               min(min_eig_sym(problem.Q), min_eig_sym(problem.R)),
               "smallest eigenvalue of Q and R", "cost"),
@@ -394,6 +434,8 @@ def design(problem: Problem) -> Design:
         ocp = nominal_ocp(problem, P, Z, V, Z_f)
     info: dict = {"normals": int(res_x.R.n_facets if normals is None else normals.shape[0]),
                   "eps_x": eps_x, "eps_u": eps_u,
+                  "moments": {"mean": mom.mean, "cov": mom.cov, "exact": mom.exact,
+                              "how": mom.how, "beta": mom.beta},
                   "chance": chance_block(eps_x, eps_u, problem.X is not None, True,
                                          problem.options.get("chance") or {}),
                   "trodden_lp_iterations_x": res_x.lp_iterations,
