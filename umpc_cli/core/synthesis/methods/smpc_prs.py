@@ -158,12 +158,24 @@ def prs_ellipsoid(dist: Distribution, W: ConvexSet, eps: float) -> tuple[ConvexS
             return Ellipsoid(S, mu, np.sqrt(r2)), "Gaussian quantile χ²_n(p) (correlation ineq.)"
         return None, "worst case (truncation set not symmetric about the mean)"
     if isinstance(dist, Gaussian):
-        raise AssumptionError(f"{METHOD}: a Gaussian has unbounded support, but ch. 5 needs "
-                              "w supported on the bounded W; use truncated_gaussian",
-                              check="supp ω ⊆ W", field="disturbance.distribution")
+        raise _unbounded_gaussian()
     if dist.mean is not None and dist.cov is not None:
         return ppi.chebyshev_ellipsoid(dist.mean, dist.cov, eps), "Chebyshev (4.12), moments"
     return None, "worst case (no moments known)"
+
+
+GAUSSIAN_REFUSED = (
+    f"{METHOD} (ch. 5, reconstructed) needs w supported on a bounded disturbance.set: its "
+    "robust invariance (X_f, the worst-case part of the tightening) and its hard inputs hold "
+    "for every w ∈ W, and a Gaussian has unbounded support. Give disturbance.set with "
+    "{type: truncated_gaussian, mean, cov} (the χ²-quantile PRS E(Σ, μ, χ²_n(1 − ε)) is used "
+    "when the set is symmetric about the mean), or use smpc-ppi, which takes an untruncated "
+    "Gaussian")
+
+
+def _unbounded_gaussian() -> AssumptionError:
+    return AssumptionError(GAUSSIAN_REFUSED, check="supp ω ⊆ W",
+                           field="disturbance.distribution")
 
 
 def prs_support(E: ConvexSet | None, W: ConvexSet, Y: np.ndarray) -> np.ndarray:
@@ -191,6 +203,8 @@ def design(problem: Problem) -> Design:
         or an empty ``X_f`` (:class:`EmptySetError`).
     """
     timer = Timer(problem.budget)
+    if isinstance(problem.d_distribution, Gaussian):  # before "needs a set": say why
+        raise _unbounded_gaussian()
     W, checks = disturbance_set(problem, METHOD)
     dist = problem.distribution
     if dist is None:
