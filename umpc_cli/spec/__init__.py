@@ -221,7 +221,9 @@ SPEC_SCHEMA_ID = "urn:umpc:spec:v1"
 
 def spec_json_schema() -> dict[str, Any]:
     """JSON Schema (draft 2020-12) of the spec, for editors and CI linting."""
-    schema = Spec.model_json_schema()
+    from umpc_cli.spec.field_docs import describe_fields
+
+    schema = describe_fields(Spec.model_json_schema())
     return {"$schema": "https://json-schema.org/draft/2020-12/schema", "$id": SPEC_SCHEMA_ID,
             **schema}
 
