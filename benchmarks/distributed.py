@@ -111,8 +111,8 @@ def run_once(work: MissionChunks, executor) -> tuple[float, float, MissionCounts
 def _plain_part(missions: int, chunk: int, part: int, parts: int, barrier) -> float:  # noqa: ANN001
     """In a fresh process: design, wait for the others, then compute chunks
     ``part, part + parts, …`` in-process (no Dask, no chunk files); returns their wall time."""
-    from umpc_cli.cli.pipeline import make_design
     from umpc_cli.distributed.malloc import keep_freed_memory
+    from umpc_cli.pipeline.stages import make_design
 
     keep_freed_memory()
     with threadpool_limits(limits=1):
@@ -153,7 +153,7 @@ def main() -> None:
                     help="empty chunks for the direct per-chunk overhead")
     args = ap.parse_args()
 
-    from umpc_cli.cli.pipeline import make_design
+    from umpc_cli.pipeline.stages import make_design
 
     with threadpool_limits(limits=1):
         p = load_problem(SPEC)

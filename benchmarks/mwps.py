@@ -23,8 +23,9 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.simulation.missions import run_chunk
 from umpc_cli.core.synthesis.registry import design_function
-from umpc_cli.core.verification.mwps import certificate, combine, run_chunk
+from umpc_cli.core.verification.mwps import certificate, combine
 from umpc_cli.core.verification.stats import clopper_pearson
 from umpc_cli.spec import load_problem
 

@@ -17,7 +17,7 @@ from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.base import Controller as CoreController
 from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
 from umpc_cli.core.controllers.export import ReferenceController
-from umpc_cli.core.simulation.seeding import CONTROLLER_STREAM, RunStreams
+from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design as CoreDesign
 from umpc_cli.core.synthesis.registry import design_function
@@ -114,7 +114,7 @@ class Design:
         """
         import hashlib
 
-        from umpc_cli.cli.export import export_design, export_tables
+        from umpc_cli.pipeline.export import export_design, export_tables
 
         path = self.save(folder)
         if self.method == "mwcc-dp":
@@ -215,7 +215,7 @@ def design(spec: Spec | str | Path, method: str | None = None) -> Design:
     t = time.perf_counter()
     core = fn(problem)
     core.timings_s["total"] = time.perf_counter() - t
-    from umpc_cli.cli.pipeline import initial_state_checks
+    from umpc_cli.pipeline.stages import initial_state_checks
 
     core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
     return Design(core, spec)

@@ -15,26 +15,26 @@ from umpc._design import Design
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
-from umpc_cli.cli.certify import (
+from umpc_cli.core.initial_state import GivenStates, InitialState
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.summary import summarize
+from umpc_cli.core.verification import mwps, sequential
+from umpc_cli.distributed.chunks import InProcess, run_chunks
+from umpc_cli.distributed.tasks import MissionChunks
+from umpc_cli.errors import BadInputError
+from umpc_cli.pipeline.certify import (
     CERTIFY_CHUNK,
     DEFAULT_MAX_MISSIONS,
     certifies,
     design_target,
     method_guarantee,
 )
-from umpc_cli.cli.pipeline import (
+from umpc_cli.pipeline.stages import (
     assert_checks,
     check_initial_state,
     require_initial_law,
     simulate_chunks,
 )
-from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
-from umpc_cli.core.simulation.initial_state import GivenStates, InitialState
-from umpc_cli.core.simulation.summary import summarize
-from umpc_cli.core.verification import mwps, sequential
-from umpc_cli.distributed.chunks import InProcess, run_chunks
-from umpc_cli.distributed.tasks import MissionChunks
-from umpc_cli.errors import BadInputError
 from umpc_cli.report.documents import certificate_document, simulation_document
 from umpc_cli.report.html import build_report
 from umpc_cli.report.schemas import validate_document

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import umpc
-from umpc_cli.core.simulation.initial_state import UniformBox, initial_states
+from umpc_cli.core.initial_state import UniformBox, initial_states
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "configs" / "examples" / \
     "mwps_double_integrator_x0_box.yaml"

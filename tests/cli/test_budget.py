@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from umpc_cli.cli import budget as cli_budget
 from umpc_cli.cli.app import main
 from umpc_cli.core.budget import Budget
 from umpc_cli.errors import TimeLimitError
+from umpc_cli.pipeline import budget as cli_budget
 
 ROOT = Path(__file__).resolve().parents[2]
 CART = ROOT / "configs" / "examples" / "cart3.yaml"

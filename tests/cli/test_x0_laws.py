@@ -14,8 +14,8 @@ import pytest
 
 from tests.cli import run
 from umpc_cli.artifacts.identity import fingerprint, problem_identity
-from umpc_cli.core.simulation.initial_state import UniformBox, initial_states
-from umpc_cli.core.simulation.seeding import DISTURBANCE_STREAM, run_generator
+from umpc_cli.core.initial_state import UniformBox, initial_states
+from umpc_cli.core.seeding import DISTURBANCE_STREAM, run_generator
 from umpc_cli.spec import load_problem
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -188,7 +188,7 @@ def test_samples_law_records_file_rows_and_sha256(tmp_path: Path,
 
 
 def test_certificate_does_not_depend_on_the_chunk_size(tmp_path: Path) -> None:
-    from umpc_cli.cli.certify import run_certificate
+    from umpc_cli.pipeline.certify import run_certificate
 
     def progress(*_a: object):  # noqa: ANN202
         from contextlib import nullcontext
@@ -267,7 +267,7 @@ def test_verify_mwps_refuses_a_law_partly_outside_X(
 def test_simulated_x0_draws_do_not_depend_on_the_chunk_size(tmp_path: Path) -> None:
     from contextlib import nullcontext
 
-    from umpc_cli.cli.pipeline import run_simulation
+    from umpc_cli.pipeline.stages import run_simulation
 
     def progress(*_a: object):  # noqa: ANN202
         return nullcontext(lambda _k: None)

@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.simulation.initial_state import (
+from umpc_cli.core.initial_state import (
     EmpiricalStates,
     PointState,
     UniformBox,
     initial_states,
     uniform_on_polytope,
 )
-from umpc_cli.core.simulation.seeding import INITIAL_STATE_STREAM, run_generator
+from umpc_cli.core.seeding import INITIAL_STATE_STREAM, run_generator
+from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.errors import BadInputError
 
 TRIANGLE = HPolytope(np.array([[-1.0, 0.0], [0.0, -1.0], [1.0, 1.0]]), np.array([0.0, 0.0, 1.0]))

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from umpc_cli.artifacts.runs import ChunkStore
-from umpc_cli.cli.pipeline import make_design
 from umpc_cli.distributed.chunks import InProcess, run_chunks
 from umpc_cli.distributed.tasks import STATS_PREFIX, MissionChunks, SimulationChunks
 from umpc_cli.errors import InterruptedRun
+from umpc_cli.pipeline.stages import make_design
 from umpc_cli.spec import load_problem
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "thesis"
@@ -127,7 +127,8 @@ def test_simulation_chunks_do_not_depend_on_earlier_chunks(ex31) -> None:  # noq
 
 
 def test_mission_chunks_give_the_counts_of_run_missions() -> None:
-    from umpc_cli.core.verification.mwps import combine, run_missions
+    from umpc_cli.core.simulation.missions import run_missions
+    from umpc_cli.core.verification.mwps import combine
 
     p = load_problem(CONFIGS / "ch7_mwps_double_integrator.yaml")
     design, x0 = make_design(p), np.asarray(p.x0, dtype=float)

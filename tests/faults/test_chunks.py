@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import umpc_cli.core.verification.mwps as mwps
+import umpc_cli.core.simulation.missions as missions
 import umpc_cli.distributed.tasks as tasks
 from umpc_cli.cli.app import main
 
@@ -82,7 +82,7 @@ def test_tampered_mission_chunk_is_recomputed(case: str, reason: str, mwps_ref: 
                                               tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                               capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "run"
-    files = _partial(monkeypatch, MWPS, out, mwps, "run_chunk", 2)
+    files = _partial(monkeypatch, MWPS, out, missions, "run_chunk", 2)
     assert len(files) == 2
     victim = files[1]
     if case == "successes-forged":
@@ -95,11 +95,11 @@ def test_tampered_mission_chunk_is_recomputed(case: str, reason: str, mwps_ref: 
         np.savez(victim, **arrays)
     elif case == "foreign-seed":
         other = tmp_path / "seed1"
-        foreign = _partial(monkeypatch, [*MWPS, "--seed", "1"], other, mwps, "run_chunk", 2)
+        foreign = _partial(monkeypatch, [*MWPS, "--seed", "1"], other, missions, "run_chunk", 2)
         shutil.copy(foreign[1], victim)
     else:
         victim.write_bytes(victim.read_bytes()[:100])
-    calls, err = _resume(monkeypatch, capsys, MWPS, out, mwps, "run_chunk")
+    calls, err = _resume(monkeypatch, capsys, MWPS, out, missions, "run_chunk")
     assert calls == [1, 2]  # the bad chunk and the missing one
     assert "recomputed 1 stored chunk" in err and reason in err, err
     same_artifacts(mwps_ref, out, "certificate.json")

@@ -22,8 +22,8 @@ from umpc_cli.core.controllers.base import Controller, StepResult
 from umpc_cli.core.controllers.methods.mwcc_dp import MWCCDPController
 from umpc_cli.core.distributions import Gaussian, Moments
 from umpc_cli.core.problem import Problem
+from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.simulation.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.methods.mwcc_dp import build_model, design_mwcc_dp
 from umpc_cli.core.synthesis.mwcc_dp.evaluate import (

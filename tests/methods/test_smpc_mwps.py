@@ -313,7 +313,7 @@ def test_ch7_example_1e5_missions_shared_pools() -> None:
 @pytest.mark.slow
 def test_ch7_certificate_per_mission_pools() -> None:
     """Independent missions (own sample pools): the exact certificate of S = 0.8863."""
-    from umpc_cli.core.verification.mwps import run_missions
+    from umpc_cli.core.simulation.missions import run_missions
 
     d = design_function("smpc-mwps")(ch7_problem())
     with threadpool_limits(1):
@@ -325,7 +325,7 @@ def test_ch7_certificate_per_mission_pools() -> None:
 
 
 def test_shared_pools_are_not_certified() -> None:
-    from umpc_cli.core.verification.mwps import run_missions
+    from umpc_cli.core.simulation.missions import run_missions
 
     d = design_function("smpc-mwps")(ch7_problem(pools="shared", length=3))
     counts = run_missions(d, np.array([-1.0, 0]), missions=20, length=3, seed=0, chunk=10,

@@ -115,7 +115,7 @@ def test_certificate_verdict_must_follow_from_the_bound(written: dict[str, dict]
 
 
 def test_numpy_documents_validate_before_writing() -> None:
-    from umpc_cli.cli.pipeline import make_design
+    from umpc_cli.pipeline.stages import make_design
     from umpc_cli.report.documents import design_document
     from umpc_cli.spec import load_problem
 

@@ -48,7 +48,7 @@ def test_first_failure_and_as_dict() -> None:
 
 
 def test_law_inside_reports_its_margin() -> None:
-    from umpc_cli.core.simulation.initial_state import UniformBox
+    from umpc_cli.core.initial_state import UniformBox
 
     law = UniformBox([-0.5, -1.0], [0.5, 1.5])  # margins 0.5, 0.5 (x₂ ≤ 2), 0.5, 1.0
     c = initial_law_in_constraints(X, law)
@@ -63,7 +63,7 @@ def test_law_inside_reports_its_margin() -> None:
 
 def test_law_outside_names_the_row_and_a_violating_point() -> None:
     """x₂ up to 2.3 > 2: row 1 (x₂ ≤ 2) violated by 0.3, at a vertex with x₂ = 2.3."""
-    from umpc_cli.core.simulation.initial_state import PointState, UniformBox
+    from umpc_cli.core.initial_state import PointState, UniformBox
 
     law = UniformBox([-0.5, 0.0], [0.5, 2.3])
     c = initial_law_in_constraints(X, law)

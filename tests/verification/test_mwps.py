@@ -12,6 +12,7 @@ from umpc_cli.core.distributions import Gaussian, UniformOnSet
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.basic import Box
 from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.simulation.missions import run_chunk, run_missions
 from umpc_cli.core.synthesis.registry import design_function, registered_methods
 from umpc_cli.core.verification.mwps import (
     MissionCounts,
@@ -20,8 +21,6 @@ from umpc_cli.core.verification.mwps import (
     combine,
     mission_outcomes,
     missions_needed,
-    run_chunk,
-    run_missions,
     stagewise,
     stagewise_level,
 )

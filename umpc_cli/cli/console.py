@@ -44,7 +44,7 @@ class Output:
     @contextmanager
     def progress(self, description: str, total: int):  # noqa: ANN201
         """A progress bar on stderr (off with --json/--quiet); yields ``advance(n)``."""
-        from umpc_cli.cli.budget import enter
+        from umpc_cli.pipeline.budget import enter
 
         enter(description, has_bar=self.show)  # the stage a --time-limit names
         if not self.show:

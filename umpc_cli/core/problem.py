@@ -21,7 +21,7 @@ from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 
 if TYPE_CHECKING:
-    from umpc_cli.core.simulation.initial_state import InitialState
+    from umpc_cli.core.initial_state import InitialState
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,7 +58,7 @@ class Problem:
 
     ``x0`` is the spec's initial state when it is a point; when ``simulation.x0`` is a
     law of initial states, ``x0`` is ``None`` and ``initial_state`` holds the law
-    (:mod:`umpc_cli.core.simulation.initial_state`), each run drawing its own x₀.
+    (:mod:`umpc_cli.core.initial_state`), each run drawing its own x₀.
     """
 
     name: str

@@ -19,9 +19,10 @@ import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import Distribution
+from umpc_cli.core.initial_state import InitialState
 from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.simulation import missions
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.simulation.initial_state import InitialState
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps
 
@@ -69,7 +70,7 @@ class SimulationChunks:
 
 @dataclass(frozen=True, eq=False)
 class MissionChunks:
-    """Missions ``i·chunk …`` per chunk i (:func:`~umpc_cli.core.verification.mwps.run_chunk`):
+    """Missions ``i·chunk …`` per chunk i (:func:`~umpc_cli.core.simulation.missions.run_chunk`):
     ``missions``, ``successes``, ``stage_safe`` (per stage), ``independent``."""
 
     design: Design
@@ -88,9 +89,9 @@ class MissionChunks:
         return _size(self.missions, self.chunk, index)
 
     def compute(self, index: int) -> dict[str, np.ndarray]:
-        c = mwps.run_chunk(self.design, self.x0, index=index, chunk=self.chunk,
-                           missions=self.missions, length=self.length, seed=self.seed,
-                           safe_set=self.safe_set, controller=self._controller())
+        c = missions.run_chunk(self.design, self.x0, index=index, chunk=self.chunk,
+                               missions=self.missions, length=self.length, seed=self.seed,
+                               safe_set=self.safe_set, controller=self._controller())
         return {"missions": np.array(c.missions), "successes": np.array(c.successes),
                 "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
 

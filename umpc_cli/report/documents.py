@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from umpc_cli import __version__
+from umpc_cli.core.initial_state import initial_state_data
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.simulation.initial_state import initial_state_data
 from umpc_cli.core.synthesis.registry import Design
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.core.simulation.initial_state import interval_product
+from umpc_cli.core.initial_state import interval_product
 from umpc_cli.report.bundle import Bundle, Cell, Section, Table
 
 METHOD_WORDS = {  # what each method is, for the summary sentence (thesis chapters)

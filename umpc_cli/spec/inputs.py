@@ -35,7 +35,7 @@ def disturbance_law(data: Mapping[str, Any]) -> dict[str, Any]:
 def initial_state_law(data: Mapping[str, Any], law: Any = None) -> Any:  # noqa: ANN401
     """``simulation.x0`` as written: a point, or a distribution of initial states, e.g.
     ``{"uniform": {"box": {...}}}``; for samples, ``{"samples": {"file": F, "rows": k}}``
-    (``law``, the problem's :class:`~umpc_cli.core.simulation.initial_state.InitialState`,
+    (``law``, the problem's :class:`~umpc_cli.core.initial_state.InitialState`,
     gives k; the file's sha256 is in :func:`input_hashes`)."""
     x0 = (data.get("simulation") or {}).get("x0")
     if isinstance(x0, Mapping) and isinstance(x0.get("samples"), Mapping):

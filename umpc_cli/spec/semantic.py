@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 from pydantic_core import PydanticCustomError
 
+from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
-from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
 from umpc_cli.spec.matrices import matrix_of, vector_of
 from umpc_cli.spec.models import (

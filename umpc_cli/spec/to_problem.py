@@ -26,16 +26,16 @@ from umpc_cli.core.distributions import (
     UniformOnSet,
     VerticesOf,
 )
-from umpc_cli.core.problem import Problem
-from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
-from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
-from umpc_cli.core.simulation.initial_state import (
+from umpc_cli.core.initial_state import (
     EmpiricalStates,
     InitialState,
     UniformBox,
     uniform_on_polytope,
 )
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.sets.base import ConvexSet
+from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
+from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
 from umpc_cli.errors import BadInputError, SpecError, UmpcWarning
 from umpc_cli.spec.files import contained, npy_problem
 from umpc_cli.spec.models import (

@@ -6,7 +6,6 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -23,6 +22,7 @@ from umpc_cli.cli.commands.options import (
 from umpc_cli.cli.console import Output, table
 from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
+from umpc_cli.pipeline.budget import run_budget
 
 
 def _floats(text: str | None) -> list[float] | None:
@@ -51,8 +51,8 @@ def register(app: typer.Typer) -> None:
         time_limit: TimeLimitOpt = None,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
-        from umpc_cli.cli.comparison import run_comparison
         from umpc_cli.distributed.cluster import cluster_options, open_executor
+        from umpc_cli.pipeline.comparison import run_comparison
 
         o = Output(json, quiet)
         names = [m for m in methods.replace(" ", "").split(",") if m]

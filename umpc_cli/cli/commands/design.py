@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import typer
 
-from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -16,6 +15,7 @@ from umpc_cli.cli.commands.options import (
     TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
+from umpc_cli.pipeline.budget import run_budget
 
 
 def _matrix(M) -> str:  # noqa: ANN001 - a numpy array
@@ -34,7 +34,7 @@ def register(app: typer.Typer) -> None:
                json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
                time_limit: TimeLimitOpt = None, junit: JunitOpt = None) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
-        from umpc_cli.cli.pipeline import assert_checks, run_design
+        from umpc_cli.pipeline.stages import assert_checks, run_design
 
         o = Output(json, quiet)
         with run_budget(o, time_limit), junit_on_failure(junit, "design", spec):

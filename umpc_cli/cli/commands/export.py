@@ -42,7 +42,7 @@ def register(app: typer.Typer) -> None:
         A design whose checks failed is refused (exit 1).
         """
         from umpc_cli.cli.console import Output
-        from umpc_cli.cli.export import run_export
+        from umpc_cli.pipeline.export import run_export
 
         o = Output(json, quiet)
         run = run_export(folder, fmt, out, spec=spec, max_regions=max_regions,

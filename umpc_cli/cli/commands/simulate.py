@@ -6,7 +6,6 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -23,6 +22,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
+from umpc_cli.pipeline.budget import run_budget
 
 
 def register(app: typer.Typer) -> None:
@@ -44,8 +44,8 @@ def register(app: typer.Typer) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         import numpy as np
 
-        from umpc_cli.cli.pipeline import run_simulation
         from umpc_cli.distributed.cluster import cluster_options, open_executor
+        from umpc_cli.pipeline.stages import run_simulation
 
         o = Output(json, quiet)
         cluster = cluster_options(workers, scheduler)  # checked before any work

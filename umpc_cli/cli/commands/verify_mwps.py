@@ -6,7 +6,6 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.budget import run_budget
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -21,6 +20,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
+from umpc_cli.pipeline.budget import run_budget
 
 
 def register(app: typer.Typer) -> None:
@@ -59,8 +59,8 @@ def register(app: typer.Typer) -> None:
         is exact one-sided Clopper–Pearson; --missions auto is a beta-binomial mixture
         confidence sequence, valid whenever it stops.
         """
-        from umpc_cli.cli.certify import run_certificate
         from umpc_cli.distributed.cluster import cluster_options, open_executor
+        from umpc_cli.pipeline.certify import run_certificate
 
         o = Output(json, quiet)
         cluster = cluster_options(workers, scheduler)  # checked before any work

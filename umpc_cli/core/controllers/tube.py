@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from umpc_cli.core.controllers.condensed import Prediction, nominal_cost, predict, stage_rows
 from umpc_cli.core.controllers.parametric import (
     ParametricController,
     ParametricQP,
@@ -12,6 +11,7 @@ from umpc_cli.core.controllers.parametric import (
     stage_shift,
 )
 from umpc_cli.core.sets.polytope import HPolytope
+from umpc_cli.core.synthesis.condensed import Prediction, nominal_cost, predict, stage_rows
 from umpc_cli.core.synthesis.registry import Design
 
 

@@ -20,8 +20,8 @@ from umpc_cli.core.controllers.base import (
     input_box,
 )
 from umpc_cli.core.distributions import Distribution
-from umpc_cli.core.simulation.initial_state import InitialState, initial_states
-from umpc_cli.core.simulation.seeding import (
+from umpc_cli.core.initial_state import InitialState, initial_states
+from umpc_cli.core.seeding import (
     CONTROLLER_STREAM,
     DISTURBANCE_STREAM,
     RunStreams,
@@ -76,8 +76,8 @@ def run_closed_loop(
     """Simulate ``runs`` closed-loop trajectories of ``steps`` steps from ``x0``.
 
     ``x0`` is one state (n,), one per run (runs, n), or a law of x₀
-    (:class:`~umpc_cli.core.simulation.initial_state.InitialState`: run ``first_run + i``
-    draws its own, see :func:`~umpc_cli.core.simulation.initial_state.initial_states`).
+    (:class:`~umpc_cli.core.initial_state.InitialState`: run ``first_run + i``
+    draws its own, see :func:`~umpc_cli.core.initial_state.initial_states`).
     ``disturbance`` overrides the
     problem's distribution (e.g. vertices of W). ``progress(k)`` is called after step k.
 

@@ -1,9 +1,9 @@
-"""Mission-wide probability of safety (MWPS, (7.4)) of any registered controller.
+"""Mission-wide probability of safety (MWPS, (7.4)): from mission counts to a certificate.
 
-``run_missions`` simulates missions in chunks (chunk i holds runs ``i·chunk …``; run j uses
-the disturbance stream ``SeedSequence(seed, spawn_key=(j, 0))`` and the controller stream
-``(j, 1)``, so a chunk's counts depend only on (seed, chunk index, chunk size) and a run
-can be resumed chunk by chunk). A mission succeeds when x₁..x_N̄ all lie in the safe set.
+The missions themselves are simulated by :mod:`umpc_cli.core.simulation.missions` (a
+Monte Carlo estimate is a simulation); here are the verification primitives on their
+outcomes. A mission succeeds when x₁..x_N̄ all lie in the safe set
+(:func:`mission_outcomes`); :class:`MissionCounts` of chunks add up (:func:`combine`).
 ``certificate`` turns (successes, missions) into the exact one-sided Clopper–Pearson
 bounds (a number of missions fixed in advance), ``sequential_certificate`` reports the
 anytime-valid procedure of :mod:`.sequential` (``--missions auto``); ``stagewise`` reports
@@ -12,18 +12,13 @@ the per-stage probabilities and the bound (7.8).
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.distributions import contains
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.simulation.initial_state import InitialState
-from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.sequential import SequentialState
 from umpc_cli.core.verification.stats import (
     clopper_pearson_lower,
@@ -94,23 +89,6 @@ def mission_outcomes(x: np.ndarray, safe_set: ConvexSet) -> tuple[np.ndarray, np
     return inside.all(axis=1), inside
 
 
-def run_chunk(design: Design, x0: np.ndarray | InitialState, *, index: int, chunk: int,
-              missions: int, length: int, seed: int, safe_set: ConvexSet,
-              controller: Controller | None = None) -> MissionCounts:
-    """Missions ``index·chunk … min(missions, (index+1)·chunk) − 1`` (one chunk); for a law
-    of x₀, mission j draws its own from ``SeedSequence(seed, spawn_key=(j, 2))``, so the
-    MWPS is that of x₀ ~ D and the counts do not depend on the chunk size."""
-    first = index * chunk
-    runs = min(chunk, missions - first)
-    if runs <= 0:
-        raise BadInputError(f"chunk {index} is empty ({missions} missions, chunk {chunk})")
-    res = run_closed_loop(design, x0, steps=length, runs=runs, seed=seed, first_run=first,
-                          controller=controller)
-    ok, inside = mission_outcomes(res.x, safe_set)
-    return MissionCounts(runs, int(ok.sum()), inside.sum(axis=0), (int(ok.sum()),), chunk,
-                         bool(design.info.get("missions_independent", True)))
-
-
 def combine(parts: Sequence[MissionCounts]) -> MissionCounts:
     """Counts of several chunks together (in chunk order)."""
     if not parts:
@@ -120,22 +98,6 @@ def combine(parts: Sequence[MissionCounts]) -> MissionCounts:
         np.sum([p.stage_safe for p in parts], axis=0),
         tuple(s for p in parts for s in p.chunk_successes), parts[0].chunk_size,
         all(p.independent for p in parts))
-
-
-def run_missions(design: Design, x0: np.ndarray, *, missions: int, length: int, seed: int,
-                 chunk: int, safe_set: ConvexSet,
-                 progress: Callable[[int, int], None] | None = None) -> MissionCounts:
-    """All missions, chunk by chunk (one controller object reused); ``progress(done, total)``."""
-    if missions < 1 or chunk < 1 or length < 1:
-        raise BadInputError("missions, chunk and length must be ≥ 1")
-    ctrl = build_controller(design)
-    parts = []
-    for i in range(math.ceil(missions / chunk)):
-        parts.append(run_chunk(design, x0, index=i, chunk=chunk, missions=missions,
-                               length=length, seed=seed, safe_set=safe_set, controller=ctrl))
-        if progress is not None:
-            progress(sum(p.missions for p in parts), missions)
-    return combine(parts)
 
 
 def certificate(successes: int, missions: int, confidence: float, threshold: float

@@ -242,7 +242,7 @@ def design_mwcc_dp(problem: Problem) -> Design:
     """Unconstrained, Lagrangian and LP-optimal grid policies with their cost and MWPS."""
     t: dict[str, float] = {}
     if problem.initial_state is not None:
-        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
+        from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
 
         raise BadInputError(f"simulation.x0: {MWCC_DP_NEEDS_POINT}")
     eps = _opt(problem, "mission", "risk", None)

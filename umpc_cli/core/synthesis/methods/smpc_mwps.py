@@ -21,10 +21,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.controllers.condensed import predict
 from umpc_cli.core.linalg import min_eig_sym
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.common import Timer, raise_on_failure, schur_check
+from umpc_cli.core.synthesis.condensed import predict
 from umpc_cli.core.synthesis.lqr import dlqr
 from umpc_cli.core.synthesis.registry import Design, register
 from umpc_cli.core.synthesis.scenario import (

@@ -17,7 +17,6 @@ from typing import Any
 import numpy as np
 
 from umpc_cli.artifacts.atomic import read_json, to_jsonable, write_json
-from umpc_cli.cli.pipeline import make_design
 from umpc_cli.core.controllers.export import (
     NO_STATIONARY_LAW,
     ExplicitLaw,
@@ -28,6 +27,7 @@ from umpc_cli.core.controllers.export import (
 from umpc_cli.core.solvers.mpqp import Enumeration, enumerate_regions
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError
+from umpc_cli.pipeline.stages import make_design
 from umpc_cli.report.controller import controller_document
 from umpc_cli.report.documents import design_document
 from umpc_cli.report.schemas import validate_document

@@ -12,20 +12,20 @@ from umpc_cli.artifacts.identity import run_identity
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.artifacts.runs import ChunkStore, simulation_check
-from umpc_cli.cli.pipeline import (
+from umpc_cli.core.controllers.base import Controller, build_controller
+from umpc_cli.core.initial_state import initial_state_data
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.simulation.summary import trajectory_stage_costs
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.distributed.chunks import Executor, InProcess
+from umpc_cli.errors import BadInputError, InfeasibleStateError
+from umpc_cli.pipeline.stages import (
     check_initial_state,
     initial_state,
     make_design,
     output_dir,
     simulate_chunks,
 )
-from umpc_cli.core.controllers.base import Controller, build_controller
-from umpc_cli.core.problem import Problem
-from umpc_cli.core.simulation.initial_state import initial_state_data
-from umpc_cli.core.simulation.summary import trajectory_stage_costs
-from umpc_cli.core.solvers.status import SolveStatus
-from umpc_cli.distributed.chunks import Executor, InProcess
-from umpc_cli.errors import BadInputError, InfeasibleStateError
 from umpc_cli.report.documents import comparison_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import load_problem

@@ -9,7 +9,7 @@ hit-and-run, whose draws are correlated and only asymptotically uniform), sample
 drawing rows with replacement.
 
 Run j draws its x₀ from its own stream (:func:`initial_states`, stream
-:data:`~umpc_cli.core.simulation.seeding.INITIAL_STATE_STREAM`), so the draws do not depend
+:data:`~umpc_cli.core.seeding.INITIAL_STATE_STREAM`), so the draws do not depend
 on chunking, worker count or chunk order. A point law consumes no random numbers.
 """
 
@@ -22,8 +22,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from umpc_cli.core.seeding import INITIAL_STATE_STREAM, run_generator
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.simulation.seeding import INITIAL_STATE_STREAM, run_generator
 from umpc_cli.errors import BadInputError
 
 MIN_ACCEPTANCE = 1e-3

@@ -14,7 +14,13 @@ from umpc_cli.artifacts.identity import run_identity
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.artifacts.runs import ChunkStore, check_run_size, mission_check
-from umpc_cli.cli.pipeline import (
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.verification import mwps, sequential
+from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
+from umpc_cli.distributed.tasks import MissionChunks
+from umpc_cli.errors import BadInputError
+from umpc_cli.pipeline.stages import (
     assert_checks,
     check_initial_state,
     initial_state,
@@ -23,12 +29,6 @@ from umpc_cli.cli.pipeline import (
     require_initial_law,
     select_policy,
 )
-from umpc_cli.core.problem import Problem
-from umpc_cli.core.synthesis.registry import Design
-from umpc_cli.core.verification import mwps, sequential
-from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
-from umpc_cli.distributed.tasks import MissionChunks
-from umpc_cli.errors import BadInputError
 from umpc_cli.report.documents import certificate_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import inputs, load_document, load_problem

@@ -15,14 +15,14 @@ from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
 from umpc_cli.core.controllers.base import Controller, build_controller
-from umpc_cli.core.problem import Problem
-from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
-from umpc_cli.core.simulation.initial_state import (
+from umpc_cli.core.initial_state import (
     EmpiricalStates,
     InitialState,
     PointState,
     is_point,
 )
+from umpc_cli.core.problem import Problem
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
@@ -53,7 +53,7 @@ def make_design(problem: Problem) -> Design:
         raise BadInputError(str(exc.args[0])) from None
     from dataclasses import replace
 
-    from umpc_cli.cli.budget import current
+    from umpc_cli.pipeline.budget import current
 
     budget = current()
     outer = budget.stage if budget is not None else None
