@@ -68,9 +68,9 @@ class Gaussian(Distribution):
 class TruncatedGaussian(Distribution):
     """``N(mean, cov)`` conditioned on ``w ∈ support`` (rejection sampling, capped).
 
-    ``mean``/``cov`` report the parameters of the untruncated law; the moments of the
-    truncated law itself are estimated, not known in closed form, so the design must
-    not use them as exact (use ``moments`` for that).
+    ``mean``/``cov`` are unknown here (``None``); the mean and covariance a design may use
+    (exact on a box with a diagonal cov, else a safe bound) are those of
+    :func:`umpc_cli.core.moments.design_moments`. ``base`` holds the untruncated law.
     """
 
     base: Gaussian
