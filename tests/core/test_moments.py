@@ -4,6 +4,8 @@ otherwise (checked against the integrated second moment about c)."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy import integrate
@@ -106,6 +108,11 @@ def test_polytope_moments_closed_forms() -> None:
     np.testing.assert_allclose(m, [1, 0, 0.25], atol=1e-14)
     np.testing.assert_allclose(C, np.diag([4 / 12, 4 / 12, 0.25 / 12]), atol=1e-14)
     assert polytope_moments(np.array([[0.0, 0], [1, 1], [2, 2]])) is None  # flat
+    # beyond dimension 6 the triangulation is not attempted (an 8-cube took 19 s)
+    cube7 = np.array(list(itertools.product([-1.0, 1.0], repeat=7)))
+    assert polytope_moments(cube7) is None
+    m, C = polytope_moments(cube7[:, :6][::2])  # the 6-cube: still exact
+    np.testing.assert_allclose(C, np.eye(6) / 3, atol=1e-13)
 
 
 def test_other_laws() -> None:

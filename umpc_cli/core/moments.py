@@ -8,8 +8,9 @@ gives:
 
 * given moments (gaussian, moments): as given, exact;
 * uniform on a box, a 2-norm ball, an ellipsoid: closed forms; on any other polytope
-  (``polytope``, ``vertices``, 1- and ∞-norm balls): exact, by a Delaunay triangulation
-  (mean and second moment of each simplex in closed form, weighted by volume);
+  (``polytope``, ``vertices``, 1- and ∞-norm balls) of dimension ≤ 6: exact, by a Delaunay
+  triangulation (mean and second moment of each simplex in closed form, weighted by
+  volume); beyond that none (give ``moments``);
 * vertices: the mean and covariance of the finite law, exact;
 * samples: the sample mean and (unbiased) covariance of the rows, the law drawn from;
 * a Gaussian ``N(μ, Σ)`` truncated to a convex set S:
@@ -43,6 +44,10 @@ from umpc_cli.core.distributions import (
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall
 
+MAX_TRIANGULATED_DIM = 6
+"""Uniform laws on polytopes are triangulated up to this dimension (a 6-cube: 0.03 s; an
+8-cube already 19 s), and up to :data:`MAX_TRIANGULATED_VERTICES` vertices."""
+MAX_TRIANGULATED_VERTICES = 2000
 MEAN_DRAWS = 200_000
 """Draws of a truncated Gaussian without a closed-form mean (Hoeffding bound below)."""
 MEAN_CONFIDENCE_BETA = 1e-9
@@ -102,10 +107,14 @@ def polytope_moments(V: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     Each simplex ``T = conv(v_0..v_n)`` of a Delaunay triangulation has volume
     ``|det[v_1 − v_0, …, v_n − v_0]|/n!``, mean ``Σv_i/(n+1)`` and second moment
     ``E[wwᵀ] = (Σ v_iv_iᵀ + (Σv_i)(Σv_i)ᵀ)/((n+1)(n+2))``; the hull's moments are the
-    volume-weighted sums. ``None`` when conv(V) is flat.
+    volume-weighted sums. ``None`` when conv(V) is flat, or beyond
+    :data:`MAX_TRIANGULATED_DIM` / :data:`MAX_TRIANGULATED_VERTICES` (the triangulation's
+    size grows exponentially with n).
     """
     V = np.atleast_2d(np.asarray(V, dtype=float))
     n = V.shape[1]
+    if n > MAX_TRIANGULATED_DIM or len(V) > MAX_TRIANGULATED_VERTICES:
+        return None
     if n == 1:
         a, b = float(V.min()), float(V.max())
         return (None if b <= a else (np.array([(a + b) / 2]), np.array([[(b - a) ** 2 / 12]])))

@@ -169,8 +169,9 @@ def requirements(problem: Problem) -> None:
         needs.append(("disturbance.distribution",
                       "the mean and covariance of w (Assumption 4.1-3): give a law that has "
                       "them, e.g. {type: gaussian, mean, cov}, {type: truncated_gaussian, "
-                      "mean, cov} on disturbance.set, {type: uniform} on a full-dimensional "
-                      "set, or {type: moments, mean, cov}"))
+                      "mean, cov} on disturbance.set, {type: uniform} on a box, ball, "
+                      "ellipsoid or full-dimensional polytope of dimension ≤ 6, or "
+                      "{type: moments, mean, cov}"))
     if problem.mixed is not None:
         needs.append(("constraints.mixed", "no mixed constraints (ch. 4 has state and input "
                       "constraints only): remove constraints.mixed"))
