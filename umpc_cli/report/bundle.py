@@ -82,6 +82,14 @@ class Bundle:
         return None
 
 
+def dt_of(b: Bundle) -> float | None:
+    """The sampling time in seconds, where the spec gave one (``system.dt``)."""
+    for d in (b.design, b.simulation):
+        if d and d.get("dt"):
+            return float(d["dt"])
+    return None
+
+
 @dataclass(frozen=True)
 class ReportResult:
     path: Path

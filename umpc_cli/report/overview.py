@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from umpc_cli.core.initial_state import interval_product
-from umpc_cli.report.bundle import Bundle, Cell, Section, Table
+from umpc_cli.report.bundle import Bundle, Cell, Section, Table, dt_of
 
 METHOD_WORDS = {  # what each method is, for the summary sentence (thesis chapters)
     "nominal": "nominal MPC (no disturbance handling)",
@@ -225,8 +225,6 @@ def _comparison_part(b: Bundle, words: list[str]) -> None:
 
 def overview(b: Bundle) -> Section:
     """Section ``overview``: verdict, a paragraph per artifact, the key numbers."""
-    from umpc_cli.report.sections import dt_of
-
     dt = dt_of(b)
     verdicts: list[tuple[str, bool]] = []
     words: list[str] = []

@@ -9,8 +9,8 @@ from typing import Any
 import numpy as np
 
 from umpc_cli.report import schemas
-from umpc_cli.report.bundle import MAX_DRAWN_RUNS, Bundle, Cell, Section, Table
-from umpc_cli.report.overview import x0_phrase
+from umpc_cli.report.bundle import MAX_DRAWN_RUNS, Bundle, Cell, Section, Table, dt_of
+from umpc_cli.report.overview import overview, x0_phrase
 
 # --- formatting --------------------------------------------------------------------------
 
@@ -71,14 +71,6 @@ def labels(b: Bundle, kind: str) -> list[str]:
     d = b.n if kind == "states" else (b.trajectories["u"].shape[2] if b.trajectories is not None
                                       and "u" in b.trajectories else 0)
     return [_label("", "", symbol, i) for i in range(d or 0)]
-
-
-def dt_of(b: Bundle) -> float | None:
-    """The sampling time in seconds, where the spec gave one (``system.dt``)."""
-    for d in (b.design, b.simulation):
-        if d and d.get("dt"):
-            return float(d["dt"])
-    return None
 
 
 def _pair(b: Bundle, i: int = 0, j: int = 1) -> tuple[str, str] | None:
@@ -778,8 +770,6 @@ def _timings(t: dict[str, float], scale: float) -> list[tuple[str, Any]]:
 def build_sections(b: Bundle) -> list[Section]:
     """Every section the folder's artifacts support, in reading order."""
     plane = _plane(b.design) if b.n == 2 else Plane({}, None, [], [])
-    from umpc_cli.report.overview import overview
-
     sets = _sets(b, plane) if b.n == 2 else _sets_projected(b)
     parts = [overview(b), _summary(b), _checks(b), sets, _trajectories(b, plane),
              _tube(b, plane), _domains(b), _violations(b), _value(b), _certificate(b),

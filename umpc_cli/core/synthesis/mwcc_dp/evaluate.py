@@ -20,14 +20,24 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import Controller
 from umpc_cli.core.synthesis.mwcc_dp.grid import InputGrid, StateGrid
 from umpc_cli.core.synthesis.mwcc_dp.transitions import Kernel, NoiseModel, transition_rows
 
 CostFn = Callable[[np.ndarray, np.ndarray | None], np.ndarray]
+
+
+class Policy(Protocol):
+    """What :func:`evaluate_controller` asks of a controller: ``reset(X0, rngs)`` and
+    ``step(k, X).u`` (every :class:`~umpc_cli.core.controllers.base.Controller` is one;
+    synthesis sits below the controllers and does not import them)."""
+
+    def reset(self, X0: np.ndarray, rngs: list[np.random.Generator]) -> None: ...
+
+    def step(self, k: int, X: np.ndarray) -> Any: ...  # noqa: ANN401 - has ``.u``
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,7 +164,7 @@ def refine_policy(policy: GridPolicy, coarse: StateGrid, fine: StateGrid) -> Gri
                       policy.name + "@refined")
 
 
-def evaluate_controller(controller: Controller, grid: StateGrid, A: np.ndarray, B: np.ndarray,
+def evaluate_controller(controller: Policy, grid: StateGrid, A: np.ndarray, B: np.ndarray,
                         noise: NoiseModel, x0: np.ndarray, N: int, cost_fn: CostFn,
                         safe: np.ndarray | None = None,
                         rngs: list[np.random.Generator] | None = None) -> tuple[float, float]:
