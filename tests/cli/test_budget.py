@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from umpc_cli.cli import progress
 from umpc_cli.cli.app import main
 from umpc_cli.core.budget import Budget
 from umpc_cli.errors import TimeLimitError
@@ -60,7 +61,7 @@ def test_time_limit_generous_changes_nothing(capsys, tmp_path: Path) -> None:  #
 
 
 def test_stage_lines_on_stderr_unless_quiet(capsys, tmp_path: Path, monkeypatch) -> None:  # noqa: ANN001
-    monkeypatch.setattr(cli_budget, "SHOW_AFTER_S", 0.0)
+    monkeypatch.setattr(progress, "SHOW_AFTER_S", 0.0)
     slow = cli_budget.Budget.enter
 
     def enter(self, stage: str) -> None:  # every stage lasts long enough to be shown

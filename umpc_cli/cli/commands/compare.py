@@ -20,9 +20,9 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.progress import run_budget
 from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
-from umpc_cli.pipeline.budget import run_budget
 
 
 def _floats(text: str | None) -> list[float] | None:

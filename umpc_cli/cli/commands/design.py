@@ -15,7 +15,7 @@ from umpc_cli.cli.commands.options import (
     TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
-from umpc_cli.pipeline.budget import run_budget
+from umpc_cli.cli.progress import run_budget
 
 
 def _matrix(M) -> str:  # noqa: ANN001 - a numpy array

@@ -20,7 +20,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
-from umpc_cli.pipeline.budget import run_budget
+from umpc_cli.cli.progress import run_budget
 
 
 def register(app: typer.Typer) -> None:

@@ -1,0 +1,74 @@
+"""Stage progress of a command on stderr: the renderer of :mod:`umpc_cli.pipeline.budget`.
+
+A stage is shown once it has run for a second, then every 10 s with its latest detail
+(never with ``--json`` or ``--quiet``).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from umpc_cli.core.budget import Budget
+from umpc_cli.pipeline import budget as _budget
+
+SHOW_AFTER_S = 1.0
+REPEAT_S = 10.0
+
+
+class StageLines:
+    """Rate-limited stage lines: shown after ``SHOW_AFTER_S``, repeated every ``REPEAT_S``."""
+
+    def __init__(self, console) -> None:  # noqa: ANN001 - rich Console
+        self.console = console
+        self.lock = threading.Lock()
+        self.stage, self.detail, self.since, self.shown = "", None, time.monotonic(), 0.0
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+        self.thread.start()
+
+    def __call__(self, stage: str, detail: str | None) -> None:
+        with self.lock:
+            if stage != self.stage:
+                self.stage, self.since, self.shown = stage, time.monotonic(), 0.0
+            self.detail = detail
+
+    def silence(self, stage: str) -> None:
+        with self.lock:
+            if stage == self.stage:
+                self.stage = ""
+
+    def _loop(self) -> None:
+        while not self.stop.wait(0.25):
+            with self.lock:
+                now = time.monotonic()
+                age = now - self.since
+                due = (self.shown == 0.0 and age >= SHOW_AFTER_S) or (
+                    self.shown and now - self.shown >= REPEAT_S)
+                if not due or not self.stage:
+                    continue
+                self.shown = now
+                line = f"… {self.stage} ({age:.0f} s)" + (f": {self.detail}" if self.detail
+                                                         else "")
+            self.console.print(line, markup=False, highlight=False)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.thread.join(timeout=1.0)
+
+
+@contextmanager
+def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
+    """The budget of one command: ``--time-limit`` and stage lines on ``output``'s stderr
+    console (when shown)."""
+    reporter = None
+    try:
+        if output.show:
+            reporter = StageLines(output.err)
+        with _budget.run_budget(time_limit, reporter) as b:
+            yield b
+    finally:
+        if reporter is not None:
+            reporter.close()
