@@ -1,10 +1,13 @@
 """Architecture rules, checked on the source by AST (no import side effects):
 
-* imports point inward: ``core`` → only ``core`` and ``errors``; ``spec`` → no ``cli``,
-  ``report``, ``artifacts``; ``artifacts`` and ``report`` → no ``cli``; ``distributed``
-  (where chunks run) → only ``core``, ``artifacts``, ``errors`` and itself; only ``cli`` and
-  ``__main__`` import ``cli``; the public API package ``umpc`` is the outermost layer (it may
-  import any of ``umpc_cli``, and nothing in ``umpc_cli`` imports it);
+* imports point downward (docs/architecture.md): ``cli`` → ``umpc`` (the public API) →
+  ``pipeline`` → ``distributed`` → ``spec`` | ``report`` → ``artifacts`` → ``core`` →
+  ``errors``; in particular ``core`` → only ``core`` and ``errors``; ``spec`` → no ``cli``,
+  ``report``, ``artifacts``; ``distributed`` (where chunks run) → only ``core``,
+  ``artifacts``, ``errors`` and itself; only ``cli`` and ``__main__`` import ``cli``; only
+  ``cli`` may import ``umpc``, and ``umpc`` imports no ``cli`` (the library never needs the
+  command line). ``lint-imports`` (pyproject.toml, in CI) checks the full contracts, with
+  indirect imports; these tests keep the main rules in the suite;
 * the core is pure: no ``print``, no ``open``, no global numpy RNG;
 * every method has both a design function and a controller, and the spec knows it.
 """
@@ -75,16 +78,27 @@ def test_the_checker_sees_imports() -> None:
     assert all(n.startswith("umpc_cli.") for n in rel)
 
 
-def test_the_api_is_the_outermost_layer() -> None:
-    """``umpc`` (the public API) may import anything of ``umpc_cli``; no module of
-    ``umpc_cli`` imports ``umpc`` (the CLI and the core stay usable without it)."""
+def test_the_api_sits_between_the_cli_and_the_pipeline() -> None:
+    """``umpc`` (the public API) imports the library below it and never the command line;
+    in ``umpc_cli`` only the command line imports ``umpc``."""
     used = {n for p in modules(root=API) for _, n in imported(p)}
     assert "umpc_cli.core.synthesis.registry" in used  # the checker sees the API's imports
+    assert "umpc_cli.pipeline.stages" in used  # …and reaches the pipeline
+    assert [n for n in used if n == "umpc_cli.cli" or n.startswith("umpc_cli.cli.")] == []
     bad = [f"{p.relative_to(PKG.parent)}:{line} imports {n}"
-           for p in modules() for line, n in imported(p, "umpc")]
+           for p in modules() for line, n in imported(p, "umpc")
+           if p.relative_to(PKG).parts[0] != "cli"]
     assert bad == []
     seen = {n for _, n in imported(API / "__init__.py", "umpc")}
     assert {"umpc.sets", "umpc._design"} <= seen  # the detector sees imports of umpc
+
+
+def test_pipeline_imports_no_cli_and_no_api() -> None:
+    assert modules("pipeline"), "the pipeline layer is missing"
+    assert violations("pipeline", forbidden=("umpc_cli.cli",)) == []
+    bad = [f"{p.relative_to(PKG.parent)}:{line} imports {n}"
+           for p in modules("pipeline") for line, n in imported(p, "umpc")]
+    assert bad == []
 
 
 def test_core_imports_only_core_and_errors() -> None:
@@ -98,13 +112,15 @@ def test_spec_imports_no_outer_layer() -> None:
 
 @pytest.mark.parametrize("layer", ["artifacts", "report"])
 def test_artifacts_and_report_import_no_cli(layer: str) -> None:
-    assert violations(layer, forbidden=("umpc_cli.cli",)) == []
+    assert violations(layer, forbidden=("umpc_cli.cli", "umpc_cli.pipeline",
+                                        "umpc_cli.distributed")) == []
 
 
 def test_distributed_imports_only_core_artifacts_and_errors() -> None:
     assert violations("distributed", allowed=(
         "umpc_cli.core", "umpc_cli.artifacts", "umpc_cli.errors", "umpc_cli.distributed",
-        "umpc_cli"), forbidden=("umpc_cli.cli", "umpc_cli.spec", "umpc_cli.report")) == []
+        "umpc_cli"), forbidden=("umpc_cli.cli", "umpc_cli.spec", "umpc_cli.report",
+                                "umpc_cli.pipeline")) == []
     assert modules("distributed"), "the distributed layer is missing"
 
 
