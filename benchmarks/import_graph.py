@@ -24,7 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("umpc", "umpc_cli")
 
-# top to bottom; a module belongs to the first layer one of whose prefixes it starts with.
+# top to bottom; a module belongs to the layer with the longest prefix it starts with
+# ("name=": that module only, not its submodules).
 # Layers on one row (a tuple) are siblings: independent of each other's rank.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("cli", ("umpc_cli.cli", "umpc_cli.__main__")),
@@ -38,13 +39,14 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("core.controllers", ("umpc_cli.core.controllers",)),
     ("core.synthesis", ("umpc_cli.core.synthesis",)),
     ("core.verification", ("umpc_cli.core.verification",)),
-    ("core.base", ("umpc_cli.core.problem", "umpc_cli.core.distributions",
-                   "umpc_cli.core.initial_state", "umpc_cli.core.budget")),
+    ("core.base", ("umpc_cli.core.problem", "umpc_cli.core.moments",
+                   "umpc_cli.core.distributions", "umpc_cli.core.initial_state")),
     ("core.sets", ("umpc_cli.core.sets",)),
     ("core.solvers", ("umpc_cli.core.solvers",)),
-    ("core.numerics", ("umpc_cli.core.linalg", "umpc_cli.core.tolerances", "umpc_cli.core")),
+    ("core.numerics", ("umpc_cli.core.linalg", "umpc_cli.core.tolerances",
+                       "umpc_cli.core.seeding", "umpc_cli.core.budget", "umpc_cli.core=")),
     ("errors", ("umpc_cli.errors",)),
-    ("umpc_cli", ("umpc_cli",)),  # the package root: __version__ only
+    ("umpc_cli", ("umpc_cli=",)),  # the package root: __version__ only
 ]
 # rank: lower = higher up. Siblings share a rank (no order between them).
 RANK = {"cli": 0, "api": 1, "pipeline": 2, "distributed": 3, "spec": 4, "report": 4,
@@ -61,8 +63,10 @@ def layer_of(module: str) -> str | None:
     best = None
     for name, prefixes in LAYERS:
         for p in prefixes:
-            if (module == p or module.startswith(p + ".")) and (best is None
-                                                                  or len(p) > best[1]):
+            exact = p.endswith("=")
+            p = p.rstrip("=")
+            hit = module == p or (not exact and module.startswith(p + "."))
+            if hit and (best is None or len(p) > best[1]):
                 best = (name, len(p))
     return best[0] if best else None
 
