@@ -101,6 +101,10 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         "input_violation_rate": s.input_violation_rate,
         "state_violation_interval": {"lower": s.state_interval[0], "upper": s.state_interval[1]},
         "input_violation_interval": {"lower": s.input_interval[0], "upper": s.input_interval[1]},
+        **({} if s.mixed_violation_rate is None else {
+            "mixed_violation_rate": s.mixed_violation_rate,
+            "mixed_violation_interval": {"lower": s.mixed_interval[0],
+                                         "upper": s.mixed_interval[1]}}),
         "mission_success_rate": s.mission_success_rate,
         "max_excess": s.max_excess,
         "mean_cost": s.mean_cost,

@@ -134,12 +134,17 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
     checks = m.get("closed_loop_checks") or []
     x0 = x0_phrase(m["x0"], _names(b, "states"))
     text = f"Simulated: {R} closed-loop runs of {T} steps{_seconds(T, dt)} from {x0}. "
-    if not sv.any() and not uv.any():
-        text += "No run left the state or input constraint set at any step"
+    mv = np.asarray(m.get("mixed_violation_rate") or [0.0])
+    groups = "state, input or mixed" if m.get("mixed_violation_rate") is not None else \
+        "state or input"
+    if not sv.any() and not uv.any() and not mv.any():
+        text += f"No run left the {groups} constraint set at any step"
         ok = True
     else:
-        text += (f"The state constraints were violated at up to {sv.max():.3g} of the runs "
-                 f"per step, the input constraints at up to {uv.max():.3g}")
+        text += (f"The state constraints were violated at up to {sv.max(initial=0):.3g} of "
+                 f"the runs per step, the input constraints at up to {uv.max(initial=0):.3g}"
+                 + (f", the mixed constraints at up to {mv.max():.3g}"
+                    if m.get("mixed_violation_rate") is not None else ""))
         ok = False
     if cc:
         met = all(v.get("met") for v in cc.values())

@@ -275,11 +275,18 @@ class SimulationDoc(Header):
     """Exact Clopper–Pearson interval of each per-step state violation rate."""
     input_violation_interval: Interval | None = None
     """Exact Clopper–Pearson interval of each per-step input violation rate."""
+    mixed_violation_rate: list[float] | None = None
+    """With ``constraints.mixed``: per step k = 0..T−1, the fraction of runs whose pair
+    (x_k, u_k) violates a row of C x + D u ≤ b (outputs y = Cx + Du)."""
+    mixed_violation_interval: Interval | None = None
+    """Exact Clopper–Pearson interval of each per-step mixed violation rate."""
     mission_success_rate: float = Probability
-    """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set."""
+    """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set
+    (and, with ``constraints.mixed``, whose every pair (x_k, u_k), k = 0..T−1, met its rows)."""
     max_excess: dict[str, float | None] | None = None
-    """``state``/``input``: the largest amount by which any x_k (u_k) of any run lies outside
-    its constraints, max over rows of ``A x − b``, floored at 0 (null: no such constraint).
+    """``state``/``input``/``mixed``: the largest amount by which any x_k (u_k, (x_k, u_k))
+    of any run lies outside its constraints, max over rows of ``A x − b`` (``C x + D u − b``),
+    floored at 0 (null: no such constraint; ``mixed`` only with ``constraints.mixed``).
     A violation counts at any excess, so a rate caused by rounding shows here as ~1e-15."""
     mean_cost: float
     """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost."""
@@ -290,8 +297,9 @@ class SimulationDoc(Header):
     entry_fraction: dict[str, list[float]] | None = None
     """Per design set: the fraction of runs inside it at each step."""
     chance_constraints: dict[str, dict[str, Any]] | None = None
-    """Per chance constraint: risk, confidence, met, failed steps; mission: successes
-    and interval."""
+    """Per constraint group (``state``, ``input``, ``mixed``): risk (0 for a hard
+    constraint), confidence, met, failed steps; ``mission``: successes and interval, and
+    where the design claims an MWPS, its ``target`` and ``met``."""
     closed_loop_checks: list[CheckDoc] | None = None
     """Properties checked along the simulated trajectories (e.g. cost decrease 3.39)."""
     solver: SolverDoc
@@ -311,8 +319,10 @@ class SimulationDoc(Header):
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:
-        for name in ("state_violation_rate", "input_violation_rate"):
+        for name in ("state_violation_rate", "input_violation_rate", "mixed_violation_rate"):
             rate = getattr(self, name)
+            if rate is None:
+                continue
             if len(rate) != self.steps:
                 raise ValueError(f"{name} has {len(rate)} entries, expected steps = {self.steps}")
             if any(not 0.0 <= r <= 1.0 for r in rate):

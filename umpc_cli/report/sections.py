@@ -608,7 +608,9 @@ def _violations(b: Bundle) -> Section | None:
     s = Section("violations", "Constraint violations")
     cc = m.get("chance_constraints") or {}
     series = []
-    for label, key in (("state", "state"), ("input", "input")):
+    for label, key in (("state", "state"), ("input", "input"), ("mixed", "mixed")):
+        if m.get(f"{key}_violation_rate") is None:
+            continue
         rate = np.asarray(m[f"{key}_violation_rate"], float)
         iv = m.get(f"{key}_violation_interval") or {"lower": rate, "upper": rate}
         series.append((label, rate, np.asarray(iv["lower"], float), np.asarray(iv["upper"], float),
@@ -648,12 +650,22 @@ def _violations(b: Bundle) -> Section | None:
                                          f"{mission.get('upper', 1):.6g}]"),
             ("confidence", mission.get("confidence"))]))
     si, ui = m.get("state_violation_interval"), m.get("input_violation_interval")
+    mr, mi = m.get("mixed_violation_rate"), m.get("mixed_violation_interval")
+
+    def mixed_cells(k: int) -> list[Cell]:
+        if mr is None:
+            return []
+        return [Cell(_fmt(mr[k]), "num"),
+                Cell(f"[{mi['lower'][k]:.4g}, {mi['upper'][k]:.4g}]" if mi else "—", "num")]
+
     s.tables.append(Table("per step", ["k", "state rate", "state interval", "input rate",
-                                       "input interval"], [
+                                       "input interval",
+                                       *(["mixed rate", "mixed interval"] if mr else [])], [
         [Cell(str(k + 1), "num"), Cell(_fmt(sr), "num"),
          Cell(f"[{si['lower'][k]:.4g}, {si['upper'][k]:.4g}]" if si else "—", "num"),
          Cell(_fmt(ur), "num"),
-         Cell(f"[{ui['lower'][k]:.4g}, {ui['upper'][k]:.4g}]" if ui else "—", "num")]
+         Cell(f"[{ui['lower'][k]:.4g}, {ui['upper'][k]:.4g}]" if ui else "—", "num"),
+         *mixed_cells(k)]
         for k, (sr, ur) in enumerate(zip(m["state_violation_rate"], m["input_violation_rate"],
                                          strict=True))], collapsed=True))
     return s

@@ -43,6 +43,8 @@ class SimulationSummary:
     chance: dict[str, Any] = field(default_factory=dict)
     closed_loop_checks: list[dict[str, Any]] = field(default_factory=list)
     max_excess: dict[str, float | None] = field(default_factory=dict)
+    mixed_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no mixed rows)
+    mixed_interval: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # noqa: ANN001
@@ -61,6 +63,21 @@ def max_excess(P, X: np.ndarray) -> float | None:  # noqa: ANN001
     if X.size == 0:
         return 0.0
     return max(0.0, float(np.max(X @ P.A.T - P.b)))
+
+
+def mixed_excess(mixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None, x: np.ndarray,
+                 u: np.ndarray) -> np.ndarray | None:
+    """``max_i (c_iᵀx_k + d_iᵀu_k − b_i)`` per run and step k = 0..T−1 of the rows of
+    ``constraints.mixed`` (outputs y = Cx + Du ≤ b, imposed on every pair (x_k, u_k) as
+    in (3.3)); ``None`` without mixed rows. Rows with ``b_i = +∞`` never bind."""
+    if mixed is None:
+        return None
+    C, D, b = mixed
+    finite = np.isfinite(b)
+    if not finite.any():
+        return None
+    C, D, b = C[finite], D[finite], b[finite]
+    return np.max(x[:, :-1] @ C.T + u @ D.T - b, axis=-1)
 
 
 def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dict]:
@@ -122,6 +139,45 @@ def chance_verdicts(rates: np.ndarray, lo: np.ndarray, hi: np.ndarray, risk: flo
         "max_rate": float(rates.max(initial=0.0)),
         "max_upper": float(hi.max(initial=0.0)),
     }
+
+
+MISSION_METHODS = ("smpc-mwps", "mwcc-dp")
+"""Methods whose state constraints are one mission-wide chance constraint (MWPS ≥ target,
+judged over whole missions, chapters 6 and 7), not a per-step one."""
+
+
+def group_risks(design: Design) -> dict[str, float]:
+    """The risk each constraint group is held to per step: the design's ``chance`` block
+    (a hard group has risk 0), else every group hard (robust and nominal methods). The
+    state constraints of :data:`MISSION_METHODS` are mission-wide: no per-step risk."""
+    block = design.info.get("chance")
+    if block:
+        return {g: (0.0 if v["kind"] == "hard" else float(v["risk"])) for g, v in block.items()}
+    if design.method in MISSION_METHODS:
+        return {"input": 0.0}
+    return {"state": 0.0, "input": 0.0}
+
+
+def mission_target(design: Design) -> float | None:
+    """The MWPS the design claims: S = S₀·Πγ_k (smpc-mwps, 7.16) or 1 − mission.risk
+    (mwcc-dp, 6.4); ``None`` for methods that claim none."""
+    if "S" in design.info:
+        return float(design.info["S"])
+    risk = (design.problem.options.get("mission") or {}).get("risk")
+    return None if risk is None else 1.0 - float(risk)
+
+
+def mission_verdict(design: Design, successes: int, lower: float, upper: float,
+                    confidence: float) -> dict[str, Any]:
+    """The runs' mission successes with their exact interval; where the design claims an
+    MWPS target (:func:`mission_target`), ``met`` is False when the interval's upper end is
+    below it (the runs refute the claim at this confidence)."""
+    out: dict[str, Any] = {"successes": successes, "lower": lower, "upper": upper,
+                           "confidence": confidence}
+    target = mission_target(design)
+    if target is not None:
+        out.update({"target": target, "met": bool(upper >= target)})
+    return out
 
 
 def cost_decrease_check(design: Design, res: ClosedLoopResult, tol: float = 1e-6
@@ -192,24 +248,26 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     R, T = res.u.shape[:2]
     sv = violations(p.X, res.x[:, 1:])
     uv = violations(p.U, res.u)
+    ex = mixed_excess(p.mixed, res.x, res.u)
+    mv = None if ex is None else ex > VIOLATION_TOL
     ks, ku = sv.sum(axis=0), uv.sum(axis=0)
     s_lo, s_hi = clopper_pearson_vec(ks, R, confidence)
     u_lo, u_hi = clopper_pearson_vec(ku, R, confidence)
     steps, fractions = entry_steps(design.sets, res.x)
     costs = stage_costs(design, res)
+    risks = group_risks(design)
     chance = {}
-    risks = p.options.get("chance") or {}
-    block = design.info.get("chance")
-    if block:  # the design's own reading: each group hard (risk 0) or with its risk
-        risks = {f"{g}_risk": (0.0 if v["kind"] == "hard" else v["risk"])
-                 for g, v in block.items()}
-    if risks:
-        chance["state"] = chance_verdicts(ks / R, s_lo, s_hi, risks.get("state_risk"), R,
-                                          confidence)
-        chance["input"] = chance_verdicts(ku / R, u_lo, u_hi, risks.get("input_risk"), R,
-                                          confidence)
-        chance = {k: v for k, v in chance.items() if v is not None}
-    mission = ~sv.any(axis=1)
+    for group, present, k, lo, hi in (("state", p.X is not None, ks, s_lo, s_hi),
+                                      ("input", p.U is not None, ku, u_lo, u_hi)):
+        if present and group in risks:
+            chance[group] = chance_verdicts(k / R, lo, hi, risks[group], R, confidence)
+    m_rate = m_iv = None
+    if mv is not None:
+        km = mv.sum(axis=0)
+        m_iv = clopper_pearson_vec(km, R, confidence)
+        m_rate = km / R
+        chance["mixed"] = chance_verdicts(m_rate, *m_iv, 0.0, R, confidence)
+    mission = ~sv.any(axis=1) if mv is None else ~(sv.any(axis=1) | mv.any(axis=1))
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
     for check in CLOSED_LOOP_CHECKS.get(design.method, ()):
@@ -229,8 +287,10 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         mean_value=mean_value,
         entry_step=steps, entry_fraction=fractions,
         solver=solver_stats(res, controller_stats),
-        chance=dict(chance, mission={"successes": int(mission.sum()), "lower": mi.lower,
-                                     "upper": mi.upper, "confidence": confidence}),
+        chance=dict(chance, mission=mission_verdict(design, int(mission.sum()), mi.lower,
+                                                    mi.upper, confidence)),
         closed_loop_checks=checks,
-        max_excess={"state": max_excess(p.X, res.x[:, 1:]), "input": max_excess(p.U, res.u)},
+        max_excess={"state": max_excess(p.X, res.x[:, 1:]), "input": max_excess(p.U, res.u),
+                    **({} if ex is None else {"mixed": max(0.0, float(ex.max(initial=0.0)))})},
+        mixed_violation_rate=m_rate, mixed_interval=m_iv,
     )
