@@ -91,6 +91,8 @@ class Problem:
     units: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
     dt: float | None = None
     initial_state: InitialState | None = None
+    set_probability: float | None = None  # disturbance.set_probability: W a confidence region
+    disturbance_source: str = "spec"  # or "--disturbance KIND": the law asked for explicitly
 
     @property
     def n(self) -> int:

@@ -105,6 +105,8 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
             "mixed_violation_rate": s.mixed_violation_rate,
             "mixed_violation_interval": {"lower": s.mixed_interval[0],
                                          "upper": s.mixed_interval[1]}}),
+        **({} if s.disturbance_outside is None else {
+            "disturbance_outside": s.disturbance_outside}),
         "mission_success_rate": s.mission_success_rate,
         "max_excess": s.max_excess,
         "mean_cost": s.mean_cost,

@@ -280,6 +280,12 @@ class SimulationDoc(Header):
     (x_k, u_k) violates a row of C x + D u ≤ b (outputs y = Cx + Du)."""
     mixed_violation_interval: Interval | None = None
     """Exact Clopper–Pearson interval of each per-step mixed violation rate."""
+    disturbance_outside: dict[str, Any] | None = None
+    """Methods whose guarantee assumes w ∈ W (tube methods, smpc-prs): ``steps`` (per step
+    k = 0..T−1, the runs whose drawn w_k lies outside W; of d outside D with
+    ``disturbance.input``), ``runs`` (runs with any), ``draws`` (all such w_k), ``source``
+    (``spec`` or ``--disturbance KIND``) and ``set_probability`` (W declared a confidence
+    region, or null). Those runs are outside the assumptions of the guarantee."""
     mission_success_rate: float = Probability
     """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set
     (and, with ``constraints.mixed``, whose every pair (x_k, u_k), k = 0..T−1, met its rows)."""

@@ -232,12 +232,15 @@ class Disturbance(_Model):
     ``distribution`` then describe the q-dimensional d, and W = E D may be flat. With a
     continuous-time system, ``input_c`` (Ec, ẋ = Ac x + Bc u + Ec d) is sampled with it
     instead (d held over each period); the two are exclusive.
+    ``set_probability`` declares ``set`` a confidence region of a law with unbounded
+    support (P[w ∈ W] per step), so that robust methods may be given such a law.
     """
 
     input: Matrix | None = None
     input_c: Matrix | None = None
     set: SetSpec | None = None
     distribution: DistributionSpec | None = None
+    set_probability: OpenUnit | None = None  # W declared a confidence region: P[w ∈ W]
 
     @model_validator(mode="after")
     def _something(self) -> Disturbance:

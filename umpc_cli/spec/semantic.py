@@ -305,6 +305,9 @@ def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
         for j in np.flatnonzero(~np.any(E != 0, axis=0)):
             c.add(f"disturbance.{key}",
                   f"column {j} of {name} is zero (d[{j}] would have no effect)")
+    if dist.set_probability is not None and dist.set is None:
+        c.add("disturbance.set_probability", "declares disturbance.set a confidence region: "
+              "give disturbance.set")
     if dist.set is not None:
         _check_set(c, "disturbance.set", dist.set, q, dim_name, constraint=False)
     if dist.distribution is not None:

@@ -374,6 +374,7 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         names=_labels(spec.names),
         units=_labels(spec.units),
         dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
+        set_probability=None if spec.disturbance is None else spec.disturbance.set_probability,
     )
 
 
@@ -432,4 +433,5 @@ def load_problem(
     if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
         changes["distribution"] = with_input(problem.E, None, law)[1]
+        changes["disturbance_source"] = f"--disturbance {disturbance}"
     return replace(problem, **changes) if changes else problem

@@ -12,6 +12,7 @@ from umpc_cli.core.initial_state import InitialState, is_point
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.solvers.status import STATUS_LEGEND, SolveStatus
+from umpc_cli.core.synthesis.common import ASSUMES_W
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.stats import clopper_pearson, clopper_pearson_vec
 
@@ -45,6 +46,7 @@ class SimulationSummary:
     max_excess: dict[str, float | None] = field(default_factory=dict)
     mixed_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no mixed rows)
     mixed_interval: tuple[np.ndarray, np.ndarray] | None = None
+    disturbance_outside: dict[str, Any] | None = None  # methods that assume w ∈ W
 
 
 def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # noqa: ANN001
@@ -78,6 +80,45 @@ def mixed_excess(mixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None, x: np.
         return None
     C, D, b = C[finite], D[finite], b[finite]
     return np.max(x[:, :-1] @ C.T + u @ D.T - b, axis=-1)
+
+
+OUTSIDE_TOL = 1e-9
+"""Relative slack of the w ∈ W test: a uniform or vertex draw lies in W exactly, and one
+mapped back through E (w = E d) by rounding only."""
+
+
+def disturbances_outside(p: Problem, w: np.ndarray) -> np.ndarray | None:
+    """Boolean (runs, steps): the applied w_k outside W (with ``w = E d``: d = E⁺w outside D,
+    E of full column rank); ``None`` where membership cannot be decided (no W, a rank-
+    deficient E, a set without a membership test)."""
+    from umpc_cli.core.distributions import contains
+
+    S = p.d_set
+    if S is None:
+        return None
+    R, T, n = w.shape
+    d = w.reshape(-1, n)
+    if p.E is not None:
+        if np.linalg.matrix_rank(p.E) < p.E.shape[1]:
+            return None
+        d = d @ np.linalg.pinv(p.E).T
+    scale = 1.0 + float(np.abs(S.support(np.vstack([np.eye(S.dim), -np.eye(S.dim)]))).max())
+    try:
+        inside = contains(S, d, OUTSIDE_TOL * scale)
+    except TypeError:
+        return None
+    return ~inside.reshape(R, T)
+
+
+def outside_doc(p: Problem, w: np.ndarray) -> dict[str, Any] | None:
+    """``{steps: [runs with w_k ∉ W per step k], runs: runs with some w_k ∉ W, draws,
+    source}`` (simulation.json ``disturbance_outside``)."""
+    out = disturbances_outside(p, w)
+    if out is None:
+        return None
+    return {"steps": out.sum(axis=0).tolist(), "runs": int(out.any(axis=1).sum()),
+            "draws": int(out.sum()), "source": p.disturbance_source,
+            "set_probability": p.set_probability}
 
 
 def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dict]:
@@ -293,4 +334,5 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         max_excess={"state": max_excess(p.X, res.x[:, 1:]), "input": max_excess(p.U, res.u),
                     **({} if ex is None else {"mixed": max(0.0, float(ex.max(initial=0.0)))})},
         mixed_violation_rate=m_rate, mixed_interval=m_iv,
+        disturbance_outside=outside_doc(p, res.w) if design.method in ASSUMES_W else None,
     )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.budget import Budget
+from umpc_cli.core.distributions import Distribution, Gaussian
 from umpc_cli.core.linalg import min_eig_sym, spectral_radius
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
@@ -144,6 +145,61 @@ def disturbance_set(problem: Problem, method: str) -> tuple[ConvexSet, list[Chec
                   "disturbance.set"),
         ]
     return W, checks
+
+
+ASSUMES_W = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid", "smpc-prs")
+"""Methods whose guarantee assumes every w in W (robust tubes; smpc-prs's one-step PRS and
+X_f are computed for w ∈ W, ch. 5): their runs count the drawn w outside W."""
+
+
+def law_outside_set(D: Distribution | None, S: ConvexSet | None) -> str | None:
+    """Why the law D of d may draw outside its set S (``None``: its support lies in S):
+    a Gaussian has unbounded support; samples are checked row by row; a uniform, vertex or
+    truncated law lives on S by construction; a moments law is judged by what it draws."""
+    from umpc_cli.core.distributions import Empirical, Moments, contains
+
+    if isinstance(D, Moments):
+        return law_outside_set(D.sample_as, S)
+    if isinstance(D, Gaussian):
+        return "a Gaussian has unbounded support"
+    if isinstance(D, Empirical) and S is not None:
+        try:
+            out = int((~contains(S, D.data, 1e-9)).sum())
+        except TypeError:
+            return None
+        return f"{out} of {len(D.data)} samples lie outside it" if out else None
+    return None
+
+
+def law_in_set_check(problem: Problem, method: str) -> Check:
+    """The assumption behind every robust guarantee, w ∈ W at every step (Assumption 3.1
+    with the law's support, §3.1), checked on the law the runs draw from: ✗ when its support
+    is not inside W (e.g. a Gaussian with a box W), unless the spec declares W a confidence
+    region (``disturbance.set_probability`` p: the guarantees then hold on the runs whose
+    every w lies in W, with probability ≥ p^T over T steps) or the law was asked for
+    explicitly (``--disturbance``: runs outside the assumptions by request)."""
+    name = "disturbance law supported in W (the guarantee assumes w ∈ W)"
+    why = law_outside_set(problem.d_distribution, problem.d_set)
+    W = "D" if problem.E is not None else "W"
+    if why is None:
+        return Check(name, True, None, f"every w the law draws lies in {W}",
+                     "disturbance.distribution")
+    p = problem.set_probability
+    if p is not None:
+        return Check(name, True, p,
+                     f"{why}, and {W} is declared a confidence region: P[w ∈ {W}] = {p:g} per "
+                     f"step (disturbance.set_probability); {method}'s guarantees hold with "
+                     f"probability ≥ {p:g}^T over T steps (the runs whose every w is in {W})",
+                     "disturbance.set_probability")
+    if problem.disturbance_source != "spec":
+        return Check(name, True, None,
+                     f"{why}: drawn from {problem.disturbance_source} by request, outside the "
+                     f"assumptions of {method}'s guarantee (the runs say how often)",
+                     "disturbance.distribution")
+    return Check(name, False, None,
+                 f"{why}, but {method}'s guarantees hold only for w ∈ {W}: give a law on "
+                 f"{W} (uniform, vertices, truncated_gaussian) or declare {W} a confidence "
+                 "region with disturbance.set_probability", "disturbance.distribution")
 
 
 def raise_on_failure(checks: list[Check], method: str) -> None:

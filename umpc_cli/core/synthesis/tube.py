@@ -22,6 +22,7 @@ from umpc_cli.core.synthesis.common import (
     Timer,
     disturbance_set,
     gains,
+    law_in_set_check,
     raise_on_failure,
     support_sums,
     tightening_checks,
@@ -88,6 +89,7 @@ def robust_base(problem: Problem, method: str, timer: Timer) -> RobustBase:
                         f"(outer approximation, ε = {mrpi.epsilon:.1e}, s = {mrpi.s})",
                         "constraints"))
     raise_on_failure(checks, method)
+    checks.append(law_in_set_check(problem, method))  # a ✗ here: the design is shown, exit 1
     with timer("X_O outer polytope"):
         X_O, info = explicit_outer(mrpi, eta, W, max_facets(problem))
     return RobustBase(g, W, Y, eta, mrpi, X_O, info, checks)
