@@ -120,6 +120,10 @@ class Spec:
         if method not in METHODS:
             raise BadInputError(f"method: unknown method '{method}'; expected one of "
                                 f"{', '.join(METHODS)}")
+        if method != self.method:
+            from umpc_cli.spec.to_problem import refuse_unused
+
+            refuse_unused(loaded, method, " (method=)")
         return replace(prob, method=method)
 
 

@@ -69,7 +69,7 @@ def test_singular_cov_only_matters_where_ppi_inverts_it(tmp_path: Path) -> None:
     load_spec(dcdc(tmp_path, {"disturbance.distribution": d, "disturbance.input": [[1], [0]]}))
     # another method does not invert it
     load_spec(dcdc(tmp_path, {"disturbance.distribution.cov": ZERO,
-                              "controller": {"method": "nominal"}}))
+                              "controller": {"method": "nominal"}, "feedback": {}}))
 
 
 def test_system_entry_magnitude(tmp_path: Path) -> None:

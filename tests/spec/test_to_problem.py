@@ -193,7 +193,7 @@ def test_vertices_of_each_polytopic_w(tmp_path: Path) -> None:
 
 def test_fields_and_options(tmp_path: Path) -> None:
     d = copy.deepcopy(BASE)
-    d["cost"].update(P=[[2, 0], [0, 2]], x_ref=[0.8, 0])
+    d["cost"].update(P=[[2, 0], [0, 2]])
     d["feedback"] = {"K": [[-0.5, -1]]}
     d["controller"] = {"method": "smpc-ppi", "chance": {"state_risk": 0.2}, "normals": 66}
     d["simulation"] = {"x0": [1, 2], "steps": 7, "runs": 9, "seed": 4}
@@ -208,7 +208,11 @@ def test_fields_and_options(tmp_path: Path) -> None:
         "max_iterations": 200,
     }
     assert (p.steps, p.runs, p.seed) == (7, 9, 4) and np.array_equal(p.x0, [1, 2])
-    np.testing.assert_array_equal(p.x_ref, [0.8, 0])
+    assert p.x_ref is None
+    d["cost"]["x_ref"] = [0.8, 0]  # read by mwcc-dp only (issue 19: refused elsewhere)
+    d["controller"] = {"method": "mwcc-dp", "mission": {"length": 4, "risk": 0.1}}
+    d["feedback"] = {}
+    np.testing.assert_array_equal(problem_of(tmp_path, d).x_ref, [0.8, 0])
 
 
 def test_mixed_constraints(tmp_path: Path) -> None:

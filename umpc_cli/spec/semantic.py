@@ -12,6 +12,7 @@ from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
+from umpc_cli.spec.fields import unused_fields
 from umpc_cli.spec.matrices import matrix_of, vector_of
 from umpc_cli.spec.models import (
     ContinuousSystem,
@@ -116,6 +117,7 @@ def check_spec(spec: Spec) -> list[Issue]:
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
+    c.issues += unused_fields(spec, spec.controller.method)
     if not c.issues:
         c.issues += size_issues(spec, n, m)
     return c.issues

@@ -294,6 +294,17 @@ def override_distribution(kind: str, D: Distribution | None, W: ConvexSet | None
     return G if kind == "gaussian" else TruncatedGaussian(G, W)
 
 
+def refuse_unused(loaded: LoadedSpec, method: str, how: str = "") -> None:
+    """Exit 2 (:class:`SpecError`) for every spec field ``method`` would ignore
+    (:mod:`umpc_cli.spec.fields`): the spec's own method is checked by the semantic pass,
+    a ``--method`` override here."""
+    from umpc_cli.spec.fields import unused_fields
+
+    issues = unused_fields(loaded.spec, method, how)
+    if issues:
+        raise SpecError([loaded.issue(p, msg) for p, msg in issues], loaded.source)
+
+
 def _positive_int(value: int | None, flag: str, minimum: int) -> int | None:
     if value is None:
         return None
@@ -426,9 +437,11 @@ def load_problem(
         "seed": _positive_int(seed, "--seed", 0),
         "N": _positive_int(horizon, "--horizon", 1),
     }
-    problem = to_problem(load_document(path))
+    loaded = load_document(path)
+    problem = to_problem(loaded)
     changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
     if method is not None:
+        refuse_unused(loaded, method, " (--method)")
         changes["method"] = method
     if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)

@@ -16,7 +16,6 @@ disturbance:
 cost:
   Q: {diag: [1, 0.1]}
   R: 0.01
-  x_ref: [0.8, 0]
 horizon: 010
 controller:
   method: smpc-ppi

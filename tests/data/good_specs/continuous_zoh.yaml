@@ -17,7 +17,6 @@ cost:
   P: [[2, 0], [0, 2]]
 feedback:
   K: [[-0.5, -1.0]]
-  K_f: lqr
 horizon: 5
 controller:
   method: smpc-mwps

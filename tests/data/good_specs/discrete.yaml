@@ -18,7 +18,7 @@ feedback:
   K_f: lqr
 horizon: 10
 controller:
-  method: tube-tvcs
+  method: tube-rigid        # K_f: the terminal feedback of Z_f
 simulation:
   x0: [48.5, -8.4]
   steps: 20

@@ -20,5 +20,3 @@ controller:
   method: mwcc-dp
   mission: {length: 6, risk: 0.2}
   grid: {states: [401], inputs: 21, margin: 0.5}
-  mrpi_epsilon: 1e-5
-  max_iterations: 50

@@ -1,0 +1,95 @@
+"""Which method uses which spec field: a field the chosen method does not use is an error
+(exit 2) naming the field, the method and the methods that use it, never silently ignored.
+
+:data:`FIELD_USERS` lists every field that only some methods read (found by reading each
+method's design and controller). A field given explicitly in the spec (pydantic's
+``model_fields_set``: a default never counts) is checked against the most specific entry
+that covers it; a refused block is reported once, not per key inside it. Fields not listed
+describe the plant, its constraints, its disturbance, the cost weights Q and R, the
+horizon, the simulation, names and units: every method uses them (to design, to simulate or
+to report). ``tests/spec/test_fields.py`` enumerates fields × methods, so a new field must
+be entered here to be accepted at all.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+from pydantic import BaseModel
+
+from umpc_cli.spec.models import METHODS, Spec
+
+TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
+_MWPS_ONLY = ("smpc-mwps",)
+
+FIELD_USERS: dict[str, tuple[str, ...]] = {
+    # the setpoint: only mwcc-dp's stage cost reads it (tracking is not implemented for the
+    # receding-horizon methods: their terminal sets and tightenings are built around 0)
+    "cost.x_ref": ("mwcc-dp",),
+    "cost.P": METHODS,
+    "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
+    "feedback.K_f": ("tube-mayne-langson", "tube-rigid", "smpc-ppi"),
+    "disturbance.set_probability": TUBES,
+    "controller.chance": ("smpc-ppi", "smpc-prs"),
+    "controller.chance.state_risk": ("smpc-ppi", "smpc-prs"),
+    "controller.chance.input_risk": ("smpc-ppi",),  # smpc-prs keeps inputs hard (ch. 5)
+    "controller.normals": ("smpc-ppi",),
+    "controller.mission": ("smpc-mwps", "mwcc-dp"),
+    "controller.mission.length": ("smpc-mwps", "mwcc-dp"),
+    "controller.mission.risk": ("mwcc-dp",),
+    "controller.mission.S0": _MWPS_ONLY,
+    "controller.mission.gamma": _MWPS_ONLY,
+    "controller.mission.beta": _MWPS_ONLY,
+    "controller.mission.sample_bound": _MWPS_ONLY,
+    "controller.mission.d_k": _MWPS_ONLY,
+    "controller.mission.estimate_samples": _MWPS_ONLY,
+    "controller.mission.pools": _MWPS_ONLY,
+    "controller.mission.pool_batch": _MWPS_ONLY,
+    "controller.mission.max_samples": _MWPS_ONLY,
+    "controller.grid": ("mwcc-dp",),
+    "controller.mrpi_epsilon": TUBES,
+    "controller.max_iterations": (*TUBES, "nominal", "smpc-ppi", "smpc-prs"),
+    "controller.options.max_facets": (*TUBES, "smpc-ppi"),
+}
+"""Field path → the methods that read it (all others refuse it)."""
+
+_WHY = {"cost.x_ref": "setpoint tracking is not implemented for it yet"}
+
+
+def given_fields(model: BaseModel, prefix: str = "") -> Iterator[str]:
+    """Dotted paths of the fields set explicitly in ``model`` and its sub-models, parents
+    before children."""
+    for name in sorted(model.model_fields_set):
+        path = f"{prefix}{name}"
+        yield path
+        value = getattr(model, name)
+        if isinstance(value, BaseModel):
+            yield from given_fields(value, f"{path}.")
+
+
+def users_of(path: str) -> tuple[str, ...] | None:
+    """The methods that read ``path`` (its most specific entry), ``None``: every method."""
+    parts = path.split(".")
+    for i in range(len(parts), 0, -1):
+        users = FIELD_USERS.get(".".join(parts[:i]))
+        if users is not None:
+            return users
+    return None
+
+
+def unused_fields(spec: Spec, method: str, how: str = "") -> list[tuple[str, str]]:
+    """``(path, message)`` for every field of ``spec`` that ``method`` does not use;
+    ``how`` says where the method came from (e.g. ``" (--method)"``)."""
+    out: list[tuple[str, str]] = []
+    refused: list[str] = []
+    for path in given_fields(spec):
+        if any(path.startswith(f"{r}.") for r in refused):
+            continue
+        users = users_of(path)
+        if users is None or method in users:
+            continue
+        refused.append(path)
+        why = _WHY.get(path, "it would be ignored")
+        out.append((path, f"method {method}{how} does not use {path} ({why}); it is used "
+                          f"by {', '.join(users)}: remove it or choose one of those methods"))
+    return out
