@@ -26,6 +26,7 @@ from umpc_cli.pipeline.certify import (
     CERTIFY_CHUNK,
     DEFAULT_MAX_MISSIONS,
     certifies,
+    conditional_guarantee,
     design_target,
     method_guarantee,
 )
@@ -262,6 +263,7 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
                    on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, CHUNK)))
         counts = mwps.combine(parts)
         cert = mwps.certify(counts, confidence, float(thr))
+    cert = conditional_guarantee(cert, design.core, replace(p, seed=seed))
     extra = {"mission_length": length, "seed": seed,
              "threshold_source": "threshold" if threshold is not None else source,
              "stagewise": mwps.stagewise(counts, float(thr), confidence),

@@ -71,12 +71,50 @@ def method_guarantee(design: Design) -> dict[str, Any] | None:
     if g is not None:
         return dict(g)
     if "S" in design.info:
-        beta = float(design.info.get("beta", 0.0))
-        return {"mwps": float(design.info["S"]), "confidence": 1.0 - beta,
-                "statement": "MWPS ≥ S = S0·Πγ_k (7.16, Corollary 7.1) with probability "
-                             f"≥ 1 − β = {1.0 - beta:.10g} over the scenario samples the "
-                             "controller draws, if every assumption of the method holds"}
+        return scenario_guarantee(float(design.info["S"]), float(design.info.get("beta", 0.0)),
+                                  str(design.info.get("pools", "fixed")))
     return None
+
+
+def scenario_guarantee(S: float, beta: float, pools: str) -> dict[str, Any]:
+    """smpc-mwps's a-priori statement, true as written for each ``pools`` mode.
+
+    Corollary 7.1 applies the scenario theorem at every step to N_k samples drawn afresh
+    for the problem at hand. ``per-mission`` draws them so (each mission its own), and
+    ``shared`` leaves each mission's law unchanged (missions of a group are dependent, which
+    matters for certificates, not for this per-mission statement). ``fixed`` reuses one pool
+    drawn from the design seed at every state the closed loop visits: the states depend on
+    the pool, the scenario theorem is stated for a fixed problem, so the statement is not
+    proved for it and the Monte Carlo certificate (conditional on the pool) is the
+    guarantee."""
+    if pools == "fixed":
+        return {"mwps": S, "confidence": None, "pools": pools, "applies": False,
+                "statement": f"none a priori: S = S0·Πγ_k = {S:.6g} is the design target, but "
+                             "the scenario guarantee (7.16, Corollary 7.1) does not apply to "
+                             "pools: fixed, where one sample pool drawn from the design seed "
+                             "is reused at every state the closed loop visits (the theorem "
+                             "is stated for samples drawn afresh for a fixed problem); the "
+                             "Monte Carlo certificate, conditional on the pool, is the "
+                             "guarantee (pools: per-mission has the a-priori statement)"}
+    return {"mwps": S, "confidence": 1.0 - beta, "pools": pools, "applies": True,
+            "statement": f"MWPS ≥ S = S0·Πγ_k = {S:.6g} (7.16, Corollary 7.1) with probability "
+                         f"≥ 1 − β = {1.0 - beta:.10g} over the scenario samples each "
+                         f"mission's controller draws afresh (pools: {pools}), if every "
+                         "assumption of the method holds"}
+
+
+def conditional_guarantee(cert: mwps.Certificate, design: Design, problem: Problem
+                          ) -> mwps.Certificate:
+    """The certificate's ``guarantee`` with its own sentence on what it is conditional on,
+    where the controller is a function of the design seed (smpc-mwps with fixed pools)."""
+    if design.info.get("pools") != "fixed":
+        return cert
+    from dataclasses import replace
+
+    return replace(cert, guarantee=(
+        f"{cert.guarantee}. It is conditional on the design seed {problem.seed} and the "
+        f"sample pools drawn from it (pool seed {problem.seed}): it certifies this "
+        "controller, and another seed is another controller"))
 
 
 def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Path,
@@ -177,6 +215,7 @@ def _certify(design: Design, problem: Problem, loaded, x0: np.ndarray, folder: P
         counts, store = _missions(design, x0, count, length, problem, chunk, folder,
                                   progress, executor, notice)
         cert = mwps.certify(counts, confidence, float(thr))
+    cert = conditional_guarantee(cert, design, problem)
     extra: dict[str, Any] = {
         "mission_length": length, "seed": problem.seed, "threshold_source": source,
         "stagewise": mwps.stagewise(counts, float(thr), confidence),

@@ -94,7 +94,10 @@ def register(app: typer.Typer) -> None:
         g = d.get("method_guarantee")
         if g:
             rows.append(["method's a-priori guarantee",
-                         f"MWPS ≥ {g['mwps']:.6g} at confidence {g['confidence']:.10g}"])
+                         f"MWPS ≥ {g['mwps']:.6g} at confidence {g['confidence']:.10g}"
+                         if g.get("confidence") is not None else
+                         f"none (pools: {g.get('pools')}; S = {g['mwps']:.6g} is the target: "
+                         "this certificate is the guarantee)"])
         o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
                       ["quantity", "value"], rows))
         verdict = {"certified": "[green]certified[/green]",
