@@ -96,11 +96,13 @@ def test_compare_domains_and_value_functions(tmp_path: Path,
 
 def test_compare_reports_infeasible_start_per_method(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
-    """x₀ = [48.5, −8.4] is in C_N of tube-tvcs but not of the rigid-tube methods."""
+    """x₀ = [48.5, −8.4] is in C_N of tube-tvcs but not of the rigid-tube methods: the
+    refusal is that method's result (exit 1, issue 19), the other method still runs."""
     code, out, _ = run(capsys, "compare", EX31, "-o", tmp_path, "--methods",
                        "tube-tvcs,tube-mayne-langson", "--runs", "20", "--json")
-    assert code == 0
+    assert code == 1
     m = json.loads(out)["methods"]
+    assert m["tube-tvcs"]["status"] == "ok" and m["tube-mayne-langson"]["status"] == "refused"
     assert m["tube-tvcs"]["mean_cost_per_step"] is not None
     assert m["tube-mayne-langson"]["mean_cost_per_step"] is None
     assert "outside the feasible set" in m["tube-mayne-langson"]["note"]

@@ -31,7 +31,7 @@ def test_compare_table_fits_80_columns_and_has_a_common_cost(
     methods = ["tube-tvcs", "tube-chisci", "tube-rigid", "tube-mayne-langson"]
     code, _, err = run(capsys, "compare", EX31, "-o", tmp_path / "c", "--methods",
                        ",".join(methods), "--runs", "20")
-    assert code == 0
+    assert code == 1  # x₀ is outside the domains of the rigid tubes: refused (issue 19)
     assert "…" not in err
     assert max(len(ln) for ln in err.splitlines() if ln.startswith(("┃", "│"))) <= 80
     for name in methods:

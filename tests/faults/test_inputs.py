@@ -32,6 +32,8 @@ def _samples_spec(folder: Path, file: str, method: str | None = None) -> Path:
                                    f"distribution: {{type: samples, file: {file}}}")
     if method:
         text = text.replace("method: tube-tvcs", f"method: {method}")
+        if not method.startswith("tube-"):  # a field only the tube methods use
+            text = text.replace("  mrpi_epsilon: 1.0e-4", "")
     spec = folder / "spec.yaml"
     spec.write_text(text)
     return spec

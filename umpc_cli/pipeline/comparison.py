@@ -18,7 +18,7 @@ from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.summary import trajectory_stage_costs
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.distributed.chunks import Executor, InProcess
-from umpc_cli.errors import BadInputError, InfeasibleStateError
+from umpc_cli.errors import AssumptionError, BadInputError, NegativeResultError, SpecError
 from umpc_cli.pipeline.stages import (
     check_initial_state,
     initial_state,
@@ -29,6 +29,7 @@ from umpc_cli.pipeline.stages import (
 from umpc_cli.report.documents import comparison_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import load_problem
+from umpc_cli.spec.models import METHODS
 
 
 @dataclass
@@ -63,6 +64,14 @@ def _x0_doc(spec: Path, base: Problem, start: Any) -> Any:  # noqa: ANN401
     return initial_state_data(start)
 
 
+def refused(reason: str, entry: dict[str, Any] | None = None) -> dict[str, Any]:
+    """A method compare could not run on this problem: ``status: refused`` and why (its
+    design refused, a failed check, x₀ outside its domain, a field it does not use)."""
+    return {"qp_size": None, "domain": None, **(entry or {}), "status": "refused",
+            "reason": reason, "note": reason, "mean_cost_per_step": None,
+            "solve_time_s": None}
+
+
 COMPARE_CHUNK = 1000
 """Runs per chunk of each method's simulation (chunk files under ``DIR/.chunks/compare-*``)."""
 
@@ -80,26 +89,37 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
         raise BadInputError(f"--x0: expected {base.n} numbers, got {start.size}")
     if isinstance(start, np.ndarray) and not np.all(np.isfinite(start)):
         raise BadInputError(f"--x0: expected finite numbers, got {start.tolist()}")
-    problems = {name: load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
-                for name in methods}  # every --methods name checked before any work
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown:  # a bad option, not a refusal: checked before any work
+        load_problem(spec, method=unknown[0])
     result: dict[str, dict[str, Any]] = {}
+    problems: dict[str, Problem] = {}
+    for name in methods:  # refusals that need no computation (unused fields, steps)
+        try:
+            problems[name] = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
+        except SpecError as exc:
+            result[name] = refused("; ".join(f"{i.path}: {i.message}" for i in exc.issues))
+        except BadInputError as exc:
+            result[name] = refused(exc.message)
     x0_doc = _x0_doc(spec, base, start)
     folder = output_dir(out, base)
     stores: list[ChunkStore] = []
     with folder_lock(folder), \
             progress("comparing methods", len(methods) * base.runs) as advance:
         for name, problem in problems.items():
-            design = make_design(problem)
-            ctrl = build_controller(design)
-            entry: dict[str, Any] = {"qp_size": dict(design.qp_size),
-                                     "domain": _domain_doc(ctrl)}
+            entry: dict[str, Any] | None = None  # what is known when a refusal comes
             try:
+                design = make_design(problem)
+                failed = next((c for c in design.checks if not c.ok), None)
+                if failed is not None:
+                    raise AssumptionError(f"check '{failed.name}' failed: {failed.detail}",
+                                          check=failed.name)
+                ctrl = build_controller(design)
+                entry = {"qp_size": dict(design.qp_size), "domain": _domain_doc(ctrl)}
                 check_initial_state(design, start, ctrl)
-            except InfeasibleStateError as exc:
-                entry.update({"mean_cost_per_step": None, "solve_time_s": None,
-                              "note": exc.message})
+            except (BadInputError, NegativeResultError) as exc:
                 advance(base.runs)
-                result[name] = entry
+                result[name] = refused(exc.message, entry)
                 continue
             store = ChunkStore(folder, "compare", run_identity(
                 "compare", problem, design, seed=problem.seed, runs=problem.runs,
@@ -116,7 +136,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
             mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
             t = arrays["solve_time_s"].ravel()
             ell = trajectory_stage_costs(base, arrays["x"], arrays["u"])  # runs × steps
-            entry.update({"mean_cost_per_step": mean,
+            entry.update({"status": "ok", "reason": "",
+                          "mean_cost_per_step": mean,
                           "closed_loop_cost": {"mean": float(ell.sum(axis=1).mean()),
                                                "per_step": ell.mean(axis=0).tolist()},
                           "solve_time_s": {"median": float(np.median(t)),
@@ -124,6 +145,7 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                           "fallbacks": fallbacks,
                           "infeasible_steps": int((~ok).sum())})
             result[name] = entry
+        result = {name: result[name] for name in methods}  # in --methods order
         doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
                                                  "seed": base.seed, "x0": x0_doc,
                                                  "workers": executor.workers})

@@ -364,13 +364,19 @@ class ClosedLoopCost(_Open):
 class MethodResult(_Open):
     """One method of a comparison (``None`` where x0 is outside its domain; see ``note``)."""
 
+    status: Literal["ok", "refused", "failed"] = "ok"
+    """``ok``: designed and simulated, every claim held; ``refused``: not run (its design
+    refused the problem, a design check failed, x₀ outside its domain, a spec field it does
+    not use); ``failed``: run, and its verdict is negative."""
+    reason: str = ""
+    """Why the method was refused or failed (empty when ok)."""
     domain: Domain | None
     """Effective domain C_N: the states where the online problem is feasible."""
     mean_cost_per_step: list[float | None] | None
     """Mean over runs of the method's own optimal value per step (definitions differ
     between methods)."""
-    qp_size: QPSize
-    """Size of the method's online problem."""
+    qp_size: QPSize | None
+    """Size of the method's online problem (null where its design was refused)."""
     solve_time_s: MethodTimes | None
     """Seconds per online step (null where x0 is outside the domain)."""
     closed_loop_cost: ClosedLoopCost | None = None

@@ -579,7 +579,8 @@ def _domains(b: Bundle) -> Section | None:
                                         "(thesis Fig. 3.1)."))
     rows = []
     for name, m in c["methods"].items():
-        dom, st, q = m.get("domain") or {}, m.get("solve_time_s") or {}, m["qp_size"]
+        dom, st = m.get("domain") or {}, m.get("solve_time_s") or {}
+        q = m.get("qp_size") or {"variables": "—", "equalities": "—", "inequalities": "—"}
         sup = (dom.get("support") or {}).get("values")
         rows.append([Cell(name), Cell(_fmt(dom.get("area")), "num"),
                      Cell(_fmt(None if sup is None else max(sup)), "num"),

@@ -118,9 +118,31 @@ def check_spec(spec: Spec) -> list[Issue]:
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
     c.issues += unused_fields(spec, spec.controller.method)
+    conflict = mission_steps_conflict(spec.controller.method, spec.simulation.steps,
+                                      _mission_length(spec))
+    if conflict:
+        c.add("simulation.steps", conflict)
     if not c.issues:
         c.issues += size_issues(spec, n, m)
     return c.issues
+
+
+def _mission_length(spec: Spec) -> int:
+    """``controller.mission.length``, default ``horizon`` (as the methods read it)."""
+    mission = spec.controller.mission
+    return mission.length if mission is not None else spec.horizon
+
+
+def mission_steps_conflict(method: str, steps: int, length: int, flag: str = "simulation.steps"
+                           ) -> str | None:
+    """smpc-mwps plans one mission of ``length`` steps over a shrinking horizon and has no
+    law after it: simulating longer is refused before any work (issue 19: it failed after
+    the design and the first chunk)."""
+    if method != "smpc-mwps" or steps <= length:
+        return None
+    return (f"{flag} = {steps} exceeds controller.mission.length = {length}: smpc-mwps "
+            f"controls one mission of {length} steps (a shrinking horizon) and has no law "
+            f"after it; simulate at most {length} steps or lengthen the mission")
 
 
 def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int) -> None:

@@ -443,6 +443,15 @@ def load_problem(
     if method is not None:
         refuse_unused(loaded, method, " (--method)")
         changes["method"] = method
+    if method is not None or steps is not None:
+        from umpc_cli.spec.semantic import mission_steps_conflict
+
+        length = int((problem.options.get("mission") or {}).get("length") or problem.N)
+        conflict = mission_steps_conflict(
+            changes.get("method", problem.method), changes.get("steps", problem.steps),
+            length, "--steps" if steps is not None else "simulation.steps")
+        if conflict:
+            raise BadInputError(conflict)
     if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
         changes["distribution"] = with_input(problem.E, None, law)[1]

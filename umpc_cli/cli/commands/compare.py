@@ -72,7 +72,8 @@ def register(app: typer.Typer) -> None:
             rows.append([name, f"{dom['area']:.3f}" if dom.get("area") is not None else "—",
                          "—" if ell is None else f"{ell:.6g}",
                          "—" if total is None else f"{total:.6g}",
-                         e["qp_size"].get("variables"), e["qp_size"].get("inequalities"),
+                         (e.get("qp_size") or {}).get("variables", "—"),
+                         (e.get("qp_size") or {}).get("inequalities", "—"),
                          f"{1e6 * st['median']:.1f}" if st else "—"])
             if e.get("note"):
                 notes.append(f"{name}: {e['note']}")
@@ -87,3 +88,8 @@ def register(app: typer.Typer) -> None:
             o.print(f"note — {line}")
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)
+        bad = {k: e for k, e in run.document["methods"].items() if e.get("status") != "ok"}
+        if bad:  # a negative answer: every method that could run is in comparison.json
+            o.print("[red]" + "; ".join(f"{k} {e['status']}: {e['reason']}"
+                                        for k, e in bad.items()) + "[/red]")
+            raise typer.Exit(1)
