@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
 
 EVERY_METHOD = ("version", "name", "system", "constraints", "disturbance.input",
+                "disturbance.input_c",
                 "disturbance.set", "disturbance.distribution", "cost.Q", "cost.R", "horizon",
                 "controller.method", "simulation", "names", "units")
 """Fields that describe the plant, its constraints and disturbance, the weights, the runs

@@ -120,7 +120,7 @@ def check_spec(spec: Spec) -> list[Issue]:
     c.issues += unused_fields(spec, spec.controller.method)
     conflict = mission_steps_conflict(spec.controller.method, spec.simulation.steps,
                                       _mission_length(spec))
-    if conflict:
+    if conflict and "steps" in spec.simulation.model_fields_set:  # else: steps = length
         c.add("simulation.steps", conflict)
     if not c.issues:
         c.issues += size_issues(spec, n, m)

@@ -376,7 +376,7 @@ def to_problem(loaded: LoadedSpec) -> Problem:
                  **(spec.controller.options or GeneralOptions()).model_dump(exclude_none=True)},
         x0=None if sim.x0 is None or isinstance(sim.x0, InitialStateLaw) else np.array(sim.x0),
         initial_state=initial_state_law(loaded, n),
-        steps=sim.steps,
+        steps=_steps(spec),
         runs=sim.runs,
         seed=sim.seed,
         spec_sha256=loaded.sha256,
@@ -387,6 +387,16 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
         set_probability=None if spec.disturbance is None else spec.disturbance.set_probability,
     )
+
+
+def _steps(spec: Spec) -> int:
+    """``simulation.steps``; smpc-mwps without it simulates one mission (its length), as
+    it has no law after the mission."""
+    sim = spec.simulation
+    if spec.controller.method != "smpc-mwps" or "steps" in sim.model_fields_set:
+        return sim.steps
+    mission = spec.controller.mission
+    return mission.length if mission is not None else spec.horizon
 
 
 def with_input(E: np.ndarray | None, W: ConvexSet | None, D: Distribution | None
@@ -447,11 +457,14 @@ def load_problem(
         from umpc_cli.spec.semantic import mission_steps_conflict
 
         length = int((problem.options.get("mission") or {}).get("length") or problem.N)
+        given = steps is not None or "steps" in loaded.spec.simulation.model_fields_set
         conflict = mission_steps_conflict(
             changes.get("method", problem.method), changes.get("steps", problem.steps),
             length, "--steps" if steps is not None else "simulation.steps")
-        if conflict:
+        if conflict and given:
             raise BadInputError(conflict)
+        if conflict:  # the default steps: one mission
+            changes["steps"] = length
     if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
         changes["distribution"] = with_input(problem.E, None, law)[1]
