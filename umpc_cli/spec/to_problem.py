@@ -301,6 +301,10 @@ def refuse_unused(loaded: LoadedSpec, method: str, how: str = "") -> None:
     from umpc_cli.spec.fields import unused_fields
 
     issues = unused_fields(loaded.spec, method, how)
+    if method == "mwcc-dp" and isinstance(loaded.spec.simulation.x0, InitialStateLaw):
+        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
+
+        issues.append(("simulation.x0", MWCC_DP_NEEDS_POINT))  # said with the rest, at once
     if issues:
         raise SpecError([loaded.issue(p, msg) for p, msg in issues], loaded.source)
 
