@@ -19,6 +19,7 @@ from umpc_cli.core.initial_state import GivenStates, InitialState
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps, sequential
+from umpc_cli.core.verification.verdict import certificate_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import InProcess, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
@@ -60,6 +61,12 @@ class Simulation:
     status: np.ndarray
     value: np.ndarray
     summary: dict[str, Any] = field(repr=False)
+
+    @property
+    def verdict(self) -> dict[str, Any]:
+        """The run's verdict, ``{ok, reasons: [{claim, detail}], notes, cases}``: ok only
+        when every claim and every assumption behind it held (``umpc simulate``'s exit 0)."""
+        return self.summary["verdict"]
 
     def save(self, folder: str | Path) -> Path:
         """Write ``folder/simulation.json`` and ``folder/trajectories.npz``; returns the
@@ -174,6 +181,10 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
                                "design": float(design.core.timings_s.get("total", 0.0))})
     if x is p.initial_state:  # the law as written (samples: file, rows)
         doc["x0"] = initial_state_law(design.spec.data, p.initial_state)
+    if disturbance is not None and doc.get("disturbance_outside") is not None:
+        doc["disturbance_outside"]["source"] = f"disturbance={disturbance!r}"  # as asked
+    doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.core.checks]
+                                        ).as_dict()
     doc = to_jsonable(validate_document("simulation", doc))
     return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
 
@@ -271,6 +282,8 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
                                     design.spec.folder, length),
              "method_guarantee": method_guarantee(design.core)} | extra
     doc = certificate_document(design.core, cert, extra)
+    doc["verdict"] = certificate_verdict(doc, [c.as_dict() for c in design.core.checks]
+                                         ).as_dict()
     return to_jsonable(validate_document("certificate", doc))
 
 

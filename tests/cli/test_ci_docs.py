@@ -72,4 +72,5 @@ def test_the_pipeline_commands_work(tmp_path: Path) -> None:
 
     design = json.loads((out / "design.json").read_text())
     assert counts["design"] == len(design["checks"])
-    assert counts["certificate"] == 1
+    cert = json.loads((out / "certificate.json").read_text())
+    assert counts["certificate"] == len(cert["verdict"]["cases"])  # design checks + MWPS

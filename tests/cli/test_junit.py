@@ -64,17 +64,27 @@ def test_simulate_one_case_per_chance_constraint(tmp_path: Path) -> None:
         met = doc["chance_constraints"][g]["met"]
         assert (got[name] is None) == met
     assert "online problem solved at every step" in got
-    assert len(got) == len(groups) + len(doc["closed_loop_checks"]) + 1
+    # one case per claim and per assumption of the verdict (design checks included),
+    # failing exactly where the verdict does (issue 19)
+    verdict = doc["verdict"]
+    assert len(got) == len(verdict["cases"])
+    assert len(got) == len(groups) + len(doc["closed_loop_checks"]) + 1 + sum(
+        c["claim"].startswith("design check:") for c in verdict["cases"]) + (
+        "disturbance_outside" in doc) + ("target" in doc["chance_constraints"]["mission"])
+    assert {n for n, f in got.items() if f is not None} == {
+        c["claim"] for c in verdict["cases"] if not c["ok"] and not c["note"]}
 
 
 def test_certificate_case_fails_when_not_certified(tmp_path: Path) -> None:
     assert run("verify-mwps", CH7, "-o", tmp_path, "--missions", 100, "--threshold",
                "0.999", "--junit", tmp_path / "c.xml") == 1
-    ((name, failure),) = cases(tmp_path / "c.xml").items()
+    got = cases(tmp_path / "c.xml")  # the design checks it rests on, then the certificate
+    ((name, failure),) = [(n, f) for n, f in got.items() if f is not None]
     assert name.startswith("MWPS ≥ 0.999") and failure.startswith("undecided")
+    assert list(got)[-1] == name and all(n.startswith("design check:") for n in list(got)[:-1])
     assert run("verify-mwps", CH7, "-o", tmp_path / "ok", "--missions", 100, "--threshold",
                "0.9", "--junit", tmp_path / "ok.xml") == 0
-    assert list(cases(tmp_path / "ok.xml").values()) == [None]
+    assert set(cases(tmp_path / "ok.xml").values()) == {None}
 
 
 @pytest.mark.parametrize("command", ["design", "simulate", "verify-mwps"])

@@ -34,11 +34,14 @@ def test_rounding_violations_show_their_size(tmp_path: Path,
     spec.write_text(EX31.read_text().replace(
         "x0: [48.5, -8.4]", "x0: {uniform: {box: {lower: [-5, 1.5], upper: [5, 2]}}}"))
     out = tmp_path / "out"
+    # a hard constraint violated at any excess is a negative verdict (issue 19): exit 1
     assert main(["simulate", str(spec), "--runs", "400", "--steps", "5",
-                 "--disturbance", "vertices", "-o", str(out)]) == 0
+                 "--disturbance", "vertices", "-o", str(out)]) == 1
     doc = json.loads((out / "simulation.json").read_text())
     rate, excess = max(doc["state_violation_rate"]), doc["max_excess"]["state"]
     assert rate > 0 and 0 < excess < 1e-12  # violations at any excess, and how small
+    (reason,) = doc["verdict"]["reasons"]
+    assert reason["claim"].startswith("state constraints") and "max excess" in reason["detail"]
     assert doc["max_excess"]["input"] == 0.0
     out = capsys.readouterr()
     assert "max state excess" in out.out + out.err, out

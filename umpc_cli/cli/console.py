@@ -97,3 +97,19 @@ def error_json(code: int, kind: str, message: str) -> None:
     """With ``--json``, failures still print one JSON object on stdout."""
     sys.stdout.write(json.dumps({"exit_code": code, "error": {"type": kind, "message": message}})
                      + "\n")
+
+
+def render_verdict(o: Output, verdict: dict) -> None:
+    """The command's verdict on the console (stderr), then exit 1 when it is negative:
+    the exit code, the console and the artifacts say the same."""
+    import typer
+
+    for n in verdict.get("notes") or []:
+        o.print(f"[yellow]note[/yellow] — {n['claim']}: {n['detail']}")
+    if verdict["ok"]:
+        o.print(f"[green]verdict: pass[/green] — every claim and assumption holds "
+                f"({len(verdict.get('cases') or [])} checked)")
+        return
+    o.print("[red]verdict: fail[/red] — " + "; ".join(
+        f"{r['claim']}: {r['detail']}" for r in verdict["reasons"]))
+    raise typer.Exit(1)

@@ -17,6 +17,7 @@ from umpc_cli.artifacts.runs import ChunkStore, check_run_size, mission_check
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps, sequential
+from umpc_cli.core.verification.verdict import certificate_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
@@ -227,7 +228,9 @@ def _certify(design: Design, problem: Problem, loaded, x0: np.ndarray, folder: P
         extra["sequential"] = {k: v for k, v in state.as_dict().items()
                                if k in ("prior", "checks", "max_missions")} | {
             "missions_per_check": size}
-    doc = validate_document("certificate", certificate_document(design, cert, extra))
+    doc = certificate_document(design, cert, extra)
+    doc["verdict"] = certificate_verdict(doc, [c.as_dict() for c in design.checks]).as_dict()
+    doc = validate_document("certificate", doc)
     with artifact_set(folder, "verify-mwps", spec_sha256=problem.spec_sha256,
                       runs=counts.missions, seed=problem.seed, method=problem.method,
                       run_key=store.key) as staged:

@@ -15,8 +15,11 @@ from umpc_cli.artifacts.runs import ChunkStore, simulation_check
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.initial_state import initial_state_data
 from umpc_cli.core.problem import Problem
-from umpc_cli.core.simulation.summary import trajectory_stage_costs
+from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.summary import summarize, trajectory_stage_costs
 from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.verification.verdict import Verdict, comparison_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess
 from umpc_cli.errors import AssumptionError, BadInputError, NegativeResultError, SpecError
 from umpc_cli.pipeline.stages import (
@@ -26,7 +29,7 @@ from umpc_cli.pipeline.stages import (
     output_dir,
     simulate_chunks,
 )
-from umpc_cli.report.documents import comparison_document
+from umpc_cli.report.documents import comparison_document, simulation_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import load_problem
 from umpc_cli.spec.models import METHODS
@@ -70,6 +73,18 @@ def refused(reason: str, entry: dict[str, Any] | None = None) -> dict[str, Any]:
     return {"qp_size": None, "domain": None, **(entry or {}), "status": "refused",
             "reason": reason, "note": reason, "mean_cost_per_step": None,
             "solve_time_s": None}
+
+
+def _run_verdict(design: Design, arrays: dict[str, np.ndarray], fallbacks: int,
+                 start: Any) -> Verdict:  # noqa: ANN401
+    """The verdict ``umpc simulate`` would give these runs (rules 1–7 of
+    :mod:`umpc_cli.core.verification.verdict`): a method whose runs break a claim failed."""
+    z = None if np.isnan(arrays["z"]).all() else arrays["z"]
+    res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
+                           arrays["value"], arrays["solve_time_s"], fallbacks)
+    summary = summarize(design, res, seed=design.problem.seed, x0=start)
+    doc = simulation_document(design, summary, {})
+    return simulation_verdict(doc, [c.as_dict() for c in design.checks])
 
 
 COMPARE_CHUNK = 1000
@@ -136,7 +151,10 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
             mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
             t = arrays["solve_time_s"].ravel()
             ell = trajectory_stage_costs(base, arrays["x"], arrays["u"])  # runs × steps
-            entry.update({"status": "ok", "reason": "",
+            verdict = _run_verdict(design, arrays, fallbacks, start)
+            entry.update({"status": "ok" if verdict.ok else "failed",
+                          "reason": "" if verdict.ok else "; ".join(
+                              f"{c.claim}: {c.detail}" for c in verdict.reasons),
                           "mean_cost_per_step": mean,
                           "closed_loop_cost": {"mean": float(ell.sum(axis=1).mean()),
                                                "per_step": ell.mean(axis=0).tolist()},
@@ -149,6 +167,7 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
         doc = comparison_document(base, result, {"runs": base.runs, "steps": base.steps,
                                                  "seed": base.seed, "x0": x0_doc,
                                                  "workers": executor.workers})
+        doc["verdict"] = comparison_verdict(result).as_dict()
         doc = validate_document("comparison", doc)
         with artifact_set(folder, "compare", spec_sha256=base.spec_sha256, runs=base.runs,
                           seed=base.seed, methods=list(methods)) as staged:

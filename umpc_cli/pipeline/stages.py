@@ -31,6 +31,7 @@ from umpc_cli.core.verification.checks import (
     initial_law_in_constraints,
     initial_state_in_constraints,
 )
+from umpc_cli.core.verification.verdict import design_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
@@ -82,6 +83,7 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     design = make_design(problem)
     design.checks.extend(initial_state_checks(design))
     doc = design_document(design)
+    doc["verdict"] = design_verdict(doc["checks"]).as_dict()
     doc["spec_file"] = str(Path(spec).resolve())  # lets `umpc export` rebuild the online QP
     doc = validate_document("design", doc)
     folder = output_dir(out, problem)
@@ -340,6 +342,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
         doc["workers"] = executor.workers
         doc["disturbance_law"] = {"distribution": describe_law(problem),
                                   "source": "--disturbance" if disturbance else "spec"}
+        doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.checks]
+                                            ).as_dict()
         with artifact_set(folder, "simulate", spec_sha256=problem.spec_sha256,
                           runs=problem.runs, seed=problem.seed, method=problem.method,
                           run_key=store.key) as staged:

@@ -1,9 +1,11 @@
 """JUnit XML of an artifact's checks, for CI systems that show test reports (``--junit``).
 
-One ``<testcase>`` per check: the assumption checks of ``design.json``; the chance (or
-hard) constraints and closed-loop checks of ``simulation.json``; the certificate of
-``certificate.json``. A failed check is a ``<failure>`` with its detail, so GitLab,
-GitHub and Jenkins render pass/fail per check. The command's exit code is unchanged.
+One ``<testcase>`` per check: the assumption checks of ``design.json``; for
+``simulation.json`` and ``certificate.json`` one per claim and per assumption of the
+command's verdict (design checks, each constraint group, mission safety, solved steps,
+closed-loop checks, w ∈ W, the certificate). A failed case is a ``<failure>`` with its
+detail, so GitLab, GitHub and Jenkins render pass/fail per check; the file fails exactly
+when the verdict, and so the exit code, does.
 """
 
 from __future__ import annotations
@@ -28,11 +30,23 @@ def design_cases(doc: dict[str, Any]) -> list[Case]:
     return [Case(c["name"], bool(c["ok"]), c.get("detail", ""), _value(c)) for c in doc["checks"]]
 
 
+def verdict_cases(doc: dict[str, Any]) -> list[Case]:
+    """One test case per claim and per assumption of the artifact's verdict
+    (:mod:`umpc_cli.core.verification.verdict`), failing exactly when it counts against the
+    verdict; a note (runs outside W by request) passes with its detail in system-out."""
+    return [Case(c["claim"], bool(c["ok"] or c.get("note")), c.get("detail", ""),
+                 f"{c.get('kind', 'claim')}" + (" (noted, not counted)" if c.get("note") else ""))
+            for c in doc["verdict"]["cases"]]
+
+
 def simulation_cases(doc: dict[str, Any]) -> list[Case]:
-    """Each constraint group's per-step verdict (chance: the exact interval's lower end
+    """The verdict's cases (:func:`verdict_cases`); for an artifact written before verdicts,
+    each constraint group's per-step verdict (chance: the exact interval's lower end
     ≤ risk; hard: risk 0), each closed-loop check, the online solver's outcomes, and the
     mission success rate as a suite property (reported, not judged: ``verify-mwps``
     certifies it)."""
+    if doc.get("verdict"):
+        return verdict_cases(doc)
     cases = []
     for name, v in (doc.get("chance_constraints") or {}).items():
         if name == "mission":
@@ -57,7 +71,10 @@ def simulation_cases(doc: dict[str, Any]) -> list[Case]:
 
 
 def certificate_cases(doc: dict[str, Any]) -> list[Case]:
-    """The certificate: MWPS ≥ threshold at the confidence level."""
+    """The certificate: MWPS ≥ threshold at the confidence level (and, from the verdict,
+    the design checks it rests on)."""
+    if doc.get("verdict"):
+        return verdict_cases(doc)
     decision = doc.get("decision", "certified" if doc["certified"] else "undecided")
     return [Case(
         f"MWPS ≥ {doc['threshold']:.6g} at confidence {doc['confidence']:g} "
@@ -67,8 +84,13 @@ def certificate_cases(doc: dict[str, Any]) -> list[Case]:
         f"[{doc['lower_bound']:.6g}, {doc.get('upper_bound', 1.0):.6g}]")]
 
 
+def comparison_cases(doc: dict[str, Any]) -> list[Case]:
+    """One case per compared method: ok, or refused/failed with the reason."""
+    return verdict_cases(doc)
+
+
 CASES = {"design": design_cases, "simulation": simulation_cases,
-         "mwps-certificate": certificate_cases}
+         "mwps-certificate": certificate_cases, "comparison": comparison_cases}
 """The cases of each artifact kind."""
 
 

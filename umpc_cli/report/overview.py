@@ -148,8 +148,9 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
         ok = False
     if cc:
         met = all(v.get("met") for v in cc.values())
-        text += ("; every chance constraint P[violation] ≤ ε is met at every step" if met
-                 else "; a chance constraint is violated (see Constraint violations)")
+        text += ("; every constraint group holds at every step (hard: no violation; chance: "
+                 "P[violation] ≤ ε not refuted)" if met else
+                 "; a constraint group does not hold (see Constraint violations)")
         ok = met
     text += "."
     if mission:
@@ -157,14 +158,29 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
                  f"fraction of safe missions lies in [{mission.get('lower', 0):.4g}, "
                  f"{mission.get('upper', 1):.4g}] with {mission.get('confidence', 0.99):.0%} "
                  "confidence).")
-    if checks:
-        bad = [c["name"] for c in checks if not c["ok"]]
-        text += (" Closed-loop checks: all pass." if not bad else
-                 f" Closed-loop checks failing: {', '.join(bad)}.")
-        ok = ok and not bad
-    words.append(text)
-    verdicts.append(("closed loop: constraints " + ("respected" if ok else "need attention"),
-                     ok))
+    v = m.get("verdict")
+    if v is not None:  # the command's own verdict: the banner and this sentence render it
+        ok = bool(v["ok"])
+        text += (" Verdict: every claim and every assumption behind it held"
+                 f" ({len(v.get('cases') or [])} checked)." if ok else
+                 " Verdict: negative — " + "; ".join(f"{r['claim']}: {r['detail']}"
+                                                    for r in v["reasons"]) + ".")
+        if v.get("notes"):
+            text += " Noted (not counted): " + "; ".join(
+                f"{r['claim']}: {r['detail']}" for r in v["notes"]) + "."
+        words.append(text)
+        verdicts.append(("closed loop: " + ("every claim holds" if ok else
+                                            f"{len(v['reasons'])} claim(s) or assumption(s) "
+                                            "fail"), ok))
+    else:
+        if checks:
+            bad = [c["name"] for c in checks if not c["ok"]]
+            text += (" Closed-loop checks: all pass." if not bad else
+                     f" Closed-loop checks failing: {', '.join(bad)}.")
+            ok = ok and not bad
+        words.append(text)
+        verdicts.append(("closed loop: constraints " + ("respected" if ok else
+                                                        "need attention"), ok))
     rows += [("largest per-step violation rate (state / input)",
               f"{sv.max(initial=0):.4g} / {uv.max(initial=0):.4g}"),
              ("mission success rate", f"{m['mission_success_rate']:.4g}"),
@@ -205,15 +221,21 @@ def _certificate_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[s
     words.append(text)
     verdicts.append((f"certificate: {decision} (MWPS ≥ {c['lower_bound']:.4g} at "
                      f"{c['confidence']:.0%} confidence, threshold {c['threshold']:.4g})",
-                     decision == "certified"))
+                     bool((c.get("verdict") or {}).get("ok", decision == "certified"))))
     rows += [("MWPS lower bound (certificate)", f"{c['lower_bound']:.6g}"),
              ("threshold", f"{c['threshold']:.6g}"), ("decision", decision)]
 
 
-def _comparison_part(b: Bundle, words: list[str]) -> None:
+def _comparison_part(b: Bundle, words: list[str],
+                     verdicts: list[tuple[str, bool]] | None = None) -> None:
     c = b.comparison
     if c is None:
         return
+    v = c.get("verdict")
+    if v is not None and verdicts is not None:
+        verdicts.append(("comparison: every method ran and held" if v["ok"] else
+                         "comparison: " + ", ".join(r["claim"] for r in v["reasons"]),
+                         bool(v["ok"])))
     costs = {k: (m.get("closed_loop_cost") or {}).get("mean")
              for k, m in c["methods"].items()}
     ranked = sorted((v, k) for k, v in costs.items() if v is not None)
@@ -236,7 +258,7 @@ def overview(b: Bundle) -> Section:
     rows: list[tuple[str, str]] = []
     _design_part(b, verdicts, words, rows, dt)
     _simulation_part(b, verdicts, words, rows, dt)
-    _comparison_part(b, words)
+    _comparison_part(b, words, verdicts)
     _certificate_part(b, verdicts, words, rows, dt)
     s = Section("overview", "Summary")
     if verdicts:

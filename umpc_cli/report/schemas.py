@@ -173,6 +173,27 @@ class ChanceGroup(_Open):
     """spec: given in the spec; default: the documented default."""
 
 
+class VerdictReason(_Open):
+    claim: str
+    """The claim or assumption that does not hold (or, in ``notes``, was left by request)."""
+    detail: str
+    """What the run showed."""
+
+
+class VerdictDoc(_Open):
+    """The command's one verdict (:mod:`umpc_cli.core.verification.verdict`): the exit code,
+    the console, JUnit and the report render it."""
+
+    ok: bool
+    """True iff every claim and every assumption behind it held (exit 0)."""
+    reasons: list[VerdictReason]
+    """Why it is negative (empty when ok)."""
+    notes: list[VerdictReason] = []
+    """Failed assumptions reported but not counted: runs outside W by request."""
+    cases: list[dict[str, Any]] = []
+    """Every case checked: ``{claim, ok, detail, kind: claim|assumption, note}``."""
+
+
 class DesignDoc(Header):
     """``design.json``."""
 
@@ -253,6 +274,9 @@ class SolverDoc(_Open):
 
 class SimulationDoc(Header):
     """``simulation.json``."""
+
+    verdict: VerdictDoc | None = None
+    """The command's verdict: ok, and the reasons when it is negative."""
 
     kind: Literal["simulation"]
     """Always ``simulation``."""
@@ -386,6 +410,9 @@ class MethodResult(_Open):
 class ComparisonDoc(Header):
     """``comparison.json``."""
 
+    verdict: VerdictDoc | None = None
+    """The command's verdict: ok, and the reasons when it is negative."""
+
     kind: Literal["comparison"]
     """Always ``comparison``."""
     methods: dict[str, MethodResult] = Field(min_length=1)
@@ -403,6 +430,9 @@ class ComparisonDoc(Header):
 
 class CertificateDoc(Header):
     """``certificate.json`` (kind ``mwps-certificate``)."""
+
+    verdict: VerdictDoc | None = None
+    """The command's verdict: ok, and the reasons when it is negative."""
 
     kind: Literal["mwps-certificate"]
     """Always ``mwps-certificate``."""

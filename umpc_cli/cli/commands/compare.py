@@ -19,7 +19,7 @@ from umpc_cli.cli.commands.options import (
     TimeLimitOpt,
     WorkersOpt,
 )
-from umpc_cli.cli.console import Output, table
+from umpc_cli.cli.console import Output, render_verdict, table
 from umpc_cli.cli.progress import run_budget
 from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
@@ -88,8 +88,4 @@ def register(app: typer.Typer) -> None:
             o.print(f"note — {line}")
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)
-        bad = {k: e for k, e in run.document["methods"].items() if e.get("status") != "ok"}
-        if bad:  # a negative answer: every method that could run is in comparison.json
-            o.print("[red]" + "; ".join(f"{k} {e['status']}: {e['reason']}"
-                                        for k, e in bad.items()) + "[/red]")
-            raise typer.Exit(1)
+        render_verdict(o, run.document["verdict"])  # exit 1 if a method was refused or failed

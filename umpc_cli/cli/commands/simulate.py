@@ -21,7 +21,7 @@ from umpc_cli.cli.commands.options import (
     TimeLimitOpt,
     WorkersOpt,
 )
-from umpc_cli.cli.console import Output, junit_on_failure, table
+from umpc_cli.cli.console import Output, junit_on_failure, render_verdict, table
 from umpc_cli.cli.progress import run_budget
 
 
@@ -100,3 +100,4 @@ def register(app: typer.Typer) -> None:
             from umpc_cli.report.junit import write_junit
 
             write_junit(junit, doc)
+        render_verdict(o, doc["verdict"])
