@@ -72,6 +72,14 @@ class Design:
         return list(self.core.checks)
 
     @property
+    def verdict(self) -> dict[str, Any]:
+        """The design's verdict ``{ok, reasons, notes, cases}`` (one case per check), as
+        ``umpc design`` writes it: ok only when every check passes."""
+        from umpc_cli.core.verification.verdict import design_verdict
+
+        return design_verdict([c.as_dict() for c in self.core.checks]).as_dict()
+
+    @property
     def ok(self) -> bool:
         """Whether every check passed."""
         return self.core.ok
