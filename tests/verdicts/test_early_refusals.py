@@ -17,7 +17,7 @@ EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
 
 def test_steps_longer_than_the_mission_fail_in_validate(tmp_path: Path, capsys,  # noqa: ANN001
                                                         monkeypatch) -> None:  # noqa: ANN001
-    import umpc_cli.cli.pipeline as pipeline
+    import umpc_cli.pipeline.stages as pipeline
 
     def no_design(name: str) -> None:
         raise AssertionError("refused after the design started")

@@ -8,11 +8,11 @@ import json
 from pathlib import Path
 
 import numpy as np
-from umpc_cli.cli.pipeline import make_design
 
 from umpc_cli.cli.app import main
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
 from umpc_cli.core.simulation.summary import summarize
+from umpc_cli.pipeline.stages import make_design
 from umpc_cli.report.documents import simulation_document
 from umpc_cli.report.junit import simulation_cases
 from umpc_cli.spec import load_problem

@@ -89,6 +89,10 @@ FIELD_DOCS: dict[str, str] = {
     "Disturbance.set": "The bounded set W that w (or d) never leaves. Default: absent (no "
                        "bounded support).",
     "Disturbance.distribution": "How w (or d) is drawn. Default: uniform on the set.",
+    "Disturbance.set_probability": "Declares set a confidence region of a law of unbounded "
+                                   "support: P[w ∈ W] per step, in (0, 1). Tube methods only: "
+                                   "their guarantees then hold with probability ≥ p^T over "
+                                   f"T steps. Default: absent (the law must live in W). {_RISK}",
     # --- constraints, cost, feedback
     "Constraints.state": "The state constraint set X (polytopic, origin inside). Default: "
                          "absent, no state constraints.",

@@ -302,7 +302,7 @@ def refuse_unused(loaded: LoadedSpec, method: str, how: str = "") -> None:
 
     issues = unused_fields(loaded.spec, method, how)
     if method == "mwcc-dp" and isinstance(loaded.spec.simulation.x0, InitialStateLaw):
-        from umpc_cli.core.simulation.initial_state import MWCC_DP_NEEDS_POINT
+        from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
 
         issues.append(("simulation.x0", MWCC_DP_NEEDS_POINT))  # said with the rest, at once
     if issues:
