@@ -93,3 +93,15 @@ def unused_fields(spec: Spec, method: str, how: str = "") -> list[tuple[str, str
         out.append((path, f"method {method}{how} does not use {path} ({why}); it is used "
                           f"by {', '.join(users)}: remove it or choose one of those methods"))
     return out
+
+
+def mission_steps_conflict(method: str, steps: int, length: int, flag: str = "simulation.steps"
+                           ) -> str | None:
+    """smpc-mwps plans one mission of ``length`` steps over a shrinking horizon and has no
+    law after it: simulating longer is refused before any work (issue 19: it failed after
+    the design and the first chunk)."""
+    if method != "smpc-mwps" or steps <= length:
+        return None
+    return (f"{flag} = {steps} exceeds controller.mission.length = {length}: smpc-mwps "
+            f"controls one mission of {length} steps (a shrinking horizon) and has no law "
+            f"after it; simulate at most {length} steps or lengthen the mission")

@@ -12,7 +12,7 @@ from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
 from umpc_cli.core.linalg import asymmetry, min_eig_sym
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
-from umpc_cli.spec.fields import unused_fields
+from umpc_cli.spec.fields import mission_steps_conflict, unused_fields
 from umpc_cli.spec.matrices import matrix_of, vector_of
 from umpc_cli.spec.models import (
     ContinuousSystem,
@@ -131,18 +131,6 @@ def _mission_length(spec: Spec) -> int:
     """``controller.mission.length``, default ``horizon`` (as the methods read it)."""
     mission = spec.controller.mission
     return mission.length if mission is not None else spec.horizon
-
-
-def mission_steps_conflict(method: str, steps: int, length: int, flag: str = "simulation.steps"
-                           ) -> str | None:
-    """smpc-mwps plans one mission of ``length`` steps over a shrinking horizon and has no
-    law after it: simulating longer is refused before any work (issue 19: it failed after
-    the design and the first chunk)."""
-    if method != "smpc-mwps" or steps <= length:
-        return None
-    return (f"{flag} = {steps} exceeds controller.mission.length = {length}: smpc-mwps "
-            f"controls one mission of {length} steps (a shrinking horizon) and has no law "
-            f"after it; simulate at most {length} steps or lengthen the mission")
 
 
 def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int) -> None:

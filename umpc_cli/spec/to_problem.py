@@ -458,7 +458,7 @@ def load_problem(
         refuse_unused(loaded, method, " (--method)")
         changes["method"] = method
     if method is not None or steps is not None:
-        from umpc_cli.spec.semantic import mission_steps_conflict
+        from umpc_cli.spec.fields import mission_steps_conflict
 
         length = int((problem.options.get("mission") or {}).get("length") or problem.N)
         given = steps is not None or "steps" in loaded.spec.simulation.model_fields_set
