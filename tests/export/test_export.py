@@ -151,7 +151,8 @@ def test_refuses_a_design_json_that_does_not_match_its_spec(
     assert main(["export", str(tmp_path)]) == 2
     assert "'K' differs" in capsys.readouterr().err
     assert main(["export", str(tmp_path), "--spec", str(DCDC)]) == 2
-    assert "is not the one" in capsys.readouterr().err
+    err = capsys.readouterr().err  # the DCDC spec under tube-tvcs: fields it would ignore
+    assert "is not the one" in err or "does not use controller.normals" in err
     assert main(["export", str(tmp_path), "--format", "pdf"]) == 2
     assert main(["export", str(tmp_path / "nope")]) == 2
 
