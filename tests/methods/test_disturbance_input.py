@@ -192,7 +192,7 @@ def test_prs_and_mwps_take_E(tmp_path):
     assert prs.ok and "on d" in prs.info["prs_basis"]
     mw = spec(constraints={"state": {"box": {"lower": [-10, -2], "upper": [10, 2]}}},
               controller={"method": "smpc-mwps", "mission": {"length": 4, "S0": 0.9}},
-              disturbance__distribution={"type": "uniform"})
+              disturbance__distribution={"type": "uniform"}, simulation__steps=4)
     d = design(tmp_path, mw)
     res = run_closed_loop(d, d.problem.x0, runs=3, steps=4, seed=0)
     assert np.all(res.w[..., 0] == 0)
@@ -265,7 +265,8 @@ def test_hard_inputs_with_a_gaussian_are_refused_naming_input_risk(tmp_path):
 
 def test_prs_refuses_an_input_risk(tmp_path):
     data = spec(controller={"method": "smpc-prs", "chance": {"input_risk": 0.1}})
-    with pytest.raises(BadInputError, match="keeps the input constraints hard"):
+    # refused by the spec layer, before the design (issue 19: a field prs does not use)
+    with pytest.raises(BadInputError, match="does not use controller.chance.input_risk"):
         design(tmp_path, data)
     d = design(tmp_path, spec(controller={"method": "smpc-prs"}))
     assert d.info["chance"]["input"] == {"kind": "hard", "source": "default"}

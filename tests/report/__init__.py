@@ -28,10 +28,12 @@ def ex1_artifacts(folder: Path, runs: int = 50) -> Path:
 
 
 def ex1_comparison(folder: Path, runs: int = 10) -> Path:
-    """comparison.json of Example 3.1 under the four chapter-3 tube methods."""
+    """comparison.json of Example 3.1 under the four chapter-3 tube methods (from the
+    spec's x₀ = [48.5, −8.4], outside the domains of the rigid tubes: those two are
+    refused, the command exits 1 and comparison.json holds all four)."""
     assert cli("compare", EX1, "--methods",
                "tube-tvcs,tube-chisci,tube-mayne-langson,tube-rigid",
-               "-o", folder, "--runs", runs, "--quiet") == 0
+               "-o", folder, "--runs", runs, "--quiet") == 1
     return folder
 
 
