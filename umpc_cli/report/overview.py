@@ -245,7 +245,12 @@ def _comparison_part(b: Bundle, words: list[str],
     if ranked:
         text += (": by the common closed-loop cost Σ_k ℓ(x_k, u_k), cheapest first, "
                  + ", ".join(f"{k} {v:.6g}" for v, k in ranked))
-    if out:
+    refused = {k: m.get("reason", "") for k, m in c["methods"].items()
+               if m.get("status", "ok") != "ok"}
+    if refused:  # comparison.json says why, per method
+        text += "; " + "; ".join(f"{k} {c['methods'][k]['status']}: {r.splitlines()[0]}"
+                                 for k, r in refused.items())
+    elif out:
         text += f"; x₀ lies outside the feasible set of {', '.join(out)}"
     words.append(text + ".")
 
