@@ -20,9 +20,12 @@ def chunk_files(out: Path, command: str) -> list[Path]:
     return sorted(out.glob(f".chunks/{command}-*/chunk-*.npz"))
 
 
-def rewrite_chunk(path: Path, edit, *, reseal: bool = True, record: dict | None = None) -> None:  # noqa: ANN001
+def rewrite_chunk(path: Path, edit, *, reseal: bool = True, record: dict | None = None,  # noqa: ANN001
+                  sign: bool = False) -> None:
     """Change a chunk file's arrays with ``edit(arrays)``; ``reseal`` recomputes its
-    checksum and shapes (a careful forger), ``record`` overrides record fields."""
+    checksum and shapes (a careful forger), ``record`` overrides record fields; ``sign``
+    also recomputes the MAC with this machine's key (what no forger can do: it reaches the
+    checks behind the MAC, the counts and shapes)."""
     with np.load(path) as data:
         arrays = {k: np.asarray(data[k]) for k in data.files}
     rec = json.loads(str(arrays.pop(RECORD)))
@@ -31,6 +34,11 @@ def rewrite_chunk(path: Path, edit, *, reseal: bool = True, record: dict | None 
         rec["sha256"] = arrays_sha256(arrays)
         rec["arrays"] = {k: [list(a.shape), a.dtype.str] for k, a in arrays.items()}
     rec.update(record or {})
+    if sign:
+        from umpc_cli.artifacts.keys import mac
+        from umpc_cli.artifacts.runs import _signed
+
+        rec["mac"] = mac(_signed(rec))
     np.savez(path, **arrays, **{RECORD: np.array(json.dumps(rec))})
 
 
@@ -54,7 +62,7 @@ def strip(doc):  # noqa: ANN001, ANN201
     """A JSON document without what differs between runs by nature: timings, dates."""
     if isinstance(doc, dict):
         return {k: strip(v) for k, v in doc.items()
-                if k not in ("timings_s", "created", "profile_s")
+                if k not in ("timings_s", "created", "profile_s", "provenance")
                 and not k.endswith("time_s")}
     if isinstance(doc, list):
         return [strip(v) for v in doc]

@@ -72,7 +72,8 @@ def _edit_successes(value: int):  # noqa: ANN202
 
 
 @pytest.mark.parametrize(("case", "reason"), [
-    ("successes-forged", "successes = -100 outside"),
+    ("successes-forged", "not authenticated"),
+    ("successes-forged-with-key", "successes = -100 outside"),
     ("successes-edited", "checksum mismatch"),
     ("no-record", "no chunk record"),
     ("foreign-seed", "another run's chunk"),
@@ -87,6 +88,8 @@ def test_tampered_mission_chunk_is_recomputed(case: str, reason: str, mwps_ref: 
     victim = files[1]
     if case == "successes-forged":
         rewrite_chunk(victim, _edit_successes(-100))
+    elif case == "successes-forged-with-key":
+        rewrite_chunk(victim, _edit_successes(-100), sign=True)
     elif case == "successes-edited":
         rewrite_chunk(victim, _edit_successes(-100), reseal=False)
     elif case == "no-record":
@@ -117,8 +120,8 @@ def test_truncated_simulation_chunk_is_recomputed(sim_ref: Path, tmp_path: Path,
             if v.ndim and v.shape[0] == 1000:
                 a[k] = v[:500]
 
-    rewrite_chunk(files[0], half)  # sealed, but 500 of its 1000 runs
-    rewrite_chunk(files[1], half, record={"runs": 500})  # and claims so
+    rewrite_chunk(files[0], half, sign=True)  # sealed, but 500 of its 1000 runs
+    rewrite_chunk(files[1], half, record={"runs": 500}, sign=True)  # and claims so
     calls, err = _resume(monkeypatch, capsys, SIM, out, tasks, "run_closed_loop")
     assert calls == [0, 1000, 2000]
     assert "recomputed 2 stored chunk" in err, err

@@ -3,10 +3,12 @@
 Chunks live in ``DIR/.chunks/<command>-<key>/`` where ``key`` is the sha256 of everything
 the numbers depend on (:func:`umpc_cli.artifacts.identity.run_identity`). Every chunk file
 records, beside its arrays, the run's full key, its index and run range, the shape and
-dtype of each array and a sha256 over them. On resume a chunk is merged only if all of
-these match what this run expects and its counts pass the command's consistency check
-(e.g. ``0 ≤ successes ≤ missions``); anything else — unreadable, truncated, edited, copied
-from another run, without a record — is recomputed, and :attr:`ChunkStore.rejected` says
+dtype of each array, a sha256 over them and an HMAC-SHA256 of the whole record under a key
+that is not in the folder (:mod:`umpc_cli.artifacts.keys`). On resume a chunk is merged
+only if all of these match what this run expects, its MAC verifies and its counts pass the
+command's consistency check (e.g. ``0 ≤ successes ≤ missions``); anything else —
+unreadable, truncated, edited, forged with a recomputed checksum, copied from another run
+or another machine, without a record — is recomputed, and :attr:`ChunkStore.rejected` says
 which and why. After Ctrl-C or SIGKILL the finished chunks stay; the same command resumes.
 """
 
@@ -27,10 +29,11 @@ import numpy as np
 from umpc_cli.artifacts.atomic import atomic_write_bytes, to_jsonable
 from umpc_cli.artifacts.faults import fault_point
 from umpc_cli.artifacts.identity import key_of
+from umpc_cli.artifacts.keys import mac, verify
 from umpc_cli.errors import TimeLimitError
 
 RECORD = "__chunk__"
-FORMAT = 2
+FORMAT = 3
 
 #: ``check(arrays, runs) -> None`` or the reason the chunk is inconsistent.
 ChunkCheck = Callable[[Mapping[str, np.ndarray], int], "str | None"]
@@ -44,6 +47,12 @@ def arrays_sha256(arrays: Mapping[str, np.ndarray]) -> str:
         h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
         h.update(a.tobytes())
     return h.hexdigest()
+
+
+def _signed(rec: Mapping[str, Any]) -> bytes:
+    """The bytes a chunk record's MAC covers: the record but its ``mac``, canonical JSON
+    (the arrays enter through their sha256)."""
+    return json.dumps({k: v for k, v in rec.items() if k != "mac"}, sort_keys=True).encode()
 
 
 class ChunkStore:
@@ -64,6 +73,8 @@ class ChunkStore:
         self.dir = self.root / f"{command}-{self.key[:16]}"
         self.runs, self.chunk, self.check = runs, chunk, check
         self.rejected: dict[int, str] = {}
+        #: What the artifact records of where its runs came from (set by the command).
+        self.provenance: dict[str, int] = {}
 
     def _path(self, i: int) -> Path:
         return self.dir / f"chunk-{i:06d}.npz"
@@ -115,6 +126,9 @@ class ChunkStore:
             return {}, "arrays or shapes differ from the chunk record"
         if rec.get("sha256") != arrays_sha256(arrays):
             return {}, "checksum mismatch"
+        if not verify(_signed(rec), rec.get("mac")):
+            return {}, ("not authenticated (MAC under this machine's umpc key fails: forged, "
+                        "edited, or written elsewhere)")
         if self.check is not None:
             problem = self.check(arrays, rec["runs"] if span is None else span[1])
             if problem is not None:
@@ -134,6 +148,7 @@ class ChunkStore:
                "sha256": arrays_sha256(arrays)}
         if span is not None:
             rec.update(first=span[0], runs=span[1])
+        rec["mac"] = mac(_signed(rec))
         buf = io.BytesIO()
         np.savez(buf, **arrays, **{RECORD: np.array(json.dumps(rec, sort_keys=True))})
         atomic_write_bytes(self._path(i), buf.getvalue())

@@ -75,11 +75,13 @@ class InProcess:
 @dataclass(frozen=True, slots=True)
 class ChunkRun:
     """How a :func:`run_chunks` call ended: chunks delivered in order, chunks computed now
-    (the rest came from the store), and whether ``stop`` ended it early."""
+    (the rest came from the store), whether ``stop`` ended it early, and the indices of the
+    chunks taken from the store (resumed, not computed in this run)."""
 
     delivered: int
     computed: int
     stopped: bool
+    resumed: frozenset[int] = frozenset()
 
 
 def run_chunks(work: ChunkWork, *, executor: Executor, store: ChunkStore | None,
@@ -107,6 +109,7 @@ def run_chunks(work: ChunkWork, *, executor: Executor, store: ChunkStore | None,
                 ready[i] = cached
     missing = [i for i in range(n) if i not in ready]
     kept = len(ready)
+    resumed = frozenset(ready)
     state = {"next": 0, "computed": 0}
 
     def deliver() -> bool:
@@ -121,7 +124,7 @@ def run_chunks(work: ChunkWork, *, executor: Executor, store: ChunkStore | None,
 
     try:
         if deliver():
-            return ChunkRun(state["next"], 0, True)
+            return ChunkRun(state["next"], 0, True, resumed)
         if missing:
             with executor.stream(work, missing) as results:
                 for i, arrays in results:
@@ -130,10 +133,10 @@ def run_chunks(work: ChunkWork, *, executor: Executor, store: ChunkStore | None,
                     state["computed"] += 1
                     ready[i] = arrays
                     if deliver():
-                        return ChunkRun(state["next"], state["computed"], True)
+                        return ChunkRun(state["next"], state["computed"], True, resumed)
     except KeyboardInterrupt:
         kept_msg = ("; finished chunks are kept in the output folder: run the same command "
                     "again to resume") if store is not None else ""
         raise InterruptedRun(
             f"interrupted after {kept + state['computed']} of {n} {what}{kept_msg}") from None
-    return ChunkRun(state["next"], state["computed"], False)
+    return ChunkRun(state["next"], state["computed"], False, resumed)

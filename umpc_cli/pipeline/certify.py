@@ -223,6 +223,7 @@ def _certify(design: Design, problem: Problem, loaded, x0: np.ndarray, folder: P
         "certifies": certifies(problem, design, loaded.doc.data, loaded.folder, length),
         "method_guarantee": method_guarantee(design),
         "workers": executor.workers,
+        "provenance": store.provenance,
     }
     if auto:
         extra["sequential"] = {k: v for k, v in state.as_dict().items()
@@ -258,9 +259,13 @@ def _missions(design: Design, x0: np.ndarray, missions: int, length: int, proble
             parts.append(MissionChunks.counts(arrays, chunk))
             advance(parts[-1].missions)
 
-        run_chunks(work, executor=executor, store=store, on_chunk=take,
-                   stop=None if stop is None else (lambda i, arrays: stop(parts[-1])),
-                   what="chunks of missions")
+        ran = run_chunks(work, executor=executor, store=store, on_chunk=take,
+                         stop=None if stop is None else (lambda i, arrays: stop(parts[-1])),
+                         what="chunks of missions")
     if notice is not None and store.rejected_summary():
         notice(store.rejected_summary())
+    resumed = sum(p.missions for i, p in enumerate(parts) if i in ran.resumed)
+    store.provenance = {"missions_computed": sum(p.missions for p in parts) - resumed,
+                        "missions_resumed": resumed,
+                        "chunks_rejected": len(store.rejected)}
     return mwps.combine(parts), store

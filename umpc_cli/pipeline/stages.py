@@ -270,7 +270,11 @@ def simulate_chunks(design: Design, x0: np.ndarray | InitialState, *, runs: int,
         if advance is not None:
             advance(work.size(i))
 
-    run_chunks(work, executor=executor or InProcess(), store=store, on_chunk=take)
+    ran = run_chunks(work, executor=executor or InProcess(), store=store, on_chunk=take)
+    if store is not None:
+        resumed = sum(work.size(i) for i in ran.resumed)
+        store.provenance = {"runs_computed": runs - resumed, "runs_resumed": resumed,
+                            "chunks_rejected": len(store.rejected)}
     ctrl = controller if controller is not None else build_controller(design)
     return _concat(parts), fallbacks, type(ctrl).merge_stats(stats_parts)
 
@@ -340,6 +344,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
         if problem.initial_state is not None:  # the law as written (samples: file, rows)
             doc["x0"] = initial_state_law(load_document(spec).doc.data, problem.initial_state)
         doc["workers"] = executor.workers
+        doc["provenance"] = store.provenance
         doc["disturbance_law"] = {"distribution": describe_law(problem),
                                   "source": "--disturbance" if disturbance else "spec"}
         doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.checks]
