@@ -34,8 +34,8 @@ def clean_leftovers(folder: Path) -> list[Path]:
     """Remove temporary files and staging folders of earlier, killed runs (the caller
     holds the lock, so none of them is being written)."""
     gone = []
-    for p in [*folder.glob(".*.tmp"), *folder.glob(".chunks/*/.*.tmp"),
-              *folder.glob(".staging-*")]:
+    chunks = [] if (folder / ".chunks").is_symlink() else folder.glob(".chunks/*/.*.tmp")
+    for p in [*folder.glob(".*.tmp"), *chunks, *folder.glob(".staging-*")]:
         if p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
         else:
@@ -60,7 +60,7 @@ def folder_lock(folder: str | Path) -> Iterator[Path]:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         while True:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)  # no symlink out
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

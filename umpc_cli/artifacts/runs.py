@@ -30,7 +30,7 @@ from umpc_cli.artifacts.atomic import atomic_write_bytes, to_jsonable
 from umpc_cli.artifacts.faults import fault_point
 from umpc_cli.artifacts.identity import key_of
 from umpc_cli.artifacts.keys import mac, verify
-from umpc_cli.errors import TimeLimitError
+from umpc_cli.errors import ArtifactError, TimeLimitError
 
 RECORD = "__chunk__"
 FORMAT = 3
@@ -92,6 +92,10 @@ class ChunkStore:
         p = self._path(i)
         if not p.exists():
             return None
+        if (self.root.is_symlink() or self.dir.is_symlink() or p.is_symlink()
+                or not p.is_file()):
+            self.rejected[i] = "not a regular file in a real chunk folder"
+            return None
         arrays, reason = self._read(p, i)
         if reason is not None:
             self.rejected[i] = reason
@@ -135,8 +139,17 @@ class ChunkStore:
                 return {}, f"inconsistent counts: {problem}"
         return arrays, None
 
+    def _own_folders(self) -> None:
+        """``.chunks`` and the run's folder must be real folders, not symlinks into
+        somewhere else (a committed ``.chunks`` symlink would write and delete there)."""
+        for d in (self.root, self.dir):
+            if d.is_symlink():
+                raise ArtifactError(f"{d}: is a symlink; umpc keeps chunks only in a real "
+                                    "folder of the output folder (remove it)")
+
     def save(self, i: int, arrays: Mapping[str, np.ndarray]) -> None:
         """Write chunk ``i`` atomically with its record (and the run's metadata on first use)."""
+        self._own_folders()
         if not (self.dir / "run.json").exists():
             atomic_write_bytes(self.dir / "run.json", json.dumps(
                 {"key": self.key, "command": self.command, **self.meta},
@@ -169,8 +182,11 @@ class ChunkStore:
     def clear(self) -> None:
         """Remove this run's chunks and every superseded chunk folder of the same command
         (called once the final artifacts are published)."""
+        if self.root.is_symlink():
+            return
         for d in [self.dir, *self.root.glob(f"{self.command}-*")]:
-            shutil.rmtree(d, ignore_errors=True)
+            if not d.is_symlink():
+                shutil.rmtree(d, ignore_errors=True)
         if self.root.exists() and not any(self.root.iterdir()):
             self.root.rmdir()
 

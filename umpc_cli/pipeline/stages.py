@@ -40,10 +40,29 @@ from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import describe_law, load_document, load_problem
 from umpc_cli.spec.inputs import initial_state_law
 
+DEFAULT_OUT = Path("umpc-out")
+
 
 def output_dir(out: Path | None, problem: Problem) -> Path:
-    """``-o`` or the contract's default ``./umpc-out/<spec name>/``."""
-    return out if out is not None else Path("umpc-out") / problem.name
+    """``-o`` or the contract's default ``./umpc-out/<spec name>/``, which must be a real
+    folder right under ``umpc-out/`` (a name is one path component, and neither
+    ``umpc-out`` nor its subfolder may be a symlink a checkout brought along).
+
+    Raises
+    ------
+    BadInputError
+        The default folder would lie elsewhere.
+    """
+    if out is not None:
+        return out
+    folder = DEFAULT_OUT / problem.name
+    if (folder.parent != DEFAULT_OUT or problem.name.startswith(".")
+            or DEFAULT_OUT.is_symlink() or folder.is_symlink()
+            or folder.resolve().parent != DEFAULT_OUT.resolve()):
+        raise BadInputError(f"output folder {str(folder)!r} would lie outside "
+                            f"{DEFAULT_OUT}/ (a symlink, or a name that is not one folder "
+                            "name); pass -o DIR")
+    return folder
 
 
 def make_design(problem: Problem) -> Design:

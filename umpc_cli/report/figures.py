@@ -57,9 +57,16 @@ class Region:
     color: str | None = None  # default: by position in the drawn list
 
 
+def plain(text: str) -> str:
+    """Text from a spec or an artifact (a name, a unit, a method) as matplotlib shows it
+    literally: every ``$`` escaped, so none of it is ever parsed as mathtext (an odd
+    ``$`` or deep braces would make the report fail)."""
+    return str(text).replace("\0", "").replace("$", r"\$")
+
+
 def set_label(name: str) -> str:
     """Thesis symbol of a design set (mathtext), or the raw name."""
-    return SET_LABELS.get(name, name.replace("_", r"\_"))
+    return SET_LABELS.get(name, plain(name).replace("_", r"\_"))
 
 
 def _svg(fig: MplFigure, key: str) -> str:
@@ -285,7 +292,7 @@ def predicted_tube_figure(key: str, centres: np.ndarray, nominal: np.ndarray,
 def domains_figure(key: str, polygons: dict[str, np.ndarray], x0: np.ndarray | None,
                    caption: str) -> Figure:
     """Effective domains C_N of the compared methods (thesis Fig. 3.1)."""
-    regions = [Region(k, V, rf"$\mathcal{{C}}_N$: {k}", filled=i == 0, dashed=i % 2 == 1)
+    regions = [Region(k, V, rf"$\mathcal{{C}}_N$: {plain(k)}", filled=i == 0, dashed=i % 2 == 1)
                for i, (k, V) in enumerate(polygons.items())]
     pts = [r.vertices for r in regions] + ([x0] if x0 is not None else [])
     return sets_figure(key, regions, bounding_box(pts), "Effective domains", caption, x0)
@@ -386,7 +393,8 @@ def value_figure(key: str, curves: dict[str, Sequence[float | None]], ylabel: st
     for i, (label, v) in enumerate(curves.items()):
         y = np.array([np.nan if e is None else e for e in v], dtype=float)
         values.append(y[np.isfinite(y)])
-        ax.plot(np.arange(y.size), y, "o-", ms=3, lw=1.2, color=PALETTE[i % 10], label=label)
+        ax.plot(np.arange(y.size), y, "o-", ms=3, lw=1.2, color=PALETTE[i % 10],
+                label=plain(label))
     y = np.concatenate(values) if values else np.zeros(0)
     if y.size and y.min() >= 0 and y.max() > 0:
         small = y[y > 0].min()

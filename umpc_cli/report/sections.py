@@ -54,8 +54,10 @@ def _kv(caption: str, rows: list[tuple[str, Any]], collapsed: bool = False) -> T
 
 def _label(name: str, unit: str, symbol: str, i: int) -> str:
     """``p [m]``; a default name ``x3`` reads as the mathtext ``$x_3$``."""
-    text = rf"${symbol}_{{{i + 1}}}$" if name in ("", f"{symbol}{i + 1}") else name
-    return f"{text} [{unit}]" if unit else text
+    from umpc_cli.report.figures import plain
+
+    text = rf"${symbol}_{{{i + 1}}}$" if name in ("", f"{symbol}{i + 1}") else plain(name)
+    return f"{text} [{plain(unit)}]" if unit else text
 
 
 def labels(b: Bundle, kind: str) -> list[str]:

@@ -98,6 +98,10 @@ def validate_document(doc: YamlDocument, source: str = "spec") -> Spec:
     if not isinstance(doc.data, dict):
         line, col = doc.position("")
         raise SpecError([SpecIssue("", "a spec must be a mapping of sections", line, col)], source)
+    nul = [SpecIssue(p, "a NUL character (\\0) is not allowed in a name or string",
+                     *doc.position(p)) for p in _nul_paths(doc.data, "")]
+    if nul:
+        raise SpecError(nul, source)
     try:
         spec = Spec.model_validate(doc.data)
     except ValidationError as e:
@@ -110,6 +114,22 @@ def validate_document(doc: YamlDocument, source: str = "spec") -> Spec:
     if issues:
         raise SpecError(issues, source)
     return spec
+
+
+def _nul_paths(data: Any, path: str) -> list[str]:  # noqa: ANN401
+    """Paths of every key or string holding a NUL character (they reach file names, the
+    console and report.html; refused everywhere)."""
+    if isinstance(data, str):
+        return [path] if "\0" in data else []
+    out: list[str] = []
+    if isinstance(data, dict):
+        for k, v in data.items():
+            child = join_path(path, str(k))
+            out += [child] if "\0" in str(k) else _nul_paths(v, child)
+    elif isinstance(data, list | tuple):
+        for i, v in enumerate(data):
+            out += _nul_paths(v, join_path(path, i))
+    return out
 
 
 # --- pydantic errors → issues ------------------------------------------------------------

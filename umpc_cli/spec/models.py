@@ -432,7 +432,8 @@ class Spec(_Model):
     model_config = ConfigDict(title="umpc spec (version 1)")
 
     version: int
-    name: Annotated[str, Field(pattern=r"^[a-z0-9._-]+$", max_length=128)]
+    # names the output folder umpc-out/<name>: no leading dot, so never ".", ".." or hidden
+    name: Annotated[str, Field(pattern=r"^[a-z0-9_-][a-z0-9._-]*$", max_length=128)]
     system: System
     constraints: Constraints
     disturbance: Disturbance | None = None
