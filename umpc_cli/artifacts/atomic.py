@@ -9,9 +9,10 @@ from __future__ import annotations
 import io
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -110,21 +111,75 @@ def write_npz(path: str | Path, **arrays: np.ndarray) -> Path:
     return atomic_write_bytes(path, npz_bytes(**arrays))
 
 
+MAX_JSON_BYTES = 256 << 20
+"""Largest JSON artifact read (256 MiB; a design's DP tables are the largest umpc writes)."""
+
+
+def open_artifact(path: str | Path, limit: int | None = None) -> BinaryIO:
+    """Open a file of an artifact folder for reading: a regular file, not a symlink (a
+    committed symlink could name any file of the machine), not a FIFO or device (which
+    would block or never end), at most ``limit`` bytes.
+
+    Raises
+    ------
+    FileNotFoundError
+        Absent.
+    ArtifactError
+        Anything else above (the message names the file, never its content).
+    """
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise ArtifactError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise ArtifactError(f"{path}: is a symlink; an artifact folder holds its own files "
+                            "only")
+    if not stat.S_ISREG(st.st_mode):
+        raise ArtifactError(f"{path}: not a regular file (a FIFO, device or folder)")
+    if limit is not None and st.st_size > limit:
+        raise ArtifactError(f"{path}: too large ({st.st_size} bytes; the limit is {limit})")
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+    except OSError as exc:
+        raise ArtifactError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    fh = os.fdopen(fd, "rb")
+    if not stat.S_ISREG(os.fstat(fd).st_mode):  # swapped between lstat and open
+        fh.close()
+        raise ArtifactError(f"{path}: not a regular file")
+    return fh
+
+
+def read_artifact_bytes(path: str | Path, limit: int = MAX_JSON_BYTES) -> bytes:
+    """The bytes of an artifact file checked by :func:`open_artifact` (read at most
+    ``limit`` + 1 bytes, whatever the file claims)."""
+    with open_artifact(path, limit) as fh:
+        data = fh.read(limit + 1)
+    if len(data) > limit:
+        raise ArtifactError(f"{path}: too large (the limit is {limit} bytes)")
+    return data
+
+
 def read_json(path: str | Path, kind: str | None = None) -> dict[str, Any]:
     """Read an artifact; ``kind`` must match when given.
 
     Raises
     ------
     ArtifactError
-        Unreadable file, invalid JSON, or the wrong ``kind`` (message names the file).
+        Unreadable file, a symlink, not a regular file, over :data:`MAX_JSON_BYTES`,
+        invalid JSON, or the wrong ``kind`` (message names the file).
     """
     path = Path(path)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_artifact_bytes(path).decode("utf-8"))
     except FileNotFoundError:
         raise ArtifactError(f"{path}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ArtifactError(f"{path}: cannot read ({exc})") from None
+    except RecursionError:
+        raise ArtifactError(f"{path}: corrupted artifact, nested too deeply") from None
     except json.JSONDecodeError as exc:
         raise ArtifactError(f"{path}: corrupted artifact, invalid JSON at line {exc.lineno}, "
                             f"column {exc.colno}: {exc.msg}") from None

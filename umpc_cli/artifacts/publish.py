@@ -25,7 +25,13 @@ from pathlib import Path
 from typing import Any
 
 import umpc_cli
-from umpc_cli.artifacts.atomic import atomic_write_bytes, dumps, npz_bytes
+from umpc_cli.artifacts.atomic import (
+    atomic_write_bytes,
+    dumps,
+    npz_bytes,
+    open_artifact,
+    read_artifact_bytes,
+)
 from umpc_cli.artifacts.faults import fault_point
 from umpc_cli.errors import ArtifactError
 
@@ -36,9 +42,15 @@ ARTIFACT_FILES = ("design.json", "simulation.json", "trajectories.npz", "compari
                   "certificate.json")
 
 
+MAX_FILE_BYTES = 16 << 30
+"""Largest artifact file hashed (16 GiB: trajectories of the 4 GiB run budget, compressed)."""
+MAX_MANIFEST_BYTES = 1 << 20
+
+
 def file_sha256(path: Path) -> str:
+    """sha256 of an artifact file (a regular file, no symlink: :func:`open_artifact`)."""
     h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    with open_artifact(path, MAX_FILE_BYTES) as fh:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
@@ -66,10 +78,12 @@ def read_manifest(folder: Path) -> dict[str, Any] | None:
         Unreadable or malformed, or written by a newer umpc.
     """
     path = folder / MANIFEST
-    if not path.exists():
+    if not os.path.lexists(path):
         return None
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        doc = json.loads(read_artifact_bytes(path, MAX_MANIFEST_BYTES).decode("utf-8"))
+    except RecursionError:
+        raise ArtifactError(f"{path}: corrupted manifest (nested too deeply)") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ArtifactError(f"{path}: corrupted manifest ({exc})") from None
     if (not isinstance(doc, dict) or doc.get("format") != FORMAT
@@ -80,6 +94,11 @@ def read_manifest(folder: Path) -> dict[str, Any] | None:
         if not (isinstance(s, dict) and isinstance(s.get("files"), dict)
                 and all(isinstance(v, str) for v in s["files"].values())):
             raise ArtifactError(f"{path}: corrupted manifest (set {name!r} has no file hashes)")
+        strange = sorted(f for f in s["files"] if f not in ARTIFACT_FILES)
+        if strange:  # a manifest names umpc's own files only: never ../../etc/passwd
+            raise ArtifactError(f"{path}: corrupted manifest (set {name!r} lists "
+                                f"{len(strange)} file(s) umpc does not publish; expected "
+                                f"only {', '.join(ARTIFACT_FILES)})")
     return doc
 
 
@@ -191,11 +210,11 @@ def verify_folder(folder: Path) -> dict[str, dict[str, Any]]:
     listed: dict[str, str] = {}
     present: dict[str, dict[str, Any]] = {}
     for name, s in sets.items():
-        here = [f for f in s["files"] if (folder / f).exists()]
+        here = [f for f in s["files"] if os.path.lexists(folder / f)]
         if not here:
             continue
         for f, digest in s["files"].items():
-            if not (folder / f).exists():
+            if not os.path.lexists(folder / f):
                 raise ArtifactError(f"{folder / f}: missing from the '{name}' artifact set "
                                     f"(manifest.json lists it); re-run the command")
             if file_sha256(folder / f) != digest:
@@ -206,7 +225,7 @@ def verify_folder(folder: Path) -> dict[str, dict[str, Any]]:
             listed[f] = name
         present[name] = s
     for f in ARTIFACT_FILES:
-        if (folder / f).exists() and f not in listed:
+        if os.path.lexists(folder / f) and f not in listed:
             raise ArtifactError(
                 f"{folder / f}: not part of a complete artifact set (no entry in "
                 f"{folder / MANIFEST}): written by an interrupted run, an older umpc, or by "
