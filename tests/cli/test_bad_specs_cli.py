@@ -99,4 +99,4 @@ def test_spec_error_pattern_is_printed_verbatim(capsys: pytest.CaptureFixture[st
     """A regex with brackets in a spec error is printed as written, not as rich markup."""
     code, _, err = run(capsys, "validate", BAD_SPECS / "three_problems.yaml")
     assert code == 2
-    assert "must match ^[a-z0-9._-]+$" in err
+    assert "must match ^[a-z0-9_-][a-z0-9._-]*$" in err

@@ -16,8 +16,8 @@ _HARD = "Default: absent, the constraints of that group are hard (hold for every
 FIELD_DOCS: dict[str, str] = {
     # --- root
     "Spec.version": "Spec format version; must be 1. Unit: none.",
-    "Spec.name": "Name of the problem ([a-z0-9._-]+); names the output folder "
-                 "./umpc-out/<name>/.",
+    "Spec.name": "Name of the problem ([a-z0-9._-]+, not starting with a dot); names the "
+                 "output folder ./umpc-out/<name>/.",
     "Spec.system": "The linear system: discrete {A, B} (x⁺ = Ax + Bu + w) or continuous "
                    "{Ac, Bc, dt, discretization}, sampled with period dt.",
     "Spec.constraints": "State, input and mixed constraint sets (at least one group).",
