@@ -83,6 +83,12 @@ def connect_timeout() -> float:
     return value
 
 
+def max_workers() -> int:
+    """Most local workers ``--workers`` may start: 4 per core the machine has (each is a
+    process of its own; more only compete for the same cores and memory)."""
+    return 4 * (os.cpu_count() or 1)
+
+
 def cluster_options(workers: int | None, scheduler: str | None) -> ClusterOptions | None:
     """Check ``--workers``/``--scheduler`` before any work; ``None`` means in-process."""
     if workers is not None and scheduler is not None:
@@ -90,6 +96,10 @@ def cluster_options(workers: int | None, scheduler: str | None) -> ClusterOption
                             "a local cluster, --scheduler ADDRESS uses a running one")
     if workers is not None and workers < 1:
         raise BadInputError(f"--workers must be ≥ 1, got {workers}")
+    if workers is not None and workers > max_workers():
+        raise BadInputError(f"--workers {workers}: at most {max_workers()} local workers on "
+                            f"this machine (4 per core, {os.cpu_count() or 1} cores); use "
+                            "--scheduler for a larger cluster")
     if scheduler is not None:
         m = _ADDRESS.match(scheduler.strip())
         if m is None or not 1 <= int(m["port"]) <= 65535:
@@ -120,6 +130,7 @@ def open_executor(options: ClusterOptions | None) -> Iterator[Executor]:
         address = cluster.scheduler_address
     else:
         address = str(options.scheduler)
+        probe_scheduler(address, options.timeout_s)
     try:
         try:
             client = Client(cluster if cluster is not None else address,
@@ -128,6 +139,9 @@ def open_executor(options: ClusterOptions | None) -> Iterator[Executor]:
             raise BadInputError(f"cannot reach the Dask scheduler at {address} within "
                                 f"{options.timeout_s:g} s ({type(exc).__name__}); start it "
                                 f"with `dask scheduler`, or raise {TIMEOUT_ENV}") from None
+        except (MemoryError, ValueError, TypeError, EOFError) as exc:
+            raise BadInputError(f"{address} does not speak the Dask protocol "
+                                f"({type(exc).__name__})") from None
         try:
             yield DaskExecutor(client, address, options.timeout_s)
         finally:
@@ -135,6 +149,67 @@ def open_executor(options: ClusterOptions | None) -> Iterator[Executor]:
     finally:
         if cluster is not None:
             cluster.close()
+
+
+MAX_HANDSHAKE_BYTES = 1 << 20
+"""Largest first message accepted from a scheduler (its handshake is about 200 bytes)."""
+
+
+def probe_scheduler(address: str, timeout_s: float) -> None:
+    """Connect to a plain-TCP scheduler and read its handshake message (a Dask TCP server
+    writes it first: an 8-byte length, then the frames) within ``timeout_s`` in all,
+    before Dask's own client (whose handshake wait is not bounded by the connect timeout,
+    and which allocates whatever length a garbage answer claims).
+
+    Raises
+    ------
+    BadInputError
+        Unreachable, silent, or not answering like a Dask scheduler within ``timeout_s``.
+    """
+    import socket
+    import struct
+
+    if "://" in address and not address.startswith("tcp://"):
+        return  # tls/ws/ucx: Dask's own connect (and its timeout) only
+    m = _ADDRESS.match(address)
+    if m is None:  # pragma: no cover - cluster_options validated it
+        raise BadInputError(f"--scheduler {address!r}: not an address")
+    host, port = m["host"].strip("[]"), int(m["port"])
+    deadline = time.monotonic() + timeout_s
+
+    def left() -> float:
+        t = deadline - time.monotonic()
+        if t <= 0:
+            raise TimeoutError
+        return t
+
+    def read(sock: socket.socket, n: int) -> bytes:
+        buf = b""
+        while len(buf) < n:
+            sock.settimeout(left())
+            part = sock.recv(n - len(buf))
+            if not part:
+                raise EOFError
+            buf += part
+        return buf
+
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s) as sock:
+            (size,) = struct.unpack("<Q", read(sock, 8))
+            if not 0 < size <= MAX_HANDSHAKE_BYTES:
+                raise ValueError(size)
+            read(sock, size)
+    except TimeoutError:
+        raise BadInputError(f"the Dask scheduler at {address} did not complete its handshake "
+                            f"within {timeout_s:g} s ({TIMEOUT_ENV}); is it a Dask scheduler?"
+                            ) from None
+    except OSError as exc:
+        raise BadInputError(f"cannot reach the Dask scheduler at {address} within "
+                            f"{timeout_s:g} s ({exc.strerror or type(exc).__name__}); start "
+                            f"it with `dask scheduler`, or raise {TIMEOUT_ENV}") from None
+    except (EOFError, ValueError):
+        raise BadInputError(f"{address} does not answer like a Dask scheduler (no valid "
+                            "handshake): check the address") from None
 
 
 def _worker_version() -> str:

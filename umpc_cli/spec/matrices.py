@@ -64,13 +64,27 @@ def _count(v: Any, name: str) -> int:  # noqa: ANN401
     return v
 
 
+MAX_SHORTHAND_DIM = 1000
+"""Largest n of ``{eye: n}`` / ``{diag: [...]}`` (n² entries are built: 10⁶ at most),
+checked before anything is expanded (``eye: 100000000`` asked for 8·10¹⁶ bytes)."""
+
+
+def _dim(n: int, name: str) -> int:
+    if n > MAX_SHORTHAND_DIM:
+        raise _fail(f"{name} = {n} would expand to a {n}×{n} matrix; at most "
+                    f"{MAX_SHORTHAND_DIM} rows are allowed")
+    return n
+
+
 def _shorthand(v: dict[str, Any]) -> Rows:
     keys = set(v)
     if keys <= {"eye", "scale"} and "eye" in keys:
-        n = _count(v["eye"], "eye")
+        n = _dim(_count(v["eye"], "eye"), "eye")
         s = number(v.get("scale", 1.0), "scale: ")
         return tuple(tuple(s if i == j else 0.0 for j in range(n)) for i in range(n))
     if keys == {"diag"}:
+        if isinstance(v["diag"], list | tuple):
+            _dim(len(v["diag"]), "the length of diag")
         d = vector_of(v["diag"], allow_inf=False)
         if not d:
             raise _fail("diag must not be empty")
@@ -140,7 +154,8 @@ _MATRIX_SCHEMA: dict[str, Any] = {
         _NUM,
         {
             "type": "object",
-            "properties": {"eye": {"type": "integer", "minimum": 1}, "scale": _NUM},
+            "properties": {"eye": {"type": "integer", "minimum": 1,
+                                   "maximum": MAX_SHORTHAND_DIM}, "scale": _NUM},
             "required": ["eye"],
             "additionalProperties": False,
         },

@@ -1,0 +1,91 @@
+"""Issue 23.5: every hostile input ends fast and clean: a scheduler that accepts and never
+answers, or answers garbage, is exit 2 within UMPC_CONNECT_TIMEOUT; a matrix shorthand is
+refused before it is expanded; --workers is bounded by the machine."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from . import EX1
+
+
+def _umpc(*args: str, timeout: float = 60, **env: str) -> tuple[int, str, float]:
+    t = time.monotonic()
+    r = subprocess.run([sys.executable, "-m", "umpc_cli", *map(str, args)],
+                       capture_output=True, text=True, timeout=timeout,
+                       env={**os.environ, **env})
+    return r.returncode, r.stderr, time.monotonic() - t
+
+
+def _server(answer: bytes | None) -> Iterator[str]:
+    """A TCP server that accepts and then sends ``answer`` (or nothing), never closing."""
+    srv = socket.create_server(("127.0.0.1", 0))
+    conns: list[socket.socket] = []
+    stop = threading.Event()
+
+    def serve() -> None:
+        srv.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                c, _ = srv.accept()
+            except TimeoutError:
+                continue
+            conns.append(c)
+            if answer:
+                c.sendall(answer)
+
+    th = threading.Thread(target=serve, daemon=True)
+    th.start()
+    try:
+        yield f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+    finally:
+        stop.set()
+        th.join()
+        for c in conns:
+            c.close()
+        srv.close()
+
+
+@pytest.fixture
+def silent() -> Iterator[str]:
+    yield from _server(None)
+
+
+@pytest.fixture
+def garbage() -> Iterator[str]:
+    yield from _server(b"HTTP/1.1 400 Bad Request\r\n\r\n" + b"\xff" * 64)
+
+
+@pytest.mark.parametrize("kind", ["silent", "garbage"])
+def test_a_scheduler_that_does_not_speak_dask_is_exit_2_in_time(
+        kind: str, request: pytest.FixtureRequest, tmp_path: Path) -> None:
+    address = request.getfixturevalue(kind)
+    code, err, took = _umpc("simulate", EX1, "--runs", "10", "--steps", "3", "--scheduler",
+                            address, "-o", tmp_path, UMPC_CONNECT_TIMEOUT="2")
+    assert code == 2 and address in err and "Traceback" not in err, err
+    assert took < 2 + 8, took  # the timeout plus start-up and the design
+
+
+@pytest.mark.parametrize("field", ["Q: {eye: 100000000, scale: 1}", "Q: {eye: 1001}"])
+def test_a_matrix_shorthand_is_refused_before_it_is_expanded(field: str,
+                                                             tmp_path: Path) -> None:
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(EX1.read_text().replace("Q: {eye: 2, scale: 1}", field))
+    code, err, took = _umpc("validate", spec, timeout=30)
+    assert code == 2 and "cost.Q" in err and "at most 1000" in err, err
+    assert took < 10
+
+
+def test_workers_are_bounded_by_the_machine(tmp_path: Path) -> None:
+    code, err, took = _umpc("simulate", EX1, "--runs", "10", "--workers", "100000", "-o",
+                            tmp_path, timeout=30)
+    assert code == 2 and "--workers" in err and "cores" in err, err
