@@ -1,20 +1,47 @@
 """``python -m umpc_cli`` and the ``umpc`` console script.
 
-Ctrl-C while umpc is still importing (before :func:`umpc_cli.cli.app.main` can handle it)
-is exit 130 with one line, not a traceback.
+SIGTERM and SIGHUP are handled like Ctrl-C from here on (:mod:`umpc_cli.cli.signals`).
+An interrupt while umpc is still importing (before :func:`umpc_cli.cli.app.main` can
+handle it), or while it is printing its last message, is still one line (and, with
+``--json``, the JSON error document) and exit 130 / 143 / 129, never a traceback.
 """
 
+import json
+import signal
 import sys
+
+
+def _interrupted(exc: KeyboardInterrupt, when: str = "while starting; nothing was done"
+                 ) -> None:
+    signum = getattr(exc, "signum", signal.SIGINT)
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_IGN)
+    code = 128 + int(signum)
+    message = f"interrupted ({signal.Signals(signum).name}) {when}"
+    sys.stderr.write(f"error (Interrupted): {message}\n")
+    if "--json" in sys.argv[1:]:
+        sys.stdout.write(json.dumps({"exit_code": code, "error": {
+            "type": "Interrupted", "message": message}}) + "\n")
+    sys.stdout.flush()
+    sys.exit(code)
 
 
 def run() -> None:
     """Import the CLI and run it."""
     try:
+        from umpc_cli.cli import signals
+
+        signals.install()
         from umpc_cli.cli.app import main
-    except KeyboardInterrupt:
-        sys.stderr.write("error (Interrupted): interrupted while starting; nothing was done\n")
-        sys.exit(130)
-    main()
+    except KeyboardInterrupt as exc:
+        _interrupted(exc)
+    try:
+        main()
+    except KeyboardInterrupt as exc:  # during main's own last words
+        _interrupted(exc, "while finishing; run the same command again to resume")
+    except SystemExit:
+        signals.quiet()
+        raise
 
 
 if __name__ == "__main__":

@@ -58,6 +58,10 @@ def _fail(code: int, kind: str, message: str, as_json: bool) -> int:
     from rich.console import Console
     from rich.markup import escape
 
+    from umpc_cli.cli import signals
+
+    code = signals.exit_code(code)  # 130 after SIGTERM / SIGHUP is 143 / 129
+
     Console(stderr=True, highlight=False, soft_wrap=True).print(
         f"[bold red]error[/bold red] ({kind}): {escape(message)}", markup=True)
     if as_json:
@@ -165,6 +169,9 @@ def main(argv: list[str] | None = None) -> int:
         code = _fail(int(ExitCode.NUMERICAL), "InternalError",
                      f"{type(exc).__name__}: {text} (re-run with --debug for a traceback)",
                      as_json)
+    from umpc_cli.cli import signals
+
+    code = signals.exit_code(code)  # SIGTERM / SIGHUP: 143 / 129, handled as Ctrl-C
     if argv is None:
         sys.exit(code)
     return code

@@ -1,0 +1,61 @@
+"""Issue 23.7: SIGTERM and SIGHUP are handled like Ctrl-C (finished chunks kept, one line,
+the JSON error document under --json), exit 143 / 129; Ctrl-C at any moment after start
+is exit 130 with one line, never a traceback."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from . import EX1
+
+
+def _start(out: Path, *extra: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([sys.executable, "-m", "umpc_cli", "simulate", str(EX1), "--runs",
+                             "1000000", "--steps", "6", "-o", str(out), *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "COLUMNS": "200"})
+
+
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_sigterm_and_sighup_are_like_ctrl_c(sig: signal.Signals, code: int,
+                                            tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    p = _start(out, "--json")
+    chunks = out / ".chunks"
+    deadline = time.monotonic() + 90
+    while p.poll() is None and time.monotonic() < deadline:  # once a chunk is kept
+        if chunks.exists() and any(chunks.rglob("chunk-*.npz")):
+            break
+        time.sleep(0.05)
+    p.send_signal(sig)
+    stdout, err = p.communicate(timeout=60)
+    assert p.returncode == code, err
+    lines = [ln for ln in err.splitlines() if "error" in ln]
+    assert len(lines) == 1 and "Interrupted" in lines[0] and "resume" in lines[0], err
+    assert "Traceback" not in err
+    assert "Traceback" not in err
+    doc = json.loads(stdout.strip().splitlines()[-1])
+    assert doc["exit_code"] == code and doc["error"]["type"].startswith("Interrupted")
+    assert any(chunks.rglob("chunk-*.npz"))  # finished chunks kept for a resume
+
+
+@pytest.mark.parametrize("after_s", [0.15, 0.3, 0.6, 1.2])
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_early_signal_is_one_line_and_json(after_s: float, sig: signal.Signals,
+                                              tmp_path: Path) -> None:
+    p = _start(tmp_path / "o", "--json")
+    time.sleep(after_s)
+    p.send_signal(sig)
+    stdout, err = p.communicate(timeout=60)
+    assert p.returncode == 128 + sig, err
+    assert "Traceback" not in err and len([ln for ln in err.splitlines() if "error" in ln]) == 1
+    doc = json.loads(stdout.strip().splitlines()[-1])
+    assert doc["exit_code"] == 128 + sig
