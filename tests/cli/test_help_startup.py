@@ -98,3 +98,41 @@ def test_schema_help_lists_every_artifact_kind() -> None:
     text = " ".join(help_text("schema").split())
     missing = [k for k in SCHEMA_NAMES if k not in text]
     assert missing == [], missing
+
+
+def test_design_of_a_tube_spec_imports_only_its_method(tmp_path: Path) -> None:
+    """``design`` imports the method its spec names: no scipy.stats, no other method."""
+    mods = imported_by("design", str(EX31), "-o", str(tmp_path), "--quiet")
+    assert (tmp_path / "design.json").is_file()  # it did design
+    assert "umpc_cli.core.synthesis.methods.tube_tvcs" in mods
+    others = sorted(m for m in mods if m.startswith(("umpc_cli.core.synthesis.methods.",
+                                                     "umpc_cli.core.controllers.methods."))
+                    and not m.endswith(".tube_tvcs"))
+    assert others == [], f"design of a tube-tvcs spec imported {others}"
+    heavy = ("scipy.stats", "umpc_cli.core.synthesis.scenario", "umpc_cli.core.synthesis.mwcc_dp")
+    loaded = sorted(m for m in mods if m.startswith(heavy))
+    assert loaded == [], f"design of a tube-tvcs spec imported {loaded}"
+
+
+@pytest.mark.parametrize("name", method_names())
+def test_the_first_lookup_of_a_method_imports_its_module(name: str) -> None:
+    """The name → module rule of the lazy registries, in a fresh interpreter: looking up
+    ``tube-tvcs`` imports ``methods.tube_tvcs`` of both layers, and every method registered
+    then is registered by the module of its own name."""
+    code = ("import json\n"
+            "from umpc_cli.core.synthesis.registry import _DESIGNS, design_function, load_method\n"
+            "from umpc_cli.core.controllers.base import _CONTROLLERS, _METHODS_PACKAGE\n"
+            f"design_function({name!r})\n"
+            f"load_method(_METHODS_PACKAGE, {name!r})\n"
+            "print(json.dumps([{n: f.__module__ for n, f in _DESIGNS.items()},\n"
+            "                  {n: f.__module__ for n, f in _CONTROLLERS.items()}]))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    designs, controllers = json.loads(res.stdout.splitlines()[-1])
+    mod = name.replace("-", "_")
+    assert designs[name] == f"umpc_cli.core.synthesis.methods.{mod}"
+    assert controllers[name] == f"umpc_cli.core.controllers.methods.{mod}"
+    for layer, table in (("synthesis", designs), ("controllers", controllers)):
+        for n, module in table.items():
+            assert module == f"umpc_cli.core.{layer}.methods.{n.replace('-', '_')}", (n, module)

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.sets.polytope import axis_bounds
-from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.synthesis.registry import Design, load_method
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,8 +91,9 @@ def register_controller(name: str) -> Callable[[ControllerFactory], ControllerFa
 
 
 def build_controller(design: Design) -> Controller:
-    """The controller of ``design.method``."""
-    _load()
+    """The controller of ``design.method`` (imports that method's module on first use)."""
+    if design.method not in _CONTROLLERS:
+        load_method(_METHODS_PACKAGE, design.method)
     try:
         return _CONTROLLERS[design.method](design)
     except KeyError:
@@ -100,18 +101,21 @@ def build_controller(design: Design) -> Controller:
 
 
 def registered_controllers() -> list[str]:
+    """Names of all methods with a controller (imports every controller module)."""
     _load()
     return sorted(_CONTROLLERS)
 
 
+_METHODS_PACKAGE = "umpc_cli.core.controllers.methods"
+
+
 def _load() -> None:
-    import importlib
     import pkgutil
 
     import umpc_cli.core.controllers.methods as pkg
 
     for mod in pkgutil.iter_modules(pkg.__path__):
-        importlib.import_module(f"{pkg.__name__}.{mod.name}")
+        load_method(_METHODS_PACKAGE, mod.name)
 
 
 INPUT_ROUNDING = 1e-9

@@ -1,8 +1,11 @@
 """Methods registered by name: one small module per method and layer, no if/elif chain.
 
 A method module calls :func:`register` with its design function; controllers register
-in :mod:`umpc_cli.core.controllers.registry` under the same name. ``tests/`` checks that
-both registries name the same methods.
+in :mod:`umpc_cli.core.controllers.base` under the same name. Method ``tube-tvcs`` lives
+in module ``methods.tube_tvcs`` (:func:`method_module`), which is imported on the first
+lookup of that name only: a command imports the method its spec names, not all of them
+(scipy.stats alone costs ~0.7 s). ``tests/`` checks that both registries name the same
+methods and that each module registers exactly the method of its name.
 """
 
 from __future__ import annotations
@@ -63,26 +66,45 @@ def register(name: str) -> Callable[[DesignFn], DesignFn]:
     return deco
 
 
+def method_module(package: str, name: str) -> str:
+    """The module of method ``name`` in ``package`` (``tube-tvcs`` → ``package.tube_tvcs``)."""
+    return f"{package}.{name.replace('-', '_')}"
+
+
+def load_method(package: str, name: str) -> None:
+    """Import the module of method ``name`` in ``package`` if there is one (it registers)."""
+    import importlib
+    import pkgutil
+
+    pkg = importlib.import_module(package)
+    if name.replace("-", "_") in {m.name for m in pkgutil.iter_modules(pkg.__path__)}:
+        importlib.import_module(method_module(package, name))
+
+
 def design_function(name: str) -> DesignFn:
-    """The design function of a registered method (imports the method modules first)."""
-    _load_methods()
+    """The design function of method ``name`` (imports that method's module on first use)."""
+    if name not in _DESIGNS:
+        load_method(_METHODS_PACKAGE, name)
     try:
         return _DESIGNS[name]
     except KeyError:
-        raise KeyError(f"unknown method {name!r}; known: {', '.join(sorted(_DESIGNS))}") from None
+        from umpc_cli.core.synthesis.methods import method_names
+
+        raise KeyError(f"unknown method {name!r}; known: {', '.join(method_names())}") from None
 
 
 def registered_methods() -> list[str]:
-    """Names of all methods with a design function."""
+    """Names of all methods with a design function (imports every method module)."""
     _load_methods()
     return sorted(_DESIGNS)
 
 
+_METHODS_PACKAGE = "umpc_cli.core.synthesis.methods"
+
+
 def _load_methods() -> None:
-    import importlib
-    import pkgutil
+    """Import every method module (for :func:`registered_methods` and the tests only)."""
+    from umpc_cli.core.synthesis.methods import method_names
 
-    import umpc_cli.core.synthesis.methods as pkg
-
-    for mod in pkgutil.iter_modules(pkg.__path__):
-        importlib.import_module(f"{pkg.__name__}.{mod.name}")
+    for name in method_names():
+        load_method(_METHODS_PACKAGE, name)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
 
 D_K_READINGS = ("inputs", "states-and-inputs")
 SAMPLE_BOUNDS = ("thesis", "campi-garatti")
@@ -48,11 +47,15 @@ def campi_garatti_tail(N: int, eps: float, d: int) -> float:
     """``B(N, ε, d) = Σ_{i=0}^{d−1} C(N, i) εⁱ (1−ε)^{N−i}`` (Campi & Garatti 2008)."""
     if d <= 0:
         return 0.0
+    from scipy import stats  # ~0.7 s to import: only the methods that draw scenarios pay it
+
     return float(np.exp(stats.binom.logcdf(d - 1, N, eps)))
 
 
 def thesis_printed_sum(N: int, eps: float, d: int) -> float:
     """The sum printed before (7.25), ``Σ_{n=1}^{d} C(N, n) εⁿ (1−ε)^{N−n}`` (a slip)."""
+    from scipy import stats
+
     return float(stats.binom.cdf(d, N, eps) - stats.binom.pmf(0, N, eps))
 
 

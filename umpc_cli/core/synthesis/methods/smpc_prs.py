@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
+from scipy.special import gammaincinv
 
 from umpc_cli.core.distributions import Distribution, Gaussian, LinearMap, TruncatedGaussian
 from umpc_cli.core.linalg import min_eig_sym
@@ -154,7 +154,7 @@ def prs_ellipsoid(dist: Distribution, W: ConvexSet, eps: float) -> tuple[ConvexS
     if isinstance(dist, TruncatedGaussian):
         mu, S = dist.base.mean, dist.base.cov
         if _symmetric_about(dist.support, mu):
-            r2 = float(stats.chi2.ppf(1.0 - eps, n))
+            r2 = 2.0 * float(gammaincinv(n / 2, 1.0 - eps))  # χ²_n(1 − ε), as stats.chi2.ppf
             return Ellipsoid(S, mu, np.sqrt(r2)), "Gaussian quantile χ²_n(p) (correlation ineq.)"
         return None, "worst case (truncation set not symmetric about the mean)"
     if isinstance(dist, Gaussian):
