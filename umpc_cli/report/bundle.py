@@ -119,6 +119,9 @@ def _load_trajectories(folder: Path, sim: dict[str, Any] | None) -> dict[str, np
         raise ArtifactError(f"{path}: corrupted artifact: x must be runs × (steps+1) × n with "
                             f"steps = {sim['steps']} (simulation.json), got "
                             f"{None if x is None else x.shape}")
+    from umpc_cli.report.consistency import check_trajectories
+
+    check_trajectories(out, sim, str(path))
     z = out.get("z")
     if z is not None and (z.shape[:2] != (x.shape[0], x.shape[1] - 1) or np.isnan(z).all()):
         out.pop("z")

@@ -671,4 +671,8 @@ def validate_document(kind: str, doc: dict[str, Any], *, source: str | None = No
     except ValidationError as exc:
         raise ArtifactError(f"{where}: does not match the {kind} schema "
                             f"v{SCHEMA_VERSION}: {_describe(exc)}") from None
+    if source is not None:  # a document read back: it must also agree with itself
+        from umpc_cli.report.consistency import check_document
+
+        check_document(kind, doc, source)
     return doc
