@@ -15,6 +15,7 @@ from umpc._design import Design
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.runs import check_run_size
 from umpc_cli.core.initial_state import GivenStates, InitialState
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
@@ -164,6 +165,7 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     runs = _count(runs, p.runs, "runs")
     steps = _count(steps, p.steps, "steps")
     seed = _count(seed, p.seed, "seed", 0)
+    check_run_size("umpc.simulate", runs, steps, p.n, p.m, "lower runs or steps")  # as the CLI
     x = _x0(design, x0, runs)
     dist = None if disturbance is None else override_distribution(disturbance, p.distribution,
                                                                   p.W)
@@ -241,6 +243,8 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     seed = _count(seed, p.seed, "seed", 0)
     mission = p.options.get("mission") or {}
     length = _count(length, int(mission.get("length") or p.steps), "length")
+    check_run_size("umpc.verify_mwps", CERTIFY_CHUNK, length, p.n, p.m,  # a chunk at a time
+                   "shorten the mission (length)")
     target, source = design_target(design.core, p)
     thr = threshold if threshold is not None else target
     if thr is None:

@@ -89,3 +89,13 @@ def test_workers_are_bounded_by_the_machine(tmp_path: Path) -> None:
     code, err, took = _umpc("simulate", EX1, "--runs", "10", "--workers", "100000", "-o",
                             tmp_path, timeout=30)
     assert code == 2 and "--workers" in err and "cores" in err, err
+
+
+def test_the_api_has_the_cli_size_budget() -> None:
+    import umpc
+
+    design = umpc.design(umpc.load_spec(EX1))
+    t = time.monotonic()
+    with pytest.raises(umpc.errors.UmpcError, match="memory budget"):
+        umpc.simulate(design, runs=10**12, steps=20)
+    assert time.monotonic() - t < 5
