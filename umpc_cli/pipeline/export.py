@@ -26,7 +26,8 @@ from umpc_cli.core.controllers.export import (
 )
 from umpc_cli.core.solvers.mpqp import Enumeration, enumerate_regions
 from umpc_cli.core.synthesis.registry import Design
-from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError
+from umpc_cli.core.verification.explicit_law import LawVerification, verify_law
+from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError, NumericalError
 from umpc_cli.pipeline.stages import make_design
 from umpc_cli.report.controller import controller_document
 from umpc_cli.report.documents import design_document
@@ -88,21 +89,35 @@ def rebuild_design(folder: Path, spec: Path | None) -> tuple[Design, dict[str, A
 
 
 def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float
-                  ) -> tuple[ExplicitLaw | None, Enumeration, str | None]:
-    """The explicit law within the budget, or ``None`` with the reason."""
+                  ) -> tuple[ExplicitLaw | None, Enumeration, str | None, LawVerification | None]:
+    """The explicit law within the budget, verified (:mod:`umpc_cli.core.verification.
+    explicit_law`), or ``None`` with the reason; a law that fails its verification is
+    never returned (NumericalError naming the failed check)."""
     cols = qp.qp_columns()
-    en = enumerate_regions(qp.H, qp.F[:, cols], qp.G, qp.g, -qp.E[:, cols],
-                           max_regions=max_regions, max_seconds=max_seconds)
+    H, F, G, g, G_p = qp.H, qp.F[:, cols], qp.G, qp.g, -qp.E[:, cols]
+    en = enumerate_regions(H, F, G, g, G_p, max_regions=max_regions, max_seconds=max_seconds)
     if en.stopped is not None:
         return None, en, (f"explicit law not exported: enumeration stopped at the "
                           f"{en.stopped} ({len(en.regions)} regions found in "
                           f"{en.seconds:.1f} s, parameter dimension {cols.size}); the QP is "
-                          "exported alone (raise --max-regions / --max-seconds to try more)")
+                          "exported alone (raise --max-regions / --max-seconds to try more)"
+                          ), None
     if not en.complete:
         return None, en, (f"explicit law not exported: {en.unresolved_facets} facet(s) could "
                           "not be resolved (degenerate active sets), so the partition is not "
-                          "certified complete; the QP is exported alone")
-    return explicit_law(qp, en.regions), en, None
+                          "certified complete; the QP is exported alone"), None
+    ver = verify_law(H, F, G, g, G_p, en.regions, samples=verification_samples(len(en.regions)))
+    if not ver.ok:
+        bad = ver.failed
+        raise NumericalError(f"explicit law not published: its verification failed the "
+                             f"'{bad.name}' check ({bad.detail}); {len(en.regions)} regions "
+                             "enumerated, none written")
+    return explicit_law(qp, en.regions), en, None, ver
+
+
+def verification_samples(regions: int) -> int:
+    """Sampled points of the law's verification: 4000, and 4 per region beyond 1000."""
+    return max(4000, 4 * regions)
 
 
 def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = None,
@@ -137,8 +152,9 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
         raise AssumptionError(f"refusing to export a design whose checks failed: "
                               f"'{bad.name}' ({bad.detail})", check=bad.name)
     qp = export_qp(design)
-    law, en, omitted = enumerate_law(qp, max_regions, max_seconds)
-    cdoc = controller_document(design, sha, qp=qp, law=law, enumeration=en, omitted=omitted)
+    law, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds)
+    cdoc = controller_document(design, sha, qp=qp, law=law, enumeration=en, omitted=omitted,
+                               verification=ver)
     run = ExportRun(design, cdoc)
     if omitted:
         run.notes.append(omitted)

@@ -12,6 +12,7 @@ from umpc_cli.core.controllers.export import (
 )
 from umpc_cli.core.solvers.mpqp import Enumeration
 from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.verification.explicit_law import LawVerification
 from umpc_cli.report.documents import header
 
 ORDER = ("sequential in the stored order (decreasing Chebyshev radius), the previous step's "
@@ -26,7 +27,8 @@ def qp_doc(qp: ExportedQP) -> dict[str, Any]:
             "V": qp.V, "u0": qp.u0}
 
 
-def explicit_doc(law: ExplicitLaw, en: Enumeration) -> dict[str, Any]:
+def explicit_doc(law: ExplicitLaw, en: Enumeration,
+                 verification: LawVerification | None = None) -> dict[str, Any]:
     """The ``explicit`` block: regions in point-location order and how they were found."""
     regions = []
     for k in range(law.count):
@@ -43,13 +45,14 @@ def explicit_doc(law: ExplicitLaw, en: Enumeration) -> dict[str, Any]:
                             "facets_to_neighbours": en.facets_to_neighbours,
                             "facets_on_boundary": en.facets_on_boundary,
                             "unresolved_facets": en.unresolved_facets,
-                            "qp_solves": en.qp_solves, "seconds": en.seconds}}
+                            "qp_solves": en.qp_solves, "seconds": en.seconds},
+            "verification": None if verification is None else verification.as_dict()}
 
 
 def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | None = None,
                         law: ExplicitLaw | None = None, enumeration: Enumeration | None = None,
-                        omitted: str | None = None, tables: dict[str, Any] | None = None
-                        ) -> dict[str, Any]:
+                        omitted: str | None = None, tables: dict[str, Any] | None = None,
+                        verification: LawVerification | None = None) -> dict[str, Any]:
     """``controller.json``: the QP (or, for gridded policies, the tables), the parameter's
     definition, the fallback, the design's identity and, where enumerated, the explicit law."""
     p = design.problem
@@ -74,7 +77,7 @@ def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | 
                           "fallback": qp.memory.fallback, "initial": "z0 = x0",
                           "update": "z+ = M_d d + M_p p (explicit: z+ = Dz p + ez per region)"}
     if law is not None and enumeration is not None:
-        doc["explicit"] = explicit_doc(law, enumeration)
+        doc["explicit"] = explicit_doc(law, enumeration, verification)
     else:
         doc["explicit"] = None
         doc["explicit_omitted"] = omitted

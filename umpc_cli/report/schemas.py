@@ -518,6 +518,39 @@ class RegionDoc(_Open):
     """Offset of the affine law."""
 
 
+class LawCheckDoc(_Open):
+    """One check of the explicit law's verification."""
+
+    name: str
+    """``KKT law``, ``region ⊆ critical region``, ``coverage``, ``partition``,
+    ``law = QP``, ``outside`` or ``samples solved``."""
+    ok: bool
+    """Whether it passed (a law is only written when every check passed)."""
+    detail: str
+    """What was measured."""
+
+
+class LawVerificationDoc(_Open):
+    """How the explicit law was verified, independently of its enumeration: exact LP
+    checks over every region, sampled checks against an independent QP solver (DAQP)."""
+
+    ok: bool
+    """Every check passed."""
+    checks: list[LawCheckDoc]
+    """The checks, in order."""
+    samples: int
+    """Points drawn uniformly in the feasible parameter set's bounding box (plus half as
+    many hit-and-run points of the feasible set, and every region's centre)."""
+    feasible_samples: int
+    """i.i.d. uniform feasible points behind the coverage bound."""
+    uncovered_fraction_bound: float = Field(ge=0.0, le=1.0)
+    """Upper bound on the volume fraction of the feasible parameter set in no region."""
+    confidence: float = Field(gt=0.0, lt=1.0)
+    """Confidence of that bound."""
+    seconds: float = Field(ge=0.0)
+    """Time the verification took."""
+
+
 class ExplicitDoc(_Open):
     """The enumerated explicit law: regions in point-location order."""
 
@@ -527,6 +560,8 @@ class ExplicitDoc(_Open):
     """How a point is located: the order, tolerances and what happens outside every region."""
     complete: bool
     """Whether every facet of every region led to a known region or to infeasibility."""
+    verification: LawVerificationDoc
+    """The law's verification before it was written (every check passed, or no law)."""
 
 
 class ControllerDoc(Header):

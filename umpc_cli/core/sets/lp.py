@@ -258,6 +258,48 @@ class _HighsLP:
         return LPResult(SolveStatus.OPTIMAL, x, float(self.c @ x), y, res, iters)
 
 
+class ChordLP:
+    """``max t`` and ``min t`` s.t. ``A x + a t ≤ b``, ``|t| ≤ cap``, re-solved for new ``b``
+    (two warm-started HiGHS models, checked like every LP): the chord of a polyhedron
+    ``{(x, θ) : A x + A_θ θ ≤ b₀}`` through θ along v is ``[min t, max t]`` with
+    ``a = A_θ v`` and ``b = b₀ − A_θ θ``; with ``a = 0`` it is a feasibility test."""
+
+    def __init__(self, A: np.ndarray, a: np.ndarray, *, cap: float = 1e6,
+                 tol: Tolerances = DEFAULT_TOLERANCES) -> None:
+        import scipy.sparse as sp
+
+        A = np.asarray(A, dtype=float)
+        m, n = A.shape
+        M = sp.csc_matrix(np.hstack([A, np.asarray(a, dtype=float).reshape(m, 1)]))
+        c = np.zeros(n + 1)
+        c[-1] = 1.0
+        lower = np.r_[np.full(n, -_INF), -cap]
+        upper = np.r_[np.full(n, _INF), cap]
+        self._lps = [_HighsLP(c, M, np.full(m, -_INF), np.zeros(m), lower, upper, sense, tol)
+                     for sense in (True, False)]
+        for lp in self._lps:
+            lp.h.setOptionValue("presolve", "off")
+        self._rows = np.arange(m, dtype=np.int32)
+
+    def chord(self, b: np.ndarray) -> tuple[float, float] | None:
+        """``(min t, max t)`` for right-hand side ``b``; ``None`` if infeasible or not solved."""
+        import highspy
+
+        b = np.asarray(b, dtype=float)
+        inf = highspy.kHighsInf
+        out = []
+        for lp in self._lps:
+            lp.ru = b
+            lp.h.changeRowsBounds(b.size, self._rows, np.full(b.size, -inf),
+                                  np.where(np.isfinite(b), b, inf))
+            r = lp.solve()
+            if not r.ok:
+                return None
+            out.append(r.value)
+        hi, lo = out
+        return lo, hi
+
+
 def solve_lp(
     c: np.ndarray,
     A_ub: np.ndarray | sp.spmatrix | None = None,
@@ -337,10 +379,14 @@ class PolytopeLP:
     In 2-D a bounded polygon is solved exactly by its vertices (:func:`polygon_vertices`,
     ~20× faster than a HiGHS call); HiGHS is built lazily for everything else.
     Used for support functions, redundancy removal, invariance iterations, certificates.
+    ``vertices=False`` always uses HiGHS (with its duals, for certified bounds: the vertex
+    path accepts vertices 1e-7 outside, and a sliver's intersections lose digits).
     """
 
-    def __init__(self, A: np.ndarray, b: np.ndarray, *, tol: Tolerances = DEFAULT_TOLERANCES):
+    def __init__(self, A: np.ndarray, b: np.ndarray, *, tol: Tolerances = DEFAULT_TOLERANCES,
+                 vertices: bool = True):
         A = np.atleast_2d(np.array(A, dtype=float))
+        self._use_vertices = vertices
         b = np.array(b, dtype=float).ravel()
         self.dim = A.shape[1]
         self.tol = tol
@@ -372,7 +418,7 @@ class PolytopeLP:
         return self._lp_obj
 
     def _vertices(self) -> np.ndarray | None:
-        if self.dim != 2:
+        if self.dim != 2 or not self._use_vertices:
             return None
         if self._V_stale:
             self._V = polygon_vertices(self._A, self._b, self.tol.feasibility)
@@ -520,3 +566,45 @@ class PolytopeLP:
                     status=st.value,
                 )
         return values
+
+
+def certified_max(plp: PolytopeLP, A: np.ndarray, b: np.ndarray, y: np.ndarray,
+                  lo: np.ndarray, hi: np.ndarray, *, what: str) -> float:
+    """An upper bound of ``max yᵀθ`` over ``{Aθ ≤ b}`` that holds whatever the LP's accuracy
+    (``inf`` where the LP is unbounded).
+
+    Weak duality: for any ``λ ≥ 0``, ``yᵀθ ≤ λᵀb + max_{θ ∈ box} (y − Aᵀλ)ᵀθ`` on the region
+    (``box`` ⊇ region). Two multipliers are tried and the smaller bound kept: HiGHS's own
+    duals, and ``λ ≥ 0`` fitted by nonnegative least squares on the rows tight at HiGHS's
+    optimum (the residual is then at rounding level, so the bound is tight even where
+    HiGHS's duals are only accurate to its tolerance). HiGHS's primal value is returned
+    instead only where it is larger and its point lies in the set exactly (then it is a
+    lower bound, so the dual bound was below it by rounding alone).
+    """
+    from scipy.optimize import nnls
+
+    r = plp.maximize(y)
+    if r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+        return _INF
+    if not r.ok or r.x is None or r.row_dual is None:
+        raise SolverError(f"{what}: LP returned {r.status.value}",
+                          status=r.status.value)
+
+    finite = np.isfinite(b)
+
+    def bound(lam: np.ndarray, rows: np.ndarray) -> float:
+        lam = np.where(finite[rows], lam, 0.0)
+        res = y - lam @ A[rows]
+        with np.errstate(invalid="ignore"):
+            box = np.maximum(res * lo, res * hi)
+        box = np.where(res == 0.0, 0.0, box)
+        return float(lam @ np.where(finite[rows], b[rows], 0.0) + box.sum())
+
+    all_rows = np.arange(A.shape[0])
+    best = bound(np.maximum(r.row_dual, 0.0), all_rows)
+    tight = np.flatnonzero(finite & (A @ r.x >= b - 1e-7 * (1.0 + np.abs(b))))
+    if tight.size:
+        lam, _ = nnls(A[tight].T, y)
+        best = min(best, bound(lam, tight))
+    inside = bool(np.all(A[finite] @ r.x <= b[finite]))
+    return max(float(r.value), best) if inside else best

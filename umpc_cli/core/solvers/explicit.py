@@ -6,11 +6,16 @@ independent rows, the KKT conditions give an affine solution on the critical reg
     λ_𝒜 = L p + l,   d = D p + e,   with  M_𝒜 = G_𝒜 H⁻¹ G_𝒜ᵀ,
     L = M_𝒜⁻¹ (G_p𝒜 − G_𝒜 H⁻¹ F),  l = −M_𝒜⁻¹ h_𝒜,  D = −H⁻¹(F + G_𝒜ᵀL),  e = −H⁻¹G_𝒜ᵀ l,
 
-and the region is ``{p : G d − h + G_p p ≤ 0, λ_𝒜 ≥ 0}``. A parameter inside a cached region
-gets its exact optimizer with a few matrix–vector products: stationarity holds by
-construction, and primal feasibility and dual signs are exactly the region test, so every
-answer is KKT-certified. Regions come from checked solver answers (their active sets), and
-are only cached if the affine law reproduces that answer.
+and the region is ``{p : G d − h + G_p p ≤ 0, λ_𝒜 ≥ 0}``. The formulas are evaluated
+without forming M_𝒜 (whose condition number is that of ``B = G_𝒜 R⁻¹`` squared): with
+``H = RᵀR``, ``Φ = R⁻ᵀF`` and ``Bᵀ = QT`` (thin QR), ``R d = −(I − QQᵀ)Φ p + QT⁻ᵀ(h_𝒜 −
+G_p𝒜 p)`` and ``λ_𝒜 = −T⁻¹(QᵀΦ p + T⁻ᵀ(h_𝒜 − G_p𝒜 p))``, so the law is accurate to
+``cond(B)·ε`` (nearly dependent active rows gave errors of 4.5e-6 through M_𝒜⁻¹).
+A parameter inside a cached region gets its exact optimizer with a few matrix–vector
+products: stationarity holds by construction, and primal feasibility and dual signs are
+exactly the region test, so every answer is KKT-certified. Regions come from checked
+solver answers (their active sets), and are only cached if the affine law reproduces that
+answer.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +67,8 @@ class RegionCache:
                  G_p: np.ndarray, *, feas_tol: float = 1e-9, dual_tol: float = 1e-9,
                  max_regions: int = 4096) -> None:
         self.Hi = np.linalg.inv(H)
+        self.R = np.linalg.cholesky(H).T  # H = RᵀR, R upper triangular
+        self.Phi = solve_triangular(self.R, F, trans="T")  # R⁻ᵀF
         self.F, self.G, self.h, self.G_p = F, G, h, G_p
         self.feas_tol = feas_tol * (1.0 + np.abs(h))
         self.dual_tol = dual_tol
@@ -71,23 +79,29 @@ class RegionCache:
         self.misses = 0
 
     def build(self, active: tuple[int, ...]) -> Region | None:
-        """The region of an active set, or ``None`` if its rows are (nearly) dependent."""
-        Hi, F, G, h, G_p = self.Hi, self.F, self.G, self.h, self.G_p
+        """The region of an active set, or ``None`` if its rows are (nearly) dependent
+        (``cond(B) > 1e5``, i.e. ``cond(M_𝒜) > 1e10``)."""
+        F, G, h, G_p = self.F, self.G, self.h, self.G_p
         if active:
             a = list(active)
-            GA = G[a]
-            M = GA @ Hi @ GA.T
-            if np.linalg.cond(M) > 1e10:
+            if len(a) > F.shape[0]:  # more active rows than variables: dependent
                 return None
-            Minv = np.linalg.inv(M)
-            L = Minv @ (G_p[a] - GA @ Hi @ F)
-            l = -Minv @ h[a]
-            D = -Hi @ (F + GA.T @ L)
-            e = -Hi @ GA.T @ l
+            B = solve_triangular(self.R, G[a].T, trans="T").T  # G_𝒜 R⁻¹
+            Q, T = np.linalg.qr(B.T)
+            diag = np.abs(np.diag(T))
+            if diag.min() <= 1e-5 * diag.max() or np.linalg.cond(T) > 1e5:
+                return None
+            TinvT = solve_triangular(T, np.hstack([G_p[a], h[a][:, None]]), trans="T")
+            QtPhi = Q.T @ self.Phi
+            y = -(self.Phi - Q @ QtPhi) - Q @ TinvT[:, :-1]  # R D
+            D = solve_triangular(self.R, y)
+            e = solve_triangular(self.R, Q @ TinvT[:, -1])
+            L = -solve_triangular(T, QtPhi - TinvT[:, :-1])
+            l = -solve_triangular(T, TinvT[:, -1])
         else:
             L = np.zeros((0, F.shape[1]))
             l = np.zeros(0)
-            D = -Hi @ F
+            D = -self.Hi @ F
             e = np.zeros(F.shape[0])
         S = G @ D + G_p
         s = G @ e - h

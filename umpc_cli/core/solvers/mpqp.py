@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.sets.lp import polygon_vertices, solve_lp
+from umpc_cli.core.sets.lp import PolytopeLP, polygon_vertices, solve_lp
 from umpc_cli.core.solvers.explicit import Region, RegionCache, active_set
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.solvers.status import SolveStatus
@@ -71,12 +71,14 @@ class Enumeration:
 
 
 def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
-               b_eq: np.ndarray | None = None, cap: float = 1e6
-               ) -> tuple[np.ndarray, float] | None:
-    """Centre and radius of the largest ball in ``{Aθ ≤ b}`` (within ``A_eq θ = b_eq``);
-    ``None`` if empty."""
+               b_eq: np.ndarray | None = None, cap: float = 1e6,
+               norms: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
+    """Centre and radius of the largest ball in ``{Aθ ≤ b}`` (within ``A_eq θ = b_eq``;
+    ``norms`` the rows' norms within that subspace, default their full norms); ``None``
+    if empty."""
     n = A.shape[1]
-    norms = np.linalg.norm(A, axis=1)
+    if norms is None:
+        norms = np.linalg.norm(A, axis=1)
     c = np.zeros(n + 1)
     c[-1] = 1.0
     Aeq = None if A_eq is None else np.hstack([A_eq, np.zeros((A_eq.shape[0], 1))])
@@ -86,6 +88,11 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
     if res.status is not SolveStatus.OPTIMAL:
         return None
     return res.x[:n], float(res.x[n])
+
+
+ZERO_ROW_TOL = 1e-12
+"""A region row independent of θ (``0 ≤ b``) with ``b`` below ``−ZERO_ROW_TOL (1 + |b|)``
+makes the region empty."""
 
 
 class MPQP:
@@ -113,6 +120,11 @@ class MPQP:
         kind = np.concatenate([inactive, -1 - np.arange(len(reg.active))])
         norms = np.linalg.norm(A, axis=1)
         keep = norms > 1e-12 * (1.0 + np.abs(b))
+        if np.any(~keep & (b < -ZERO_ROW_TOL * (1.0 + np.abs(b)))):
+            # a row independent of θ that fails everywhere (e.g. a copy of an active row
+            # with a smaller right-hand side): the region is empty, not all of θ-space
+            empty = np.zeros((1, A.shape[1])), np.array([-1.0]), np.array([-1], dtype=int)
+            return empty
         return A[keep] / norms[keep, None], b[keep] / norms[keep], kind[keep]
 
     def region(self, active: tuple[int, ...], theta: np.ndarray) -> CriticalRegion | None:
@@ -152,37 +164,80 @@ class MPQP:
         return "unresolved"
 
 
-def _facets(reg: CriticalRegion) -> list[tuple[int, np.ndarray]]:
-    """Irredundant rows of a region with the Chebyshev centre of each facet (one LP each)."""
+def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
+    """The rows that define a region and the facets to cross from it.
+
+    Returns ``(rows, facets)``: ``rows`` are every row not proven redundant (the region
+    is exactly ``{θ : A[rows] θ ≤ b[rows]}``: a row is dropped only when the others imply
+    it, so refining a region never enlarges it), ``facets`` the rows with a facet of
+    positive size, each with a point in its relative interior.
+    """
     A, b = reg.A, reg.b
-    if A.shape[1] == 1:  # an interval: the binding lower and upper rows
+    if A.shape[1] == 1:  # an interval: the binding lower and upper rows imply the rest
         out = []
         for sign in (1.0, -1.0):
             idx = np.flatnonzero(np.sign(A[:, 0]) == sign)
             if idx.size:
                 i = idx[np.argmin(b[idx] / np.abs(A[idx, 0]))]
                 out.append((int(i), np.array([b[i] / A[i, 0]])))
-        return out
+        return [i for i, _ in out], out
     if A.shape[1] == 2:
         edges = _polygon_facets(A, b)
         if edges is not None:
             return edges
+    rows = _irredundant(A, b)
     out = []
-    for i in range(A.shape[0]):
-        others = np.delete(np.arange(A.shape[0]), i)
-        ball = _chebyshev(A[others], b[others], A[i:i + 1], b[i:i + 1])
+    for i in rows:
+        others = [j for j in rows if j != i]
+        # the ball lies in the hyperplane a_iᵀθ = b_i: each other row's distance is
+        # measured along its normal projected onto that hyperplane (the full norm would
+        # call a facet beside a nearly parallel row "of radius 0")
+        proj = A[others] - np.outer(A[others] @ A[i], A[i])
+        ball = _chebyshev(A[others], b[others], A[i:i + 1], b[i:i + 1],
+                          norms=np.linalg.norm(proj, axis=1))
         if ball is not None and ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
             out.append((i, ball[0]))
-    return out
+    return rows, out
 
 
-def _polygon_facets(A: np.ndarray, b: np.ndarray) -> list[tuple[int, np.ndarray]] | None:
-    """2-D: the edges of a bounded polygon from its vertices (exact pairwise intersections),
-    each with its midpoint; ``None`` if unbounded (then the LPs are used)."""
+def _irredundant(A: np.ndarray, b: np.ndarray) -> list[int]:
+    """Rows of ``{θ : Aθ ≤ b}`` (unit-norm rows) not implied by the others.
+
+    Copies of a row (equal normals to 12 digits) keep the smallest ``b``; then row i is
+    dropped if ``max a_iᵀθ`` over the remaining rows (row i relaxed by 1, so the LP stays
+    bounded) is below ``b_i`` by more than the LP's accuracy, ``1e-9 (1 + |b_i|)`` (one
+    warm-started LP per row, rows removed as found, so near-duplicates keep one). Rows
+    that only touch the region, and rows whose LP is not solved, are kept: an extra row is
+    safe, a lost one enlarges the region (the published law is re-verified exactly by
+    :mod:`umpc_cli.core.verification.explicit_law`).
+    """
+    _, first, inv = np.unique(np.round(A, 12), axis=0, return_index=True,
+                              return_inverse=True)
+    inv = np.asarray(inv).ravel()
+    cand = sorted(min(np.flatnonzero(inv == g), key=lambda k: b[k]) for g in range(first.size))
+    lp = PolytopeLP(A[cand], b[cand])
+    keep = []
+    for j, i in enumerate(cand):
+        lp.set_upper(j, b[i] + 1.0)
+        r = lp.maximize(A[i])
+        if r.ok and r.value <= b[i] - 1e-9 * (1.0 + abs(b[i])):
+            lp.set_upper(j, np.inf)  # implied by the rows still in
+            continue
+        lp.set_upper(j, b[i])
+        keep.append(int(i))
+    return keep
+
+
+def _polygon_facets(A: np.ndarray, b: np.ndarray
+                    ) -> tuple[list[int], list[tuple[int, np.ndarray]]] | None:
+    """2-D: from the vertices of a bounded polygon (exact pairwise intersections), the rows
+    touching a vertex (every other row holds strictly at all vertices, so is implied) and
+    the edges to cross, each with its midpoint; ``None`` if unbounded (then LPs are used)."""
     V = polygon_vertices(A, b)
     if V is None or len(V) < 3:
         return None
     on = np.abs(V @ A.T - b) <= 1e-9 * (1.0 + np.abs(b))  # (vertices, rows)
+    rows = [int(i) for i in np.flatnonzero(on.any(axis=0))]
     out, seen = [], set()
     for i in np.flatnonzero(on.sum(axis=0) >= 2):
         P = V[on[:, i]]
@@ -195,7 +250,7 @@ def _polygon_facets(A: np.ndarray, b: np.ndarray) -> list[tuple[int, np.ndarray]
             continue
         seen.add(key)
         out.append((int(i), 0.5 * (lo + hi)))
-    return out
+    return rows, out
 
 
 def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray,
@@ -227,7 +282,7 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
             break
         idx = queue.popleft()
         reg = regions[idx]
-        facets = _facets(reg)
+        rows, facets = _facets(reg)
         for i, c in facets:
             a = reg.A[i]
             step = 1e-7 * (1.0 + np.abs(c).max())
@@ -261,7 +316,6 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
                     if len(regions) >= max_regions:
                         stopped = f"region budget of {max_regions}"
                         break
-        rows = [i for i, _ in facets]  # the irredundant rows define the region exactly
         regions[idx] = CriticalRegion(reg.active, reg.A[rows], reg.b[rows], reg.D, reg.e,
                                       reg.centre, reg.radius)
         index.changed()
