@@ -1,11 +1,18 @@
-"""Export benchmark (issue #13): critical-region enumeration time, export sizes, and the
-C evaluator's time per step on the states a closed-loop Monte Carlo meets.
+"""Export benchmark (issues #13, #25): critical-region enumeration time, the law's
+verification (time and result), export sizes, and the C evaluator's time per step on the
+states a closed-loop Monte Carlo meets.
+
+Parameters beyond 2-D (issue #25): condensed MPC QPs of tests/solvers/mpqp_cases.py
+(n_θ = 3, 4, 6; 1–3 inputs; degenerate ones with duplicated and nearly parallel rows) are
+enumerated and verified, and with ``--vehicle`` the 4-state, 2-input
+configs/examples/vehicle_lateral.yaml is exported (long: minutes).
 
 For Example 3.1 and DC-DC: the explicit law is enumerated (``umpc export --format c``),
 the C pair is compiled with ``cc -O2`` and a timing driver that replays ``simulate``'s
 states (1000 runs × 20 / 25 steps) through ``umpc_step`` (the previous region tried first,
 as in a real loop) and through ``umpc_eval`` without a hint (sequential point location, the
-worst case). Prints medians over repetitions. Run: ``python benchmarks/export.py``.
+worst case). Prints medians over repetitions.
+Run: ``python benchmarks/export.py [--vehicle] [--skip-2d]``.
 """
 
 from __future__ import annotations
@@ -74,6 +81,7 @@ def bench(spec: str, reps: int = 7) -> None:
 
         doc = json.loads((Path(tmp) / "controller.json").read_text(encoding="utf-8"))
         ex = doc["explicit"]
+        ver = ex["verification"]
         sim = umpc.simulate(design, runs=1000, seed=0)
         X = np.ascontiguousarray(sim.x[:, :-1], dtype=np.float64)
         P = X if doc["n_p"] == X.shape[2] else np.concatenate([X, sim.z], axis=2)
@@ -93,12 +101,69 @@ def bench(spec: str, reps: int = 7) -> None:
     print(f"{spec}: {ex['count']} regions, enumerated in {ex['enumeration']['seconds']:.2f} s "
           f"(export total {export_s:.2f} s); controller.json {kb['controller.json']}, "
           f"umpc_controller.c {kb['umpc_controller.c']}, object {size_o / 1e3:.0f} kB")
+    print(f"  verification: {'passed' if ver['ok'] else 'FAILED'} in {ver['seconds']:.2f} s "
+          f"({ver['lps']} LPs, {ver['samples']} samples, uncovered volume ≤ "
+          f"{ver['uncovered_fraction_bound']:.2g} at {100 * ver['confidence']:g} %)")
     hint, scan = (1e9 * statistics.median(rows[:, i]) for i in (0, 1))
     print(f"  C step, closed loop (previous region first): median {hint:.0f} ns; no hint "
           f"(sequential search): median {scan:.0f} ns ({X.shape[0]}×{X.shape[1]} states, "
           f"{reps} repetitions)")
 
 
+def bench_nd() -> None:
+    """Enumeration and verification of parametric QPs beyond 2-D (issue #25)."""
+    import importlib.util
+
+    from umpc_cli.core.solvers.mpqp import enumerate_regions
+    from umpc_cli.core.verification.explicit_law import verify_law
+
+    path = ROOT.parents[1] / "tests" / "solvers" / "mpqp_cases.py"
+    spec = importlib.util.spec_from_file_location("mpqp_cases", path)
+    cases = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cases)
+    print("| n_θ | inputs | N | degenerate | regions | enumeration s | verification s | "
+          "result |")
+    print("|---|---|---|---|---|---|---|---|")
+    for n, m, N, deg in [(3, 1, 3, False), (3, 3, 2, True), (4, 2, 3, False),
+                         (4, 2, 3, True), (6, 1, 2, False)]:
+        H, F, G, h, G_p, _, _ = cases.mpc_qp(n, m, N, seed=10 * n + m, degenerate=deg)
+        en = enumerate_regions(H, F, G, h, G_p, max_seconds=900, max_regions=50_000)
+        ver = verify_law(H, F, G, h, G_p, en.regions, samples=4000)
+        res = "complete, verified" if en.complete and ver.ok else (
+            f"{'complete' if en.complete else f'{en.unresolved_facets} unresolved'}, "
+            f"{'verified' if ver.ok else 'FAILED ' + ver.failed.name}")
+        print(f"| {n} | {m} | {N} | {deg} | {len(en.regions)} | {en.seconds:.1f} | "
+              f"{ver.seconds:.1f} | {res} |", flush=True)
+
+
+def bench_vehicle(max_seconds: float = 3600.0) -> None:
+    """The 4-state, 2-input vehicle of issue #25, exported with a large budget."""
+    import json
+
+    design = umpc.design(ROOT.parent / "examples" / "vehicle_lateral.yaml")
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        design.export(tmp, format="json", max_regions=200_000, max_seconds=max_seconds)
+        total = time.perf_counter() - t
+        doc = json.loads((Path(tmp) / "controller.json").read_text(encoding="utf-8"))
+    ex = doc["explicit"]
+    if not ex:
+        print(f"vehicle_lateral: no law ({doc['explicit_omitted']}); {total:.0f} s")
+        return
+    ver = ex["verification"]
+    print(f"vehicle_lateral: {ex['count']} regions, enumerated in "
+          f"{ex['enumeration']['seconds']:.0f} s, verification "
+          f"{'passed' if ver['ok'] else 'FAILED'} in {ver['seconds']:.0f} s")
+    for c in ver["checks"]:
+        print(f"  {c['name']}: {c['detail']}")
+
+
 if __name__ == "__main__":
-    bench("ch3_ex1_double_integrator.yaml")
-    bench("ch4_dcdc.yaml")
+    import sys
+
+    if "--skip-2d" not in sys.argv:
+        bench("ch3_ex1_double_integrator.yaml")
+        bench("ch4_dcdc.yaml")
+    bench_nd()
+    if "--vehicle" in sys.argv:
+        bench_vehicle()

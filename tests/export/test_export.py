@@ -179,7 +179,8 @@ def test_schema_validates_the_exports(ex31: tuple[Path, dict], dcdc: tuple[Path,
     for _, doc in (ex31, dcdc):
         jsonschema.Draft202012Validator(schema).validate(doc)
     bad = {**ex31[1], "explicit": {"regions": [{"S": [[1.0, 0.0]], "s": [1.0]}],
-                                   "order": "", "complete": True}}
+                                   "order": "", "complete": True,
+                                   "verification": ex31[1]["explicit"]["verification"]}}
     assert not jsonschema.Draft202012Validator(schema).is_valid(bad)
 
 
@@ -187,9 +188,67 @@ def test_schema_validates_the_exports(ex31: tuple[Path, dict], dcdc: tuple[Path,
 def test_ac9_exports_the_qp_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["design", str(ROOT / "configs" / "thesis" / "ch3_ex2_ac9.yaml"), "-o",
                  str(tmp_path), "--quiet"]) == 0
-    assert main(["export", str(tmp_path), "--format", "c", "--max-seconds", "10"]) == 0
+    # the C the user asked for cannot be written: exit 1 naming why, nothing written
+    assert main(["export", str(tmp_path), "--format", "c", "--max-seconds", "10"]) == 1
     err = capsys.readouterr().err
-    assert "explicit law not exported" in err and "no C evaluator written" in err
+    assert "no C evaluator written" in err and "enumeration stopped" in err
+    assert not (tmp_path / "umpc_controller.c").exists()
+    assert not (tmp_path / "controller.json").exists()
+    assert main(["export", str(tmp_path), "--max-seconds", "10"]) == 0
+    err = capsys.readouterr().err
+    assert "explicit law not exported" in err
     doc = json.loads((tmp_path / "controller.json").read_text(encoding="utf-8"))
     assert doc["explicit"] is None and doc["qp"]["H"] and "stopped" in doc["explicit_omitted"]
+
+
+def test_the_law_is_verified_before_it_is_written(ex31: tuple[Path, dict]) -> None:
+    ver = ex31[1]["explicit"]["verification"]
+    assert ver["ok"] and [c["name"] for c in ver["checks"]] == [
+        "KKT law", "region ⊆ critical region", "coverage", "partition", "law = QP",
+        "outside", "samples solved"]
+    assert ver["feasible_samples"] >= 1000 and ver["uncovered_fraction_bound"] < 0.01
+
+
+def test_a_law_failing_its_verification_is_never_written(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """Exit 3 naming the failed check, no controller.json and no C (through the entry
+    point): the enumeration is made to drop a defining row of its largest region."""
+    import dataclasses
+
+    from umpc_cli.core.solvers import mpqp
+    from umpc_cli.pipeline import export as pipeline_export
+
+    real = mpqp.enumerate_regions
+
+    def broken(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        en = real(*args, **kwargs)
+        k = int(np.argmax([r.radius for r in en.regions]))
+        r = en.regions[k]
+        en.regions[k] = dataclasses.replace(r, A=r.A[1:], b=r.b[1:])
+        return en
+
+    monkeypatch.setattr(pipeline_export, "enumerate_regions", broken)
+    assert main(["design", str(EX31), "-o", str(tmp_path), "--quiet"]) == 0
+    assert main(["export", str(tmp_path), "--format", "c"]) == 3
+    err = capsys.readouterr().err
+    assert "verification failed the 'region ⊆ critical region' check" in err
+    assert not (tmp_path / "controller.json").exists()
     assert not (tmp_path / "umpc_controller.c").exists()
+
+
+def test_inputs_over_u_by_rounding_are_put_on_the_bound(ex31: tuple[Path, dict]) -> None:
+    """controller.json carries U's box; the reference evaluator puts an input over a bound
+    by ≤ 1e-9 (1 + |bound|) on it, as simulate does, and leaves a larger excess."""
+    qp, law = from_document(ex31[1])
+    assert qp.input_box is not None and ex31[1]["input_box"]["upper"] == [1.0]
+    ref = ReferenceController(qp, law)
+    ref.reset(np.zeros(2))
+    from umpc_cli.core.controllers.base import applied_input
+
+    assert applied_input(np.array([1.0 + 5e-10]), qp.input_box)[0] == 1.0
+    assert applied_input(np.array([1.0 + 1e-6]), qp.input_box)[0] == 1.0 + 1e-6
+    for x in np.random.default_rng(0).uniform([-10, -2], [2, 2], size=(300, 2)):
+        u, k = ref.step(x)
+        if k >= 0:
+            assert -1.0 <= u[0] <= 1.0

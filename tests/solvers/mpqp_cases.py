@@ -62,5 +62,5 @@ def daqp_solve(H: np.ndarray, f: np.ndarray, G: np.ndarray, u: np.ndarray
     infeasible."""
     import daqp
 
-    x, _, flag, _ = daqp.solve(H, f, G, u)
+    x, _, flag, _ = daqp.solve(H, f, G, u, primal_tol=1e-12)  # default 1e-6 picks wrong rows
     return np.asarray(x) if flag == 1 else None

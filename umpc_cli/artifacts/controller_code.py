@@ -14,11 +14,13 @@ from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from umpc_cli import __version__
 from umpc_cli.artifacts.atomic import atomic_write_bytes
+from umpc_cli.core.controllers.base import INPUT_ROUNDING
 from umpc_cli.core.controllers.export import INSIDE_TOL, NEAREST_TOL, ExplicitLaw, ExportedQP
 
 
 def _numbers(a: np.ndarray, per_line: int = 6) -> str:
-    vals = [repr(float(v)) for v in np.asarray(a, dtype=float).ravel()]
+    vals = [repr(float(v)) if np.isfinite(v) else ("INFINITY" if v > 0 else "-INFINITY")
+            for v in np.asarray(a, dtype=float).ravel()]
     if not vals:
         return "0.0"
     lines = [", ".join(vals[i:i + per_line]) for i in range(0, len(vals), per_line)]
@@ -46,8 +48,11 @@ def c_sources(qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
         "inside_tol": repr(INSIDE_TOL), "nearest_tol": repr(NEAREST_TOL),
         "row_start": _ints(starts), "S": _numbers(np.vstack(law.S)),
         "s": _numbers(np.concatenate(law.s)), "D": _numbers(law.D), "e": _numbers(law.e),
-        "fallback_V": _numbers(qp.fallback_V),
+        "fallback_V": _numbers(qp.fallback_V), "box": qp.input_box is not None,
     }
+    if qp.input_box is not None:
+        ctx.update(input_rounding=repr(INPUT_ROUNDING), u_lo=_numbers(qp.input_box[0]),
+                   u_hi=_numbers(qp.input_box[1]))
     if nz:
         ctx.update(Dz=_numbers(law.Dz), ez=_numbers(law.ez),
                    fallback_Z=_numbers(qp.memory.fallback))

@@ -27,7 +27,13 @@ from umpc_cli.core.controllers.export import (
 from umpc_cli.core.solvers.mpqp import Enumeration, enumerate_regions
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.explicit_law import LawVerification, verify_law
-from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError, NumericalError
+from umpc_cli.errors import (
+    ArtifactError,
+    AssumptionError,
+    BadInputError,
+    NegativeResultError,
+    NumericalError,
+)
 from umpc_cli.pipeline.stages import make_design
 from umpc_cli.report.controller import controller_document
 from umpc_cli.report.documents import design_document
@@ -158,14 +164,16 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
     run = ExportRun(design, cdoc)
     if omitted:
         run.notes.append(omitted)
+    if fmt == "c" and law is None:
+        # checked before anything is written: the C the user asked for cannot be had
+        why = (omitted or "").removeprefix("explicit law not exported: ")
+        raise NegativeResultError(
+            f"--format c: no C evaluator written: it evaluates the explicit law, and {why}; "
+            "for the QP alone (controller.json) use --format json")
     if fmt == "c":
-        if law is None:
-            run.notes.append("no C evaluator written: it evaluates the explicit law, which "
-                             "was not enumerated")
-        else:
-            from umpc_cli.artifacts.controller_code import write_c
+        from umpc_cli.artifacts.controller_code import write_c
 
-            run.paths += write_c(target, qp, law, design.method, sha, design.problem.name)
+        run.paths += write_c(target, qp, law, design.method, sha, design.problem.name)
     run.paths.insert(0, write_json(target / "controller.json",
                                    validate_document("controller", cdoc)))
     return run
@@ -188,8 +196,9 @@ def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> 
     cdoc.update({"kind": "controller", "created": doc["created"],
                  "design_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
                  "parameter": "x", "law": "table", "tables": tables, "note": note})
-    run = ExportRun(None, cdoc, notes=[note])
     if fmt == "c":
-        run.notes.append("no C evaluator for gridded tables")
+        raise NegativeResultError("--format c: no C evaluator for mwcc-dp's gridded policy "
+                                  "tables; export them with --format json")
+    run = ExportRun(None, cdoc, notes=[note])
     run.paths.append(write_json(target / "controller.json", validate_document("controller", cdoc)))
     return run

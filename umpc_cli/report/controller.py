@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from umpc_cli.core.controllers.base import INPUT_ROUNDING
 from umpc_cli.core.controllers.export import (
     INSIDE_TOL,
     NEAREST_TOL,
@@ -45,6 +46,7 @@ def explicit_doc(law: ExplicitLaw, en: Enumeration,
                             "facets_to_neighbours": en.facets_to_neighbours,
                             "facets_on_boundary": en.facets_on_boundary,
                             "unresolved_facets": en.unresolved_facets,
+                            "regions_from_samples": en.repaired,
                             "qp_solves": en.qp_solves, "seconds": en.seconds},
             "verification": None if verification is None else verification.as_dict()}
 
@@ -72,6 +74,11 @@ def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | 
     doc["n_p"] = qp.n_p
     doc["qp"] = qp_doc(qp)
     doc["fallback"] = {"description": qp.fallback, "V": qp.fallback_V}
+    if qp.input_box is not None:
+        doc["input_box"] = {"lower": qp.input_box[0], "upper": qp.input_box[1],
+                            "rounding": INPUT_ROUNDING,
+                            "rule": "an input over a bound by at most rounding (1 + |bound|) "
+                                    "is put on the bound, as simulate does"}
     if qp.memory is not None:
         doc["nominal"] = {"M_d": qp.memory.M_d, "M_p": qp.memory.M_p,
                           "fallback": qp.memory.fallback, "initial": "z0 = x0",

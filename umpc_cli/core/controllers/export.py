@@ -14,12 +14,13 @@ stationary parametric law (``smpc-mwps``: a sampled, shrinking-horizon scenario 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import build_controller
+from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
 from umpc_cli.core.controllers.parametric import ParametricController
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import BadInputError, NumericalError
@@ -60,6 +61,9 @@ class ExportedQP:
     fallback: str
     fallback_V: np.ndarray | None = None
     memory: NominalMemory | None = None
+    input_box: tuple[np.ndarray, np.ndarray] | None = None
+    """U when it is a box: the evaluators put an input over a bound by rounding only
+    (:data:`~umpc_cli.core.controllers.base.INPUT_ROUNDING`) on the bound, as simulate does."""
 
     @property
     def n_p(self) -> int:
@@ -114,7 +118,7 @@ def exportable_methods() -> list[str]:
 
 
 def export_qp(design: Design) -> ExportedQP:
-    """The exported QP of ``design.method``.
+    """The exported QP of ``design.method`` (with U's box, where U is one).
 
     Raises
     ------
@@ -126,7 +130,7 @@ def export_qp(design: Design) -> ExportedQP:
     except KeyError:
         why = NO_STATIONARY_LAW.get(design.method, f"no exporter for {design.method!r}")
         raise BadInputError(f"export: {why}") from None
-    return fn(design)
+    return dataclasses.replace(fn(design), input_box=input_box(design.problem.U))
 
 
 def _parametric(design: Design) -> ParametricController:
@@ -334,15 +338,15 @@ class ReferenceController:
                 u = self.law.D[k] @ p + self.law.e[k]
                 if self.z is not None:
                     self.z = self.law.Dz[k] @ p + self.law.ez[k]
-                return u, k
+                return applied_input(u, self.qp.input_box), k
         else:
             d = self._solve(p)
             if d is not None:
                 u = self.qp.U @ d + self.qp.V @ p + self.qp.u0
                 if self.z is not None:
                     self.z = self.qp.memory.M_d @ d + self.qp.memory.M_p @ p
-                return u, 0
-        return self._fallback(p), -1
+                return applied_input(u, self.qp.input_box), 0
+        return applied_input(self._fallback(p), self.qp.input_box), -1
 
     def _fallback(self, p: np.ndarray) -> np.ndarray:
         V = self.qp.fallback_V
@@ -381,11 +385,14 @@ def from_document(doc: dict) -> tuple[ExportedQP, ExplicitLaw | None]:
         mem = NominalMemory(*(np.asarray(nom[k], dtype=float) for k in ("M_d", "M_p",
                                                                          "fallback")))
     m = int(doc["n_u"])
+    box = doc.get("input_box")
     qp = ExportedQP(doc["method"], a["H"], a["F"], a["f"], a["G"], a["g"], a["E"],
                     a["U"].reshape(m, -1), a["V"].reshape(m, -1), a["u0"],
                     tuple(doc["parameter_blocks"]), doc["parameter_definition"],
                     doc["fallback"]["description"],
-                    np.asarray(doc["fallback"]["V"], dtype=float).reshape(m, -1), mem)
+                    np.asarray(doc["fallback"]["V"], dtype=float).reshape(m, -1), mem,
+                    None if not box else (np.asarray(box["lower"], dtype=float),
+                                          np.asarray(box["upper"], dtype=float)))
     ex = doc.get("explicit")
     if not ex:
         return qp, None

@@ -260,42 +260,55 @@ class _HighsLP:
 
 class ChordLP:
     """``max t`` and ``min t`` s.t. ``A x + a t ≤ b``, ``|t| ≤ cap``, re-solved for new ``b``
-    (two warm-started HiGHS models, checked like every LP): the chord of a polyhedron
-    ``{(x, θ) : A x + A_θ θ ≤ b₀}`` through θ along v is ``[min t, max t]`` with
-    ``a = A_θ v`` and ``b = b₀ − A_θ θ``; with ``a = 0`` it is a feasibility test."""
+    (two warm-started HiGHS models): the chord of a polyhedron ``{(x, θ) : A x + A_θ θ ≤ b₀}``
+    through θ along v is ``[min t, max t]`` with ``a = A_θ v`` and ``b = b₀ − A_θ θ``; with
+    ``a = 0`` it is a feasibility test. The values are HiGHS's, not re-checked: they move a
+    sampler (a chord end off by HiGHS's tolerance only moves a point by as much); nothing
+    certified rests on them."""
 
-    def __init__(self, A: np.ndarray, a: np.ndarray, *, cap: float = 1e6,
-                 tol: Tolerances = DEFAULT_TOLERANCES) -> None:
-        import scipy.sparse as sp
+    def __init__(self, A: np.ndarray, a: np.ndarray, *, cap: float = 1e6) -> None:
+        import highspy
 
         A = np.asarray(A, dtype=float)
         m, n = A.shape
-        M = sp.csc_matrix(np.hstack([A, np.asarray(a, dtype=float).reshape(m, 1)]))
-        c = np.zeros(n + 1)
-        c[-1] = 1.0
-        lower = np.r_[np.full(n, -_INF), -cap]
-        upper = np.r_[np.full(n, _INF), cap]
-        self._lps = [_HighsLP(c, M, np.full(m, -_INF), np.zeros(m), lower, upper, sense, tol)
-                     for sense in (True, False)]
-        for lp in self._lps:
-            lp.h.setOptionValue("presolve", "off")
+        inf = highspy.kHighsInf
+        self._inf = inf
+        self._hs = []
+        for sense in (highspy.ObjSense.kMaximize, highspy.ObjSense.kMinimize):
+            M = np.hstack([A, np.asarray(a, dtype=float).reshape(m, 1)])
+            import scipy.sparse as sp
+
+            C = sp.csc_matrix(M)
+            lp = highspy.HighsLp()
+            lp.num_col_, lp.num_row_ = n + 1, m
+            lp.col_cost_ = np.r_[np.zeros(n), 1.0]
+            lp.col_lower_ = np.r_[np.full(n, -inf), -cap]
+            lp.col_upper_ = np.r_[np.full(n, inf), cap]
+            lp.row_lower_ = np.full(m, -inf)
+            lp.row_upper_ = np.zeros(m)
+            lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+            lp.a_matrix_.start_ = C.indptr
+            lp.a_matrix_.index_ = C.indices
+            lp.a_matrix_.value_ = C.data
+            lp.sense_ = sense
+            h = new_highs()
+            h.setOptionValue("presolve", "off")
+            h.passModel(lp)
+            self._hs.append(h)
         self._rows = np.arange(m, dtype=np.int32)
+        self._lower = np.full(m, -inf)
 
     def chord(self, b: np.ndarray) -> tuple[float, float] | None:
         """``(min t, max t)`` for right-hand side ``b``; ``None`` if infeasible or not solved."""
-        import highspy
-
         b = np.asarray(b, dtype=float)
-        inf = highspy.kHighsInf
+        up = np.where(np.isfinite(b), b, self._inf)
         out = []
-        for lp in self._lps:
-            lp.ru = b
-            lp.h.changeRowsBounds(b.size, self._rows, np.full(b.size, -inf),
-                                  np.where(np.isfinite(b), b, inf))
-            r = lp.solve()
-            if not r.ok:
+        for h in self._hs:
+            h.changeRowsBounds(b.size, self._rows, self._lower, up)
+            run_highs(h)
+            if map_highs_status(h.getModelStatus().name) is not SolveStatus.OPTIMAL:
                 return None
-            out.append(r.value)
+            out.append(float(h.getInfo().objective_function_value))
         hi, lo = out
         return lo, hi
 

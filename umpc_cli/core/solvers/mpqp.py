@@ -17,8 +17,14 @@ both irredundancy and the facet's Chebyshev centre), a point just across it is e
 
 Every facet of every region is accounted for; a facet whose neighbour could not be
 resolved (degenerate active sets at all tried points) is counted, and the result says
-whether the enumeration is complete. Regions thinner than the crossing step can be missed;
-the step is ``1e-7 (1 + |θ|)``.
+whether the enumeration is complete. Regions thinner than the crossing step
+(``1e-7 (1 + |θ|)``) can be missed by the crossing; after it, sampled feasible parameters
+that no region holds (uniform on the feasible set's bounding box and by hit-and-run) seed
+new regions, whose facets are crossed in turn (up to :data:`REPAIR_SWEEPS` rounds).
+
+A region's rows are dropped only when implied (:func:`_facets`): a region is never
+larger than its critical region, so its law is exact wherever it answers. The published
+law is verified independently (:mod:`umpc_cli.core.verification.explicit_law`).
 """
 
 from __future__ import annotations
@@ -64,6 +70,8 @@ class Enumeration:
     qp_solves: int
     seconds: float
     stopped: str | None
+    repaired: int = 0
+    """Regions found at sampled parameters in no region after the facet crossing."""
 
     @property
     def complete(self) -> bool:
@@ -90,6 +98,8 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
     return res.x[:n], float(res.x[n])
 
 
+REPAIR_SWEEPS = 3
+"""Rounds of sampling for parameters in no region (each followed by facet crossing)."""
 ZERO_ROW_TOL = 1e-12
 """A region row independent of θ (``0 ≤ b``) with ``b`` below ``−ZERO_ROW_TOL (1 + |b|)``
 makes the region empty."""
@@ -158,10 +168,25 @@ class MPQP:
             if not res.ok:
                 continue
             slack = self.G @ res.x - (self.h - self.G_p @ pt)
-            r = self.region(active_set(res.z, slack), pt)
+            active = active_set(res.z, slack)
+            r = self.region(active, pt)
+            if r is None and len(active) > 1:  # e.g. copies of a row sharing a multiplier
+                r = self.region(_independent(active, self.G), pt)
             if r is not None:
                 return r
         return "unresolved"
+
+
+def _independent(active: tuple[int, ...], G: np.ndarray) -> tuple[int, ...]:
+    """The rows of an active set that raise the rank of ``G_𝒜``, in order (a dependent set,
+    such as two copies of one constraint both active, has no unique multipliers and no
+    region; its independent part is tried instead)."""
+    kept: list[int] = []
+    for i in active:
+        M = G[[*kept, i]]
+        if np.linalg.matrix_rank(M, tol=1e-10 * max(1.0, np.abs(M).max())) > len(kept):
+            kept.append(i)
+    return tuple(kept)
 
 
 def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
@@ -185,8 +210,8 @@ def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]
         edges = _polygon_facets(A, b)
         if edges is not None:
             return edges
-    rows = _irredundant(A, b)
-    out = []
+    rows = _candidates(A, b)
+    out, keep = [], []
     for i in rows:
         others = [j for j in rows if j != i]
         # the ball lies in the hyperplane a_iᵀθ = b_i: each other row's distance is
@@ -195,37 +220,35 @@ def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]
         proj = A[others] - np.outer(A[others] @ A[i], A[i])
         ball = _chebyshev(A[others], b[others], A[i:i + 1], b[i:i + 1],
                           norms=np.linalg.norm(proj, axis=1))
-        if ball is not None and ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
+        if ball is None:
+            continue  # the hyperplane misses the others' set: the row is implied
+        keep.append(i)
+        if ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
             out.append((i, ball[0]))
-    return rows, out
+    return keep, out
 
 
-def _irredundant(A: np.ndarray, b: np.ndarray) -> list[int]:
-    """Rows of ``{θ : Aθ ≤ b}`` (unit-norm rows) not implied by the others.
-
-    Copies of a row (equal normals to 12 digits) keep the smallest ``b``; then row i is
-    dropped if ``max a_iᵀθ`` over the remaining rows (row i relaxed by 1, so the LP stays
-    bounded) is below ``b_i`` by more than the LP's accuracy, ``1e-9 (1 + |b_i|)`` (one
-    warm-started LP per row, rows removed as found, so near-duplicates keep one). Rows
-    that only touch the region, and rows whose LP is not solved, are kept: an extra row is
-    safe, a lost one enlarges the region (the published law is re-verified exactly by
-    :mod:`umpc_cli.core.verification.explicit_law`).
-    """
-    _, first, inv = np.unique(np.round(A, 12), axis=0, return_index=True,
-                              return_inverse=True)
+def _candidates(A: np.ndarray, b: np.ndarray) -> list[int]:
+    """Rows of ``{θ : Aθ ≤ b}`` (unit-norm rows) that may define it: of copies of a row
+    (normals equal to 12 digits) the smallest ``b``, and only rows that cut the set's
+    bounding box (2 n LPs, widened by 1e-6 relative): a row that holds on the whole box
+    is implied. If a box LP fails, every row is a candidate."""
+    _, inv = np.unique(np.round(A, 12), axis=0, return_inverse=True)
     inv = np.asarray(inv).ravel()
-    cand = sorted(min(np.flatnonzero(inv == g), key=lambda k: b[k]) for g in range(first.size))
+    best: dict[int, int] = {}
+    for k, g in enumerate(inv):
+        if g not in best or b[k] < b[best[g]]:
+            best[int(g)] = k
+    cand = np.array(sorted(best.values()))
     lp = PolytopeLP(A[cand], b[cand])
-    keep = []
-    for j, i in enumerate(cand):
-        lp.set_upper(j, b[i] + 1.0)
-        r = lp.maximize(A[i])
-        if r.ok and r.value <= b[i] - 1e-9 * (1.0 + abs(b[i])):
-            lp.set_upper(j, np.inf)  # implied by the rows still in
-            continue
-        lp.set_upper(j, b[i])
-        keep.append(int(i))
-    return keep
+    n = A.shape[1]
+    vals, stats = lp.maximize_many(np.vstack([np.eye(n), -np.eye(n)]))
+    if any(st is not SolveStatus.OPTIMAL for st in stats):
+        return [int(i) for i in cand]
+    width = 1e-6 * (1.0 + np.abs(vals))
+    hi, lo = vals[:n] + width[:n], -(vals[n:] + width[n:])
+    reach = np.maximum(A[cand] * lo, A[cand] * hi).sum(axis=1)
+    return [int(i) for i in cand[reach > b[cand]]]
 
 
 def _polygon_facets(A: np.ndarray, b: np.ndarray
@@ -255,7 +278,7 @@ def _polygon_facets(A: np.ndarray, b: np.ndarray
 
 def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray,
                       G_p: np.ndarray, *, max_regions: int = 5000, max_seconds: float = 60.0,
-                      seed: int = 0) -> Enumeration:
+                      seed: int = 0, repair_samples: int = 3000) -> Enumeration:
     """All critical regions of the parametric QP (module docstring), explored from the
     Chebyshev centre of its feasible set in (d, θ); stops at ``max_regions`` regions or
     ``max_seconds`` (then ``complete`` is False and ``stopped`` says which)."""
@@ -274,7 +297,31 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
     known = {first.active}
     queue = deque([0])
     index = _Index(regions)
-    neighbours = boundary = unresolved = 0
+    counts = [0, 0, 0]
+    stopped = None
+    repaired = 0
+    for sweep in range(1 + REPAIR_SWEEPS):
+        if sweep:  # seed from sampled feasible points that no region holds (thin regions)
+            added = _repair(mp, regions, known, index, queue, rng, repair_samples)
+            repaired += added
+            if not added:
+                break
+        stopped = _explore(mp, regions, known, index, queue, rng, t0, max_seconds,
+                           max_regions, counts)
+        if stopped:
+            break
+    neighbours, boundary, unresolved = counts
+    return Enumeration(regions, neighbours, boundary, unresolved, mp.solves,
+                       time.perf_counter() - t0, stopped, repaired)
+
+
+def _explore(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
+             queue: deque, rng: np.random.Generator, t0: float, max_seconds: float,
+             max_regions: int, counts: list[int]) -> str | None:
+    """Cross every facet of every queued region (module docstring); ``counts`` =
+    [facets to neighbours, on the boundary, unresolved] is updated; returns the budget
+    that stopped it, if one did."""
+    neighbours, boundary, unresolved = counts
     stopped = None
     while queue:
         if time.perf_counter() - t0 > max_seconds:
@@ -321,8 +368,35 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
         index.changed()
         if stopped:
             break
-    return Enumeration(regions, neighbours, boundary, unresolved, mp.solves,
-                       time.perf_counter() - t0, stopped)
+    counts[:] = [neighbours, boundary, unresolved]
+    return stopped
+
+
+def _repair(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
+            queue: deque, rng: np.random.Generator, samples: int) -> int:
+    """Regions at sampled feasible parameters in no region so far (uniform on the feasible
+    set's bounding box, and as many hit-and-run points): a region thinner than the facet
+    step is missed by the crossing and found here. Returns how many were added."""
+    from umpc_cli.core.sets.sampling import hit_and_run, parameter_box
+
+    G, h, G_p = mp.G, mp.h, mp.G_p
+    box = parameter_box(G, h, G_p)
+    P = [hit_and_run(G, h, G_p, samples, rng)]
+    if box is not None:
+        P.append(rng.uniform(box[0], box[1], size=(samples, G_p.shape[1])))
+    P = np.vstack(P)
+    added = 0
+    for theta in P[~index.find_many(P)]:
+        if index.find(theta):
+            continue
+        found = mp.region_at(theta, rng, 1e-7 * (1.0 + np.abs(theta).max()))
+        if isinstance(found, CriticalRegion) and found.active not in known:
+            known.add(found.active)
+            regions.append(found)
+            queue.append(len(regions) - 1)
+            index.changed()
+            added += 1
+    return added
 
 
 def _neighbour_guess(reg: CriticalRegion, i: int, mp: MPQP) -> tuple[int, ...] | None:
@@ -349,6 +423,17 @@ class _Index:
 
     def changed(self) -> None:
         self._dirty = True
+
+    def find_many(self, P: np.ndarray) -> np.ndarray:
+        """Whether some region contains each row of P (blocks of points)."""
+        self.find(P[0]) if len(P) else None  # builds the stacked rows
+        out = np.zeros(len(P), dtype=bool)
+        step = max(1, 2_000_000 // max(1, self._A.shape[0]))
+        for i in range(0, len(P), step):
+            V = P[i:i + step] @ self._A.T - self._b
+            out[i:i + step] = np.any(np.maximum.reduceat(V, self._starts, axis=1) <= 0.0,
+                                     axis=1)
+        return out
 
     def find(self, theta: np.ndarray) -> bool:
         """Whether some region contains θ."""

@@ -44,9 +44,9 @@ from typing import Protocol
 
 import numpy as np
 
-from umpc_cli.core.sets.lp import ChordLP, PolytopeLP, certified_max, solve_lp
+from umpc_cli.core.sets.lp import ChordLP, PolytopeLP, certified_max
+from umpc_cli.core.sets.sampling import hit_and_run, parameter_box
 from umpc_cli.core.solvers.kkt import KKTChecker
-from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.errors import SolverError
 
 LAW_TOL = 1e-9
@@ -140,24 +140,6 @@ def kkt_residual(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray,
     res = max(np.abs(stat).max() / (size_s + np.abs(GA.T @ Ll).max()),
               np.abs(act).max() / size_a)
     return float(res), Ll[:, :-1], Ll[:, -1]
-
-
-def parameter_box(G: np.ndarray, h: np.ndarray, G_p: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Bounding box of the feasible parameters ``{θ : ∃d, G d ≤ h − G_θ θ}`` (2 n_θ LPs
-    in (d, θ)); ``None`` if unbounded or empty."""
-    nd, nt = G.shape[1], G_p.shape[1]
-    M = np.hstack([G, G_p])
-    lo, hi = np.empty(nt), np.empty(nt)
-    for i in range(nt):
-        for sign, out in ((1.0, hi), (-1.0, lo)):
-            c = np.zeros(nd + nt)
-            c[nd + i] = sign
-            r = solve_lp(c, M, h, maximize=True)
-            if r.status is not SolveStatus.OPTIMAL:
-                return None
-            out[i] = sign * r.value
-    return lo, hi
 
 
 def verify_law(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray, G_p: np.ndarray,
@@ -371,41 +353,9 @@ def _daqp(H: np.ndarray, f: np.ndarray, G: np.ndarray, u: np.ndarray
     return np.asarray(x, dtype=float), np.asarray(info["lam"], dtype=float)
 
 
-def hit_and_run(G: np.ndarray, h: np.ndarray, G_p: np.ndarray, count: int,
-                rng: np.random.Generator, thin: int = 3) -> np.ndarray:
-    """``count`` points of the feasible parameter set ``{θ : ∃d, G d ≤ h − G_θ θ}`` by
-    coordinate hit-and-run (uniform stationary law): from the Chebyshev centre of the
-    lifted set, each step a random coordinate i, the chord ``{t : θ + t eᵢ feasible}`` by
-    two warm-started LPs in (d, t), a uniform point on it; every ``thin``-th point kept.
-    Empty if the set is empty or has no interior."""
-    nd, nt = G.shape[1], G_p.shape[1]
-    if count <= 0:
-        return np.zeros((0, nt))
-    M = np.hstack([G, G_p])
-    norms = np.linalg.norm(M, axis=1)
-    c = np.zeros(nd + nt + 1)
-    c[-1] = 1.0
-    r = solve_lp(c, np.hstack([M, norms[:, None]]), h, maximize=True,
-                 lower=np.r_[np.full(nd + nt, -np.inf), 0.0],
-                 upper=np.r_[np.full(nd + nt, np.inf), 1e6])
-    if r.status is not SolveStatus.OPTIMAL or r.x[-1] <= 0.0:
-        return np.zeros((0, nt))
-    theta = r.x[nd:nd + nt].copy()
-    chords = [ChordLP(G, G_p[:, i]) for i in range(nt)]
-    out = np.empty((count, nt))
-    for k in range(count):
-        for _ in range(thin):
-            i = int(rng.integers(nt))
-            ends = chords[i].chord(h - G_p @ theta)
-            if ends is not None and ends[1] > ends[0]:
-                theta[i] += rng.uniform(*ends)
-        out[k] = theta
-    return out
-
-
 class _Feasibility:
-    """Whether ``{d : G d ≤ u}`` is nonempty, by a warm-started LP (DAQP's "infeasible" is
-    re-checked before a point counts as outside the feasible set)."""
+    """Whether ``{d : G d ≤ u}`` is nonempty, by HiGHS (warm-started): DAQP's "infeasible"
+    is confirmed by a second solver before a point counts as outside the feasible set."""
 
     def __init__(self, G: np.ndarray) -> None:
         self._lp = ChordLP(G, np.zeros(G.shape[0]), cap=1.0)
