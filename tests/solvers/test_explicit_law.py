@@ -241,7 +241,7 @@ def test_a_row_cutting_off_a_sliver_is_kept() -> None:
 
 def test_law_of_nearly_dependent_active_rows_is_accurate() -> None:
     """The QR form keeps the law's KKT residual at rounding level where M = G_𝒜H⁻¹G_𝒜ᵀ is
-    ill-conditioned (cond ≈ 1e8), and equals the textbook formula where it is not."""
+    ill-conditioned (cond ≈ 1e9), and equals the textbook formula where it is not."""
     rng = np.random.default_rng(0)
     nd, nt = 6, 3
     Mh = rng.normal(size=(nd, nd))
@@ -258,7 +258,12 @@ def test_law_of_nearly_dependent_active_rows_is_accurate() -> None:
     assert reg is not None
     stat = H @ reg.D + F + G.T @ reg.L
     act = G @ reg.D + G_p
-    assert np.abs(stat).max() < 1e-9 and np.abs(act).max() < 1e-9
+    # relative to the terms' size: λ itself is ill-determined (|L| ~ 1e4 here)
+    assert np.abs(stat).max() / (1 + np.abs(G.T @ reg.L).max()) < 1e-10
+    assert np.abs(act).max() < 1e-10
+    Mi = np.linalg.inv(G @ Hi @ G.T)  # the textbook formula loses ~cond(M) ε
+    D_old = -Hi @ (F + G.T @ (Mi @ (G_p - G @ Hi @ F)))
+    assert np.abs(G @ D_old + G_p).max() > 1000 * np.abs(act).max()  # 2e-7 vs 5e-12
 
 
 def test_a_theta_independent_row_violated_everywhere_empties_the_region() -> None:

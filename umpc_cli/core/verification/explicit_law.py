@@ -14,7 +14,8 @@ Exact checks (every point of every region, by LP):
   and those multipliers keep their sign, each row ``yᵀθ ≤ c`` (``y = G_i D + G_θi``,
   ``c = h_i − G_i e``; ``y = −L_j``, ``c = l_j``) to
   ``max_θ∈R_k yᵀθ − c ≤ τ (1 + |c| + ‖y‖₁ ‖θ‖_∞)`` (the size of the row's terms on the
-  region's box), by certified upper bounds of the LP values
+  region's box; a multiplier row to τ·cond(G_𝒜 H^(-1/2)), the accuracy to which a
+  multiplier of nearly dependent rows is determined), by certified upper bounds of the LP values
   (weak duality: :func:`~umpc_cli.core.sets.lp.certified_max`). With stationarity by
   construction these are the KKT conditions, so on ``R_k`` the law *is* the QP's unique
   optimizer (up to τ), and no region reaches outside the feasible parameter set.
@@ -31,7 +32,7 @@ the QP solved by DAQP — not the enumeration's proxsuite — and its answer KKT
   approximately i.i.d.);
 * ``partition``: no sample lies strictly inside two regions (interiors disjoint);
 * ``law = QP``: at every covered point the law's optimizer equals DAQP's to
-  ``1e-7 (1 + |d|)``;
+  ``1e-9 (1 + |d|)``;
 * ``outside``: no infeasible sample lies in a region.
 """
 
@@ -51,7 +52,7 @@ from umpc_cli.errors import SolverError
 
 LAW_TOL = 1e-9
 """τ: constraint excess (relative to ``1 + |h_i|``) and multiplier deficit allowed."""
-QP_TOL = 1e-7
+QP_TOL = 1e-9
 """Agreement of the law with an independent QP solve, relative to ``1 + |d|``."""
 CONFIDENCE_DELTA = 1e-3
 """δ of the coverage statement."""
@@ -204,9 +205,21 @@ def _exact(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray, G_p: np.n
         n_primal = G.shape[0]
         if n_primal and (w := float(v[:n_primal].max())) > excess[0]:
             excess = (w, k)
-        if len(l) and (w := float(v[n_primal:].max())) > deficit[0]:
+        # a multiplier of nearly dependent active rows is known to cond(B) ε only
+        # (B = G_𝒜 H^(-1/2)): its sign is checked to that accuracy; the optimizer itself
+        # is checked to LAW_TOL against DAQP below, and primal rows always to LAW_TOL
+        if len(l) and (w := float(v[n_primal:].max()) / _cond(H, G[list(r.active)])
+                       ) > deficit[0]:
             deficit = (w, k)
     return law_err, excess, deficit, lps
+
+
+def _cond(H: np.ndarray, GA: np.ndarray) -> float:
+    """``max(1, cond(G_𝒜 H^(-1/2)))``."""
+    w, V = np.linalg.eigh(H)
+    B = GA @ (V / np.sqrt(w)) @ V.T
+    sv = np.linalg.svd(B, compute_uv=False)
+    return max(1.0, float(sv[0] / sv[-1])) if sv[-1] > 0 else np.inf
 
 
 def _box(plp: PolytopeLP) -> tuple[np.ndarray, np.ndarray]:
