@@ -195,7 +195,8 @@ def _exact(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray, G_p: np.n
         reach = np.abs(Y).sum(axis=1) * float(np.abs(np.r_[lo, hi]).max())
         scale = 1.0 + np.abs(c) + np.where(np.isfinite(reach), reach, 0.0)
         lps += 2 * r.A.shape[1]
-        box_max = np.maximum(Y * lo, Y * hi).sum(axis=1)
+        with np.errstate(invalid="ignore"):  # 0 · inf on an unbounded region's box
+            box_max = np.where(Y == 0.0, 0.0, np.maximum(Y * lo, Y * hi)).sum(axis=1)
         todo = np.flatnonzero(box_max > c)
         vals = box_max.copy()
         for i in todo:
