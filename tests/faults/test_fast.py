@@ -99,3 +99,14 @@ def test_the_api_has_the_cli_size_budget() -> None:
     with pytest.raises(umpc.errors.UmpcError, match="memory budget"):
         umpc.simulate(design, runs=10**12, steps=20)
     assert time.monotonic() - t < 5
+
+
+def test_any_yaml_under_the_size_limit_is_checked_in_seconds() -> None:
+    from umpc_cli.errors import SpecError
+    from umpc_cli.spec.yaml_io import MAX_BYTES, parse_yaml
+
+    text = "version: 1\nname: x\nbig: [" + ",".join(["0"] * (MAX_BYTES // 2 - 100)) + "]\n"
+    t = time.monotonic()
+    with pytest.raises(SpecError, match="too many YAML nodes"):
+        parse_yaml(text)
+    assert time.monotonic() - t < 4  # about 1.7 s on the loaded 2-core machine (40 s before)

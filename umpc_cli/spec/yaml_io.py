@@ -20,7 +20,10 @@ import yaml
 from umpc_cli.errors import BadInputError, SpecError, SpecIssue
 
 MAX_BYTES = 2 * 1024 * 1024
-MAX_NODES = 200_000
+MAX_NODES = 25_000
+"""Most YAML nodes in a spec (the shipped configs have at most ~200). Counted while the
+document is composed, so any file under :data:`MAX_BYTES` is accepted or refused within
+about 2 s (PyYAML composes ~10⁴ nodes/s on a loaded core; 250,000 nodes took 40 s)."""
 
 _STR, _INT, _FLOAT = "tag:yaml.org,2002:str", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
 _BOOL, _NULL = "tag:yaml.org,2002:bool", "tag:yaml.org,2002:null"
@@ -45,7 +48,14 @@ class StrictLoader(yaml.SafeLoader):
 
     yaml_implicit_resolvers: dict = {}
 
+    nodes = 0
+
     def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: ANN401
+        self.nodes += 1
+        if self.nodes > MAX_NODES:
+            raise _Reject(f"too many YAML nodes (more than {MAX_NODES}); a spec describes "
+                          "one problem: large data belongs in a .npy samples file",
+                          self.peek_event().start_mark)
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()
             raise _Reject(
