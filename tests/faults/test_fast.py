@@ -110,3 +110,12 @@ def test_any_yaml_under_the_size_limit_is_checked_in_seconds() -> None:
     with pytest.raises(SpecError, match="too many YAML nodes"):
         parse_yaml(text)
     assert time.monotonic() - t < 4  # about 1.7 s on the loaded 2-core machine (40 s before)
+
+
+def test_a_huge_x0_is_refused_at_once(tmp_path: Path) -> None:
+    spec = tmp_path / "spec.yaml"
+    spec.write_text(EX1.read_text().replace("x0: [48.5, -8.4]", "x0: [1.0e308, -8.4]"))
+    code, err, took = _umpc("simulate", spec, "--runs", "10", "--steps", "3", "-o",
+                            tmp_path / "o", timeout=60)
+    assert code == 2 and "simulation.x0" in err and "magnitude" in err, err
+    assert took < 10  # was 19-74 s before a solver gave up (exit 1)

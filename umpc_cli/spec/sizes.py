@@ -52,6 +52,10 @@ def size_issues(spec: Spec, n: int, m: int) -> list[Issue]:
         found.append(("controller.normals",
                       f"{c.normals} normals need about {_gib(float(c.normals) * n * N * _F)} "
                       f"and one LP each per step; at most {MAX_NORMALS} are allowed"))
+    x0 = spec.simulation.x0
+    if isinstance(x0, list | tuple) and any(abs(float(v)) > MAX_SYSTEM_ENTRY for v in x0):
+        found.append(("simulation.x0", f"entries must be at most {MAX_SYSTEM_ENTRY:g} in "
+                      "magnitude (a larger state is a unit error; rescale the states)"))
     ms = c.mission
     if ms is not None:
         for key in ("estimate_samples", "max_samples", "pool_batch"):
