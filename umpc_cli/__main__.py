@@ -11,6 +11,17 @@ import signal
 import sys
 
 
+def _forget_interrupt() -> None:
+    """Clear CPython's "unhandled KeyboardInterrupt" flag, so the exit code stands.
+
+    An interrupt that lands in code run by ``exec`` of a string (``dataclasses`` and
+    ``namedtuple`` build methods so, on import) sets that flag even when the exception is
+    caught later, and ``python -m`` then ends by re-raising SIGINT (exit -2) instead of our
+    130. The next ``exec`` of a string resets it (``run_eval_code_obj`` in pythonrun.c).
+    """
+    exec("pass")  # noqa: S102 - a constant: only for its side effect on the flag
+
+
 def _interrupted(exc: KeyboardInterrupt, when: str = "while starting; nothing was done"
                  ) -> None:
     signum = getattr(exc, "signum", signal.SIGINT)
@@ -23,6 +34,7 @@ def _interrupted(exc: KeyboardInterrupt, when: str = "while starting; nothing wa
         sys.stdout.write(json.dumps({"exit_code": code, "error": {
             "type": "Interrupted", "message": message}}) + "\n")
     sys.stdout.flush()
+    _forget_interrupt()
     sys.exit(code)
 
 
@@ -41,6 +53,7 @@ def run() -> None:
         _interrupted(exc, "while finishing; run the same command again to resume")
     except SystemExit:
         signals.quiet()
+        _forget_interrupt()
         raise
 
 
