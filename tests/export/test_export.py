@@ -163,6 +163,9 @@ def test_methods_without_a_stationary_law(tmp_path: Path,
     doc = export(dp, ROOT / "configs" / "thesis" / "ch6_toy.yaml")
     assert doc["law"] == "table" and "qp" not in doc and doc["tables"]
     capsys.readouterr()
+    assert main(["export", str(dp), "--format", "c", "-o", str(tmp_path / "c")]) == 1
+    assert "no C evaluator for mwcc-dp's gridded policy tables" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists() or not any((tmp_path / "c").iterdir())
     mw = tmp_path / "mw"
     assert main(["design", str(ROOT / "configs" / "thesis" / "ch7_mwps_double_integrator.yaml"),
                  "-o", str(mw), "--quiet"]) == 0
@@ -191,7 +194,8 @@ def test_ac9_exports_the_qp_only(tmp_path: Path, capsys: pytest.CaptureFixture[s
     # the C the user asked for cannot be written: exit 1 naming why, nothing written
     assert main(["export", str(tmp_path), "--format", "c", "--max-seconds", "10"]) == 1
     err = capsys.readouterr().err
-    assert "no C evaluator written" in err and "enumeration stopped" in err
+    assert "nothing written (no C evaluator without the explicit law)" in err
+    assert "enumeration stopped" in err and "exported alone" not in err
     assert not (tmp_path / "umpc_controller.c").exists()
     assert not (tmp_path / "controller.json").exists()
     assert main(["export", str(tmp_path), "--max-seconds", "10"]) == 0

@@ -166,9 +166,10 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
         run.notes.append(omitted)
     if fmt == "c" and law is None:
         # checked before anything is written: the C the user asked for cannot be had
-        why = (omitted or "").removeprefix("explicit law not exported: ")
+        why = (omitted or "").removeprefix("explicit law not exported: ").replace(
+            "; the QP is exported alone", "")
         raise NegativeResultError(
-            f"--format c: no C evaluator written: it evaluates the explicit law, and {why}; "
+            f"--format c: nothing written (no C evaluator without the explicit law): {why}; "
             "for the QP alone (controller.json) use --format json")
     if fmt == "c":
         from umpc_cli.artifacts.controller_code import write_c
