@@ -41,7 +41,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,6 +49,9 @@ from umpc_cli.core.sets.lp import ChordLP, PolytopeLP, certified_max
 from umpc_cli.core.sets.sampling import hit_and_run, parameter_box
 from umpc_cli.core.solvers.kkt import KKTChecker
 from umpc_cli.errors import SolverError
+
+if TYPE_CHECKING:  # the regions verified: active set, rows, law, Chebyshev centre
+    from umpc_cli.core.solvers.mpqp import CriticalRegion as Region
 
 LAW_TOL = 1e-9
 """τ: constraint excess (relative to ``1 + |h_i|``) and multiplier deficit allowed."""
@@ -58,17 +61,6 @@ CONFIDENCE_DELTA = 1e-3
 """δ of the coverage statement."""
 INTERIOR = 1e-7
 """A sample is strictly inside a region when every row holds with this (relative) room."""
-
-
-class Region(Protocol):
-    """What a verified region provides (:class:`~umpc_cli.core.solvers.mpqp.CriticalRegion`)."""
-
-    active: tuple[int, ...]
-    A: np.ndarray
-    b: np.ndarray
-    D: np.ndarray
-    e: np.ndarray
-    centre: np.ndarray
 
 
 @dataclass(frozen=True)
