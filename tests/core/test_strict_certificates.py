@@ -224,3 +224,29 @@ def test_rpi_certificate_uses_the_lps_certified_bound(monkeypatch: pytest.Monkey
     W = Box(-0.1 * np.ones(3), 0.1 * np.ones(3))
     cert = certify_rpi(0.5 * np.eye(3), cube, W)
     assert np.all(cert.margins <= 0.4 + 1e-12) and cert.worst >= 0.4 - 1e-12
+
+
+@pytest.mark.parametrize(("method", "config"), [
+    ("tube-rigid", THESIS / "ch3_ex1_double_integrator.yaml"),   # explicit polygon S
+    ("tube-mayne-langson", THESIS / "ch3_ex1_double_integrator.yaml"),
+    ("tube-rigid", EXAMPLES / "cart3.yaml"),                      # template RPI S (n = 3)
+])
+def test_rigid_s_a_hair_short_of_rpi_is_refused(method: str, config: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """A real non-RPI S — the certified one shrunk by a factor 1 − 1e-9, so that
+    A_K S ⊕ W ⊄ S by about 1e-9 — must be refused by the S certificate (it passed when the
+    check accepted margins ≥ −1e-6)."""
+    real = tube.cross_section
+
+    def short(problem, base, timer):  # noqa: ANN001, ANN202
+        S, info = real(problem, base, timer)
+        A_K = problem.A + problem.B @ base.gains.K
+        assert certify_rpi(A_K, S, base.W).worst >= 0.0
+        shrunk = type(S)(S.A, S.b * (1.0 - 1e-9))
+        margin = certify_rpi(A_K, shrunk, base.W).worst
+        assert -1e-6 < margin < 0.0       # short by a hair, not by a mile
+        return shrunk, info
+
+    monkeypatch.setattr(tube, "cross_section", short)
+    with pytest.raises(AssumptionError, match="S robustly positively invariant"):
+        design_function(method)(load_problem(config, method=method))
