@@ -71,6 +71,7 @@ VALUES: dict[str, object] = {
     "controller.mission.max_samples": 10, "controller.grid": {"states": 11, "inputs": 3},
     "controller.mrpi_epsilon": 1e-3, "controller.max_iterations": 50,
     "controller.options.max_facets": 20,
+    "reference": {"r": [1, 0]}, "simulation.reference": [{"step": 0, "r": [1, 0]}],
 }
 
 

@@ -43,6 +43,33 @@ class StageConstraints:
 
 
 @dataclass(frozen=True, eq=False)
+class Reference:
+    """A setpoint ``r`` of the tracked outputs ``y_t = (Cx + Du)[outputs]`` (``reference``),
+    piecewise constant in time: ``schedule`` holds ``(step, r)`` pairs with strictly
+    increasing steps (``simulation.reference`` / ``--reference``); before the first of
+    them, and without a schedule, ``r`` holds."""
+
+    r: np.ndarray
+    outputs: tuple[int, ...]
+    schedule: tuple[tuple[int, np.ndarray], ...] = ()
+
+    def at(self, k: int) -> np.ndarray:
+        """The setpoint in force at step k."""
+        r = self.r
+        for step, value in self.schedule:
+            if step > k:
+                break
+            r = value
+        return r
+
+    def segments(self, steps: int) -> list[tuple[int, int, np.ndarray]]:
+        """``(first, end, r)`` of each constant piece on steps ``0..steps−1``."""
+        starts = [0] + [s for s, _ in self.schedule if 0 < s < steps]
+        ends = starts[1:] + [steps]
+        return [(a, b, self.at(a)) for a, b in zip(starts, ends, strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """Everything a method needs, as arrays and sets; immutable.
 
@@ -93,6 +120,7 @@ class Problem:
     initial_state: InitialState | None = None
     set_probability: float | None = None  # disturbance.set_probability: W a confidence region
     disturbance_source: str = "spec"  # or "--disturbance KIND": the law asked for explicitly
+    reference: Reference | None = None  # setpoint tracking (Limon et al. 2010); None: regulate
 
     @property
     def n(self) -> int:

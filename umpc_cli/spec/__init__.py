@@ -351,4 +351,20 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
         ("options", json.dumps(dict(problem.options), sort_keys=True)),
         ("x0", x0),
         ("simulation", f"{problem.steps} steps, {problem.runs} runs, seed {problem.seed}"),
+        *_reference_rows(problem),
     ]
+
+
+def _reference_rows(problem: Problem) -> list[tuple[str, str]]:
+    """``reference``: tracked outputs and the setpoint schedule (none: regulation to 0)."""
+    ref = problem.reference
+    if ref is None:
+        return []
+    names = getattr(problem, "output_map", None)
+    labels = names.names if names is not None else problem.state_names
+    rows = [("tracked outputs", ", ".join(labels[i] for i in ref.outputs)),
+            ("setpoint r", _fmt(ref.r))]
+    if ref.schedule:
+        rows.append(("reference schedule", "; ".join(f"step {k}: {_fmt(r)}"
+                                                     for k, r in ref.schedule)))
+    return rows

@@ -174,6 +174,17 @@ FIELD_DOCS: dict[str, str] = {
                      "{samples: {file}} that each run draws from. Default: absent (what "
                      "needs an x₀ says so).",
     "Simulation.steps": "Steps per closed-loop run. Default: 20. Unit: steps.",
+    "Simulation.reference": "Setpoint schedule, piecewise constant: [{step, r}, ...] with "
+                            "steps strictly increasing in 0..steps−1; r holds from its step "
+                            "on (tube-rigid, nominal). Default: reference.r throughout.",
+    "ReferenceStep.step": "First step at which this setpoint holds. Unit: steps.",
+    "ReferenceStep.r": "The setpoint from this step on (one entry per tracked output).",
+    "Spec.reference": "Setpoint of the tracked outputs: umpc steers to the admissible steady "
+                      "state closest to r (Limon et al.'s MPC for tracking; tube-rigid, "
+                      "nominal). Default: absent, regulation to the origin.",
+    "Reference.r": "The setpoint: one entry per tracked output.",
+    "Reference.outputs": "The tracked outputs, by name or 0-based index (y = x without "
+                         "outputs: the state names). Default: all outputs.",
     "Simulation.runs": "Monte Carlo runs. Default: 100. Unit: runs.",
     "Simulation.seed": "Seed of the disturbance streams (same seed, same artifacts). "
                        "Default: 0. Unit: none.",

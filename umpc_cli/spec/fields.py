@@ -21,11 +21,17 @@ from umpc_cli.spec.models import METHODS, Spec
 
 TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
+TRACKING = ("tube-rigid", "nominal")
+"""Methods that track a setpoint ``reference`` (and a schedule of them)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
     # the setpoint: only mwcc-dp's stage cost reads it (tracking is not implemented for the
     # receding-horizon methods: their terminal sets and tightenings are built around 0)
     "cost.x_ref": ("mwcc-dp",),
+    # setpoint tracking (Limon et al. 2008/2010): the methods whose invariant set for
+    # tracking and online problem are implemented (core/synthesis/tracking.py)
+    "reference": TRACKING,
+    "simulation.reference": TRACKING,
     "cost.P": METHODS,
     "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
     "feedback.K_f": ("tube-mayne-langson", "tube-rigid", "smpc-ppi"),
@@ -54,6 +60,32 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
 """Field path → the methods that read it (all others refuse it)."""
 
 _WHY = {"cost.x_ref": "setpoint tracking is not implemented for it yet"}
+_TRACKING_WHY = {
+    "tube-tvcs": "its terminal tightening g (3.20) is built on X_f, an RPI set around the "
+                 "origin; an invariant set for tracking with time-varying cross-sections is "
+                 "not implemented",
+    "tube-chisci": "its tightenings S̃_k and X_f are built around the origin; an invariant "
+                   "set for tracking with its cross-sections is not implemented",
+    "tube-mayne-langson": "its nominal state z₀ = z₁* is carried from the previous plan, "
+                          "whose terminal set Z_f is around the origin; tracking is not "
+                          "implemented for it",
+    "smpc-ppi": "its probabilistic tightenings and terminal set are built around the "
+                "origin; tracking with them is not implemented",
+    "smpc-prs": "its PRS tightening and X_f are built around the origin; tracking with them "
+                "is not implemented",
+    "smpc-mwps": "the scenario program (7.26) and its sample sizes regulate to the origin; "
+                 "a fixed setpoint per mission is not implemented",
+    "mwcc-dp": "its grid DP and mission-wide safe set are computed for the origin; a "
+               "setpoint per mission is not implemented",
+}
+"""Why a method refuses ``reference`` / ``simulation.reference``."""
+
+
+def why_unused(path: str, method: str) -> str:
+    """The reason ``method`` does not use ``path``."""
+    if path in ("reference", "simulation.reference") and method in _TRACKING_WHY:
+        return _TRACKING_WHY[method]
+    return _WHY.get(path, "it would be ignored")
 
 
 def given_fields(model: BaseModel, prefix: str = "") -> Iterator[str]:
@@ -89,7 +121,7 @@ def unused_fields(spec: Spec, method: str, how: str = "") -> list[tuple[str, str
         if users is None or method in users:
             continue
         refused.append(path)
-        why = _WHY.get(path, "it would be ignored")
+        why = why_unused(path, method)
         out.append((path, f"method {method}{how} does not use {path} ({why}); it is used "
                           f"by {', '.join(users)}: remove it or choose one of those methods"))
     return out

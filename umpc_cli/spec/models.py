@@ -394,13 +394,22 @@ InitialStateSpec = Annotated[
 ]
 
 
+class ReferenceStep(_Model):
+    """From step ``step`` on, the setpoint is ``r`` (``simulation.reference``)."""
+
+    step: Annotated[int, Field(ge=0)]
+    r: Vector
+
+
 class Simulation(_Model):
-    """Closed-loop Monte Carlo defaults; ``x0`` a point or a law of initial states."""
+    """Closed-loop Monte Carlo defaults; ``x0`` a point or a law of initial states;
+    ``reference`` a piecewise-constant schedule of setpoints (steps strictly increasing)."""
 
     x0: InitialStateSpec | None = None
     steps: Annotated[int, Field(ge=1)] = 20
     runs: Annotated[int, Field(ge=1)] = 100
     seed: Annotated[int, Field(ge=0)] = 0
+    reference: Annotated[list[ReferenceStep], Field(min_length=1)] | None = None
 
 
 # --- names and units -------------------------------------------------------------------
@@ -421,6 +430,14 @@ class Units(_Model):
 
     states: list[Unit] | None = None
     inputs: list[Unit] | None = None
+
+
+class Reference(_Model):
+    """The setpoint ``r`` of the tracked outputs (``outputs``: their names or 0-based
+    indices among the outputs y, default all of them; y = x without ``outputs``)."""
+
+    r: Vector
+    outputs: Annotated[list[Name | Annotated[int, Field(ge=0)]], Field(min_length=1)] | None = None
 
 
 # --- root --------------------------------------------------------------------------------
@@ -444,6 +461,7 @@ class Spec(_Model):
     simulation: Simulation = Simulation()
     names: Names | None = None
     units: Units | None = None
+    reference: Reference | None = None
 
     @field_validator("version", mode="after")
     @classmethod

@@ -24,7 +24,7 @@ from umpc_cli.spec.models import (
     TruncatedGaussianDist,
 )
 from umpc_cli.spec.sizes import MAX_SYSTEM_ENTRY, size_issues
-from umpc_cli.spec.to_problem import discretize
+from umpc_cli.spec.to_problem import discretize, output_names, tracked_indices
 
 Issue = tuple[str, str]
 _ORIGIN = (
@@ -109,6 +109,7 @@ def check_spec(spec: Spec) -> list[Issue]:
     _check_constraints(c, spec, n, m)
     _check_disturbance(c, spec, n)
     _check_labels(c, spec, n, m)
+    _check_reference(c, spec, n)
     opts = spec.controller.options
     if opts is not None and opts.max_facets is not None and opts.max_facets < 2 * n:
         c.add("controller.options.max_facets",
@@ -360,6 +361,45 @@ def _check_labels(c: _Collector, spec: Spec, n: int, m: int) -> None:
             elif key == "names" and len(set(v)) != len(v):
                 dup = next(x for x in v if v.count(x) > 1)
                 c.add(path, f"names must be distinct; '{dup}' appears {v.count(dup)} times")
+
+
+def _check_reference(c: _Collector, spec: Spec, n: int) -> None:
+    """``reference.outputs`` name outputs (once each); ``reference.r`` and every
+    ``simulation.reference[i].r`` have one entry per tracked output; the schedule's steps
+    increase strictly and lie in ``0..simulation.steps − 1``."""
+    names = output_names(spec, n)
+    ref, sched = spec.reference, spec.simulation.reference
+    if ref is not None and ref.outputs is not None:
+        for i, o in enumerate(ref.outputs):
+            if isinstance(o, int) and o >= len(names):
+                c.add(f"reference.outputs[{i}]", f"index {o} out of range: there are "
+                      f"{len(names)} outputs ({', '.join(names)})")
+            elif isinstance(o, str) and o not in names:
+                c.add(f"reference.outputs[{i}]", f"unknown output '{o}'; the outputs are "
+                      f"{', '.join(names)}")
+        idx = tracked_indices(spec, n)
+        if idx is not None and len(set(idx)) != len(idx):
+            c.add("reference.outputs", "each output may be tracked once")
+    idx = tracked_indices(spec, n)
+    if idx is None:
+        return
+    why = f" (one per tracked output: {', '.join(names[i] for i in idx)})"
+    if ref is not None:
+        c.length("reference.r", _arr(ref.r), len(idx), why)
+    if sched is None:
+        return
+    steps = spec.simulation.steps
+    for i, entry in enumerate(sched):
+        c.length(f"simulation.reference[{i}].r", _arr(entry.r), len(idx), why)
+        if entry.step >= steps:
+            c.add(f"simulation.reference[{i}].step", f"step {entry.step} is out of range: "
+                  f"the simulation has steps 0..{steps - 1} (simulation.steps = {steps})")
+        if i and entry.step <= sched[i - 1].step:
+            c.add(f"simulation.reference[{i}].step", f"steps must increase strictly: "
+                  f"{entry.step} follows {sched[i - 1].step}")
+    if ref is None and sched[0].step != 0:
+        c.add("simulation.reference[0].step", "without reference.r the schedule must start "
+              f"at step 0 (it starts at {sched[0].step}): nothing says the setpoint before")
 
 
 def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, n: int,

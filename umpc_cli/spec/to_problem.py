@@ -32,7 +32,7 @@ from umpc_cli.core.initial_state import (
     UniformBox,
     uniform_on_polytope,
 )
-from umpc_cli.core.problem import Problem
+from umpc_cli.core.problem import Problem, Reference
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
@@ -390,7 +390,49 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         units=_labels(spec.units),
         dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
         set_probability=None if spec.disturbance is None else spec.disturbance.set_probability,
+        reference=reference_of(spec, n),
     )
+
+
+def output_names(spec: Spec, n: int) -> list[str]:
+    """Names of the outputs y (``outputs.names``, ``y1…``; y = x: the state names)."""
+    out = getattr(spec, "outputs", None)
+    if out is not None:
+        p = len(out.C)
+        return list(out.names) if out.names is not None else [f"y{i + 1}" for i in range(p)]
+    states = spec.names.states if spec.names is not None else None
+    return list(states) if states is not None else [f"x{i + 1}" for i in range(n)]
+
+
+def tracked_indices(spec: Spec, n: int) -> list[int] | None:
+    """``reference.outputs`` as indices into y (all outputs by default); ``None`` if one
+    of them names no output (reported by :func:`_check_reference`)."""
+    names = output_names(spec, n)
+    ref = spec.reference
+    if ref is None or ref.outputs is None:
+        return list(range(len(names)))
+    out = []
+    for o in ref.outputs:
+        if isinstance(o, int):
+            if o >= len(names):
+                return None
+            out.append(o)
+        elif o in names:
+            out.append(names.index(o))
+        else:
+            return None
+    return out
+
+
+def reference_of(spec: Spec, n: int) -> Reference | None:
+    """``reference`` and ``simulation.reference`` as one :class:`Reference` (None: neither)."""
+    ref, sched = spec.reference, spec.simulation.reference
+    if ref is None and sched is None:
+        return None
+    idx = tracked_indices(spec, n) or []
+    steps = tuple((e.step, np.array(e.r, dtype=float)) for e in (sched or ()))
+    r = np.array(ref.r, dtype=float) if ref is not None else steps[0][1]
+    return Reference(r, tuple(idx), steps)
 
 
 def _steps(spec: Spec) -> int:

@@ -331,15 +331,33 @@ def design_rigid(problem: Problem, method: str, qp_size: QPSize) -> Design:
     timer = Timer(problem.budget)
     base = robust_base(problem, method, timer)
     tube = rigid_tube(problem, base, method, timer)
+    sets = {"S": tube.S, "X_O": base.X_O, "Z_f": tube.Z_f}
+    checks = base.checks + tube.checks
+    data = {"eta": base.eta, "Y": base.Y}
+    n_term = tube.Z_f.n_facets
+    if problem.reference is not None:  # Limon et al. (2010): the tube of [13] for tracking
+        from umpc_cli.core.synthesis.tracking import design_tracking
+
+        with timer("Omega_t (invariant set for tracking)"):
+            tr = design_tracking(problem, base.Y, tube.hS, base.gains.K_f, base.gains.P)
+        checks += tr.checks
+        raise_on_failure(checks, method)
+        sets["Omega_t"] = tr.Omega
+        tube.sets_info["Omega_t"] = tr.info
+        data["tracking"] = tr
+        n_term = tr.Omega.n_facets
+    size = qp_size(tube.S.n_facets, n_term, base.Y.n_rows)
+    if problem.reference is not None:
+        size["variables"] += data["tracking"].ss.dim
     return Design(
         method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=base.gains.K_f,
-        sets={"S": tube.S, "X_O": base.X_O, "Z_f": tube.Z_f}, sets_info=tube.sets_info,
+        sets=sets, sets_info=tube.sets_info,
         tightening={"h_S": tube.hS},
-        checks=base.checks + tube.checks,
-        qp_size=qp_size(tube.S.n_facets, tube.Z_f.n_facets, base.Y.n_rows),
+        checks=checks,
+        qp_size=size,
         timings_s=timer.timings,
         info={"Z_f_iterations": tube.iterations, "S_facets": tube.S.n_facets,
               "Z_f_facets": tube.Z_f.n_facets, "mrpi_s": base.mrpi.s,
               "mrpi_alpha": base.mrpi.alpha, "mrpi_epsilon": base.mrpi.epsilon},
-        data={"eta": base.eta, "Y": base.Y},
+        data=data,
     )

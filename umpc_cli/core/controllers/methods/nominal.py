@@ -3,11 +3,16 @@ set ``X_f`` (maximal PI set of ``A_K``), cost (3.26)."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.tube import FixedInitialState, fixed_start_qp
 from umpc_cli.core.synthesis.registry import Design
+
+if TYPE_CHECKING:
+    from umpc_cli.core.controllers.tracking import NominalTracking
 
 
 class NominalMPC(FixedInitialState):
@@ -19,4 +24,13 @@ class NominalMPC(FixedInitialState):
         super().__init__(design, qp)
 
 
-register_controller("nominal")(NominalMPC)
+def controller(design: Design) -> NominalMPC | NominalTracking:
+    """The regulator, or MPC for tracking when the problem has a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import NominalTracking
+
+        return NominalTracking(design)
+    return NominalMPC(design)
+
+
+register_controller("nominal")(controller)

@@ -3,12 +3,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
+
+if TYPE_CHECKING:
+    from umpc_cli.core.controllers.tracking import TrackingController
 
 
 def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
@@ -36,4 +41,13 @@ class TubeRigid(FreeInitialState):
         super().__init__(design, qp)
 
 
-register_controller("tube-rigid")(TubeRigid)
+def controller(design: Design) -> TubeRigid | TrackingController:
+    """The regulator, or MPC for tracking when the problem has a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import TrackingController
+
+        return TrackingController(design)
+    return TubeRigid(design)
+
+
+register_controller("tube-rigid")(controller)

@@ -34,11 +34,22 @@ def design(problem: Problem) -> Design:
     checks.append(Check("X_f finitely determined", True, res.iterations,
                         f"{res.iterations} iterations, {X_f.n_facets} facets"))
     n, m, N = problem.n, problem.m, problem.N
+    sets, data, sets_info = {"X_f": X_f}, {"eta": eta, "Y": Y}, {}
+    size = {"variables": (N + 1) * n + N * m, "equalities": (N + 1) * n,
+            "inequalities": X_f.n_facets + N * Y.n_rows}
+    if problem.reference is not None:  # Limon et al. (2008): MPC for tracking
+        from umpc_cli.core.synthesis.tracking import design_tracking
+
+        with timer("Omega_t (invariant set for tracking)"):
+            tr = design_tracking(problem, Y, np.zeros(Y.n_rows), g.K, g.P)
+        checks += tr.checks
+        raise_on_failure(checks, METHOD)
+        sets["Omega_t"], sets_info["Omega_t"], data["tracking"] = tr.Omega, tr.info, tr
+        size["variables"] += tr.ss.dim
+        size["inequalities"] = tr.Omega.n_facets + N * Y.n_rows
     return Design(
-        method=METHOD, problem=problem, K=g.K, P=g.P, sets={"X_f": X_f},
-        tightening={}, checks=checks,
-        qp_size={"variables": (N + 1) * n + N * m, "equalities": (N + 1) * n,
-                 "inequalities": X_f.n_facets + N * Y.n_rows},
+        method=METHOD, problem=problem, K=g.K, P=g.P, sets=sets,
+        tightening={}, checks=checks, qp_size=size, sets_info=sets_info,
         timings_s=timer.timings, info={"X_f_iterations": res.iterations},
-        data={"eta": eta, "Y": Y},
+        data=data,
     )

@@ -1,0 +1,138 @@
+"""The online problem of MPC for tracking (Limon et al. 2008, (10); robust: 2010, (13)).
+
+Decision ``ξ = (z₀, c, θ)`` with ``v_k = K z_k + c_k`` (condensed, :mod:`condensed`) and the
+artificial steady state ``(x_s, u_s) = (M_x θ, M_u θ)``; parameter ``p = (x, θ_r)``, θ_r the
+target of the setpoint in force (:meth:`TrackingDesign.target`)::
+
+    min  Σ_{k<N} ‖z_k − M_x θ‖²_Q + ‖v_k − M_u θ‖²_R + ‖z_N − M_x θ‖²_P + ‖θ − θ_r‖²_T
+    s.t. x − z₀ ∈ S   (rigid tube; nominal: z₀ = x),
+         c_iᵀz_k + d_iᵀv_k ≤ 1 − t_i   (k < N),   (z_N, θ) ∈ Ω_λ.
+
+θ_r enters the cost only: the feasible set does not depend on the setpoint, so a change of
+r keeps the shifted plan feasible (recursive feasibility, Limon et al. 2008, Lemma 1), and
+the closed loop converges to the admissible target of r (Theorem 1), inside ``x_s ⊕ S``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from umpc_cli.core.controllers.base import StepResult
+from umpc_cli.core.controllers.parametric import (
+    ParametricController,
+    ParametricQP,
+    stack,
+    stage_shift,
+)
+from umpc_cli.core.controllers.tube import PlanMixin, prediction_of, stage_block
+from umpc_cli.core.synthesis.registry import Design
+from umpc_cli.core.synthesis.tracking import Target, TrackingDesign
+
+
+def tracking_cost(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """``(H, S_θ)`` with cost ``ξᵀHξ − 2θ_rᵀT S_θ ξ + θ_rᵀTθ_r`` over ``ξ = (z₀, c, θ)``."""
+    p, tr = design.problem, design.data["tracking"]
+    pred = prediction_of(design)
+    n, N, m, nt = pred.n, pred.N, pred.m, tr.ss.dim
+    nd = n + N * m + nt
+    H = np.zeros((nd, nd))
+    for k in range(N + 1):
+        E = np.hstack([pred.Phi[k], pred.Gamma[k], -tr.ss.M_x])  # z_k − x_s
+        if k < N:
+            Vz, Vc = pred.v_map(k)
+            F = np.hstack([Vz, Vc, -tr.ss.M_u])  # v_k − u_s
+            H += E.T @ p.Q @ E + F.T @ p.R @ F
+        else:
+            H += E.T @ design.P @ E
+    S_t = np.hstack([np.zeros((nt, n + N * m)), np.eye(nt)])
+    H += S_t.T @ tr.T @ S_t
+    return 0.5 * (H + H.T), S_t
+
+
+def tracking_qp(design: Design, free_start: bool) -> tuple[ParametricQP, np.ndarray, np.ndarray]:
+    """The QP in ``d = ξ`` (free start, rigid tube) or ``d = (c, θ)`` with ``z₀ = x``
+    (nominal), parameter ``p = (x, θ_r)``; returns ``(qp, H, S_θ)`` of :func:`tracking_cost`."""
+    tr: TrackingDesign = design.data["tracking"]
+    pred = prediction_of(design)
+    n, N, m, nt = pred.n, pred.N, pred.m, tr.ss.dim
+    nc = N * m
+    H, S_t = tracking_cost(design)
+    st = stage_block(design, pred)  # (N, n_Y, n + Nm) on (z₀, c)
+    zero_t = np.zeros((st.shape[1], nt))
+    Om = tr.Omega
+    OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
+    # rows on ξ = (z₀, c, θ) and their x-dependence
+    blocks = []
+    if free_start:
+        S = design.sets["S"]
+        blocks.append((np.hstack([-S.A, np.zeros((S.n_facets, nc + nt))]), S.b, S.A))
+    blocks += [(np.hstack([st[k], zero_t]), 1.0 - tr.tight, np.zeros((st.shape[1], n)))
+               for k in range(N)]
+    blocks.append((np.hstack([OA_z @ pred.Phi[N], OA_z @ pred.Gamma[N], OA_t]), Om.b,
+                   np.zeros((Om.n_facets, n))))
+    first = 1 if free_start else 0
+    shift = stage_shift(blocks, first, N)
+    G, h, G_x = stack(*blocks)
+    lin_t = -2.0 * S_t.T @ tr.T  # linear term in θ_r
+    if free_start:
+        F = np.hstack([np.zeros((H.shape[0], n)), lin_t])
+        G_p = np.hstack([G_x, np.zeros((G.shape[0], nt))])
+        return ParametricQP(2 * H, F, G, h, G_p, shift), H, S_t
+    # z₀ = x: eliminate the first n columns
+    Hd, Hdz = H[n:, n:], H[n:, :n]
+    F = np.hstack([2 * Hdz, lin_t[n:]])
+    G_p = np.hstack([G_x + G[:, :n], np.zeros((G.shape[0], nt))])
+    return ParametricQP(2 * Hd, F, G[:, n:], h, G_p, shift), H, S_t
+
+
+class TrackingController(PlanMixin, ParametricController):
+    """MPC for tracking on a designed tube (or none): ``u = c₀ + K x`` (the law (3.34)),
+    ``θ_r`` the target of ``problem.reference.at(k)``, computed once per setpoint."""
+
+    free_start = True
+
+    def __init__(self, design: Design) -> None:
+        qp, self.H, self.S_t = tracking_qp(design, self.free_start)
+        super().__init__(design, qp)
+        self.tracking: TrackingDesign = design.data["tracking"]
+        self.reference = design.problem.reference
+        self._targets: dict[tuple[float, ...], Target] = {}
+        self.theta_r = self.target_at(0).theta
+
+    def target_for(self, r: np.ndarray) -> Target:
+        """The admissible target of r (cached per setpoint)."""
+        key = tuple(float(v) for v in np.ravel(r))
+        if key not in self._targets:
+            self._targets[key] = self.tracking.target(np.asarray(r, dtype=float))
+        return self._targets[key]
+
+    def target_at(self, k: int) -> Target:
+        return self.target_for(self.reference.at(k))
+
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        return np.hstack([X, np.broadcast_to(self.theta_r, (X.shape[0], self.theta_r.size))])
+
+    def step(self, k: int, X: np.ndarray) -> StepResult:
+        self.theta_r = self.target_at(k).theta
+        return super().step(k, X)
+
+    def decode(self, D: np.ndarray, P: np.ndarray, X: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n, N, m = X.shape[1], self.design.problem.N, self.m
+        full = D if self.free_start else np.hstack([P[:, :n], D])
+        th_r = P[:, n:]
+        Tt = self.tracking.T
+        value = (np.einsum("ri,ij,rj->r", full, self.H, full)
+                 - 2 * np.einsum("ri,ij,rj->r", th_r, Tt, full[:, -th_r.shape[1]:])
+                 + np.einsum("ri,ij,rj->r", th_r, Tt, th_r))
+        return full[:, :n].copy(), full[:, n:n + N * m], value
+
+    def steady_parameter(self, D: np.ndarray) -> np.ndarray:
+        """The artificial steady state θ of each optimal decision (rows of D)."""
+        return D[:, -self.tracking.ss.dim:]
+
+
+class NominalTracking(TrackingController):
+    """Certainty-equivalent MPC for tracking (Limon et al. 2008): ``z₀ = x``."""
+
+    free_start = False

@@ -1,0 +1,294 @@
+"""Setpoint tracking with guarantees: Limon, Alvarado, Alamo & Camacho (Automatica 44, 2008;
+robust tube version J. Process Control 20, 2010), on the constraints a method tightens.
+
+* Steady states ``(x_s, u_s) = (M_x θ, M_u θ)``: the columns of ``[M_x; M_u]`` span the null
+  space of ``[A − I, B]``; their outputs ``y_s = N_θ θ`` with ``N_θ = C M_x + D M_u``.
+* Admissible steady states: ``(c_i M_x + d_i M_u) θ ≤ λ (1 − t_i)``, the stage rows (3.3)
+  with the method's tightening ``t_i`` (``h(S, η_i)`` for the rigid tube, 0 for nominal),
+  contracted by ``λ < 1``.
+* The target calculation (:func:`target`): the admissible steady state whose tracked
+  outputs are closest to ``r`` (a QP, re-checked), and whether ``r`` itself is admissible.
+* The invariant set for tracking (:func:`tracking_set`) ``Ω_λ``: the maximal PI set of
+  ``(z, θ)⁺ = [[A_K, B(M_u − K M_x)], [0, I]] (z, θ)`` (the terminal law
+  ``v = K(z − M_x θ) + M_u θ``) in the tightened stage set and the λ-admissible θ;
+  finitely determined because λ < 1 (Gilbert & Tan 1991), certified by LP.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import null_space
+
+from umpc_cli.core.problem import Problem, StageConstraints
+from umpc_cli.core.sets.lp import PolytopeLP
+from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
+from umpc_cli.core.solvers.qp import DenseQP
+from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.tolerances import CERTIFICATE_ROOM as ROOM
+from umpc_cli.core.verification.checks import Check
+from umpc_cli.errors import AssumptionError, NotConvergedError, SolverError
+
+LAMBDA = 0.99
+"""Contraction λ of the steady-state constraints (Limon et al. 2008, Remark 2): the
+admissible targets keep 1 % of each tightened constraint free, which makes ``Ω_λ`` finitely
+determined; λ → 1 recovers the whole tightened set, at the price of more facets."""
+
+ADMISSIBLE_TOL = 1e-6
+"""``r`` is admissible when its target's tracked outputs are within ``1e-6 (1 + ‖r‖∞)``."""
+
+TIE_BREAK = 1e-9
+"""Weight of ``‖θ‖²`` in the target QP: among steady states with equally close outputs the
+smallest is chosen (``θ`` is then unique); it moves an admissible target by ≈ 1e-9·‖θ‖."""
+
+
+def tracked_outputs(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
+    """``(C_t, D_t)``: the rows of ``y = C x + D u`` that ``reference.outputs`` tracks."""
+    out = getattr(problem, "output_map", None)
+    C, D = (out.C, out.D) if out is not None else (np.eye(problem.n),
+                                                   np.zeros((problem.n, problem.m)))
+    idx = list(problem.reference.outputs) if problem.reference is not None else list(
+        range(C.shape[0]))
+    return C[idx], D[idx]
+
+
+@dataclass(frozen=True, eq=False)
+class SteadyStates:
+    """``x_s = M_x θ``, ``u_s = M_u θ``; ``N`` maps θ to the tracked outputs ``y_s``."""
+
+    M_x: np.ndarray
+    M_u: np.ndarray
+    N: np.ndarray
+
+    @property
+    def dim(self) -> int:
+        return self.M_x.shape[1]
+
+
+def steady_states(problem: Problem) -> SteadyStates:
+    """An orthonormal basis of ``ker [A − I, B]`` (SVD), split into ``M_x``, ``M_u``.
+
+    Raises
+    ------
+    AssumptionError
+        If the plant has no steady state but the origin (``[A − I, B]`` of full column rank).
+    """
+    n = problem.n
+    M = null_space(np.hstack([problem.A - np.eye(n), problem.B]))
+    if M.shape[1] == 0:
+        raise AssumptionError("reference: the plant's only steady state is the origin "
+                              "([A − I, B] has full column rank): no setpoint can be held",
+                              check="steady states")
+    C_t, D_t = tracked_outputs(problem)
+    return SteadyStates(M[:n], M[n:], C_t @ M[:n] + D_t @ M[n:])
+
+
+def admissible_rows(Y: StageConstraints, tight: np.ndarray, ss: SteadyStates,
+                    lam: float = LAMBDA) -> HPolytope:
+    """``{θ : (c_i M_x + d_i M_u) θ ≤ λ (1 − t_i)}``: the λ-admissible steady states."""
+    return HPolytope(Y.C @ ss.M_x + Y.D @ ss.M_u, lam * (1.0 - tight))
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """The target calculation's answer for one setpoint r."""
+
+    r: np.ndarray
+    theta: np.ndarray
+    x_s: np.ndarray
+    u_s: np.ndarray
+    y_s: np.ndarray
+    admissible: bool  # r itself is an admissible steady output
+    distance: float  # ‖y_s − r‖∞
+    margin: float  # min_i of the λ-admissible rows' slack (≥ 0: admissible target)
+
+    def as_dict(self) -> dict:
+        return {"r": self.r.tolist(), "x_s": self.x_s.tolist(), "u_s": self.u_s.tolist(),
+                "y_s": self.y_s.tolist(), "admissible": self.admissible,
+                "distance": self.distance, "margin": self.margin}
+
+
+def target(ss: SteadyStates, Theta: HPolytope, r: np.ndarray, tol=None) -> Target:  # noqa: ANN001
+    """The admissible steady state closest to r: ``min ‖N θ − r‖² + τ‖θ‖²`` over ``θ ∈ Θ``.
+
+    A QP through :class:`DenseQP` (proxsuite, answer KKT-checked); re-checked here: θ must
+    satisfy every row of Θ (a rounding-level excess is removed by scaling θ toward 0,
+    which lies in the interior of Θ), and the steady-state equations hold by construction.
+
+    Raises
+    ------
+    SolverError
+        If the QP is not solved to a checked optimum (Θ ∋ 0 is never empty).
+    """
+    r = np.asarray(r, dtype=float).ravel()
+    N = ss.N
+    H = 2.0 * (N.T @ N + TIE_BREAK * np.eye(ss.dim))
+    g = -2.0 * N.T @ r
+    kw = {} if tol is None else {"tol": tol}
+    qp = DenseQP(H, np.zeros((0, ss.dim)), Theta.A, **kw)
+    res = qp.solve(g, np.zeros(0), np.full(Theta.n_facets, -np.inf), Theta.b)
+    if not res.ok:
+        raise SolverError(f"target calculation: the QP returned {res.status.value}")
+    theta = np.asarray(res.x, dtype=float)
+    excess = Theta.A @ theta - Theta.b
+    if excess.max() > 0:  # b > 0: θ·min_i b_i/(a_iᵀθ) satisfies every row
+        lhs = Theta.A @ theta
+        pos = lhs > 0
+        theta = theta * float(np.min(Theta.b[pos] / lhs[pos]))
+    y_s = N @ theta
+    dist = float(np.max(np.abs(y_s - r), initial=0.0))
+    return Target(r, theta, ss.M_x @ theta, ss.M_u @ theta, y_s,
+                  dist <= ADMISSIBLE_TOL * (1.0 + float(np.max(np.abs(r), initial=0.0))),
+                  dist, float(np.min(Theta.b - Theta.A @ theta)))
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingSet:
+    """``Ω_λ ⊆ R^{n + n_θ}`` with its certificate margins."""
+
+    Omega: HPolytope
+    iterations: int
+    pi_margin: float
+    containment: float
+    A_aug: np.ndarray
+
+
+def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: np.ndarray,
+                 ss: SteadyStates, Theta: HPolytope, name: str = "Omega_t") -> TrackingSet:
+    """The invariant set for tracking ``Ω_λ`` (Limon et al. 2008, §3; 2010, §4).
+
+    Rows on ``ξ = (z, θ)`` under ``v = K_f z + (M_u − K_f M_x) θ``: the tightened stage rows
+    ``s_iᵀξ = (c_i + K_fᵀd_i)ᵀz + d_iᵀ(M_u − K_f M_x)θ ≤ (1 − t_i)(1 − room)`` at every
+    future step, ``s_iᵀ A_augʲ ξ``, and ``θ ∈ Θ_λ``. The Θ rows ``(0, a)`` are invariant
+    exactly (``(0, a) A_aug = (0, a)`` in floating point too), so only the stage rows are
+    iterated (the iteration of :func:`~umpc_cli.core.sets.invariant.max_rpi`, which would
+    otherwise tighten the Θ rows at every step and never stop). Certified by fresh LPs:
+    the PI margin of every stage-family facet and the margin of every tightened stage row
+    over Ω (both ≥ 0); the Θ facets' PI margin is 0 by the identity above.
+
+    Raises
+    ------
+    NotConvergedError
+        If not finitely determined within ``controller.max_iterations``.
+    """
+    n, nt = problem.n, ss.dim
+    A_Kf = problem.A + problem.B @ K_f
+    L = ss.M_u - K_f @ ss.M_x
+    A_aug = np.block([[A_Kf, problem.B @ L], [np.zeros((nt, n)), np.eye(nt)]])
+    stage = np.hstack([Y.C + Y.D @ K_f, Y.D @ L])
+    cap = 1.0 - tight
+    theta_rows = np.hstack([np.zeros((Theta.n_facets, n)), Theta.A])
+    budget = int(problem.options.get("max_iterations", 200))
+    Omega, iterations = _stage_iteration(A_aug, stage, cap * (1.0 - ROOM), theta_rows,
+                                         Theta.b, budget, problem.tolerances, name,
+                                         problem.budget.tick)
+    moving = ~np.all(Omega.A[:, :n] == 0.0, axis=1)
+    pi = 0.0
+    if moving.any():
+        sub = HPolytope(Omega.A[moving], Omega.b[moving])
+        lp = PolytopeLP(Omega.A, Omega.b)
+        reach = lp.support_upper(sub.A @ A_aug, what="Omega_t certificate")
+        pi = float(np.min(sub.b - reach))
+    inside = float(np.min(cap - PolytopeLP(Omega.A, Omega.b).support_upper(
+        stage, what="Omega_t containment")))
+    return TrackingSet(Omega, iterations, pi, inside, A_aug)
+
+
+def _stage_iteration(A: np.ndarray, H: np.ndarray, h: np.ndarray, F: np.ndarray,
+                     f: np.ndarray, max_iter: int, tol, name: str,  # noqa: ANN001
+                     progress) -> tuple[HPolytope, int]:  # noqa: ANN001
+    """``{ξ : Fξ ≤ f, H Aʲ ξ ≤ h − jδ, j = 0, 1, …}`` until every new row is implied (one LP
+    per row over the rows kept so far; dropped rows stay implied as the iterates shrink).
+
+    ``δ =`` :data:`STEP_ROOM`: row j's successor is row j + 1, kept with a right-hand side
+    smaller by δ or dropped as implied by it, so every PI margin is ≥ δ in exact arithmetic
+    and the certificate's LPs see it ≥ 0 (a margin of exactly 0 would be ±1e-16)."""
+    lp = PolytopeLP(np.vstack([F, H]), np.concatenate([f, h]), tol=tol)
+    kept_A, kept_b = [F, H], [f, h]
+    M = np.eye(A.shape[0])
+    for j in range(1, max_iter + 1):
+        if progress is not None:
+            progress(f"{name}: iteration {j} of at most {max_iter}")
+        M = M @ A
+        rows, rhs = H @ M, h - j * STEP_ROOM
+        values, statuses = lp.maximize_many(rows)
+        new = []
+        for i, (value, st) in enumerate(zip(values, statuses, strict=True)):
+            if st is SolveStatus.OPTIMAL:
+                if value <= rhs[i]:
+                    continue
+            elif st not in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+                raise SolverError(f"{name}: LP at iteration {j} returned {st.value}")
+            new.append(i)
+        if not new:
+            P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
+            return P, j
+        lp.add_rows(rows[new], rhs[new])
+        kept_A.append(rows[new])
+        kept_b.append(rhs[new])
+    raise NotConvergedError(f"{name}: the invariant set for tracking was not finitely "
+                            f"determined within {max_iter} iterations (controller."
+                            "max_iterations)", iterations=max_iter)
+
+
+def tracking_checks(ts: TrackingSet, Theta: HPolytope, ss: SteadyStates) -> list[Check]:
+    """The certificates of Ω_λ and of the admissible steady states, as design checks."""
+    origin = float(np.min(Theta.b))
+    return [
+        Check("Omega_t PI for the augmented system (certificate)", ts.pi_margin >= 0.0,
+              ts.pi_margin, f"worst facet margin {ts.pi_margin:.3g} over "
+              f"{ts.Omega.n_facets} facets, {ts.iterations} iterations (fresh LPs over Ω_λ)",
+              "tracking"),
+        Check("Omega_t inside the tightened constraints", ts.containment >= 0.0,
+              ts.containment, f"min_i (1 − t_i) − h(Ω_λ, row i) = {ts.containment:.3g}",
+              "tracking"),
+        Check("steady states: 0 ∈ int Θ_λ", origin > 0.0, origin,
+              f"n_θ = {ss.dim} steady-state directions, λ = {LAMBDA}, "
+              f"min right-hand side {origin:.3g}", "tracking"),
+    ]
+
+
+STEP_ROOM = 1e-8
+"""Tightening per step of the Ω_λ iteration (:func:`_stage_iteration`); after j steps the
+rows are smaller by ``jδ`` (1e-6 after 100), far inside the 1 − λ = 1 % that makes the
+iteration stop."""
+
+OFFSET_WEIGHT = 100.0
+"""``T = 100 (M_xᵀ P M_x + M_uᵀ R M_u)``: the offset cost ``‖θ − θ_r‖²_T`` (Limon et al. 2008,
+§4) weighs a unit of steady-state offset 100× the terminal cost of the same displacement,
+so the artificial steady state moves to the target as fast as the constraints allow."""
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingDesign:
+    """What the tracking controller needs: steady states, Θ_λ, Ω_λ, the offset weight T,
+    the tightening ``t_i`` of the stage rows and the terminal gain."""
+
+    ss: SteadyStates
+    Theta: HPolytope
+    Omega: HPolytope
+    T: np.ndarray
+    tight: np.ndarray
+    K_f: np.ndarray
+    checks: list[Check]
+    info: dict
+
+    def target(self, r: np.ndarray) -> Target:
+        """The admissible target of setpoint r (:func:`target`)."""
+        return target(self.ss, self.Theta, r)
+
+
+def design_tracking(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: np.ndarray,
+                    P: np.ndarray) -> TrackingDesign:
+    """Steady states, Θ_λ, Ω_λ (certified) and T for ``problem.reference``."""
+    ss = steady_states(problem)
+    Theta = admissible_rows(Y, tight, ss)
+    ts = tracking_set(problem, Y, tight, K_f, ss, Theta)
+    T = OFFSET_WEIGHT * (ss.M_x.T @ P @ ss.M_x + ss.M_u.T @ problem.R @ ss.M_u)
+    T = 0.5 * (T + T.T)
+    checks = tracking_checks(ts, Theta, ss)
+    info = {"facets": ts.Omega.n_facets, "certified_margin": ts.pi_margin,
+            "containment_margin": ts.containment, "iterations": ts.iterations,
+            "lambda": LAMBDA, "steady_state_dim": ss.dim}
+    return TrackingDesign(ss, Theta, ts.Omega, T, tight, K_f, checks, info)
