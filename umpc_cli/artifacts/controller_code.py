@@ -2,18 +2,19 @@
 ``umpc_controller.h`` / ``umpc_controller.c`` (static tables, no allocation, double).
 
 Numbers are written with ``repr`` (the shortest decimal that reads back to the same
-double), so the C tables hold exactly the law of controller.json.
+double), so the C tables hold exactly the law of controller.json. The pair is written by
+``umpc export`` as one artifact set with controller.json (staged, manifest last) and carries
+the design's identity, which the source checks against its header when compiled.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+import re
 
 import numpy as np
 from jinja2 import Environment, PackageLoader, StrictUndefined
 
 from umpc_cli import __version__
-from umpc_cli.artifacts.atomic import atomic_write_bytes
 from umpc_cli.core.controllers.base import INPUT_ROUNDING
 from umpc_cli.core.controllers.export import INSIDE_TOL, NEAREST_TOL, ExplicitLaw, ExportedQP
 
@@ -31,6 +32,14 @@ def _ints(a: list[int]) -> str:
     return "    " + ", ".join(str(int(v)) for v in a)
 
 
+def design_id(design_sha256: str) -> str:
+    """``UMPC_DESIGN_ID`` (hex digits): the first 64 bits of design.json's sha256, which the
+    C source compares with its header's at compile time (``#if ... #error``, C99)."""
+    if not re.fullmatch(r"[0-9a-f]{64}", design_sha256):
+        raise ValueError(f"design_sha256 must be 64 hex digits, got {design_sha256!r}")
+    return design_sha256[:16]
+
+
 def c_sources(qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
               spec_name: str) -> dict[str, str]:
     """The text of ``umpc_controller.h`` and ``umpc_controller.c``."""
@@ -41,7 +50,7 @@ def c_sources(qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
     nz = 0 if qp.memory is None else qp.memory.M_d.shape[0]
     ctx = {
         "method": method, "version": __version__, "spec_name": spec_name,
-        "design_sha256": design_sha256,
+        "design_sha256": design_sha256, "design_id": design_id(design_sha256),
         "parameter": qp.parameter[0] if len(qp.parameter) == 1 else f"({', '.join(qp.parameter)})",
         "definition": qp.definition, "fallback": qp.fallback, "count": law.count,
         "nx": qp.n_p - nz, "nu": qp.U.shape[0], "np": qp.n_p, "nz": nz,
@@ -59,9 +68,3 @@ def c_sources(qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
     return {name: env.get_template(f"{name}.j2").render(**ctx)
             for name in ("umpc_controller.h", "umpc_controller.c")}
 
-
-def write_c(folder: Path, qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
-            spec_name: str = "") -> list[Path]:
-    """Write the C pair atomically into ``folder``; returns the paths."""
-    return [atomic_write_bytes(Path(folder) / name, text.encode("utf-8"))
-            for name, text in c_sources(qp, law, method, design_sha256, spec_name).items()]

@@ -39,7 +39,7 @@ MANIFEST = "manifest.json"
 FORMAT = 1
 #: Files umpc publishes; any of them in a folder must belong to a complete set.
 ARTIFACT_FILES = ("design.json", "simulation.json", "trajectories.npz", "comparison.json",
-                  "certificate.json")
+                  "certificate.json", "controller.json", "umpc_controller.h", "umpc_controller.c")
 
 
 MAX_FILE_BYTES = 16 << 30
@@ -154,8 +154,11 @@ class StagedSet:
         except ArtifactError:
             current = None  # a corrupt manifest vouches for nothing; it is replaced
         sets = dict(current["sets"]) if current else {}
+        stale: set[str] = set()
         for other in [k for k, s in sets.items() if set(s["files"]) & set(self.files)]:
-            sets.pop(other)  # a set whose files this one replaces is superseded
+            # a set whose files this one replaces is superseded; its other files (the C pair
+            # of an earlier `export --format c` beside a new controller.json) go with it
+            stale |= set(sets.pop(other)["files"]) - set(self.files)
         sets[self.name] = {"files": dict(self.files), **self.meta,
                            "created": datetime.now(UTC).isoformat(timespec="seconds")}
         manifest = {"format": FORMAT, "umpc_version": umpc_cli.__version__, "sets": sets}
@@ -166,6 +169,8 @@ class StagedSet:
             for filename in self.files:
                 os.replace(self.staging / filename, self.folder / filename)
                 fault_point("published-file")
+            for filename in sorted(stale):  # before the manifest: none left unlisted by it
+                (self.folder / filename).unlink(missing_ok=True)
             _fsync_dir(self.folder)
             os.replace(self.staging / MANIFEST, self.folder / MANIFEST)
         except OSError as exc:

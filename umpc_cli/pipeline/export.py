@@ -16,7 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.atomic import read_json, to_jsonable, write_json
+from umpc_cli.artifacts.atomic import read_json, to_jsonable
+from umpc_cli.artifacts.lock import folder_lock
+from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.export import (
     NO_STATIONARY_LAW,
     ExplicitLaw,
@@ -171,13 +173,28 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
         raise NegativeResultError(
             f"--format c: nothing written (no C evaluator without the explicit law): {why}; "
             "for the QP alone (controller.json) use --format json")
+    sources = {}
     if fmt == "c":
-        from umpc_cli.artifacts.controller_code import write_c
+        from umpc_cli.artifacts.controller_code import c_sources
 
-        run.paths += write_c(target, qp, law, design.method, sha, design.problem.name)
-    run.paths.insert(0, write_json(target / "controller.json",
-                                   validate_document("controller", cdoc)))
+        sources = c_sources(qp, law, design.method, sha, design.problem.name)
+    run.paths = publish_export(target, validate_document("controller", cdoc), sources)
     return run
+
+
+def publish_export(target: Path, cdoc: dict[str, Any], sources: dict[str, str]) -> list[Path]:
+    """controller.json and the C files as one artifact set of ``target`` (set ``export``):
+    staged beside it, fsynced, renamed into place with manifest.json last, so a reader
+    never accepts a controller.json, .h and .c of different exports (a set published
+    halfway does not match the manifest and is refused); files of an earlier export that
+    this one does not rewrite (its C pair) are removed with the set they belonged to."""
+    with folder_lock(target), artifact_set(
+            target, "export", spec_sha256=cdoc["spec_sha256"], method=cdoc["method"],
+            design_sha256=cdoc["design_sha256"]) as staged:
+        paths = [staged.write_json("controller.json", cdoc)]
+        paths += [staged.write_bytes(name, text.encode("utf-8"))
+                  for name, text in sources.items()]
+    return paths
 
 
 def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> ExportRun:
@@ -201,5 +218,5 @@ def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> 
         raise NegativeResultError("--format c: no C evaluator for mwcc-dp's gridded policy "
                                   "tables; export them with --format json")
     run = ExportRun(None, cdoc, notes=[note])
-    run.paths.append(write_json(target / "controller.json", validate_document("controller", cdoc)))
+    run.paths = publish_export(target, validate_document("controller", cdoc), {})
     return run
