@@ -44,9 +44,6 @@ class Output:
     @contextmanager
     def progress(self, description: str, total: int):  # noqa: ANN201
         """A progress bar on stderr (off with --json/--quiet); yields ``advance(n)``."""
-        from umpc_cli.pipeline.budget import enter
-
-        enter(description, has_bar=self.show)  # the stage a --time-limit names
         if not self.show:
             yield lambda n=1: None
             return

@@ -15,7 +15,7 @@ import math
 import signal
 import threading
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager
 
 from umpc_cli.core.budget import Budget
 from umpc_cli.errors import BadInputError, TimeLimitError
@@ -91,3 +91,25 @@ def run_budget(time_limit: float | None,
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
         _current.reset(token)
+
+
+Advance = Callable[..., None]
+Progress = Callable[[str, int], AbstractContextManager[Advance]]
+"""``progress(description, total)``: a context manager yielding ``advance(n=1)``, called
+once per finished run (the command line's draws a bar on stderr)."""
+
+
+def stage_progress(progress: Progress | None) -> Progress:
+    """``progress`` with each loop entered as a stage of the run's budget first (the stage
+    a ``--time-limit`` names); ``None``: no progress shown, the stage still entered."""
+
+    @contextmanager
+    def loop(description: str, total: int) -> Iterator[Advance]:
+        enter(description, has_bar=progress is not None)
+        if progress is None:
+            yield lambda n=1: None
+            return
+        with progress(description, total) as advance:
+            yield advance
+
+    return loop

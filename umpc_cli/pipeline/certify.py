@@ -21,6 +21,7 @@ from umpc_cli.core.verification.verdict import certificate_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
+from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.pipeline.stages import (
     assert_checks,
     check_initial_state,
@@ -149,6 +150,7 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     notice=None) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure;
     chunks run on ``executor`` (default in-process)."""
+    progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     problem = load_problem(spec, method=method, seed=seed)
     loaded = load_document(spec)

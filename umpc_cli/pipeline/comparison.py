@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.verdict import Verdict, comparison_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess
 from umpc_cli.errors import AssumptionError, BadInputError, NegativeResultError, SpecError
+from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.pipeline.stages import (
     check_initial_state,
     initial_state,
@@ -39,7 +41,7 @@ from umpc_cli.spec.models import METHODS
 class ComparisonRun:
     problem: Problem
     document: dict[str, Any]
-    path: Path
+    path: Path | None
 
 
 def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
@@ -93,10 +95,12 @@ COMPARE_CHUNK = 1000
 
 def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
                    steps: int | None, seed: int | None, x0: list[float] | None,
-                   progress=None, executor: Executor | None = None  # noqa: ANN001
-                   ) -> ComparisonRun:
+                   progress=None, executor: Executor | None = None,  # noqa: ANN001
+                   write: bool = True) -> ComparisonRun:
     """``umpc compare``: the same problem and disturbance samples under several methods;
-    chunks run on ``executor`` (default in-process)."""
+    chunks run on ``executor`` (default in-process). ``write=False`` (``umpc.compare``
+    without ``out``): the same document, nothing written, no chunks kept (``path`` None)."""
+    progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     base = load_problem(spec, runs=runs, steps=steps, seed=seed)
     start = np.asarray(x0, dtype=float) if x0 is not None else initial_state(base)
@@ -117,9 +121,9 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
         except BadInputError as exc:
             result[name] = refused(exc.message)
     x0_doc = _x0_doc(spec, base, start)
-    folder = output_dir(out, base)
+    folder = output_dir(out, base) if write else None
     stores: list[ChunkStore] = []
-    with folder_lock(folder), \
+    with folder_lock(folder) if folder is not None else nullcontext(), \
             progress("comparing methods", len(methods) * base.runs) as advance:
         for name, problem in problems.items():
             entry: dict[str, Any] | None = None  # what is known when a refusal comes
@@ -136,11 +140,12 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                 advance(base.runs)
                 result[name] = refused(exc.message, entry)
                 continue
-            store = ChunkStore(folder, "compare", run_identity(
+            store = None if folder is None else ChunkStore(folder, "compare", run_identity(
                 "compare", problem, design, seed=problem.seed, runs=problem.runs,
                 steps=problem.steps, x0=x0_doc), runs=problem.runs, chunk=COMPARE_CHUNK,
                 check=simulation_check(problem.steps, problem.n, problem.m))
-            stores.append(store)  # Ctrl-C keeps each method's finished chunks: resume
+            if store is not None:
+                stores.append(store)  # Ctrl-C keeps each method's finished chunks: resume
             arrays, fallbacks, _ = simulate_chunks(
                 design, start, runs=problem.runs, steps=problem.steps, seed=problem.seed,
                 disturbance=None, store=store, chunk=COMPARE_CHUNK, advance=advance,
@@ -169,9 +174,14 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                                                  "workers": executor.workers})
         doc["verdict"] = comparison_verdict(result).as_dict()
         doc = validate_document("comparison", doc)
-        with artifact_set(folder, "compare", spec_sha256=base.spec_sha256, runs=base.runs,
-                          seed=base.seed, methods=list(methods)) as staged:
-            path = staged.write_json("comparison.json", doc)
+        path = None if folder is None else write_comparison(folder, doc)
         for store in stores:
             store.clear()
     return ComparisonRun(base, doc, path)
+
+
+def write_comparison(folder: Path, doc: dict[str, Any]) -> Path:
+    """``folder/comparison.json`` as a complete artifact set (with its manifest entry)."""
+    with artifact_set(folder, "compare", spec_sha256=doc["spec_sha256"], runs=doc["runs"],
+                      seed=doc["seed"], methods=list(doc["methods"])) as staged:
+        return staged.write_json("comparison.json", doc)

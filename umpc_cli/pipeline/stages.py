@@ -35,6 +35,7 @@ from umpc_cli.core.verification.verdict import design_verdict, simulation_verdic
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
 from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
+from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import describe_law, load_document, load_problem
@@ -326,6 +327,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                    notice=None) -> SimulationRun:  # noqa: ANN001
     """``umpc simulate``: simulation.json and trajectories.npz; chunks run on ``executor``
     (default in-process)."""
+    progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
