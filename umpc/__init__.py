@@ -18,25 +18,62 @@ Errors are :mod:`umpc.errors` (one hierarchy, the CLI's exit codes); the set lib
 
 from __future__ import annotations
 
-from umpc import errors, sets
-from umpc._compare import Comparison, compare
-from umpc._design import Controller, Design, design, load_controller
-from umpc._run import Simulation, report, simulate, verify_mwps
-from umpc._spec import Spec, load_spec
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from umpc_cli import __version__
 
+if TYPE_CHECKING:  # loaded on first use (``umpc --help`` and ``import umpc`` stay fast)
+    from umpc import errors, sets
+    from umpc._compare import Comparison, compare
+    from umpc._design import Controller, Design, design, load_controller
+    from umpc._export import Export, export
+    from umpc._run import Certificate, Simulation, report, simulate, verify_mwps
+    from umpc._spec import Spec, load_spec
+
+_WHERE = {
+    "errors": "umpc.errors", "sets": "umpc.sets",
+    "Comparison": "umpc._compare", "compare": "umpc._compare",
+    "Controller": "umpc._design", "Design": "umpc._design", "design": "umpc._design",
+    "load_controller": "umpc._design",
+    "Export": "umpc._export", "export": "umpc._export",
+    "Certificate": "umpc._run", "Simulation": "umpc._run", "report": "umpc._run",
+    "simulate": "umpc._run", "verify_mwps": "umpc._run",
+    "Spec": "umpc._spec", "load_spec": "umpc._spec",
+    "method_names": "umpc._methods",
+}
+
+
+def __getattr__(name: str) -> Any:  # noqa: ANN401 - PEP 562: a public name on first use
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'umpc' has no attribute {name!r}")
+    module = importlib.import_module(where)
+    value = module if where == f"umpc.{name}" else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
 __all__ = [
+    "Certificate",
     "Comparison",
     "Controller",
     "Design",
+    "Export",
     "Simulation",
     "Spec",
     "__version__",
     "compare",
     "design",
     "errors",
+    "export",
     "load_controller",
     "load_spec",
+    "method_names",
     "report",
     "sets",
     "simulate",

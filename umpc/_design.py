@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from umpc import sets as _sets
+from umpc._context import OnStage
 from umpc._spec import Spec, load_spec
 from umpc_cli.artifacts.atomic import dumps, to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
@@ -20,9 +20,8 @@ from umpc_cli.core.controllers.export import ReferenceController
 from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design as CoreDesign
-from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.core.verification.checks import Check
-from umpc_cli.errors import BadInputError
+from umpc_cli.errors import AssumptionError, BadInputError
 from umpc_cli.report.documents import design_document
 from umpc_cli.report.schemas import validate_document
 
@@ -35,11 +34,15 @@ class Design:
 
     ``K``, ``P``, ``K_f`` (``None`` where the method has none), ``sets`` (thesis name →
     :class:`umpc.sets.Polytope`), ``checks`` (every assumption, computed), ``ok`` (all
-    checks pass). ``core`` is the underlying :class:`umpc_cli` design.
+    checks pass). ``core`` is the underlying :class:`umpc_cli` design (its ``problem``,
+    ``info``, ``qp_size``, ``timings_s``); ``path`` the ``design.json`` it was written to,
+    if any.
     """
 
     core: CoreDesign
     spec: Spec
+    path: Path | None = None
+    _document: dict[str, Any] | None = field(default=None, repr=False)
 
     @property
     def method(self) -> str:
@@ -85,11 +88,23 @@ class Design:
         return self.core.ok
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``design.json`` document (validated against its schema), as plain JSON values."""
+        """The ``design.json`` document (validated against its schema), as plain JSON values:
+        the one written, where the design was written by :func:`design` with ``out``."""
+        if self._document is not None:
+            return to_jsonable(self._document)
         doc = design_document(self.core)
+        doc["verdict"] = self.verdict
         if self.spec.path is not None:
             doc["spec_file"] = str(self.spec.path)  # as `umpc design` records it
         return to_jsonable(validate_document("design", doc))
+
+    def require_ok(self) -> None:
+        """Raise :class:`umpc.errors.AssumptionError` (exit 1) naming the first failed
+        check, as ``umpc design`` does after writing ``design.json``."""
+        for c in self.core.checks:
+            if not c.ok:
+                raise AssumptionError(f"{self.method}: check '{c.name}' failed: {c.detail}",
+                                      check=c.name)
 
     def to_json(self) -> str:
         """``design.json`` as JSON text."""
@@ -199,13 +214,19 @@ class Controller:
         return X
 
 
-def design(spec: Spec | str | Path, method: str | None = None) -> Design:
+def design(spec: Spec | str | Path, method: str | None = None, *,
+           out: str | Path | bool | None = None, time_limit: float | None = None,
+           on_stage: OnStage | None = None) -> Design:
     """The offline design of ``spec`` (a :class:`Spec` or a YAML path) under its method or
     ``method``: gains, invariant sets, tightenings and every assumption check.
 
     A failed check does not raise: it is reported in ``checks`` and ``ok`` is False
-    (``umpc.verify_mwps`` and export refuse such designs). The spec's x₀ is checked too
-    (in the state constraints, online problem feasible there).
+    (``umpc.verify_mwps`` and export refuse such designs; :meth:`Design.require_ok` raises).
+    The spec's x₀ is checked too (in the state constraints, online problem feasible there).
+
+    ``out``: also write ``design.json`` there as ``umpc design -o OUT`` does (``True``: in
+    ``./umpc-out/<spec name>/``); ``time_limit`` and ``on_stage``: as for every long call
+    (``docs/api.md``, "Long calls").
 
     Raises
     ------
@@ -215,18 +236,34 @@ def design(spec: Spec | str | Path, method: str | None = None) -> Design:
         The method's design is impossible for this problem (e.g. an empty terminal set).
     umpc.errors.NumericalError
         A solver failed, or an iteration did not converge within its budget.
+    umpc.errors.TimeLimitError
+        ``time_limit`` spent (the stage named).
     """
-    if not isinstance(spec, Spec):
-        spec = load_spec(spec)
-    problem = spec.problem(method)
-    fn = design_function(problem.method)
-    t = time.perf_counter()
-    core = fn(problem)
-    core.timings_s["total"] = time.perf_counter() - t
-    from umpc_cli.pipeline.stages import initial_state_checks
+    from umpc_cli.pipeline.budget import run_budget
+    from umpc_cli.pipeline.stages import (
+        initial_state_checks,
+        make_design,
+        output_dir,
+        run_design,
+    )
 
-    core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
-    return Design(core, spec)
+    write = out is not None and out is not False
+    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
+    file = spec if isinstance(spec, str | Path) else spec.path if isinstance(spec, Spec) \
+        else None
+    with run_budget(time_limit, on_stage):
+        if write and file is not None:  # the command's pipeline: design.json names the file
+            run = run_design(Path(file), folder, method)
+            return Design(run.design, spec if isinstance(spec, Spec) else load_spec(file),
+                          run.path, run.document)
+        if not isinstance(spec, Spec):
+            spec = load_spec(spec)
+        core = make_design(spec.problem(method))
+        core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
+        made = Design(core, spec)
+        if write:
+            made = replace(made, path=made.save(output_dir(folder, core.problem)))
+    return made
 
 
 def load_controller(path: str | Path) -> ReferenceController:

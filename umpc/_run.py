@@ -84,6 +84,37 @@ class Simulation:
             return staged.write_json("simulation.json", s)
 
 
+class Certificate(dict):
+    """The ``certificate.json`` document of :func:`verify_mwps` (a ``dict``), with
+    ``verdict``, ``certified``, ``path`` (where it was written, else ``None``) and
+    ``design`` (the :class:`Design` it certifies)."""
+
+    def __init__(self, document: dict[str, Any], path: Path | None = None,
+                 design: Design | None = None) -> None:
+        super().__init__(document)
+        self.path = path
+        self.design = design
+
+    @property
+    def verdict(self) -> dict[str, Any]:
+        """``{ok, reasons, notes, cases}``: ok only when the certificate holds and every
+        assumption behind it held (``umpc verify-mwps``'s exit 0)."""
+        return self["verdict"]
+
+    @property
+    def certified(self) -> bool:
+        """Whether the lower confidence bound clears the threshold."""
+        return bool(self["certified"])
+
+    def save(self, folder: str | Path) -> Path:
+        """Write ``folder/certificate.json`` as a complete artifact set; returns its path."""
+        with folder_lock(folder), artifact_set(
+                folder, "verify-mwps", spec_sha256=self.get("spec_sha256"),
+                runs=self.get("missions"), seed=self.get("seed"),
+                method=self.get("method")) as staged:
+            return staged.write_json("certificate.json", dict(self))
+
+
 def _x0(design: Design, x0: np.ndarray | None, runs: int | None = None
         ) -> np.ndarray | InitialState:
     """The x₀ of the runs: ``x0`` (one state (n,), or one per run (runs, n)), else the
@@ -193,7 +224,7 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
 
 def verify_mwps(design: Design, missions: int | str | None = None, confidence: float = 0.99,
                 threshold: float | None = None, *, length: int | None = None,
-                seed: int | None = None, max_missions: int | None = None) -> dict[str, Any]:
+                seed: int | None = None, max_missions: int | None = None) -> Certificate:
     """The mission-wide probability of safety of ``design``'s closed loop, certified at
     ``confidence`` against ``threshold`` (default: the design's MWPS target, S or 1 − risk),
     over missions of ``length`` steps from the spec's x₀, mission i drawing from
@@ -288,7 +319,7 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     doc = certificate_document(design.core, cert, extra)
     doc["verdict"] = certificate_verdict(doc, [c.as_dict() for c in design.core.checks]
                                          ).as_dict()
-    return to_jsonable(validate_document("certificate", doc))
+    return Certificate(to_jsonable(validate_document("certificate", doc)), None, design)
 
 
 def report(folder: str | Path) -> Path:

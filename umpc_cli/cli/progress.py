@@ -1,4 +1,5 @@
-"""Stage progress of a command on stderr: the renderer of :mod:`umpc_cli.pipeline.budget`.
+"""Stage progress of a command on stderr: the ``on_stage`` callback a command hands to its
+``umpc.*`` call (docs/api.md, "Long calls").
 
 A stage is shown once it has run for a second, then every 10 s with its latest detail
 (never with ``--json`` or ``--quiet``).
@@ -60,15 +61,20 @@ class StageLines:
 
 
 @contextmanager
-def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
-    """The budget of one command: ``--time-limit`` and stage lines on ``output``'s stderr
-    console (when shown)."""
-    reporter = None
+def stage_lines(output) -> Iterator[StageLines | None]:  # noqa: ANN001 - cli.console.Output
+    """The ``on_stage`` of one command: lines on ``output``'s stderr console (``None``, no
+    lines, with ``--json`` or ``--quiet``); stopped when the command's call returns."""
+    reporter = StageLines(output.err) if output.show else None
     try:
-        if output.show:
-            reporter = StageLines(output.err)
-        with _budget.run_budget(time_limit, reporter) as b:
-            yield b
+        yield reporter
     finally:
         if reporter is not None:
             reporter.close()
+
+
+@contextmanager
+def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
+    """The budget of one command: ``--time-limit`` and stage lines on ``output``'s stderr
+    console (when shown)."""
+    with stage_lines(output) as reporter, _budget.run_budget(time_limit, reporter) as b:
+        yield b

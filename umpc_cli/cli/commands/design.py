@@ -15,7 +15,7 @@ from umpc_cli.cli.commands.options import (
     TimeLimitOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, table
-from umpc_cli.cli.progress import run_budget
+from umpc_cli.cli.progress import stage_lines
 
 
 def _matrix(M) -> str:  # noqa: ANN001 - a numpy array
@@ -34,16 +34,16 @@ def register(app: typer.Typer) -> None:
                json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
                time_limit: TimeLimitOpt = None, junit: JunitOpt = None) -> None:
         """Offline design: gains, invariant sets, tightenings, assumption checks."""
-        from umpc_cli.pipeline.stages import assert_checks, run_design
+        import umpc
 
         o = Output(json, quiet)
-        with run_budget(o, time_limit), junit_on_failure(junit, "design", spec):
-            run = run_design(spec, out, method)
-        d = run.design
-        o.print(table(f"{run.problem.name} · {d.method}: checks", ["", "check", "value", "detail"],
+        with stage_lines(o) as on_stage, junit_on_failure(junit, "design", spec):
+            run = umpc.design(spec, method, out=out if out is not None else True,
+                              time_limit=time_limit, on_stage=on_stage)
+        d, p = run.core, run.core.problem
+        o.print(table(f"{p.name} · {d.method}: checks", ["", "check", "value", "detail"],
                       [["[green]✓[/green]" if c.ok else "[red]✗[/red]", c.name,
                         "" if c.value is None else f"{c.value:.6g}", c.detail] for c in d.checks]))
-        p = run.problem
         if d.K is not None:
             o.print(f"K = {_matrix(d.K)}")
             o.print(f"    (rows: inputs {', '.join(p.input_names)}; "
@@ -68,8 +68,8 @@ def register(app: typer.Typer) -> None:
         if junit is not None:
             from umpc_cli.report.junit import write_junit
 
-            write_junit(junit, run.document)
+            write_junit(junit, run.to_dict())
         # a ✗ is a negative answer: exit 1 after design.json is written, and with --json the
         # error is then the one document on stdout
-        assert_checks(d)
-        o.result(run.document)
+        run.require_ok()
+        o.result(run.to_dict())

@@ -1,0 +1,57 @@
+"""``umpc.export``: the designed controller of a folder's ``design.json``, as ``umpc export``
+writes it (``controller.json``, and with ``format="c"`` the C evaluator)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from umpc_cli.artifacts.atomic import to_jsonable
+from umpc_cli.pipeline.export import run_export
+
+
+@dataclass(frozen=True, eq=False)
+class Export:
+    """What :func:`export` wrote: ``paths`` (``controller.json`` first), ``document`` (the
+    ``controller.json`` document) and ``notes`` (what was left out, and why)."""
+
+    document: dict[str, Any]
+    paths: list[Path] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def regions(self) -> int | None:
+        """Critical regions of the explicit law, or ``None`` where it was not enumerated."""
+        ex = self.document.get("explicit")
+        return ex["count"] if ex else None
+
+    def summary(self) -> dict[str, Any]:
+        """What ``umpc export --json`` prints."""
+        return {"controller": str(self.paths[0]), "files": [str(p) for p in self.paths],
+                "method": self.document["method"], "regions": self.regions,
+                "notes": list(self.notes)}
+
+
+def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI's --format
+           out: str | Path | None = None, spec: str | Path | None = None,
+           max_regions: int = 5000, max_seconds: float = 120.0) -> Export:
+    """Export the controller designed in ``folder`` (the output folder of ``umpc design`` or
+    :meth:`Design.save`) into ``out`` (default ``folder``): its parametric QP, the explicit
+    law where it is enumerated exactly within ``max_regions`` regions and ``max_seconds``,
+    and with ``format="c"`` the C99 evaluator. The design is rebuilt from the spec
+    ``design.json`` records (or ``spec``), whose sha256 must match.
+
+    Raises
+    ------
+    umpc.errors.AssumptionError
+        The design's checks failed.
+    umpc.errors.NegativeResultError
+        ``format="c"`` without an explicit law to evaluate.
+    umpc.errors.BadInputError
+        No design in ``folder``, a method without a stationary law, a bad option.
+    """
+    run = run_export(Path(folder), format, None if out is None else Path(out),
+                     spec=None if spec is None else Path(spec), max_regions=max_regions,
+                     max_seconds=max_seconds)
+    return Export(to_jsonable(run.document), list(run.paths), list(run.notes))
