@@ -21,7 +21,7 @@ EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
 EVERY_METHOD = ("version", "name", "system", "constraints", "disturbance.input",
                 "disturbance.input_c",
                 "disturbance.set", "disturbance.distribution", "cost.Q", "cost.R", "horizon",
-                "controller.method", "simulation", "names", "units")
+                "controller.method", "simulation", "names", "units", "outputs")
 """Fields that describe the plant, its constraints and disturbance, the weights, the runs
 and the labels: every method reads them."""
 BLOCKS = ("disturbance", "cost", "feedback", "controller", "controller.options")
@@ -58,6 +58,7 @@ BASE = {"version": 1, "name": "t", "system": {"A": [[1, 1], [0, 1]], "B": [[0.5]
         "constraints": {"state": {"box": {"lower": [-5, -5], "upper": [5, 5]}}},
         "cost": {"Q": {"eye": 2}, "R": 1}, "horizon": 5}
 VALUES: dict[str, object] = {
+    "constraints.output": {"box": {"lower": [-1, -1], "upper": [1, 1]}},
     "cost.x_ref": [1, 0], "cost.P": [[1, 0], [0, 1]], "feedback.K": [[-0.5, -1]],
     "feedback.K_f": [[-0.5, -1]], "disturbance.set_probability": 0.9,
     "controller.chance": {}, "controller.chance.state_risk": 0.1,

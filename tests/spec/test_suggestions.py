@@ -42,5 +42,5 @@ def test_keys_at_walks_union_tags() -> None:
     assert keys_at(("disturbance", "distribution", "moments", "sample_as", "gaussian", "x")) \
         == ["cov", "mean", "type"]
     assert keys_at(("system", "continuous", "x")) == ["Ac", "Bc", "discretization", "dt"]
-    assert keys_at(("constraints", "x")) == ["input", "mixed", "state"]
+    assert keys_at(("constraints", "x")) == ["input", "mixed", "output", "state"]
     assert "horizon" in keys_at(("x",))

@@ -1,9 +1,11 @@
 """The normalized problem the core works on: ``x⁺ = Ax + Bu + w`` with constraints.
 
 Built by the spec layer (``umpc_cli.spec.to_problem``) from a validated spec; the core
-never sees YAML. Constraint rows are kept in the three groups the user wrote (state,
-input, mixed) and also offered as the thesis's normalized stage set (3.3)
-``Y = {(x, u) : c_iᵀx + d_iᵀu ≤ 1}``.
+never sees YAML. Constraint rows are kept in the groups the user wrote (state, input,
+output, mixed) and also offered as the thesis's normalized stage set (3.3)
+``Y = {(x, u) : c_iᵀx + d_iᵀu ≤ 1}``; an output constraint ``H_y y ≤ h`` on
+``y = C_y x + D_y u`` is lowered to the rows ``H_y C_y x + H_y D_y u ≤ h`` there, so every
+method and certificate that reads Y sees it.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ if TYPE_CHECKING:
 @dataclass(frozen=True, eq=False)
 class StageConstraints:
     """``Y = {(x, u) : C x + D u ≤ 1}`` (3.3), rows labelled ``state[i]``, ``input[i]``,
-    ``mixed[i]`` after the spec entries they came from."""
+    ``output[i]``, ``mixed[i]`` after the spec entries they came from."""
 
     C: np.ndarray
     D: np.ndarray
@@ -67,6 +69,20 @@ class Reference:
         starts = [0] + [s for s, _ in self.schedule if 0 < s < steps]
         ends = starts[1:] + [steps]
         return [(a, b, self.at(a)) for a, b in zip(starts, ends, strict=True)]
+
+
+@dataclass(frozen=True, eq=False)
+class Outputs:
+    """``y = C x + D u`` (``outputs`` of the spec): p outputs, their names and units."""
+
+    C: np.ndarray
+    D: np.ndarray
+    names: tuple[str, ...] = ()
+    units: tuple[str, ...] = ()
+
+    @property
+    def p(self) -> int:
+        return self.C.shape[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +137,8 @@ class Problem:
     set_probability: float | None = None  # disturbance.set_probability: W a confidence region
     disturbance_source: str = "spec"  # or "--disturbance KIND": the law asked for explicitly
     reference: Reference | None = None  # setpoint tracking (Limon et al. 2010); None: regulate
+    outputs: Outputs | None = None  # y = C x + D u; None: y = x
+    Y_out: HPolytope | None = None  # constraints.output, {y : H_y y ≤ h}
 
     @property
     def n(self) -> int:
@@ -186,6 +204,29 @@ class Problem:
         return ", ".join(parts)
 
     @property
+    def output_map(self) -> Outputs:
+        """The outputs ``y = C x + D u``: the spec's, else ``y = x`` labelled as the states."""
+        if self.outputs is not None:
+            o = self.outputs
+            names = o.names or tuple(f"y{i + 1}" for i in range(o.p))
+            return Outputs(o.C, o.D, names, o.units or ("",) * o.p)
+        return Outputs(np.eye(self.n), np.zeros((self.n, self.m)), self.state_names,
+                       self.state_units)
+
+    def output_label(self, i: int) -> str:
+        """``name [unit]`` of output i."""
+        o = self.output_map
+        return f"{o.names[i]} [{o.units[i]}]" if o.units[i] else o.names[i]
+
+    def output_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``constraints.output`` lowered to rows ``(H_y C, H_y D, h)`` of ``C x + D u ≤ b``
+        (``None`` without an output constraint)."""
+        if self.Y_out is None:
+            return None
+        o = self.output_map
+        return self.Y_out.A @ o.C, self.Y_out.A @ o.D, self.Y_out.b
+
+    @property
     def x0_law(self) -> np.ndarray | InitialState | None:
         """The initial state as the simulation takes it: the law, else the point x0."""
         return self.initial_state if self.initial_state is not None else self.x0
@@ -210,6 +251,9 @@ class Problem:
             add(self.X.A, np.zeros((self.X.n_facets, m)), self.X.b, "state")
         if self.U is not None:
             add(np.zeros((self.U.n_facets, n)), self.U.A, self.U.b, "input")
+        out = self.output_rows()
+        if out is not None:
+            add(*out, "output")
         if self.mixed is not None:
             add(*self.mixed, "mixed")
         return StageConstraints(

@@ -38,6 +38,9 @@ def labels_doc(problem: Problem) -> dict[str, Any]:
         "names": {"states": list(problem.state_names), "inputs": list(problem.input_names)},
         "units": {"states": list(problem.state_units), "inputs": list(problem.input_units)},
     }
+    if problem.outputs is not None or problem.Y_out is not None:
+        o = problem.output_map
+        doc["names"]["outputs"], doc["units"]["outputs"] = list(o.names), list(o.units)
     if problem.dt is not None:
         doc["dt"] = float(problem.dt)
     return doc
@@ -72,6 +75,10 @@ def design_document(design: Design) -> dict[str, Any]:
         doc["disturbance_input"] = {"E": p.E}
         if D is not None and D.is_polytopic:
             doc["disturbance_input"]["set"] = polytope_doc(D.to_hpolytope())
+    if p.outputs is not None or p.Y_out is not None:  # y = C x + D u (default y = x)
+        o = p.output_map
+        doc["outputs"] = {"C": o.C, "D": o.D,
+                          **({} if p.Y_out is None else {"set": polytope_doc(p.Y_out)})}
     Y = p.stage_constraints()
     doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
@@ -105,6 +112,10 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
             "mixed_violation_rate": s.mixed_violation_rate,
             "mixed_violation_interval": {"lower": s.mixed_interval[0],
                                          "upper": s.mixed_interval[1]}}),
+        **({} if s.output_violation_rate is None else {
+            "output_violation_rate": s.output_violation_rate,
+            "output_violation_interval": {"lower": s.output_interval[0],
+                                          "upper": s.output_interval[1]}}),
         **({} if s.disturbance_outside is None else {
             "disturbance_outside": s.disturbance_outside}),
         "mission_success_rate": s.mission_success_rate,

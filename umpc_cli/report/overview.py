@@ -134,17 +134,18 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
     checks = m.get("closed_loop_checks") or []
     x0 = x0_phrase(m["x0"], _names(b, "states"))
     text = f"Simulated: {R} closed-loop runs of {T} steps{_seconds(T, dt)} from {x0}. "
-    mv = np.asarray(m.get("mixed_violation_rate") or [0.0])
-    groups = "state, input or mixed" if m.get("mixed_violation_rate") is not None else \
-        "state or input"
-    if not sv.any() and not uv.any() and not mv.any():
+    rows_of = {g: np.asarray(m[f"{g}_violation_rate"]) for g in ("output", "mixed")
+               if m.get(f"{g}_violation_rate") is not None}
+    names = ["state", "input", *rows_of]
+    groups = ", ".join(names[:-1]) + f" or {names[-1]}"
+    if not sv.any() and not uv.any() and not any(r.any() for r in rows_of.values()):
         text += f"No run left the {groups} constraint set at any step"
         ok = True
     else:
         text += (f"The state constraints were violated at up to {sv.max(initial=0):.3g} of "
                  f"the runs per step, the input constraints at up to {uv.max(initial=0):.3g}"
-                 + (f", the mixed constraints at up to {mv.max():.3g}"
-                    if m.get("mixed_violation_rate") is not None else ""))
+                 + "".join(f", the {g} constraints at up to {r.max(initial=0):.3g}"
+                           for g, r in rows_of.items()))
         ok = False
     if cc:
         met = all(v.get("met") for v in cc.values())

@@ -159,6 +159,8 @@ class Labels(_Open):
     """One entry per state, in order."""
     inputs: list[str]
     """One entry per input, in order."""
+    outputs: list[str] | None = None
+    """One entry per output y = C x + D u (with ``outputs`` or ``constraints.output``)."""
 
 
 class ChanceGroup(_Open):
@@ -304,6 +306,11 @@ class SimulationDoc(Header):
     (x_k, u_k) violates a row of C x + D u ≤ b (outputs y = Cx + Du)."""
     mixed_violation_interval: Interval | None = None
     """Exact Clopper–Pearson interval of each per-step mixed violation rate."""
+    output_violation_rate: list[float] | None = None
+    """With ``constraints.output``: per step k = 0..T−1, the fraction of runs whose output
+    y_k = C x_k + D u_k lies outside the output constraint set."""
+    output_violation_interval: Interval | None = None
+    """Exact Clopper–Pearson interval of each per-step output violation rate."""
     disturbance_outside: dict[str, Any] | None = None
     """Methods whose guarantee assumes w ∈ W (tube methods, smpc-prs): ``steps`` (per step
     k = 0..T−1, the runs whose drawn w_k lies outside W; of d outside D with
@@ -312,11 +319,13 @@ class SimulationDoc(Header):
     region, or null). Those runs are outside the assumptions of the guarantee."""
     mission_success_rate: float = Probability
     """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set
-    (and, with ``constraints.mixed``, whose every pair (x_k, u_k), k = 0..T−1, met its rows)."""
+    (and, with ``constraints.mixed`` / ``constraints.output``, whose every pair (x_k, u_k),
+    k = 0..T−1, met those rows)."""
     max_excess: dict[str, float | None] | None = None
-    """``state``/``input``/``mixed``: the largest amount by which any x_k (u_k, (x_k, u_k))
-    of any run lies outside its constraints, max over rows of ``A x − b`` (``C x + D u − b``),
-    floored at 0 (null: no such constraint; ``mixed`` only with ``constraints.mixed``).
+    """``state``/``input``/``mixed``/``output``: the largest amount by which any x_k (u_k,
+    (x_k, u_k)) of any run lies outside its constraints, max over rows of ``A x − b``
+    (``C x + D u − b``; for outputs ``H_y y − h``), floored at 0 (null: no such constraint;
+    ``mixed``/``output`` only with ``constraints.mixed``/``constraints.output``).
     A violation counts at any excess, so a rate caused by rounding shows here as ~1e-15."""
     mean_cost: float
     """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost."""
@@ -327,7 +336,7 @@ class SimulationDoc(Header):
     entry_fraction: dict[str, list[float]] | None = None
     """Per design set: the fraction of runs inside it at each step."""
     chance_constraints: dict[str, dict[str, Any]] | None = None
-    """Per constraint group (``state``, ``input``, ``mixed``): risk (0 for a hard
+    """Per constraint group (``state``, ``input``, ``output``, ``mixed``): risk (0 for a hard
     constraint), confidence, met, failed steps; ``mission``: successes and interval, and
     where the design claims an MWPS, its ``target`` and ``met``."""
     closed_loop_checks: list[CheckDoc] | None = None
@@ -349,7 +358,8 @@ class SimulationDoc(Header):
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:
-        for name in ("state_violation_rate", "input_violation_rate", "mixed_violation_rate"):
+        for name in ("state_violation_rate", "input_violation_rate", "mixed_violation_rate",
+                     "output_violation_rate"):
             rate = getattr(self, name)
             if rate is None:
                 continue

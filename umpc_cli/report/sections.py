@@ -63,7 +63,7 @@ def _label(name: str, unit: str, symbol: str, i: int) -> str:
 def labels(b: Bundle, kind: str) -> list[str]:
     """Axis labels of the states (``kind="states"``) or inputs, with units, from the
     ``names``/``units`` design.json or simulation.json carries (else x₁…, u₁…)."""
-    symbol = "x" if kind == "states" else "u"
+    symbol = {"states": "x", "inputs": "u", "outputs": "y"}[kind]
     doc = next((d for d in (b.design, b.simulation) if d and d.get("names")), None)
     if doc is not None:
         names = list(doc["names"].get(kind) or [])
@@ -393,9 +393,27 @@ def _trajectories(b: Bundle, plane: Plane) -> Section | None:
         s.figures.append(series_grid("inputs", u, "u", _bounds(b.design, "input", u.shape[2]),
                                      f"Input trajectories ({drawn}).", ncols=4,
                                      names=labels(b, "inputs") or None, dt=dt_of(b)))
+    out = (b.design or {}).get("outputs")
+    if out is not None and "u" in t:
+        s.figures.append(_outputs_figure(t, out, drawn, b))
     if b.design is None or "constraints" not in b.design:
         s.notes.append("Bounds are drawn only when design.json carries the constraint rows.")
     return s
+
+
+def _outputs_figure(t: Any, out: dict[str, Any], drawn: str, b: Bundle) -> Any:  # noqa: ANN401
+    """y_k = C x_k + D u_k, k = 0..T−1, with the box bounds of ``constraints.output``."""
+    from umpc_cli.report.figures import series_grid
+
+    C, D = np.asarray(out["C"], float), np.asarray(out["D"], float)
+    y = _subsample(t["x"])[:, :-1] @ C.T + _subsample(t["u"]) @ D.T
+    bounds: list[tuple[float | None, float | None]] = [(None, None)] * C.shape[0]
+    if "set" in out:
+        H, h = np.asarray(out["set"]["A"], float), np.asarray(out["set"]["b"], float)
+        bounds = _bounds({"constraints": {"C": H / h[:, None], "D": np.zeros((h.size, 0))}},
+                         "state", C.shape[0])
+    return series_grid("outputs", y, "y", bounds, f"Output trajectories y = C x + D u "
+                       f"({drawn}).", ncols=4, names=labels(b, "outputs") or None, dt=dt_of(b))
 
 
 def _bounds(design: dict[str, Any] | None, kind: str, d: int
@@ -611,7 +629,8 @@ def _violations(b: Bundle) -> Section | None:
     s = Section("violations", "Constraint violations")
     cc = m.get("chance_constraints") or {}
     series = []
-    for label, key in (("state", "state"), ("input", "input"), ("mixed", "mixed")):
+    for label, key in (("state", "state"), ("input", "input"), ("output", "output"),
+                       ("mixed", "mixed")):
         if m.get(f"{key}_violation_rate") is None:
             continue
         rate = np.asarray(m[f"{key}_violation_rate"], float)
@@ -653,22 +672,25 @@ def _violations(b: Bundle) -> Section | None:
                                          f"{mission.get('upper', 1):.6g}]"),
             ("confidence", mission.get("confidence"))]))
     si, ui = m.get("state_violation_interval"), m.get("input_violation_interval")
-    mr, mi = m.get("mixed_violation_rate"), m.get("mixed_violation_interval")
+    row_groups = [g for g in ("output", "mixed") if m.get(f"{g}_violation_rate") is not None]
 
-    def mixed_cells(k: int) -> list[Cell]:
-        if mr is None:
-            return []
-        return [Cell(_fmt(mr[k]), "num"),
-                Cell(f"[{mi['lower'][k]:.4g}, {mi['upper'][k]:.4g}]" if mi else "—", "num")]
+    def row_cells(k: int) -> list[Cell]:
+        cells = []
+        for g in row_groups:
+            r, i = m[f"{g}_violation_rate"], m.get(f"{g}_violation_interval")
+            cells += [Cell(_fmt(r[k]), "num"),
+                      Cell(f"[{i['lower'][k]:.4g}, {i['upper'][k]:.4g}]" if i else "—", "num")]
+        return cells
 
     s.tables.append(Table("per step", ["k", "state rate", "state interval", "input rate",
                                        "input interval",
-                                       *(["mixed rate", "mixed interval"] if mr else [])], [
+                                       *[f"{g} {w}" for g in row_groups
+                                         for w in ("rate", "interval")]], [
         [Cell(str(k + 1), "num"), Cell(_fmt(sr), "num"),
          Cell(f"[{si['lower'][k]:.4g}, {si['upper'][k]:.4g}]" if si else "—", "num"),
          Cell(_fmt(ur), "num"),
          Cell(f"[{ui['lower'][k]:.4g}, {ui['upper'][k]:.4g}]" if ui else "—", "num"),
-         *mixed_cells(k)]
+         *row_cells(k)]
         for k, (sr, ur) in enumerate(zip(m["state_violation_rate"], m["input_violation_rate"],
                                          strict=True))], collapsed=True))
     return s

@@ -331,12 +331,18 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
         ("system", f"n = {n_} states, m = {m_} inputs"),
         ("states", states),
         ("inputs", inputs),
+        *([("outputs", ", ".join(problem.output_label(i)
+                                 for i in range(problem.output_map.p))
+            + f"  (y = C x + D u, C {_fmt(problem.outputs.C)}, D {_fmt(problem.outputs.D)})")]
+          if problem.outputs is not None else []),
         ("sampling", period),
         ("A", _fmt(problem.A)),
         ("B", _fmt(problem.B)),
         ("eigenvalues of A", f"{eig_text}  (spectral radius {np.max(np.abs(eig)):.4g})"),
         ("state constraints", rows(problem.X)),
         ("input constraints", rows(problem.U)),
+        *([("output constraints", f"{rows(problem.Y_out)} on y (lowered to mixed rows "
+            "H_y C x + H_y D u ≤ h)")] if problem.Y_out is not None else []),
         ("mixed constraints", mixed),
         ("stage constraint rows", str(problem.stage_constraints().n_rows)),
         *_disturbance_rows(problem),

@@ -98,6 +98,10 @@ FIELD_DOCS: dict[str, str] = {
                          "absent, no state constraints.",
     "Constraints.input": "The input constraint set U (polytopic, origin inside). Default: "
                          "absent, no input constraints.",
+    "Constraints.output": "A set on the outputs y = C x + D u (box/polytope/vertices/ball of "
+                          "norm 1 or inf, origin inside), lowered to the stage rows "
+                          "H_y C x + H_y D u ≤ h; taken by the tube methods and nominal. "
+                          "Default: absent, no output constraints.",
     "Constraints.mixed": "Rows of C x + D u ≤ b. Default: absent, no mixed constraints.",
     "MixedConstraints.C": "State coefficients C (rows × n).",
     "MixedConstraints.D": "Input coefficients D (rows × m).",
@@ -195,6 +199,12 @@ FIELD_DOCS: dict[str, str] = {
     "InitialStateSamples.file": "Path of the .npy file (k × n), relative to the spec's "
                                 "folder.",
     # --- labels
+    "Spec.outputs": "The outputs y = C x + D u with their names and units (what "
+                    "constraints.output constrains). Default: absent, y = x.",
+    "Outputs.C": "Output matrix C (p × n).",
+    "Outputs.D": "Feedthrough D (p × m). Default: zero.",
+    "Outputs.names": "One name per output. Default: y1…yp.",
+    "Outputs.units": "One unit per output. Default: none.",
     "Names.states": "One name per state. Default: x1…xn.",
     "Names.inputs": "One name per input. Default: u1…um.",
     "Units.states": "One unit per state (e.g. m, m/s). Default: none.",

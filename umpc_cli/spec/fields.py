@@ -32,6 +32,9 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     # tracking and online problem are implemented (core/synthesis/tracking.py)
     "reference": TRACKING,
     "simulation.reference": TRACKING,
+    # output rows are mixed rows H_y C x + H_y D u ≤ h of the stage set (3.3): the methods
+    # that read the stage set take them; ch. 4-7 tighten state and input sets only
+    "constraints.output": (*TUBES, "nominal"),
     "cost.P": METHODS,
     "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
     "feedback.K_f": ("tube-mayne-langson", "tube-rigid", "smpc-ppi"),
@@ -59,7 +62,13 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
 }
 """Field path → the methods that read it (all others refuse it)."""
 
-_WHY = {"cost.x_ref": "setpoint tracking is not implemented for it yet"}
+_WHY = {
+    "cost.x_ref": "setpoint tracking is not implemented for it yet; a setpoint is written "
+                  "reference: {r: [...], outputs: [...]} (with outputs: {C: I} for a state "
+                  "setpoint)",
+    "constraints.output": "output rows H_y C x + H_y D u ≤ h are mixed rows, and it "
+                          "tightens state and input sets only",
+}
 _TRACKING_WHY = {
     "tube-tvcs": "its terminal tightening g (3.20) is built on X_f, an RPI set around the "
                  "origin; an invariant set for tracking with time-varying cross-sections is "

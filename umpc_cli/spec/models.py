@@ -261,16 +261,20 @@ class MixedConstraints(_Model):
 
 
 class Constraints(_Model):
-    """State, input and mixed constraints; at least one group."""
+    """State, input, output (a set on y = Cx + Du) and mixed constraints; at least one
+    group."""
 
     state: SetSpec | None = None
     input: SetSpec | None = None
+    output: SetSpec | None = None
     mixed: MixedConstraints | None = None
 
     @model_validator(mode="after")
     def _at_least_one(self) -> Constraints:
-        if self.state is None and self.input is None and self.mixed is None:
-            raise PydanticCustomError("constraints", "give at least one of state, input, mixed")
+        if self.state is None and self.input is None and self.mixed is None \
+                and self.output is None:
+            raise PydanticCustomError("constraints",
+                                      "give at least one of state, input, output, mixed")
         return self
 
 
@@ -440,6 +444,15 @@ class Reference(_Model):
     outputs: Annotated[list[Name | Annotated[int, Field(ge=0)]], Field(min_length=1)] | None = None
 
 
+class Outputs(_Model):
+    """The outputs ``y = C x + D u`` (p of them), with their names and units."""
+
+    C: Matrix
+    D: Matrix | None = None
+    names: list[Name] | None = None
+    units: list[Unit] | None = None
+
+
 # --- root --------------------------------------------------------------------------------
 
 
@@ -462,6 +475,7 @@ class Spec(_Model):
     names: Names | None = None
     units: Units | None = None
     reference: Reference | None = None
+    outputs: Outputs | None = None
 
     @field_validator("version", mode="after")
     @classmethod

@@ -106,7 +106,8 @@ def check_spec(spec: Spec) -> list[Issue]:
         _check_initial_law(c, spec, spec.simulation.x0, n)
     elif spec.simulation.x0 is not None:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
-    _check_constraints(c, spec, n, m)
+    p_out = _check_outputs(c, spec, n, m)
+    _check_constraints(c, spec, n, m, p_out)
     _check_disturbance(c, spec, n)
     _check_labels(c, spec, n, m)
     _check_reference(c, spec, n)
@@ -194,12 +195,41 @@ def _check_cost(c: _Collector, spec: Spec, n: int, m: int) -> None:
         c.length("cost.x_ref", _arr(cost.x_ref), n, f" (n = {n})")
 
 
-def _check_constraints(c: _Collector, spec: Spec, n: int, m: int) -> None:
+def _check_outputs(c: _Collector, spec: Spec, n: int, m: int) -> int | None:
+    """``outputs``: C is p × n, D p × m, one name and unit per output, names distinct.
+    Returns p (n without outputs: y = x), ``None`` when C is malformed."""
+    o = spec.outputs
+    if o is None:
+        return n
+    C = _arr(o.C)
+    p = C.shape[0]
+    ok = c.shape("outputs.C", C, None, n, f" (C is p×n, n = {n})")
+    if o.D is not None:
+        ok &= c.shape("outputs.D", _arr(o.D), p, m, f" (D is p×m, C has p = {p} rows, m = {m})")
+    for key, v in (("names", o.names), ("units", o.units)):
+        if v is None:
+            continue
+        if len(v) != p:
+            c.add(f"outputs.{key}", f"expected {p} entries (one per row of outputs.C), "
+                  f"got {len(v)}")
+        elif key == "names" and len(set(v)) != len(v):
+            dup = next(x for x in v if v.count(x) > 1)
+            c.add("outputs.names", f"names must be distinct; '{dup}' appears {v.count(dup)} "
+                  "times")
+    return p if ok else None
+
+
+def _check_constraints(c: _Collector, spec: Spec, n: int, m: int, p: int | None = None
+                       ) -> None:
     con = spec.constraints
     if con.state is not None:
         _check_set(c, "constraints.state", con.state, n, "n", constraint=True)
     if con.input is not None:
         _check_set(c, "constraints.input", con.input, m, "m", constraint=True)
+    if con.output is not None and p is not None:
+        _check_set(c, "constraints.output", con.output, p,
+                   "p" if spec.outputs is not None else "p (y = x without outputs)",
+                   constraint=True)
     if con.mixed is not None:
         C, D, b = _arr(con.mixed.C), _arr(con.mixed.D), _arr(con.mixed.b)
         r = b.size

@@ -32,7 +32,7 @@ from umpc_cli.core.initial_state import (
     UniformBox,
     uniform_on_polytope,
 )
-from umpc_cli.core.problem import Problem, Reference
+from umpc_cli.core.problem import Outputs, Problem, Reference
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
@@ -345,6 +345,14 @@ def to_problem(loaded: LoadedSpec) -> Problem:
     mixed = None
     if con.mixed is not None:
         mixed = tuple(np.array(a) for a in (con.mixed.C, con.mixed.D, con.mixed.b))
+    outputs = None
+    if spec.outputs is not None:
+        o = spec.outputs
+        Cy = np.array(o.C, dtype=float)
+        Dy = np.zeros((Cy.shape[0], B.shape[1])) if o.D is None else np.array(o.D, dtype=float)
+        outputs = Outputs(Cy, Dy, tuple(o.names or ()), tuple(o.units or ()))
+    p_out = n if outputs is None else outputs.p
+    Y_out = constraint_polytope(con.output, p_out) if con.output is not None else None
     W, D = None, None
     if dist is not None:
         q = n if E is None else E.shape[1]
@@ -391,6 +399,8 @@ def to_problem(loaded: LoadedSpec) -> Problem:
         dt=sysm.dt if isinstance(sysm, ContinuousSystem) else None,
         set_probability=None if spec.disturbance is None else spec.disturbance.set_probability,
         reference=reference_of(spec, n),
+        outputs=outputs,
+        Y_out=Y_out,
     )
 
 

@@ -63,9 +63,8 @@ def register(app: typer.Typer) -> None:
             *([["initial states", law.describe()]] if law is not None else []),
             ["max state violation rate", f"{sv.max(initial=0):.4g}"],
             ["max input violation rate", f"{uv.max(initial=0):.4g}"],
-            *([["max mixed violation rate",
-                f"{max(doc['mixed_violation_rate'], default=0):.4g}"]]
-              if doc.get("mixed_violation_rate") is not None else []),
+            *[[f"max {g} violation rate", f"{max(doc[f'{g}_violation_rate'], default=0):.4g}"]
+              for g in ("output", "mixed") if doc.get(f"{g}_violation_rate") is not None],
             *[[f"max {k} excess (A x − b)", f"{v:.3g}"]
               for k, v in doc["max_excess"].items() if v is not None and v > 0],
             ["mission success rate", f"{doc['mission_success_rate']:.6g}"],

@@ -46,6 +46,8 @@ class SimulationSummary:
     max_excess: dict[str, float | None] = field(default_factory=dict)
     mixed_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no mixed rows)
     mixed_interval: tuple[np.ndarray, np.ndarray] | None = None
+    output_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no output set)
+    output_interval: tuple[np.ndarray, np.ndarray] | None = None
     disturbance_outside: dict[str, Any] | None = None  # methods that assume w ∈ W
 
 
@@ -70,8 +72,8 @@ def max_excess(P, X: np.ndarray) -> float | None:  # noqa: ANN001
 def mixed_excess(mixed: tuple[np.ndarray, np.ndarray, np.ndarray] | None, x: np.ndarray,
                  u: np.ndarray) -> np.ndarray | None:
     """``max_i (c_iᵀx_k + d_iᵀu_k − b_i)`` per run and step k = 0..T−1 of the rows of
-    ``constraints.mixed`` (outputs y = Cx + Du ≤ b, imposed on every pair (x_k, u_k) as
-    in (3.3)); ``None`` without mixed rows. Rows with ``b_i = +∞`` never bind."""
+    ``constraints.mixed`` or of ``constraints.output`` lowered (imposed on every pair
+    (x_k, u_k) as in (3.3)); ``None`` without such rows. Rows with ``b_i = +∞`` never bind."""
     if mixed is None:
         return None
     C, D, b = mixed
@@ -289,8 +291,9 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     R, T = res.u.shape[:2]
     sv = violations(p.X, res.x[:, 1:])
     uv = violations(p.U, res.u)
-    ex = mixed_excess(p.mixed, res.x, res.u)
-    mv = None if ex is None else ex > VIOLATION_TOL
+    row_ex = {g: e for g, e in (("mixed", mixed_excess(p.mixed, res.x, res.u)),
+                                ("output", mixed_excess(p.output_rows(), res.x, res.u)))
+              if e is not None}
     ks, ku = sv.sum(axis=0), uv.sum(axis=0)
     s_lo, s_hi = clopper_pearson_vec(ks, R, confidence)
     u_lo, u_hi = clopper_pearson_vec(ku, R, confidence)
@@ -302,13 +305,15 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
                                       ("input", p.U is not None, ku, u_lo, u_hi)):
         if present and group in risks:
             chance[group] = chance_verdicts(k / R, lo, hi, risks[group], R, confidence)
-    m_rate = m_iv = None
-    if mv is not None:
-        km = mv.sum(axis=0)
-        m_iv = clopper_pearson_vec(km, R, confidence)
-        m_rate = km / R
-        chance["mixed"] = chance_verdicts(m_rate, *m_iv, 0.0, R, confidence)
-    mission = ~sv.any(axis=1) if mv is None else ~(sv.any(axis=1) | mv.any(axis=1))
+    rates: dict[str, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
+    unsafe = sv.any(axis=1)
+    for group, ex in row_ex.items():  # rows of C x + D u ≤ b: hard, as in (3.3)
+        bad = ex > VIOLATION_TOL
+        km = bad.sum(axis=0)
+        rates[group] = (km / R, clopper_pearson_vec(km, R, confidence))
+        chance[group] = chance_verdicts(km / R, *rates[group][1], 0.0, R, confidence)
+        unsafe = unsafe | bad.any(axis=1)
+    mission = ~unsafe
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
     for check in CLOSED_LOOP_CHECKS.get(design.method, ()):
@@ -332,7 +337,10 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
                                                     mi.upper, confidence)),
         closed_loop_checks=checks,
         max_excess={"state": max_excess(p.X, res.x[:, 1:]), "input": max_excess(p.U, res.u),
-                    **({} if ex is None else {"mixed": max(0.0, float(ex.max(initial=0.0)))})},
-        mixed_violation_rate=m_rate, mixed_interval=m_iv,
+                    **{g: max(0.0, float(e.max(initial=0.0))) for g, e in row_ex.items()}},
+        mixed_violation_rate=rates.get("mixed", (None, None))[0],
+        mixed_interval=rates.get("mixed", (None, None))[1],
+        output_violation_rate=rates.get("output", (None, None))[0],
+        output_interval=rates.get("output", (None, None))[1],
         disturbance_outside=outside_doc(p, res.w) if design.method in ASSUMES_W else None,
     )

@@ -7,7 +7,7 @@ The rules:
 
 1. **Design checks** (assumption): every check of the design passes, for every command
    that designs (a ✗ is a negative verdict, exit 1).
-2. **Hard constraints** (claim, per group ``state``, ``input``, ``mixed``): no violation
+2. **Hard constraints** (claim, per group ``state``, ``input``, ``output``, ``mixed``): no violation
    at any step of any run, at any excess (a point 1e-15 outside counts).
 3. **Chance constraints** (claim, per group with a risk ε): at no step does the exact
    one-sided Clopper–Pearson lower bound of the violation rate, at the run's confidence,
@@ -122,7 +122,7 @@ def simulation_verdict(doc: dict[str, Any], design_checks: list[dict[str, Any]])
     runs = int(doc["runs"])
     chance = doc.get("chance_constraints") or {}
     excess = doc.get("max_excess") or {}
-    for name in ("state", "input", "mixed"):
+    for name in ("state", "input", "output", "mixed"):
         if name in chance:
             cases.append(_group_case(name, chance[name], runs, excess.get(name)))
     mission = chance.get("mission") or {}
