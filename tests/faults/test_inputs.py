@@ -43,15 +43,16 @@ def _samples_spec(folder: Path, file: str, method: str | None = None) -> Path:
 def test_bad_threshold_is_refused_before_any_work(value: str, tmp_path: Path,
                                                   monkeypatch: pytest.MonkeyPatch,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setattr("umpc_cli.pipeline.certify.make_design", lambda *a: pytest.fail("worked"))
+    monkeypatch.setattr("umpc_cli.pipeline.certify.obtain_design",
+                        lambda *a, **k: pytest.fail("worked"))
     code, _, err = _run(capsys, "verify-mwps", CH7, "--threshold", value, "-o", tmp_path)
     assert code == 2 and "--threshold" in err, err
 
 
 def test_nan_x0_is_refused_before_any_work(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                            capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setattr("umpc_cli.pipeline.comparison.make_design",
-                        lambda *a: pytest.fail("worked"))
+    monkeypatch.setattr("umpc_cli.pipeline.comparison.obtain_design",
+                        lambda *a, **k: pytest.fail("worked"))
     code, _, err = _run(capsys, "compare", EX1, "--methods", "tube-tvcs,tube-rigid",
                         "--x0", "nan,1", "-o", tmp_path)
     assert code == 2 and "--x0" in err, err
@@ -156,8 +157,8 @@ def test_oversized_runs_are_refused_before_any_work(args: list, needle: str, tmp
                                                     monkeypatch: pytest.MonkeyPatch,
                                                     capsys: pytest.CaptureFixture[str]) -> None:
     for module in ("stages", "certify"):
-        monkeypatch.setattr(f"umpc_cli.pipeline.{module}.make_design",
-                            lambda *a: pytest.fail("ran"))
+        monkeypatch.setattr(f"umpc_cli.pipeline.{module}.obtain_design",
+                            lambda *a, **k: pytest.fail("ran"))
     code, _, err = _run(capsys, *args, "-o", tmp_path)
     assert code == 3 and needle in err and "TimeLimitError" in err, err
 

@@ -72,7 +72,8 @@ def _check_between(out: Path, ref: Path, files: tuple[str, ...]) -> None:
 def _resume_and_compare(args: list[str], out: Path, ref: Path, files: tuple[str, ...]) -> None:
     assert main([*args, "-o", str(out), "--quiet"]) == 0
     same_artifacts(ref, out, *files)
-    assert sorted(p.name for p in out.iterdir()) == sorted(["manifest.json", *files])
+    assert sorted(p.name for p in out.iterdir() if p.name != ".designs") == sorted(
+        ["manifest.json", *files])  # and the design kept for the next command
 
 
 CASES = [(c, p) for c in COMMANDS for p in POINTS[c]]

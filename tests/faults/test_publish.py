@@ -97,7 +97,7 @@ def test_concurrent_run_is_refused_and_a_dead_holder_is_taken_over(
     (out / ".staging-simulate-1-ab").mkdir()
     assert main([*SIM, "--runs", "10", "-o", str(out)]) == 0
     assert sorted(p.name for p in out.iterdir()) == [
-        "manifest.json", "simulation.json", "trajectories.npz"]
+        ".designs", "manifest.json", "simulation.json", "trajectories.npz"]
 
 
 @pytest.fixture
@@ -127,14 +127,14 @@ def test_full_disk_keeps_the_previous_set(small_disk: Path,
     out = small_disk / "out"
     assert main([*SIM, "--runs", "40", "-o", str(out)]) == 0
     before = verify_folder(out)
-    snapshot = {p.name: p.read_bytes() for p in out.iterdir()}
+    snapshot = {p.name: p.read_bytes() for p in out.iterdir() if p.name != ".designs"}
     _fill(small_disk, 64 * 1024)
     capsys.readouterr()
     assert main([*SIM, "--runs", "3000", "-o", str(out)]) == 2
     assert "No space left on device" in _err(capsys)
     (small_disk / "filler").unlink()
     assert verify_folder(out) == before
-    left = {p.name for p in out.iterdir()} - {".chunks"}
+    left = {p.name for p in out.iterdir()} - {".chunks", ".designs"}
     assert left == set(snapshot) and all(
         (out / n).read_bytes() == b for n, b in snapshot.items())
 

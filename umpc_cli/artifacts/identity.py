@@ -83,6 +83,21 @@ def problem_identity(problem: Any) -> str:  # noqa: ANN401 - a core Problem
                         and not (f.name in OPTIONAL_FIELDS and getattr(problem, f.name) is None)})
 
 
+#: Problem fields a design never reads: the Monte Carlo sizes (``runs``, ``steps``) and the
+#: time budget. A design reused across commands is keyed by everything else.
+NOT_DESIGN_INPUTS = (*NOT_RESULTS, "runs", "steps")
+
+
+def design_key(problem: Any) -> str:  # noqa: ANN401 - a core Problem
+    """sha256 of what a method's design is computed from: the normalized problem's content
+    (spec bytes, files it reads, method, options, x₀, seed, law of w) but
+    :data:`NOT_DESIGN_INPUTS`, and the umpc version (another umpc may design otherwise)."""
+    return fingerprint({"umpc_version": umpc_cli.__version__, "problem": {
+        f.name: getattr(problem, f.name) for f in dataclasses.fields(problem)
+        if f.name not in NOT_DESIGN_INPUTS
+        and not (f.name in OPTIONAL_FIELDS and getattr(problem, f.name) is None)}})
+
+
 def run_identity(command: str, problem: Any, design: Any, **settings: Any) -> dict[str, Any]:  # noqa: ANN401
     """The metadata a resumable run is keyed by: the normalized problem's content (which
     includes the content of every file the spec reads), the spec's bytes, the design, the

@@ -35,7 +35,8 @@ def clean_leftovers(folder: Path) -> list[Path]:
     holds the lock, so none of them is being written)."""
     gone = []
     chunks = [] if (folder / ".chunks").is_symlink() else folder.glob(".chunks/*/.*.tmp")
-    for p in [*folder.glob(".*.tmp"), *chunks, *folder.glob(".staging-*")]:
+    designs = [] if (folder / ".designs").is_symlink() else folder.glob(".designs/.*.tmp")
+    for p in [*folder.glob(".*.tmp"), *chunks, *designs, *folder.glob(".staging-*")]:
         if p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
         else:

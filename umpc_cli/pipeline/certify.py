@@ -26,7 +26,7 @@ from umpc_cli.pipeline.stages import (
     assert_checks,
     check_initial_state,
     initial_state,
-    make_design,
+    obtain_design,
     output_dir,
     require_initial_law,
     select_policy,
@@ -147,9 +147,10 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     max_missions: int | None = None, chunk: int = CERTIFY_CHUNK,
                     progress=None,  # noqa: ANN001
                     executor: Executor | None = None,
-                    notice=None) -> CertificateRun:  # noqa: ANN001
+                    notice=None, redesign: bool = False) -> CertificateRun:  # noqa: ANN001
     """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure;
-    chunks run on ``executor`` (default in-process)."""
+    chunks run on ``executor`` (default in-process); the design kept in the folder is reused
+    unless ``redesign`` (:func:`~umpc_cli.pipeline.stages.obtain_design`)."""
     progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     problem = load_problem(spec, method=method, seed=seed)
@@ -175,7 +176,8 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
     length = length or int((problem.options.get("mission") or {}).get("length") or problem.steps)
     check_run_size("verify-mwps", chunk, length, problem.n, problem.m,  # a chunk at a time
                    "shorten the mission (--length)")
-    design = make_design(problem)
+    folder = output_dir(out, problem)
+    design = obtain_design(problem, folder, redesign=redesign, notice=notice)
     assert_checks(design)
     select_policy(design, policy)
     if problem.X is None:
@@ -189,7 +191,6 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
         raise BadInputError("--threshold is required: this method states no MWPS target")
     if threshold is not None:
         source = "--threshold"
-    folder = output_dir(out, problem)
     with folder_lock(folder):
         return _certify(design, problem, loaded, x0, folder, float(thr), source, confidence,
                         auto, count, max_missions, chunk, length, progress, executor, notice)

@@ -27,7 +27,7 @@ from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.pipeline.stages import (
     check_initial_state,
     initial_state,
-    make_design,
+    obtain_design,
     output_dir,
     simulate_chunks,
 )
@@ -96,10 +96,13 @@ COMPARE_CHUNK = 1000
 def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: int | None,
                    steps: int | None, seed: int | None, x0: list[float] | None,
                    progress=None, executor: Executor | None = None,  # noqa: ANN001
-                   write: bool = True) -> ComparisonRun:
+                   write: bool = True, notice=None,  # noqa: ANN001
+                   redesign: bool = False) -> ComparisonRun:
     """``umpc compare``: the same problem and disturbance samples under several methods;
     chunks run on ``executor`` (default in-process). ``write=False`` (``umpc.compare``
-    without ``out``): the same document, nothing written, no chunks kept (``path`` None)."""
+    without ``out``): the same document, nothing written, no chunks kept (``path`` None).
+    Each method's design kept in the folder is reused unless ``redesign``
+    (:func:`~umpc_cli.pipeline.stages.obtain_design`)."""
     progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     base = load_problem(spec, runs=runs, steps=steps, seed=seed)
@@ -128,7 +131,7 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
         for name, problem in problems.items():
             entry: dict[str, Any] | None = None  # what is known when a refusal comes
             try:
-                design = make_design(problem)
+                design = obtain_design(problem, folder, redesign=redesign, notice=notice)
                 failed = next((c for c in design.checks if not c.ok), None)
                 if failed is not None:
                     raise AssumptionError(f"check '{failed.name}' failed: {failed.detail}",

@@ -36,7 +36,7 @@ from umpc_cli.errors import (
     NegativeResultError,
     NumericalError,
 )
-from umpc_cli.pipeline.stages import make_design
+from umpc_cli.pipeline.stages import obtain_design
 from umpc_cli.report.controller import controller_document
 from umpc_cli.report.documents import design_document
 from umpc_cli.report.schemas import validate_document
@@ -66,9 +66,11 @@ def _close(a: Any, b: Any) -> bool:  # noqa: ANN401
     return x.shape == y.shape and bool(np.all(np.abs(x - y) <= 1e-9 * (1.0 + np.abs(y))))
 
 
-def rebuild_design(folder: Path, spec: Path | None) -> tuple[Design, dict[str, Any], str]:
-    """The design behind ``folder/design.json``, rebuilt from its spec and checked against
-    it; returns ``(design, design.json, sha256 of design.json)``."""
+def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
+                   notes: list[str] | None = None) -> tuple[Design, dict[str, Any], str]:
+    """The design behind ``folder/design.json``, rebuilt from its spec (or the authenticated
+    design kept in ``folder`` for that spec, unless ``redesign``) and checked against it;
+    returns ``(design, design.json, sha256 of design.json)``."""
     path = folder / "design.json"
     doc = read_json(path, kind="design")
     validate_document("design", doc, source=str(path))
@@ -86,7 +88,8 @@ def rebuild_design(folder: Path, spec: Path | None) -> tuple[Design, dict[str, A
         raise BadInputError(f"spec '{where}' is not the one {path} was designed from (sha256 "
                             f"{problem.spec_sha256[:12]}… ≠ {doc['spec_sha256'][:12]}…); run "
                             "umpc design again or pass --spec with the original file")
-    design = make_design(problem)
+    design = obtain_design(problem, folder, redesign=redesign,
+                           notice=None if notes is None else notes.append)
     again = design_document(design)
     for key in ("K", "P", "K_f", "sets", "tightening"):
         if not _close(again.get(key), doc.get(key)):
@@ -129,7 +132,8 @@ def verification_samples(regions: int) -> int:
 
 
 def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = None,
-               max_regions: int = 5000, max_seconds: float = 120.0) -> ExportRun:
+               max_regions: int = 5000, max_seconds: float = 120.0,
+               redesign: bool = False) -> ExportRun:
     """``umpc export``: controller.json (and, with ``--format c``, the C evaluator)."""
     if fmt not in FORMATS:
         raise BadInputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
@@ -145,9 +149,12 @@ def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = 
         return export_tables(folder, doc, target, fmt)
     if doc["method"] in NO_STATIONARY_LAW:
         raise BadInputError(f"export: {NO_STATIONARY_LAW[doc['method']]}")
-    design, _, sha = rebuild_design(folder, spec)
-    return export_design(design, sha, target, fmt, max_regions=max_regions,
-                         max_seconds=max_seconds)
+    notes: list[str] = []
+    design, _, sha = rebuild_design(folder, spec, redesign=redesign, notes=notes)
+    run = export_design(design, sha, target, fmt, max_regions=max_regions,
+                        max_seconds=max_seconds)
+    run.notes[:0] = notes
+    return run
 
 
 def export_design(design: Design, sha: str, target: Path, fmt: str, *,

@@ -4,16 +4,19 @@ report. Each command calls one function here and renders its result."""
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.identity import run_identity
+from umpc_cli.artifacts.designs import Rejected, design_path, load_design, save_design
+from umpc_cli.artifacts.identity import design_key, run_identity
 from umpc_cli.artifacts.lock import folder_lock
-from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.publish import artifact_set, read_manifest
 from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
+from umpc_cli.core.budget import Budget
 from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.initial_state import (
     EmpiricalStates,
@@ -34,7 +37,7 @@ from umpc_cli.core.verification.checks import (
 from umpc_cli.core.verification.verdict import design_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import STATS_PREFIX, SimulationChunks
-from umpc_cli.errors import AssumptionError, BadInputError, InfeasibleStateError
+from umpc_cli.errors import ArtifactError, AssumptionError, BadInputError, InfeasibleStateError
 from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.report.documents import design_document, simulation_document
 from umpc_cli.report.schemas import validate_document
@@ -89,6 +92,54 @@ def make_design(problem: Problem) -> Design:
     return design
 
 
+Notice = Callable[[str], None]
+
+
+def keep_design(folder: Path, design: Design, key: str) -> None:
+    """Keep a design whose checks all pass for the next command in ``folder``
+    (:mod:`umpc_cli.artifacts.designs`), without the command's time budget."""
+    if design.ok:
+        p = design.problem
+        save_design(folder, replace(design, problem=replace(p, budget=Budget())), key,
+                    method=p.method, spec_sha256=p.spec_sha256)
+
+
+def _reused_from(folder: Path, key: str, kept: Path) -> Path:
+    """``DIR/design.json`` when the manifest's design set is this very design, else the
+    kept file (a design kept by ``simulate`` etc. has no design.json)."""
+    try:
+        entry = ((read_manifest(folder) or {}).get("sets") or {}).get("design") or {}
+    except ArtifactError:
+        return kept
+    return folder / "design.json" if entry.get("design_key") == key else kept
+
+
+def obtain_design(problem: Problem, folder: Path | None, *, redesign: bool = False,
+                  notice: Notice | None = None) -> Design:
+    """The design of ``problem``: the one an earlier command kept in ``folder`` when its
+    :func:`~umpc_cli.artifacts.identity.design_key` (spec content, method, options, x₀,
+    seed, umpc version) is this problem's and it is authenticated — unless ``redesign`` —
+    else a fresh one (:func:`make_design`), kept for the next command. ``notice`` hears
+    which (reused, or a stored design refused and why). No ``folder``: a fresh design, not
+    kept (a call that writes nothing)."""
+    if folder is None:
+        return make_design(problem)
+    key = design_key(problem)
+    if not redesign:
+        got = load_design(folder, problem.method, key)
+        if isinstance(got, Design) and got.method == problem.method:
+            if notice is not None:
+                where = _reused_from(folder, key, design_path(folder, problem.method, key))
+                notice(f"design reused from {where} (same spec, method, options and umpc "
+                       "version; --redesign to design again)")
+            return replace(got, problem=problem)
+        if isinstance(got, Rejected) and notice is not None:
+            notice(f"stored design {got.path} not used ({got.reason}); designing again")
+    design = make_design(problem)
+    keep_design(folder, design, key)
+    return design
+
+
 @dataclass
 class DesignRun:
     problem: Problem
@@ -100,16 +151,19 @@ class DesignRun:
 def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
     """``umpc design``: design.json, written atomically."""
     problem = load_problem(spec, method=method)
+    folder = output_dir(out, problem)
     design = make_design(problem)
+    kept = replace(design, checks=list(design.checks))  # as simulate etc. design it
     design.checks.extend(initial_state_checks(design))
     doc = design_document(design)
     doc["verdict"] = design_verdict(doc["checks"]).as_dict()
     doc["spec_file"] = str(Path(spec).resolve())  # lets `umpc export` rebuild the online QP
     doc = validate_document("design", doc)
-    folder = output_dir(out, problem)
+    key = design_key(problem)
     with folder_lock(folder), artifact_set(folder, "design", spec_sha256=problem.spec_sha256,
-                                           method=problem.method) as staged:
+                                           method=problem.method, design_key=key) as staged:
         path = staged.write_json("design.json", doc)
+        keep_design(folder, kept, key)
     return DesignRun(problem, design, doc, path)
 
 
@@ -324,21 +378,22 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                    steps: int | None, seed: int | None, disturbance: str | None,
                    policy: str | None = None, progress=None,  # noqa: ANN001
                    chunk: int = 1000, executor: Executor | None = None,
-                   notice=None) -> SimulationRun:  # noqa: ANN001
+                   notice: Notice | None = None, redesign: bool = False) -> SimulationRun:
     """``umpc simulate``: simulation.json and trajectories.npz; chunks run on ``executor``
-    (default in-process)."""
+    (default in-process); the design kept in the folder is reused unless ``redesign``
+    (:func:`obtain_design`)."""
     progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
                            disturbance=disturbance)
     check_run_size("simulate", problem.runs, problem.steps, problem.n, problem.m)
-    design = make_design(problem)
+    folder = output_dir(out, problem)
+    design = obtain_design(problem, folder, redesign=redesign, notice=notice)
     select_policy(design, policy)
     t_design = time.perf_counter() - t0
     x0 = initial_state(problem)
     ctrl = check_initial_state(design, x0)
-    folder = output_dir(out, problem)
     with folder_lock(folder):
         store = ChunkStore(folder, "simulate", run_identity(
             "simulate", problem, design, seed=problem.seed, runs=problem.runs,

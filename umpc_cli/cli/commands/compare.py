@@ -11,6 +11,7 @@ from umpc_cli.cli.commands.options import (
     JsonOpt,
     OutOpt,
     QuietOpt,
+    RedesignOpt,
     RunsOpt,
     SchedulerOpt,
     SeedOpt,
@@ -48,7 +49,7 @@ def register(app: typer.Typer) -> None:
             "\\[default: simulation.x0 of the spec].")] = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-        time_limit: TimeLimitOpt = None,
+        time_limit: TimeLimitOpt = None, redesign: RedesignOpt = False,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
         from umpc_cli.distributed.cluster import cluster_options, open_executor
@@ -61,7 +62,8 @@ def register(app: typer.Typer) -> None:
         cluster = cluster_options(workers, scheduler)  # checked before any work
         with run_budget(o, time_limit), open_executor(cluster) as executor:
             run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
-                                 x0=_floats(x0), progress=o.progress, executor=executor)
+                                 x0=_floats(x0), progress=o.progress, executor=executor,
+                                 notice=o.print, redesign=redesign)
         rows, notes = [], []
         for name, e in run.document["methods"].items():
             dom = e.get("domain") or {}

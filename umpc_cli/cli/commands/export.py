@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, QuietOpt
+from umpc_cli.cli.commands.options import DebugOpt, JsonOpt, QuietOpt, RedesignOpt
 
 DirArg = Annotated[Path, typer.Argument(
     help="Output folder of umpc design (holds design.json).", show_default=False,
@@ -35,6 +35,7 @@ def register(app: typer.Typer) -> None:
             "--max-seconds", metavar="S", help="Time budget of the enumeration "
             "\\[default: 120].", show_default=False)] = 120.0,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
+        redesign: RedesignOpt = False,
     ) -> None:
         """Export the online controller: its parametric QP, the explicit law where it can
         be enumerated exactly within the budget, and a C evaluator of that law.
@@ -46,7 +47,7 @@ def register(app: typer.Typer) -> None:
 
         o = Output(json, quiet)
         run = run_export(folder, fmt, out, spec=spec, max_regions=max_regions,
-                         max_seconds=max_seconds)
+                         max_seconds=max_seconds, redesign=redesign)
         ex = run.document.get("explicit")
         if ex:
             en = ex["enumeration"]

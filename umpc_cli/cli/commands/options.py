@@ -57,3 +57,7 @@ SchedulerOpt = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS", show_default=False,
     help="Run the chunks on a running Dask cluster, e.g. tcp://127.0.0.1:8786 (exit 2 if "
     "it cannot be reached within UMPC_CONNECT_TIMEOUT seconds, default 5).")]
+RedesignOpt = Annotated[bool, typer.Option(
+    "--redesign", metavar="", show_default=False,
+    help="Design afresh instead of reusing the design kept in the output folder by an "
+    "earlier command for the same spec, method, options and umpc version.")]

@@ -13,6 +13,7 @@ from umpc_cli.cli.commands.options import (
     MethodOpt,
     OutOpt,
     QuietOpt,
+    RedesignOpt,
     RunsOpt,
     SchedulerOpt,
     SeedOpt,
@@ -39,7 +40,7 @@ def register(app: typer.Typer) -> None:
             "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-        time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
+        time_limit: TimeLimitOpt = None, junit: JunitOpt = None, redesign: RedesignOpt = False,
     ) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         import numpy as np
@@ -53,7 +54,8 @@ def register(app: typer.Typer) -> None:
                 open_executor(cluster) as executor:
             run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
                                  disturbance=disturbance, policy=policy, progress=o.progress,
-                                 executor=executor, notice=o.print)
+                                 executor=executor, notice=o.print,
+                                 redesign=redesign)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

@@ -13,6 +13,7 @@ from umpc_cli.cli.commands.options import (
     MethodOpt,
     OutOpt,
     QuietOpt,
+    RedesignOpt,
     SchedulerOpt,
     SeedOpt,
     SpecArg,
@@ -50,7 +51,7 @@ def register(app: typer.Typer) -> None:
             "mixture) \\[default: lp].")] = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
-        time_limit: TimeLimitOpt = None, junit: JunitOpt = None,
+        time_limit: TimeLimitOpt = None, junit: JunitOpt = None, redesign: RedesignOpt = False,
     ) -> None:
         """Estimate the mission-wide probability of safety and certify a lower bound.
 
@@ -69,7 +70,8 @@ def register(app: typer.Typer) -> None:
             run = run_certificate(spec, out, missions=missions, confidence=confidence,
                                   threshold=threshold, seed=seed, method=method, length=length,
                                   policy=policy, max_missions=max_missions, progress=o.progress,
-                                  executor=executor, notice=o.print)
+                                  executor=executor, notice=o.print,
+                                  redesign=redesign)
         d = run.document
         what = d["certifies"]
         rows = [
