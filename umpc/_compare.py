@@ -103,7 +103,8 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
             steps: int | None = None, seed: int | None = None, *, x0: Any = None,  # noqa: ANN401
             out: str | Path | bool | None = None, workers: int | None = None,
             scheduler: str | None = None, time_limit: float | None = None,
-            on_stage: OnStage | None = None, progress: Progress | None = None) -> Comparison:
+            on_stage: OnStage | None = None, progress: Progress | None = None,
+            redesign: bool = False) -> Comparison:
     """The problem of ``spec`` under each of ``methods`` from a common x₀ (``x0``, else
     the spec's ``simulation.x0``), every method drawing the same disturbances (run i from
     ``SeedSequence(seed, spawn_key=(i, 0))``): effective domains, the common closed-loop
@@ -118,7 +119,9 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
     resumes) in that folder; ``True``: in ``./umpc-out/<spec name>/`` as the command does;
     ``None``: write nothing (:meth:`Comparison.save` later). ``workers``, ``scheduler``,
     ``time_limit``, ``on_stage`` and ``progress``: as for every long call
-    (``docs/api.md``, "Long calls").
+    (``docs/api.md``, "Long calls"). With ``out``, each method's design kept there by an
+    earlier call or command for the same spec, method, options and umpc version is reused
+    (authenticated, as ``umpc compare``); ``redesign=True`` designs afresh.
 
     Raises
     ------
@@ -135,5 +138,6 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
     folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
     with running(time_limit, on_stage, workers, scheduler) as executor:
         run = run_comparison(path, folder, methods=names, runs=runs, steps=steps, seed=seed,
-                             x0=_x0(x0), progress=progress, executor=executor, write=write)
+                             x0=_x0(x0), progress=progress, executor=executor, write=write,
+                             redesign=redesign)
     return Comparison(to_jsonable(run.document), run.path)

@@ -35,12 +35,15 @@ class Export:
 
 def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI's --format
            out: str | Path | None = None, spec: str | Path | None = None,
-           max_regions: int = 5000, max_seconds: float = 120.0) -> Export:
+           max_regions: int = 5000, max_seconds: float = 120.0,
+           redesign: bool = False) -> Export:
     """Export the controller designed in ``folder`` (the output folder of ``umpc design`` or
     :meth:`Design.save`) into ``out`` (default ``folder``): its parametric QP, the explicit
     law where it is enumerated exactly within ``max_regions`` regions and ``max_seconds``,
     and with ``format="c"`` the C99 evaluator. The design is rebuilt from the spec
-    ``design.json`` records (or ``spec``), whose sha256 must match.
+    ``design.json`` records (or ``spec``), whose sha256 must match — or, unless
+    ``redesign``, the authenticated design an earlier command kept in ``folder`` for that
+    spec (``notes`` then says "design reused from ...").
 
     Raises
     ------
@@ -53,5 +56,5 @@ def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI'
     """
     run = run_export(Path(folder), format, None if out is None else Path(out),
                      spec=None if spec is None else Path(spec), max_regions=max_regions,
-                     max_seconds=max_seconds)
+                     max_seconds=max_seconds, redesign=redesign)
     return Export(to_jsonable(run.document), list(run.paths), list(run.notes))
