@@ -118,6 +118,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
                                           "upper": s.output_interval[1]}}),
         **({} if s.disturbance_outside is None else {
             "disturbance_outside": s.disturbance_outside}),
+        **({} if s.tracking is None else {"tracking": s.tracking}),
         "mission_success_rate": s.mission_success_rate,
         "max_excess": s.max_excess,
         "mean_cost": s.mean_cost,

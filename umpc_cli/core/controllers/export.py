@@ -125,6 +125,12 @@ def export_qp(design: Design) -> ExportedQP:
     BadInputError
         For a method without a stationary parametric law (the message says why).
     """
+    if "tracking" in design.data:
+        raise BadInputError(
+            f"export: {design.method} with a reference (MPC for tracking) is not exported: "
+            "its QP's parameter is (x, θ_r), θ_r the target of the setpoint r — itself the "
+            "solution of the target QP (core/synthesis/tracking.py) — so no law u(x, r) of "
+            "the exported form exists; design without reference to export the regulator")
     try:
         fn = _EXPORTS[design.method]
     except KeyError:

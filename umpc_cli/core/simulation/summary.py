@@ -49,6 +49,7 @@ class SimulationSummary:
     output_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no output set)
     output_interval: tuple[np.ndarray, np.ndarray] | None = None
     disturbance_outside: dict[str, Any] | None = None  # methods that assume w ∈ W
+    tracking: dict[str, Any] | None = None  # setpoint tracking (core/simulation/tracking.py)
 
 
 def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # noqa: ANN001
@@ -343,4 +344,14 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         output_violation_rate=rates.get("output", (None, None))[0],
         output_interval=rates.get("output", (None, None))[1],
         disturbance_outside=outside_doc(p, res.w) if design.method in ASSUMES_W else None,
+        tracking=_tracking(design, res),
     )
+
+
+def _tracking(design: Design, res: ClosedLoopResult) -> dict | None:
+    """The tracking block (:mod:`.tracking`) when the design tracks a reference."""
+    if "tracking" not in design.data:
+        return None
+    from umpc_cli.core.simulation.tracking import tracking_summary
+
+    return tracking_summary(design, res.x, res.u, res.status, SolveStatus.OPTIMAL.code)
