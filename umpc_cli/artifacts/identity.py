@@ -72,7 +72,7 @@ def design_identity(design: Any) -> str:  # noqa: ANN401 - a core Design
 NOT_RESULTS = ("budget",)
 #: Problem fields added later, left out while unset (``None``) so that the keys of runs
 #: that do not use them stay what they were (a point x₀ has no ``initial_state`` law).
-OPTIONAL_FIELDS = ("initial_state",)
+OPTIONAL_FIELDS = ("initial_state", "reference")
 
 
 def problem_identity(problem: Any) -> str:  # noqa: ANN401 - a core Problem

@@ -147,13 +147,14 @@ def run_certificate(spec: Path, out: Path | None, *, missions: str | None, confi
                     max_missions: int | None = None, chunk: int = CERTIFY_CHUNK,
                     progress=None,  # noqa: ANN001
                     executor: Executor | None = None,
-                    notice=None, redesign: bool = False) -> CertificateRun:  # noqa: ANN001
+                    notice=None, redesign: bool = False,  # noqa: ANN001
+                    reference: str | None = None) -> CertificateRun:
     """``umpc verify-mwps``: fixed-n Clopper–Pearson, or (``auto``) the sequential procedure;
     chunks run on ``executor`` (default in-process); the design kept in the folder is reused
     unless ``redesign`` (:func:`~umpc_cli.pipeline.stages.obtain_design`)."""
     progress = stage_progress(progress)  # each loop a stage of the budget
     executor = executor if executor is not None else InProcess()
-    problem = load_problem(spec, method=method, seed=seed)
+    problem = load_problem(spec, method=method, seed=seed, reference=reference)
     loaded = load_document(spec)
     if not 0.0 < confidence < 1.0:
         raise BadInputError(f"--confidence must lie in (0, 1), got {confidence}")

@@ -97,7 +97,7 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
                    steps: int | None, seed: int | None, x0: list[float] | None,
                    progress=None, executor: Executor | None = None,  # noqa: ANN001
                    write: bool = True, notice=None,  # noqa: ANN001
-                   redesign: bool = False) -> ComparisonRun:
+                   redesign: bool = False, reference: str | None = None) -> ComparisonRun:
     """``umpc compare``: the same problem and disturbance samples under several methods;
     chunks run on ``executor`` (default in-process). ``write=False`` (``umpc.compare``
     without ``out``): the same document, nothing written, no chunks kept (``path`` None).
@@ -118,7 +118,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
     problems: dict[str, Problem] = {}
     for name in methods:  # refusals that need no computation (unused fields, steps)
         try:
-            problems[name] = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed)
+            problems[name] = load_problem(spec, method=name, runs=runs, steps=steps, seed=seed,
+                                          reference=reference)
         except SpecError as exc:
             result[name] = refused("; ".join(f"{i.path}: {i.message}" for i in exc.issues))
         except BadInputError as exc:

@@ -378,7 +378,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                    steps: int | None, seed: int | None, disturbance: str | None,
                    policy: str | None = None, progress=None,  # noqa: ANN001
                    chunk: int = 1000, executor: Executor | None = None,
-                   notice: Notice | None = None, redesign: bool = False) -> SimulationRun:
+                   notice: Notice | None = None, redesign: bool = False,
+                   reference: str | None = None) -> SimulationRun:
     """``umpc simulate``: simulation.json and trajectories.npz; chunks run on ``executor``
     (default in-process); the design kept in the folder is reused unless ``redesign``
     (:func:`obtain_design`)."""
@@ -386,7 +387,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
     executor = executor if executor is not None else InProcess()
     t0 = time.perf_counter()
     problem = load_problem(spec, method=method, runs=runs, steps=steps, seed=seed,
-                           disturbance=disturbance)
+                           disturbance=disturbance, reference=reference)
     check_run_size("simulate", problem.runs, problem.steps, problem.n, problem.m)
     folder = output_dir(out, problem)
     design = obtain_design(problem, folder, redesign=redesign, notice=notice)

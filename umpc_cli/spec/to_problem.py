@@ -445,6 +445,66 @@ def reference_of(spec: Spec, n: int) -> Reference | None:
     return Reference(r, tuple(idx), steps)
 
 
+def override_reference(text: str, problem: Problem, loaded: LoadedSpec) -> Reference:
+    """``--reference``: ``R`` (a constant setpoint, entries comma-separated) or a schedule
+    ``STEP:R;STEP:R;…`` (steps strictly increasing in ``0..steps−1``; the first at 0),
+    on the spec's tracked outputs (``reference.outputs``, default all).
+
+    Raises
+    ------
+    BadInputError
+        The method does not track, or the text is not such a schedule (the message says
+        which part).
+    """
+    from umpc_cli.spec.fields import TRACKING, why_unused
+
+    flag = "--reference"
+    if problem.method not in TRACKING:
+        raise BadInputError(f"{flag}: method {problem.method} does not track a setpoint "
+                            f"({why_unused('reference', problem.method)}); it is used by "
+                            f"{', '.join(TRACKING)}")
+    n = problem.n
+    idx = tracked_indices(loaded.spec, n) or []
+    names = output_names(loaded.spec, n)
+    size = len(idx)
+
+    def vector(part: str) -> np.ndarray:
+        try:
+            v = np.array([float(t) for t in part.split(",")], dtype=float)
+        except ValueError:
+            raise BadInputError(f"{flag}: {part!r} is not a comma-separated list of numbers"
+                                ) from None
+        if v.size != size or not np.all(np.isfinite(v)):
+            raise BadInputError(f"{flag}: {part!r} has {v.size} entries; expected {size} "
+                                f"finite numbers (one per tracked output: "
+                                f"{', '.join(names[i] for i in idx)})")
+        return v
+
+    text = text.strip()
+    if ":" not in text:
+        r = vector(text)
+        return Reference(r, tuple(idx), ((0, r),))
+    sched: list[tuple[int, np.ndarray]] = []
+    for piece in text.split(";"):
+        step_text, sep, r_text = piece.partition(":")
+        try:
+            step = int(step_text)
+        except ValueError:
+            raise BadInputError(f"{flag}: {piece!r}: expected STEP:R with an integer step"
+                                ) from None
+        if step < 0 or step >= problem.steps:
+            raise BadInputError(f"{flag}: step {step} is out of range: the simulation has "
+                                f"steps 0..{problem.steps - 1}")
+        if sched and step <= sched[-1][0]:
+            raise BadInputError(f"{flag}: steps must increase strictly: {step} follows "
+                                f"{sched[-1][0]}")
+        sched.append((step, vector(r_text)))
+    if sched[0][0] != 0:
+        raise BadInputError(f"{flag}: the schedule must start at step 0 (it starts at "
+                            f"{sched[0][0]})")
+    return Reference(sched[0][1], tuple(idx), tuple(sched))
+
+
 def _steps(spec: Spec) -> int:
     """``simulation.steps``; smpc-mwps without it simulates one mission (its length), as
     it has no law after the mission."""
@@ -478,6 +538,7 @@ def load_problem(
     steps: int | None = None,
     seed: int | None = None,
     horizon: int | None = None,
+    reference: str | None = None,
 ) -> Problem:
     """Load a spec and build its :class:`Problem`, with the CLI overrides applied.
 
@@ -521,6 +582,9 @@ def load_problem(
             raise BadInputError(conflict)
         if conflict:  # the default steps: one mission
             changes["steps"] = length
+    if reference is not None:
+        changes["reference"] = override_reference(
+            reference, replace(problem, **changes) if changes else problem, loaded)
     if disturbance is not None:  # drawn on d, then mapped by E (w = E d)
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
         changes["distribution"] = with_input(problem.E, None, law)[1]

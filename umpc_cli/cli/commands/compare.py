@@ -12,6 +12,7 @@ from umpc_cli.cli.commands.options import (
     OutOpt,
     QuietOpt,
     RedesignOpt,
+    ReferenceOpt,
     RunsOpt,
     SchedulerOpt,
     SeedOpt,
@@ -47,6 +48,7 @@ def register(app: typer.Typer) -> None:
         x0: Annotated[str | None, typer.Option(
             "--x0", metavar="X0", help="Common initial state, e.g. '48,-7' "
             "\\[default: simulation.x0 of the spec].")] = None,
+        reference: ReferenceOpt = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None, redesign: RedesignOpt = False,
@@ -63,7 +65,8 @@ def register(app: typer.Typer) -> None:
         with run_budget(o, time_limit), open_executor(cluster) as executor:
             run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
                                  x0=_floats(x0), progress=o.progress, executor=executor,
-                                 notice=o.print, redesign=redesign)
+                                 notice=o.print, redesign=redesign,
+                                 reference=reference)
         rows, notes = [], []
         for name, e in run.document["methods"].items():
             dom = e.get("domain") or {}

@@ -61,3 +61,8 @@ RedesignOpt = Annotated[bool, typer.Option(
     "--redesign", metavar="", show_default=False,
     help="Design afresh instead of reusing the design kept in the output folder by an "
     "earlier command for the same spec, method, options and umpc version.")]
+ReferenceOpt = Annotated[str | None, typer.Option(
+    "--reference", metavar="R|STEP:R;...",
+    help="Setpoint of the tracked outputs (reference.outputs): R (entries comma-separated) "
+    "or a piecewise-constant schedule STEP:R;STEP:R (first step 0, steps increasing), e.g. "
+    "'0:1;100:-0.5' (tube-rigid, nominal) \\[default: reference / simulation.reference].")]

@@ -14,6 +14,7 @@ from umpc_cli.cli.commands.options import (
     OutOpt,
     QuietOpt,
     RedesignOpt,
+    ReferenceOpt,
     RunsOpt,
     SchedulerOpt,
     SeedOpt,
@@ -38,6 +39,7 @@ def register(app: typer.Typer) -> None:
         disturbance: Annotated[str | None, typer.Option(
             "--disturbance", help="Draw w as: uniform, vertices, gaussian, truncated_gaussian, "
             "moments, samples \\[default: the spec's disturbance.distribution].")] = None,
+        reference: ReferenceOpt = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None, junit: JunitOpt = None, redesign: RedesignOpt = False,
@@ -55,7 +57,8 @@ def register(app: typer.Typer) -> None:
             run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
                                  disturbance=disturbance, policy=policy, progress=o.progress,
                                  executor=executor, notice=o.print,
-                                 redesign=redesign)
+                                 redesign=redesign,
+                                 reference=reference)
         doc = run.document
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]

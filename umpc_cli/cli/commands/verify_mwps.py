@@ -14,6 +14,7 @@ from umpc_cli.cli.commands.options import (
     OutOpt,
     QuietOpt,
     RedesignOpt,
+    ReferenceOpt,
     SchedulerOpt,
     SeedOpt,
     SpecArg,
@@ -49,6 +50,7 @@ def register(app: typer.Typer) -> None:
         policy: Annotated[str | None, typer.Option(
             "--policy", help="mwcc-dp: which policy to run (lp, lagrangian, unconstrained, "
             "mixture) \\[default: lp].")] = None,
+        reference: ReferenceOpt = None,
         workers: WorkersOpt = None, scheduler: SchedulerOpt = None,
         json: JsonOpt = False, quiet: QuietOpt = False, debug: DebugOpt = False,
         time_limit: TimeLimitOpt = None, junit: JunitOpt = None, redesign: RedesignOpt = False,
@@ -71,7 +73,8 @@ def register(app: typer.Typer) -> None:
                                   threshold=threshold, seed=seed, method=method, length=length,
                                   policy=policy, max_missions=max_missions, progress=o.progress,
                                   executor=executor, notice=o.print,
-                                  redesign=redesign)
+                                  redesign=redesign,
+                                  reference=reference)
         d = run.document
         what = d["certifies"]
         rows = [

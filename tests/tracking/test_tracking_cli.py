@@ -1,0 +1,81 @@
+"""Tracking on the command line: bad references exit 2 naming the field, before any work;
+simulation.json carries the targets, settling steps and offsets."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from umpc_cli.cli.app import main
+
+ROOT = Path(__file__).resolve().parents[2]
+MOTOR = ROOT / "configs" / "examples" / "dc_motor_tracking.yaml"
+TEXT = MOTOR.read_text()
+
+
+def _spec(tmp_path: Path, old: str, new: str) -> Path:
+    assert old in TEXT
+    p = tmp_path / "motor.yaml"
+    p.write_text(TEXT.replace(old, new))
+    return p
+
+
+@pytest.mark.parametrize(("old", "new", "field"), [
+    ("  r: [1.0]\n", "  r: [1.0, 0.0]\n", "reference.r"),
+    ("  outputs: [angle]", "  outputs: [torque]", "reference.outputs[0]"),
+    ("  outputs: [angle]", "  outputs: [5]", "reference.outputs[0]"),
+    ("{step: 100, r: [-0.5]}", "{step: 100, r: [-0.5, 1]}", "simulation.reference[1].r"),
+    ("{step: 100, r: [-0.5]}", "{step: 0, r: [-0.5]}", "simulation.reference[1].step"),
+    ("{step: 100, r: [-0.5]}", "{step: 200, r: [-0.5]}", "simulation.reference[1].step"),
+])
+def test_bad_reference_is_exit_2_naming_the_field(tmp_path: Path, capsys, old: str,  # noqa: ANN001
+                                                  new: str, field: str) -> None:
+    spec = _spec(tmp_path, old, new)
+    for cmd in ("validate", "simulate"):
+        args = [cmd, str(spec)] + (["-o", str(tmp_path / "o")] if cmd != "validate" else [])
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert field in err and "line" in err and "Traceback" not in err, err
+    assert not (tmp_path / "o" / "simulation.json").exists()
+
+
+@pytest.mark.parametrize(("value", "says"), [
+    ("1,2", "expected 1 finite numbers"), ("0:1;0:2", "increase strictly"),
+    ("5:1", "start at step 0"), ("0:1;300:2", "out of range"), ("x", "not a comma"),
+])
+def test_bad_reference_option_is_exit_2(tmp_path: Path, capsys, value: str,  # noqa: ANN001
+                                        says: str) -> None:
+    assert main(["simulate", str(MOTOR), "-o", str(tmp_path), "--reference", value,
+                 "--runs", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "--reference" in err and says in err, err
+    assert not (tmp_path / "simulation.json").exists()
+
+
+def test_a_method_that_does_not_track_refuses_the_option(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    spec = tmp_path / "reg.yaml"
+    spec.write_text(TEXT.split("reference:\n  r:")[0] + "simulation: {x0: [0, 0], steps: 20}\n")
+    assert main(["simulate", str(spec), "-o", str(tmp_path), "--method", "tube-tvcs",
+                 "--reference", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "--reference" in err and "tube-tvcs" in err and "tube-rigid" in err, err
+
+
+def test_simulation_json_reports_targets_and_settling(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    assert main(["simulate", str(MOTOR), "-o", str(tmp_path), "--runs", "4",
+                 "--reference", "0:1;100:2.5", "--json"]) == 0
+    doc = json.loads((tmp_path / "simulation.json").read_text())
+    t = doc["tracking"]
+    assert t["outputs"] == ["angle"] and t["infeasible_steps"] == 0
+    first, second = t["segments"]
+    assert (first["start"], first["end"], second["start"], second["end"]) == (0, 100, 100, 200)
+    assert first["target"]["admissible"] and not second["target"]["admissible"]
+    assert second["target"]["y_s"][0] < 2.0  # the angle limit, tightened
+    assert first["settling_step"]["unsettled_runs"] == 0
+    assert 0 < first["settling_step"]["max"] < 100
+    assert len(first["settling_step"]["per_run"]) == 4
+    assert first["offset"]["to_r"][0] < 0.02
+    assert second["offset"]["to_target"][0] < 0.02 and second["offset"]["to_r"][0] > 0.5
+    assert len(t["error_per_step"]["max"]) == 200
