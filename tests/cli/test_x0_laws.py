@@ -237,7 +237,7 @@ def test_a_point_x0_is_unchanged(tmp_path: Path, capsys: pytest.CaptureFixture[s
     import dataclasses
 
     fields = {f.name: getattr(p, f.name) for f in dataclasses.fields(p)
-              if f.name not in ("budget", "initial_state")}
+              if f.name not in ("budget", "initial_state", "reference")}
     assert problem_identity(p) == fingerprint(fields)
 
 

@@ -27,29 +27,33 @@ def design(problem: Problem) -> Design:
     raise_on_failure(checks, METHOD)
     Y = problem.stage_constraints()
     eta = Y.eta(g.K)
-    with timer("X_f (maximal PI)"):
-        res = max_pi(problem.A + problem.B @ g.K, HPolytope(eta, np.ones(Y.n_rows)),
-                     max_iter=int(problem.options.get("max_iterations", 200)), name="X_f")
-    X_f = HPolytope(res.set.A / res.set.b[:, None], np.ones(res.set.n_facets))
-    checks.append(Check("X_f finitely determined", True, res.iterations,
-                        f"{res.iterations} iterations, {X_f.n_facets} facets"))
     n, m, N = problem.n, problem.m, problem.N
-    sets, data, sets_info = {"X_f": X_f}, {"eta": eta, "Y": Y}, {}
-    size = {"variables": (N + 1) * n + N * m, "equalities": (N + 1) * n,
-            "inequalities": X_f.n_facets + N * Y.n_rows}
-    if problem.reference is not None:  # Limon et al. (2008): MPC for tracking
+    data, sets_info = {"eta": eta, "Y": Y}, {}
+    if problem.reference is not None:  # Limon et al. (2008): MPC for tracking, Ω_λ for X_f
         from umpc_cli.core.synthesis.tracking import design_tracking
 
         with timer("Omega_t (invariant set for tracking)"):
             tr = design_tracking(problem, Y, np.zeros(Y.n_rows), g.K, g.P)
         checks += tr.checks
         raise_on_failure(checks, METHOD)
-        sets["Omega_t"], sets_info["Omega_t"], data["tracking"] = tr.Omega, tr.info, tr
-        size["variables"] += tr.ss.dim
-        size["inequalities"] = tr.Omega.n_facets + N * Y.n_rows
+        sets, sets_info["Omega_t"], data["tracking"] = {"Omega_t": tr.Omega}, tr.info, tr
+        size = {"variables": (N + 1) * n + N * m + tr.ss.dim, "equalities": (N + 1) * n,
+                "inequalities": tr.Omega.n_facets + N * Y.n_rows}
+        info = {"Omega_t_iterations": tr.info["iterations"]}
+    else:
+        with timer("X_f (maximal PI)"):
+            res = max_pi(problem.A + problem.B @ g.K, HPolytope(eta, np.ones(Y.n_rows)),
+                         max_iter=int(problem.options.get("max_iterations", 200)), name="X_f")
+        X_f = HPolytope(res.set.A / res.set.b[:, None], np.ones(res.set.n_facets))
+        checks.append(Check("X_f finitely determined", True, res.iterations,
+                            f"{res.iterations} iterations, {X_f.n_facets} facets"))
+        sets = {"X_f": X_f}
+        size = {"variables": (N + 1) * n + N * m, "equalities": (N + 1) * n,
+                "inequalities": X_f.n_facets + N * Y.n_rows}
+        info = {"X_f_iterations": res.iterations}
     return Design(
         method=METHOD, problem=problem, K=g.K, P=g.P, sets=sets,
         tightening={}, checks=checks, qp_size=size, sets_info=sets_info,
-        timings_s=timer.timings, info={"X_f_iterations": res.iterations},
+        timings_s=timer.timings, info=info,
         data=data,
     )
