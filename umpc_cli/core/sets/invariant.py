@@ -49,6 +49,7 @@ def max_rpi(
     tol: Tolerances = DEFAULT_TOLERANCES,
     name: str = "X_f",
     progress: Callable[[str], None] | None = None,
+    max_facets: int | None = None,
 ) -> InvariantSetResult:
     """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
 
@@ -57,7 +58,8 @@ def max_rpi(
     dropped at once (it stays implied, since the iterates shrink); when every row of a
     step is implied, ``X_{j+1} = X_j`` and the set is finitely determined.
 
-    Strictly certified: the result carries the independent certificate
+    Strictly certified (but a set over ``max_facets``, returned as found for the caller to
+    refuse): the result carries the independent certificate
     (:func:`certify_rpi`, fresh LPs over the set). A row dropped as implied "up to
     ``τ = tol.containment·max(1, |rhs|)``" may leave a facet margin down to −τ, and a
     margin of exactly 0 is ±1e-16 after rounding (e.g. rescaling rows); unless every margin
@@ -77,6 +79,8 @@ def max_rpi(
     """
     scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
     res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0, progress)
+    if max_facets is not None and res.set.n_facets > max_facets:
+        return res  # over the caller's budget: refused there, neither certified nor rerun
     cert = certify_rpi(A_K, res.set, W)
     if cert.worst >= _ROOM * scale:
         return replace(res, certificate=cert)
@@ -153,9 +157,12 @@ def _bounding_box(lp: PolytopeLP, n: int) -> tuple[np.ndarray, np.ndarray] | Non
 def max_pi(
     A: np.ndarray, X0: HPolytope, *, max_iter: int = 200, tol: Tolerances = DEFAULT_TOLERANCES,
     name: str = "Z_f", progress: Callable[[str], None] | None = None,
+    max_facets: int | None = None,
 ) -> InvariantSetResult:
-    """Maximal positively invariant set of ``z⁺ = A z`` in ``X_0`` (no disturbance)."""
-    return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name, progress=progress)
+    """Maximal positively invariant set of ``z⁺ = A z`` in ``X_0`` (no disturbance); with
+    ``max_facets``, a set of more facets is returned uncertified (for the caller to refuse)."""
+    return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name, progress=progress,
+                   max_facets=max_facets)
 
 
 @dataclass(frozen=True, slots=True)

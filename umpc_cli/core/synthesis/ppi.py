@@ -212,11 +212,14 @@ def tightened_sets(
 def terminal_set(
     A_Kf: np.ndarray, K_f: np.ndarray, Z: HPolytope, V: HPolytope, *,
     tol: Tolerances = DEFAULT_TOLERANCES, max_iter: int = 200,
+    max_facets: int | None = None,
 ) -> InvariantSetResult:
     """``Z_f``: maximal PI set of ``z⁺ = A_{K_f} z`` in ``Z ∩ {z : K_f z ∈ V}`` (4.27),
-    shrunk by the certificate room (:func:`terminal_constraints` with ``room=True``)."""
+    shrunk by the certificate room (:func:`terminal_constraints` with ``room=True``); a set
+    over ``max_facets`` is returned uncertified (:func:`~umpc_cli.core.sets.invariant.
+    max_rpi`), for the caller to replace."""
     return max_pi(A_Kf, terminal_constraints(K_f, Z, V, room=True), tol=tol,
-                  max_iter=max_iter, name="Z_f")
+                  max_iter=max_iter, name="Z_f", max_facets=max_facets)
 
 
 def terminal_constraints(K_f: np.ndarray, Z: HPolytope, V: HPolytope, *,
@@ -258,7 +261,8 @@ def bounded_terminal_set(
 
     Y = terminal_constraints(K_f, Z, V, room=True)
     try:
-        res = terminal_set(A_Kf, K_f, Z, V, tol=tol, max_iter=max_iter)
+        res = terminal_set(A_Kf, K_f, Z, V, tol=tol, max_iter=max_iter,
+                           max_facets=max_facets)
     except NotConvergedError:
         res = None
     if res is not None and res.set.n_facets <= max_facets:

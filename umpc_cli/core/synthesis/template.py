@@ -147,14 +147,22 @@ def template_rpi(
     try:
         omega, c = contractive_start(A_K, W, F, rows, P, max_facets, name)
     except AssumptionError as too_large:
-        if progress is not None:
-            progress(f"{name}: λ-contractive start too large; Trodden LP on {len(P)} normals")
-        try:
-            res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
-        except AssumptionError:
-            raise too_large from None  # it names the remedy: raise max_facets
-        P, q = res.R.A, res.q
-    else:
+        start = modal_start(A_K, W, max_facets)
+        if start is None:
+            if progress is not None:
+                progress(f"{name}: λ-contractive start too large; Trodden LP on {len(P)} "
+                         "normals")
+            try:
+                res = trodden_lp(A_K, P, W.support(P), tol=tol, name=name)
+            except AssumptionError:
+                raise _over_budget(too_large, A_K, max_facets) from None
+            omega = None
+            P, q = res.R.A, res.q
+        else:
+            omega, c = start
+            if progress is not None:
+                progress(f"{name}: modal λ-contractive start, {omega.n_facets} facets")
+    if omega is not None:
         P = add_new(omega.A, P)[:max_facets]
         q = c * PolytopeLP(omega.A, omega.b, tol=tol).support(P, what=f"{name} start")
         q = policy_iteration(A_K, P, q, W.support(P), tol=tol, progress=progress, name=name)
@@ -241,6 +249,130 @@ def _multipliers(P: np.ndarray, q: np.ndarray, res, y: np.ndarray) -> np.ndarray
     return lam
 
 
+#: Modal coordinates are used only while ``cond(T)`` stays below this (else rounding in
+#: ``T⁻¹`` would blur the contraction).
+MAX_MODAL_COND = 1e8
+
+
+def modal_blocks(A_K: np.ndarray) -> tuple[np.ndarray, list[tuple[slice, float]]] | None:
+    """Real modal coordinates of ``A_K``: ``T`` with ``T⁻¹A_K T`` block diagonal, a 1×1
+    block ``λ`` per real eigenvalue and the 2×2 block ``r·Rot(−θ)`` (``[vr, vi]`` of the
+    eigenvector of ``re^{iθ}``, θ > 0) per complex pair; returns ``(T⁻¹, [(rows, r)])``, or
+    ``None`` when A_K is not (well) diagonalizable (``cond(T) > MAX_MODAL_COND``)."""
+    ev, V = np.linalg.eig(A_K)
+    n = A_K.shape[0]
+    scale = max(1.0, float(np.abs(ev).max(initial=0.0)))
+    cols: list[np.ndarray] = []
+    blocks: list[tuple[slice, float]] = []
+    for i in np.argsort(-np.abs(ev), kind="stable"):
+        lam, v = ev[i], V[:, i]
+        if abs(lam.imag) <= 1e-12 * scale:
+            blocks.append((slice(len(cols), len(cols) + 1), abs(lam.real)))
+            cols.append(np.real(v) / max(np.linalg.norm(np.real(v)), 1e-300))
+        elif lam.imag > 0:
+            blocks.append((slice(len(cols), len(cols) + 2), abs(lam)))
+            cols += [np.real(v), np.imag(v)]
+    if len(cols) != n:
+        return None
+    T = np.column_stack(cols)
+    if not np.all(np.isfinite(T)) or np.linalg.cond(T) > MAX_MODAL_COND:
+        return None
+    return np.linalg.inv(T), blocks
+
+
+def modal_contractive(A_K: np.ndarray, budget: int, target: float | None = None
+                      ) -> tuple[HPolytope, float] | None:
+    """A λ-contractive polytope ``Ω`` (``A_K Ω ⊆ λΩ``) on at most ``budget`` facets from the
+    modes of A_K: in real modal coordinates z = T⁻¹x the product of an interval per real
+    eigenvalue and a regular m_j-gon per complex pair ``r_j e^{±iθ_j}``. The block is
+    ``r_j`` times a rotation and the m-gon's inscribed circle has radius ``cos(π/m)`` of
+    its circumscribed one, so the rotated, scaled m-gon lies in ``r_j/cos(π/m)`` times
+    itself: ``λ = max_j r_j / cos(π/m_j)`` (``|λ_j|`` for an interval). Sides are added
+    where λ is largest until ``λ ≤ target`` (default ``(1 + ρ)/2``) or the budget is spent.
+    Returns ``(Ω, λ)``, or ``None`` without modal coordinates or with ``λ ≥ 1`` on the
+    budget (:func:`modal_budget` says how many facets would do)."""
+    modal = modal_blocks(A_K)
+    if modal is None:
+        return None
+    Tinv, blocks = modal
+    rho = max(r for _, r in blocks)
+    if rho >= 1.0:
+        return None
+    target = (1.0 + rho) / 2.0 if target is None else target
+    sides = [2 if sl.stop - sl.start == 1 else 4 for sl, _ in blocks]
+
+    def lam_of(j: int) -> float:
+        r = blocks[j][1]
+        return r if sides[j] == 2 and blocks[j][0].stop - blocks[j][0].start == 1 \
+            else r / np.cos(np.pi / sides[j])
+
+    while sum(sides) < budget:
+        lams = [lam_of(j) for j in range(len(blocks))]
+        j = int(np.argmax(lams))
+        if lams[j] <= target or blocks[j][0].stop - blocks[j][0].start == 1:
+            break
+        sides[j] += 1
+    lam = max(lam_of(j) for j in range(len(blocks)))
+    if sum(sides) > budget or lam >= 1.0:
+        return None
+    rows = []
+    for (sl, _), m in zip(blocks, sides, strict=True):
+        block = Tinv[sl]
+        if block.shape[0] == 1:
+            rows += [block[0], -block[0]]
+        else:
+            phi = 2.0 * np.pi * np.arange(m) / m
+            rows += list(np.column_stack([np.cos(phi), np.sin(phi)]) @ block)
+    A = np.asarray(rows)
+    nrm = np.linalg.norm(A, axis=1)
+    return HPolytope(A / nrm[:, None], 1.0 / nrm), float(lam)
+
+
+def modal_budget(A_K: np.ndarray) -> int | None:
+    """The fewest facets of a contractive modal polytope (:func:`modal_contractive`) with
+    λ ≤ (1 + ρ)/2, or ``None`` without modal coordinates: the budget to name."""
+    modal = modal_blocks(A_K)
+    if modal is None:
+        return None
+    _, blocks = modal
+    rho = max(r for _, r in blocks)
+    if rho >= 1.0:
+        return None
+    lam = (1.0 + rho) / 2.0
+    total = 0
+    for sl, r in blocks:
+        if sl.stop - sl.start == 1:
+            total += 2
+        else:
+            m = 4
+            while r / np.cos(np.pi / m) > lam:
+                m += 1
+            total += m
+    return total
+
+
+def modal_start(A_K: np.ndarray, W: ConvexSet, max_facets: int
+                ) -> tuple[HPolytope, float] | None:
+    """A modal λ-contractive Ω on at most half the budget (the rest for the base normals)
+    and ``c`` with ``cΩ`` RPI, as :func:`contractive_start`; ``None`` if there is none."""
+    got = modal_contractive(A_K, max(max_facets // 2, 2 * A_K.shape[0]))
+    if got is None:
+        return None
+    omega, lam = got
+    c = float(np.max(W.support(omega.A) / ((1.0 - lam) * omega.b)))
+    return omega, c * (1.0 + 1e-9)
+
+
+def _over_budget(exc: AssumptionError, A_K: np.ndarray, max_facets: int) -> AssumptionError:
+    """The refusal, naming the facet budget a modal start would fit in."""
+    need = modal_budget(A_K)
+    if need is None or need <= max_facets // 2:
+        return exc
+    ctx = {k: v for k, v in exc.context.items() if k != "check"}
+    return AssumptionError(f"{exc.message}; a modal λ-contractive start needs "
+                           f"max_facets ≥ {2 * need}", check=exc.check, **ctx)
+
+
 def contractive_start(A_K: np.ndarray, W: ConvexSet, F: ConvexSet, rows: np.ndarray,
                       P: np.ndarray, max_facets: int, name: str
                       ) -> tuple[HPolytope, float]:
@@ -279,7 +411,8 @@ def contractive_normals(A_K: np.ndarray, X0: HPolytope, max_facets: int, name: s
     lam = (1.0 + rho) / 2.0
     why = f"a λ-contractive set (λ = {lam:.4g})"
     try:
-        omega = max_pi(A_K / lam, X0, max_iter=500, name=f"{name} template")
+        omega = max_pi(A_K / lam, X0, max_iter=500, name=f"{name} template",
+                       max_facets=max_facets)
     except NotConvergedError:
         omega = None
     if omega is None or omega.set.n_facets > max_facets:

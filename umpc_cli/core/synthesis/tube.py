@@ -252,7 +252,8 @@ def rigid_tube(problem: Problem, base: RobustBase, method: str, timer: Timer) ->
     Y_in = HPolytope(rows, np.full(rows.shape[0], 1.0 - ROOM))
     with timer("Z_f (maximal PI)"):
         try:
-            res = max_pi(A_Kf, Y_in, max_iter=budget, name="Z_f", progress=problem.budget.tick)
+            res = max_pi(A_Kf, Y_in, max_iter=budget, name="Z_f", progress=problem.budget.tick,
+                         max_facets=max_facets(problem))
         except NotConvergedError:
             res = None
     if res is not None and res.set.n_facets <= max_facets(problem):
