@@ -12,6 +12,7 @@ from umpc import sets as _sets
 from umpc._context import OnStage
 from umpc._spec import Spec, load_spec
 from umpc_cli.artifacts.atomic import dumps, to_jsonable
+from umpc_cli.artifacts.keys import SPEC_FILE, seal
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.base import Controller as CoreController
@@ -114,9 +115,14 @@ class Design:
         """Write ``folder/design.json`` as a complete artifact set (with its
         ``manifest.json`` entry); returns its path."""
         p = self.core.problem
+        doc = self.to_dict()
         with folder_lock(folder), artifact_set(folder, "design", spec_sha256=p.spec_sha256,
                                                method=p.method) as staged:
-            return staged.write_json("design.json", self.to_dict())
+            path = staged.write_json("design.json", doc)
+            if "spec_file" in doc:  # sealed: `umpc export` reads it only with this seal
+                staged.meta["spec_file_mac"] = seal(SPEC_FILE, staged.files["design.json"],
+                                                    doc["spec_file"], doc["spec_sha256"])
+        return path
 
     def controller(self, seed: int = 0) -> Controller:
         """A fresh online controller (``seed`` drives methods that sample online)."""
@@ -140,10 +146,10 @@ class Design:
         from umpc_cli.pipeline.export import export_design, export_tables
 
         path = self.save(folder)
+        sha = hashlib.sha256(path.read_bytes()).hexdigest()
         if self.method == "mwcc-dp":
-            run = export_tables(Path(folder), self.to_dict(), Path(folder), format)
+            run = export_tables(Path(folder), self.to_dict(), Path(folder), format, sha)
         else:
-            sha = hashlib.sha256(path.read_bytes()).hexdigest()
             run = export_design(self.core, sha, Path(folder), format, max_regions=max_regions,
                                 max_seconds=max_seconds)
         return [path, *run.paths]

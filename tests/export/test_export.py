@@ -3,6 +3,7 @@ reference evaluator and the C99 evaluator reproduce ``simulate``'s inputs."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -130,12 +131,21 @@ def test_c_fallback_outside_the_feasible_set(ex31: tuple[Path, dict]) -> None:
     assert reg[1, 0] >= 0 and abs(u[1, 0, 0]) < 1e-12  # u(0) = 0
 
 
+def _rehash(folder: Path) -> None:
+    """manifest.json vouching for an edited design.json (else export refuses the edit)."""
+    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest["sets"]["design"]["files"]["design.json"] = hashlib.sha256(
+        (folder / "design.json").read_bytes()).hexdigest()
+    (folder / "manifest.json").write_text(json.dumps(manifest))
+
+
 def test_refuses_failed_checks(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["design", str(EX31), "-o", str(tmp_path), "--quiet"]) == 0
     path = tmp_path / "design.json"
     doc = json.loads(path.read_text(encoding="utf-8"))
     doc["checks"][0]["ok"] = False
     path.write_text(json.dumps(doc), encoding="utf-8")
+    _rehash(tmp_path)
     assert main(["export", str(tmp_path)]) == 1
     assert "checks failed" in capsys.readouterr().err
     assert not (tmp_path / "controller.json").exists()
@@ -149,6 +159,11 @@ def test_refuses_a_design_json_that_does_not_match_its_spec(
     doc["K"][0][0] += 1e-3
     path.write_text(json.dumps(doc), encoding="utf-8")
     assert main(["export", str(tmp_path)]) == 2
+    assert "does not match manifest.json" in capsys.readouterr().err
+    _rehash(tmp_path)
+    assert main(["export", str(tmp_path)]) == 2  # the seal of its spec_file is broken
+    assert "field 'spec_file'" in capsys.readouterr().err
+    assert main(["export", str(tmp_path), "--spec", str(EX31)]) == 2
     assert "'K' differs" in capsys.readouterr().err
     assert main(["export", str(tmp_path), "--spec", str(DCDC)]) == 2
     err = capsys.readouterr().err  # the DCDC spec under tube-tvcs: fields it would ignore

@@ -1,10 +1,15 @@
-"""``umpc export`` on hostile folders (issue 23, items 2 and 6): the export is an artifact
-set (staged, manifest last) — a SIGKILL at any moment leaves the old set, the new set, or
-a folder every reader refuses, never one that passes with files of two designs — and the
-C pair carries the design's identity, which the source checks against its header."""
+"""``umpc export`` on hostile folders (issue 23, items 2, 4 and 6). The spec a design.json
+names is opened only inside the folder or under this machine's seal, and parsed only if
+its sha256 is the design's: never echoed (``/etc/passwd``, a FIFO, a symlink, a secret
+file). The folder is checked as ``report`` checks it (manifest, schema, self-consistency).
+The export is an artifact set (staged, manifest last): a SIGKILL at any moment leaves the
+old set, the new set, or a folder every reader refuses, never one that passes with files
+of two designs; and the C pair carries the design's identity, which the source checks
+against its header."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -53,6 +58,96 @@ def designs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         assert main(["export", str(folder), "--format", "c", "--quiet"]) == 0
         out[tag] = folder
     return out
+
+
+SECRET = "TOPSECRET-1f3a: not for the CI log"
+
+
+def _forge(folder: Path, edit) -> None:  # noqa: ANN001
+    """Edit design.json with ``edit(doc)`` and update manifest.json's hash of it (a careful
+    forger: the folder is consistent, only the key is out of reach)."""
+    path = folder / "design.json"
+    doc = json.loads(path.read_text())
+    edit(doc)
+    path.write_text(json.dumps(doc))
+    m = json.loads((folder / "manifest.json").read_text())
+    m["sets"]["design"]["files"]["design.json"] = hashlib.sha256(path.read_bytes()).hexdigest()
+    (folder / "manifest.json").write_text(json.dumps(m))
+
+
+def _refused(folder: Path, capfd: pytest.CaptureFixture[str], *extra: str) -> str:
+    """Run export as CI would (plain and --json): exit 2, the secret in neither stream."""
+    said = ""
+    for flags in ([], ["--json"]):
+        assert main(["export", str(folder), *extra, *flags]) == 2
+        out, err = capfd.readouterr()
+        assert SECRET not in out + err and "root:" not in out + err, out + err
+        said += out + err
+    return said.replace("\n", " ")
+
+
+def _copy(designs: dict[str, Path], tmp_path: Path, tag: str = "a") -> Path:
+    folder = tmp_path / f"dir-{tag}"
+    shutil.copytree(designs[tag], folder)
+    return folder
+
+
+@pytest.mark.parametrize("target", ["/etc/passwd", "/dev/zero", "secret", "fifo", "link",
+                                    "../../../../../../../etc/passwd"])
+def test_spec_file_outside_the_folder_is_never_read(
+        target: str, designs: dict[str, Path], tmp_path: Path,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """design.json's spec_file pointed at a file the PR must not read: refused before it is
+    opened (no seal), naming the field; the same with the forger's own seal copied from a
+    genuine folder (it seals another design.json)."""
+    folder = _copy(designs, tmp_path)
+    (tmp_path / "secret").write_text(f"{SECRET}\nline: [2\n")
+    os.mkfifo(tmp_path / "fifo")
+    (folder / "link").symlink_to(tmp_path / "secret")
+    named = {"secret": str(tmp_path / "secret"), "fifo": str(tmp_path / "fifo"),
+             "link": "link"}.get(target, target)
+    _forge(folder, lambda d: d.update(spec_file=named))
+    said = _refused(folder, capfd)
+    assert "field 'spec_file'" in said and "not read" in said, said
+
+
+def test_spec_file_is_parsed_only_with_the_design_sha256(
+        designs: dict[str, Path], tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """A spec inside the folder, the sealed spec edited since, a --spec of other bytes:
+    refused unparsed (a YAML error would quote its lines), naming the field."""
+    folder = _copy(designs, tmp_path)
+    (folder / "spec.yaml").write_text(f"{SECRET}\nline: [2\n")
+    _forge(folder, lambda d: d.update(spec_file="spec.yaml"))
+    said = _refused(folder, capfd)
+    assert "field 'spec_file'" in said and "not parsed" in said, said
+    said = _refused(folder, capfd, "--spec", str(folder / "spec.yaml"))
+    assert "--spec" in said and "not parsed" in said, said
+
+    spec = tmp_path / "own.yaml"  # sealed by this machine, then changed under it
+    spec.write_text(SCALAR.format(tag="a", R=0.1))
+    own = tmp_path / "own"
+    assert main(["design", str(spec), "-o", str(own), "--quiet"]) == 0
+    spec.write_text(f"{SECRET}\nline: [2\n")
+    said = _refused(own, capfd)
+    assert "field 'spec_file'" in said and "not parsed" in said, said
+
+
+def test_export_checks_the_folder_as_report_does(
+        designs: dict[str, Path], tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    """An edit the manifest does not vouch for, a design.json without manifest, and a
+    consistent forgery whose sets contradict themselves: exit 2 naming the file/field."""
+    folder = _copy(designs, tmp_path)
+    doc = json.loads((folder / "design.json").read_text())
+    doc["K"][0][0] += 1e-3
+    (folder / "design.json").write_text(json.dumps(doc))
+    assert "does not match manifest.json" in _refused(folder, capfd)
+    (folder / "manifest.json").unlink()
+    assert "not part of a complete artifact set" in _refused(folder, capfd)
+
+    folder = _copy(designs, tmp_path, "b")
+    _forge(folder, lambda d: d["K"][0].append(1.0))
+    said = _refused(folder, capfd)
+    assert "inconsistent artifact, field 'K'" in said, said
 
 
 def _ids(folder: Path) -> dict[str, str]:

@@ -11,6 +11,8 @@ record carries an HMAC-SHA256 under a key that is not in the output folder:
 
 A pull request can commit any file into a folder, but it cannot know this key, so every
 chunk it forges, edits or copies from another machine fails the MAC and is recomputed.
+The same key seals the spec path a design.json records (:func:`seal`): ``export`` reads a
+spec outside the artifact folder only if this machine's umpc recorded it for that design.
 """
 
 from __future__ import annotations
@@ -80,3 +82,19 @@ def mac(data: bytes) -> str:
 def verify(data: bytes, tag: object) -> bool:
     """Whether ``tag`` is the MAC of ``data`` (constant-time comparison)."""
     return isinstance(tag, str) and hmac.compare_digest(mac(data), tag)
+
+
+def seal(purpose: str, *fields: str) -> str:
+    """MAC of a record of text fields, labelled by its purpose (a tag made for one use is
+    never valid for another)."""
+    return mac("\x00".join((purpose, *fields)).encode("utf-8", "surrogateescape"))
+
+
+def check_seal(tag: object, purpose: str, *fields: str) -> bool:
+    """Whether ``tag`` is :func:`seal` of ``purpose`` and ``fields`` (constant time)."""
+    return isinstance(tag, str) and hmac.compare_digest(seal(purpose, *fields), tag)
+
+
+SPEC_FILE = "design.spec_file"
+"""The purpose of the seal over (design.json's sha256, its ``spec_file``, ``spec_sha256``),
+kept as ``spec_file_mac`` in the design set's manifest entry."""

@@ -3,22 +3,28 @@
 design.json holds the design's results (K, P, sets, tightenings) but not everything the
 online QP is built from (the cost Q, R and the method's internal rows), so the design is
 rebuilt from its spec: the file recorded in design.json (``spec_file``) or ``--spec``,
-accepted only if its sha256 is the one design.json records, and the rebuilt design must
-reproduce design.json's K, P, sets and tightenings (else the artifact is refused).
+accepted only if its sha256 is the one design.json records (checked before it is parsed),
+and the rebuilt design must reproduce design.json's K, P, sets and tightenings (else the
+artifact is refused).
+
+A folder can arrive in a pull request, so it is read as ``report`` reads it (manifest,
+schema, self-consistency), and a ``spec_file`` outside the folder is opened only if this
+machine's umpc sealed it for that design.json (:func:`recorded_spec`). The export itself
+is an artifact set (:func:`publish_export`).
 """
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from umpc_cli.artifacts.atomic import read_json, to_jsonable
+from umpc_cli.artifacts.atomic import to_jsonable
+from umpc_cli.artifacts.keys import SPEC_FILE, check_seal
 from umpc_cli.artifacts.lock import folder_lock
-from umpc_cli.artifacts.publish import artifact_set
+from umpc_cli.artifacts.publish import artifact_set, verify_folder
 from umpc_cli.core.controllers.export import (
     NO_STATIONARY_LAW,
     ExplicitLaw,
@@ -37,10 +43,11 @@ from umpc_cli.errors import (
     NumericalError,
 )
 from umpc_cli.pipeline.stages import obtain_design
+from umpc_cli.report.bundle import load_document
 from umpc_cli.report.controller import controller_document
 from umpc_cli.report.documents import design_document
 from umpc_cli.report.schemas import validate_document
-from umpc_cli.spec import load_problem
+from umpc_cli.spec import DigestMismatch, load_problem
 
 FORMATS = ("json", "c")
 
@@ -66,28 +73,73 @@ def _close(a: Any, b: Any) -> bool:  # noqa: ANN401
     return x.shape == y.shape and bool(np.all(np.abs(x - y) <= 1e-9 * (1.0 + np.abs(y))))
 
 
+def design_entry(folder: Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``folder/design.json`` and its manifest entry, checked as ``report`` checks them:
+    the folder against manifest.json (every file listed with its hash, one spec), the
+    document against its schema and against itself; an edited or forged set is an
+    :class:`ArtifactError` naming the file and the field (exit 2)."""
+    sets = verify_folder(folder)
+    doc = load_document(folder, "design")
+    if doc is None:
+        raise BadInputError(f"{folder / 'design.json'}: no such file (give the output "
+                            "folder of umpc design)")
+    entry = next(s for s in sets.values() if "design.json" in s["files"])
+    return doc, entry
+
+
+def recorded_spec(folder: Path, doc: dict[str, Any], entry: dict[str, Any]) -> Path:
+    """The spec file design.json's ``spec_file`` names, if it may be read: resolved, and
+    either inside ``folder`` or sealed by this machine's key for this very design.json
+    (``spec_file_mac`` of its manifest entry, :mod:`umpc_cli.artifacts.keys`). A path
+    from a committed, edited or foreign folder that points elsewhere (``/etc/shadow``) is
+    refused before anything is opened. Its bytes are then checked against
+    ``spec_sha256`` before they are parsed (:func:`rebuild_design`)."""
+    where = folder / "design.json"
+    recorded = doc.get("spec_file")
+    if recorded is None:
+        raise BadInputError(f"{where} does not record its spec file; pass --spec SPEC")
+    if not isinstance(recorded, str) or not recorded or "\x00" in recorded \
+            or len(recorded) > 4096:
+        raise ArtifactError(f"{where}: field 'spec_file' is not a path")
+    path = Path(recorded) if Path(recorded).is_absolute() else folder / recorded
+    try:
+        path = path.resolve()
+        inside = path.is_relative_to(folder.resolve())
+    except (OSError, RuntimeError):
+        raise ArtifactError(f"{where}: field 'spec_file' cannot be resolved") from None
+    if not inside and not check_seal(entry.get("spec_file_mac"), SPEC_FILE,
+                                     entry["files"]["design.json"], recorded,
+                                     doc["spec_sha256"]):
+        raise ArtifactError(
+            f"{where}: field 'spec_file' names a file outside {folder} that this machine's "
+            "umpc did not record for this design.json (no valid seal in manifest.json: the "
+            "folder was committed, edited or made with another key), so it is not read; "
+            "pass --spec SPEC with the spec the design was made from")
+    return path
+
+
 def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
                    notes: list[str] | None = None) -> tuple[Design, dict[str, Any], str]:
     """The design behind ``folder/design.json``, rebuilt from its spec (or the authenticated
     design kept in ``folder`` for that spec, unless ``redesign``) and checked against it;
     returns ``(design, design.json, sha256 of design.json)``."""
     path = folder / "design.json"
-    doc = read_json(path, kind="design")
-    validate_document("design", doc, source=str(path))
-    raw = path.read_bytes()
+    doc, entry = design_entry(folder)
     failed = [c for c in doc["checks"] if not c["ok"]]
     if failed:
         raise AssumptionError(f"{path}: refusing to export a design whose checks failed: "
                               f"'{failed[0]['name']}' ({failed[0]['detail']})",
                               check=failed[0]["name"])
-    where = spec if spec is not None else doc.get("spec_file")
-    if where is None:
-        raise BadInputError(f"{path} does not record its spec file; pass --spec SPEC")
-    problem = load_problem(Path(where), method=doc["method"])
-    if problem.spec_sha256 != doc["spec_sha256"]:
-        raise BadInputError(f"spec '{where}' is not the one {path} was designed from (sha256 "
-                            f"{problem.spec_sha256[:12]}… ≠ {doc['spec_sha256'][:12]}…); run "
-                            "umpc design again or pass --spec with the original file")
+    where = spec if spec is not None else recorded_spec(folder, doc, entry)
+    try:
+        problem = load_problem(Path(where), method=doc["method"],
+                               expect_sha256=doc["spec_sha256"])
+    except DigestMismatch:
+        field = "--spec" if spec is not None else f"{path}: field 'spec_file'"
+        raise BadInputError(f"{field}: spec '{where}' is not the one {path} was designed "
+                            f"from (its sha256 is not spec_sha256 {doc['spec_sha256'][:12]}…; "
+                            "not parsed); run umpc design again or pass --spec with the "
+                            "original file") from None
     design = obtain_design(problem, folder, redesign=redesign,
                            notice=None if notes is None else notes.append)
     again = design_document(design)
@@ -96,7 +148,7 @@ def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
             raise ArtifactError(f"{path}: its '{key}' differs from the design rebuilt from "
                                 f"'{where}' (written by umpc {doc['umpc_version']}); run umpc "
                                 "design again")
-    return design, doc, hashlib.sha256(raw).hexdigest()
+    return design, doc, entry["files"]["design.json"]
 
 
 def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float
@@ -144,9 +196,9 @@ def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = 
         raise BadInputError(f"{folder}: no such directory (give the output folder of "
                             "umpc design)")
     target = Path(out) if out is not None else folder
-    doc = read_json(folder / "design.json", kind="design")
+    doc, entry = design_entry(folder)
     if doc["method"] == "mwcc-dp":
-        return export_tables(folder, doc, target, fmt)
+        return export_tables(folder, doc, target, fmt, entry["files"]["design.json"])
     if doc["method"] in NO_STATIONARY_LAW:
         raise BadInputError(f"export: {NO_STATIONARY_LAW[doc['method']]}")
     notes: list[str] = []
@@ -204,8 +256,10 @@ def publish_export(target: Path, cdoc: dict[str, Any], sources: dict[str, str]) 
     return paths
 
 
-def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> ExportRun:
-    """mwcc-dp: no parametric law; its (randomized) policy tables are exported instead."""
+def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str,
+                  sha: str) -> ExportRun:
+    """mwcc-dp: no parametric law; its (randomized) policy tables are exported instead
+    (``sha``: design.json's sha256)."""
     path = folder / "design.json"
     failed = [c for c in doc["checks"] if not c["ok"]]
     if failed:
@@ -219,7 +273,7 @@ def export_tables(folder: Path, doc: dict[str, Any], target: Path, fmt: str) -> 
             "their probabilities; nearest grid point, flag b of the binary augmentation)")
     cdoc = {k: doc[k] for k in ("umpc_version", "spec_name", "spec_sha256", "method")}
     cdoc.update({"kind": "controller", "created": doc["created"],
-                 "design_sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                 "design_sha256": sha,
                  "parameter": "x", "law": "table", "tables": tables, "note": note})
     if fmt == "c":
         raise NegativeResultError("--format c: no C evaluator for mwcc-dp's gridded policy "

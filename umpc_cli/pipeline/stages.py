@@ -13,6 +13,7 @@ import numpy as np
 
 from umpc_cli.artifacts.designs import Rejected, design_path, load_design, save_design
 from umpc_cli.artifacts.identity import design_key, run_identity
+from umpc_cli.artifacts.keys import SPEC_FILE, seal
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set, read_manifest
 from umpc_cli.artifacts.runs import ChunkStore, check_run_size, simulation_check
@@ -164,6 +165,8 @@ def run_design(spec: Path, out: Path | None, method: str | None) -> DesignRun:
                                            method=problem.method, design_key=key) as staged:
         path = staged.write_json("design.json", doc)
         keep_design(folder, kept, key)
+        staged.meta["spec_file_mac"] = seal(SPEC_FILE, staged.files["design.json"],
+                                            doc["spec_file"], doc["spec_sha256"])
     return DesignRun(problem, design, doc, path)
 
 

@@ -96,7 +96,11 @@ class ReportResult:
     sections: list[str]
 
 
-def _load_doc(folder: Path, name: str) -> dict[str, Any] | None:
+def load_document(folder: Path, name: str) -> dict[str, Any] | None:
+    """``folder``'s document ``name`` (``design``, ``simulation``, …) as ``report`` and
+    ``export`` read it: the right kind, not from a newer umpc, valid against its schema and
+    against itself (:mod:`umpc_cli.report.consistency`); ``None`` if absent. The caller
+    has checked the folder against its manifest (:func:`verify_folder`)."""
     path = folder / schemas.FILES[name]
     if not path.exists():
         return None
@@ -144,7 +148,7 @@ def load_bundle(folder: str | Path) -> Bundle:
         raise BadInputError(f"{folder}: no such directory (give the output folder of "
                             "umpc design/simulate/compare/verify-mwps)")
     verify_folder(folder)
-    docs = {name: _load_doc(folder, name) for name in schemas.FILES}
+    docs = {name: load_document(folder, name) for name in schemas.FILES}
     if all(d is None for d in docs.values()):
         raise BadInputError(f"{folder}: no artifact to report: expected one of "
                             f"{', '.join(schemas.FILES.values())}")

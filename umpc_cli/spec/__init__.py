@@ -31,7 +31,7 @@ from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.errors import SpecError, SpecIssue
+from umpc_cli.errors import BadInputError, SpecError, SpecIssue
 from umpc_cli.spec.keys import keys_at
 from umpc_cli.spec.matrices import describe
 from umpc_cli.spec.models import Spec
@@ -40,6 +40,7 @@ from umpc_cli.spec.to_problem import load_problem
 from umpc_cli.spec.yaml_io import YamlDocument, join_path, parse_yaml, read_text
 
 __all__ = [
+    "DigestMismatch",
     "LoadedSpec",
     "describe_law",
     "Spec",
@@ -69,9 +70,19 @@ class LoadedSpec:
         return SpecIssue(path, message, line, col)
 
 
-def load_document(path: str | Path) -> LoadedSpec:
-    """Read, parse and validate a spec file (see :func:`load_spec`)."""
+class DigestMismatch(BadInputError):
+    """A spec file whose bytes are not the ones expected (checked before they are parsed,
+    so that nothing of a file named by an artifact is ever echoed in a spec error)."""
+
+
+def load_document(path: str | Path, expect_sha256: str | None = None) -> LoadedSpec:
+    """Read, parse and validate a spec file (see :func:`load_spec`); with
+    ``expect_sha256``, bytes of another sha256 are refused unparsed (:class:`DigestMismatch`).
+    """
     text, raw = read_text(path)
+    if expect_sha256 is not None and hashlib.sha256(raw).hexdigest() != expect_sha256:
+        raise DigestMismatch(f"spec '{path}': its sha256 is not the expected "
+                             f"{expect_sha256[:12]}… (the file was not parsed)")
     source = f"spec '{path}'"
     doc = parse_yaml(text, source)
     spec = validate_document(doc, source)

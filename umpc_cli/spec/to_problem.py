@@ -539,8 +539,10 @@ def load_problem(
     seed: int | None = None,
     horizon: int | None = None,
     reference: str | None = None,
+    expect_sha256: str | None = None,
 ) -> Problem:
-    """Load a spec and build its :class:`Problem`, with the CLI overrides applied.
+    """Load a spec and build its :class:`Problem`, with the CLI overrides applied (with
+    ``expect_sha256``, a file of other bytes is refused before it is parsed).
 
     Raises
     ------
@@ -564,7 +566,7 @@ def load_problem(
         "seed": _positive_int(seed, "--seed", 0),
         "N": _positive_int(horizon, "--horizon", 1),
     }
-    loaded = load_document(path)
+    loaded = load_document(path, expect_sha256)
     problem = to_problem(loaded)
     changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
     if method is not None:
