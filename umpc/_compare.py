@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from umpc._context import OnStage, running
+from umpc._guard import public, public_class
 from umpc._spec import Spec
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
@@ -19,6 +20,7 @@ from umpc_cli.pipeline.budget import Progress
 from umpc_cli.pipeline.comparison import run_comparison, write_comparison
 
 
+@public_class
 @dataclass(frozen=True, eq=False)
 class Comparison:
     """The result of :func:`compare`: ``document`` is ``comparison.json``; ``path`` where it
@@ -99,6 +101,7 @@ def _x0(x0: Any) -> list[float] | None:  # noqa: ANN401 - any array-like
     return x.tolist()
 
 
+@public
 def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = None,
             steps: int | None = None, seed: int | None = None, *, x0: Any = None,  # noqa: ANN401
             out: str | Path | bool | None = None, workers: int | None = None,

@@ -10,6 +10,7 @@ import numpy as np
 
 from umpc import sets as _sets
 from umpc._context import OnStage
+from umpc._guard import public, public_class
 from umpc._spec import Spec, load_spec
 from umpc_cli.artifacts.atomic import dumps, to_jsonable
 from umpc_cli.artifacts.keys import SPEC_FILE, seal
@@ -29,6 +30,7 @@ from umpc_cli.report.schemas import validate_document
 _STATUS_NAMES = [s.value for s in SolveStatus]
 
 
+@public_class
 @dataclass(frozen=True, eq=False)
 class Design:
     """The offline ingredients of one method for one spec (what ``design.json`` holds).
@@ -159,6 +161,7 @@ class Design:
                 f"sets={sorted(self.core.sets)})")
 
 
+@public_class
 class Controller:
     """The closed-loop policy of a design: ``reset(x0)``, then ``u = ctrl(x)`` each step,
     or ``U = ctrl.step(X)`` for a batch of runs (one row per run).
@@ -220,6 +223,7 @@ class Controller:
         return X
 
 
+@public
 def design(spec: Spec | str | Path, method: str | None = None, *,
            out: str | Path | bool | None = None, time_limit: float | None = None,
            on_stage: OnStage | None = None) -> Design:
@@ -272,6 +276,7 @@ def design(spec: Spec | str | Path, method: str | None = None, *,
     return made
 
 
+@public
 def load_controller(path: str | Path) -> ReferenceController:
     """The Python reference evaluator of an exported ``controller.json``: ``reset(x0)``,
     then ``u, region = ref.step(x)`` (region −1: the fallback law). It evaluates the

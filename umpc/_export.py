@@ -7,10 +7,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from umpc._guard import public, public_class
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.pipeline.export import run_export
 
 
+@public_class
 @dataclass(frozen=True, eq=False)
 class Export:
     """What :func:`export` wrote: ``paths`` (``controller.json`` first), ``document`` (the
@@ -33,6 +35,7 @@ class Export:
                 "notes": list(self.notes)}
 
 
+@public
 def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI's --format
            out: str | Path | None = None, spec: str | Path | None = None,
            max_regions: int = 5000, max_seconds: float = 120.0,

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from umpc._design import Design
+from umpc._guard import public, public_class
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
@@ -48,6 +49,7 @@ CHUNK = 1000
 """Runs per batch (as ``umpc simulate``): results do not depend on it."""
 
 
+@public_class
 @dataclass(frozen=True, eq=False)
 class Simulation:
     """Closed-loop Monte Carlo: ``x`` (runs × (steps+1) × n, ``x[:, 0] = x₀``), ``u``
@@ -167,6 +169,7 @@ def _count(value: int | None, default: int, name: str, minimum: int = 1) -> int:
     return int(v)
 
 
+@public
 def simulate(design: Design, runs: int | None = None, steps: int | None = None,
              seed: int | None = None, *, x0: np.ndarray | None = None,
              disturbance: str | None = None) -> Simulation:
@@ -222,6 +225,7 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
 
 
+@public
 def verify_mwps(design: Design, missions: int | str | None = None, confidence: float = 0.99,
                 threshold: float | None = None, *, length: int | None = None,
                 seed: int | None = None, max_missions: int | None = None) -> Certificate:
@@ -322,6 +326,7 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     return Certificate(to_jsonable(validate_document("certificate", doc)), None, design)
 
 
+@public
 def report(folder: str | Path) -> Path:
     """Write ``folder/report.html`` from the artifacts in ``folder``; returns its path."""
     return build_report(folder).path

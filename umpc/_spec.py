@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc._guard import public, public_class
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.core.problem import Problem
 from umpc_cli.errors import BadInputError
@@ -54,6 +55,7 @@ def _state_space(sys: Any) -> dict[str, Any]:  # noqa: ANN401
             "B": np.asarray(sys.B, dtype=float).tolist()}
 
 
+@public_class
 @dataclass(frozen=True, eq=False)
 class Spec:
     """A validated spec (version 1), as read from YAML or built with :meth:`from_dict`.
@@ -127,6 +129,7 @@ class Spec:
         return replace(prob, method=method)
 
 
+@public
 def load_spec(path: str | Path) -> Spec:
     """Read and validate a YAML spec (strict YAML 1.2, every issue with line and column).
 

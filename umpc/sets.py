@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from umpc._guard import public, public_class
 from umpc_cli.core.sets import basic as _b
 from umpc_cli.core.sets import invariant as _inv
 from umpc_cli.core.sets import ops as _ops
@@ -92,6 +93,7 @@ def _polytopic(S: _CoreSet) -> bool:
     return S.is_polytopic
 
 
+@public_class
 class ConvexSet:
     """A nonempty closed convex set in ℝⁿ, known through its support function
     ``h(S, y) = sup_{s∈S} yᵀs`` (thesis §3.1.1)."""
@@ -193,6 +195,7 @@ def _b_directions(count: int) -> np.ndarray:
     return directions_2d(count)
 
 
+@public_class
 class Polytope(ConvexSet):
     """``{x : A x ≤ b}`` (H-representation); :meth:`from_vertices` builds ``conv V``.
 
@@ -307,6 +310,7 @@ class Polytope(ConvexSet):
         return f"Polytope(dim={self.dim}, rows={self.core.A.shape[0]})"
 
 
+@public_class
 class Box(Polytope):
     """``{x : lower ≤ x ≤ upper}``."""
 
@@ -327,6 +331,7 @@ class Box(Polytope):
         return float(np.prod(self.core.upper - self.core.lower))
 
 
+@public_class
 class Ball(ConvexSet):
     """``{x : ‖x − c‖_p ≤ r}`` for ``norm`` p ∈ {1, 2, inf} (1 and inf are polytopes)."""
 
@@ -347,6 +352,7 @@ class Ball(ConvexSet):
         return bool(out) if np.ndim(out) == 0 else out
 
 
+@public_class
 class Ellipsoid(ConvexSet):
     """``{x : (x − c)ᵀ M⁻¹ (x − c) ≤ r²}`` with ``shape`` M ≻ 0 (Remark 3.2)."""
 
@@ -414,6 +420,7 @@ def _core_set(S: ConvexSet | None) -> _CoreSet | None:
     return None if S is None else S.core
 
 
+@public
 def certify_rpi(A_K: ArrayLike, Omega: Polytope, W: ConvexSet | None = None) -> RPICertificate:
     """Certify ``A_K Ω ⊕ W ⊆ Ω`` (robust positive invariance; ``W = None``: positive
     invariance) by one LP per facet over a fresh LP of Ω."""
@@ -421,6 +428,7 @@ def certify_rpi(A_K: ArrayLike, Omega: Polytope, W: ConvexSet | None = None) -> 
     return RPICertificate(np.asarray(cert.margins), DEFAULT_TOLERANCES.containment)
 
 
+@public
 def max_rpi(A_K: ArrayLike, X: Polytope, W: ConvexSet, *, max_iter: int = 200
             ) -> InvariantSet:
     """The maximal RPI set of ``x⁺ = A_K x + w``, ``w ∈ W``, inside ``X``
@@ -439,6 +447,7 @@ def max_rpi(A_K: ArrayLike, X: Polytope, W: ConvexSet, *, max_iter: int = 200
     return InvariantSet(P, certify_rpi(A, P, W), 0.0, res.iterations)
 
 
+@public
 def max_pi(A: ArrayLike, X: Polytope, *, max_iter: int = 200) -> InvariantSet:
     """The maximal positively invariant set of ``x⁺ = A x`` inside ``X``, certified."""
     M = _matrix(A, "A")
@@ -447,6 +456,7 @@ def max_pi(A: ArrayLike, X: Polytope, *, max_iter: int = 200) -> InvariantSet:
     return InvariantSet(P, certify_rpi(M, P, None), 0.0, res.iterations)
 
 
+@public
 def mrpi_outer(A_K: ArrayLike, W: ConvexSet, eps: float = 1e-4) -> InvariantSet:
     """An RPI ε-outer approximation of the minimal RPI set (Raković et al. 2005):
     ``X_O ⊆ F(α, s) ⊆ X_O ⊕ B∞(ε)``; ``epsilon`` is the ε achieved (≤ ``eps``), ``set``
