@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from . import EX1
@@ -119,3 +120,30 @@ def test_a_huge_x0_is_refused_at_once(tmp_path: Path) -> None:
                             tmp_path / "o", timeout=60)
     assert code == 2 and "simulation.x0" in err and "magnitude" in err, err
     assert took < 10  # was 19-74 s before a solver gave up (exit 1)
+
+
+def _with_w(points: np.ndarray | None = None, **kind: object) -> dict:
+    import yaml
+
+    spec = yaml.safe_load(EX1.read_text())
+    spec["disturbance"]["set"] = kind or {"vertices": points.tolist()}
+    return spec
+
+
+@pytest.mark.parametrize("kind", ["vertices", "polytope"])
+def test_a_huge_vertex_or_facet_list_is_refused_in_seconds(kind: str) -> None:
+    """A W of 20,000 vertices (all extreme, on a circle) ran for minutes (2,000 did not end
+    in 120 s): refused at once, naming the field; one of 1000 passes the check."""
+    import umpc
+
+    th = np.linspace(0, 2 * np.pi, 20_000, endpoint=False)
+    V = 0.1 * np.c_[np.cos(th), np.sin(th)]
+    spec = (_with_w(V) if kind == "vertices" else
+            _with_w(polytope={"A": np.c_[np.cos(th), np.sin(th)].tolist(),
+                              "b": [0.1] * th.size}))
+    t = time.monotonic()
+    with pytest.raises(umpc.errors.SpecError, match=f"disturbance.set.{kind}: 20000 ") as e:
+        umpc.Spec.from_dict(spec)
+    assert time.monotonic() - t < 10, "refused, but not in time"
+    assert "at most 1000" in str(e.value)
+    umpc.Spec.from_dict(_with_w(V[::20]))  # 1000 vertices: a valid spec

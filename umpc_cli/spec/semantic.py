@@ -23,7 +23,7 @@ from umpc_cli.spec.models import (
     Spec,
     TruncatedGaussianDist,
 )
-from umpc_cli.spec.sizes import MAX_SYSTEM_ENTRY, size_issues
+from umpc_cli.spec.sizes import MAX_SYSTEM_ENTRY, set_issues, size_issues
 from umpc_cli.spec.to_problem import discretize, output_names, tracked_indices
 
 Issue = tuple[str, str]
@@ -84,6 +84,9 @@ def _arr(v: tuple) -> np.ndarray:
 def check_spec(spec: Spec) -> list[Issue]:
     """Every semantic issue of a model-valid spec, as ``(path, message)``."""
     c = _Collector()
+    c.issues += set_issues(spec)  # before any check that works on the sets' rows
+    if c.issues:
+        return c.issues
     sysm = spec.system
     is_ct = isinstance(sysm, ContinuousSystem)
     a_name, b_name = ("Ac", "Bc") if is_ct else ("A", "B")

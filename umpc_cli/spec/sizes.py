@@ -6,8 +6,13 @@ above :data:`MAX_ARRAY_BYTES`. The bounds are generous: every shipped config is 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from typing import Any
 
-from umpc_cli.spec.models import Spec
+from pydantic import BaseModel
+
+from umpc_cli.spec.models import SetSpec, Spec
+from umpc_cli.spec.yaml_io import join_path
 
 MAX_ARRAY_BYTES = 4 * 2**30
 """Largest estimated working set of one sized field (4 GiB, a sixth of the 24 GiB machine)."""
@@ -15,6 +20,12 @@ MAX_NORMALS = 100_000
 """Most template normals for smpc-ppi (each is one support-function LP per PPI step)."""
 MAX_SYSTEM_ENTRY = 1e10
 """Largest |entry| of the system matrices (larger is a unit error; rescale the states)."""
+
+MAX_SET_ROWS = 1000
+"""Most vertices (``vertices``) or facets (``polytope``) of one set. The designs' work grows
+with them — in the plane every edge of W is a facet of each term of the minimal RPI sum,
+and each is a support LP — so a 20,000-vertex W would run for many minutes; refused at
+once instead (docs/scaling.md)."""
 
 Issue = tuple[str, str]
 _F = 8  # bytes per float64
@@ -29,6 +40,37 @@ def _over(path: str, what: str, need: float) -> Issue | None:
         return None
     return (path, f"{what} needs about {_gib(need)}, above the budget of "
                   f"{_gib(MAX_ARRAY_BYTES)}; shrink it")
+
+
+def _sets(node: Any, path: str = "") -> Iterator[tuple[str, SetSpec]]:  # noqa: ANN401
+    """Every set of the spec, with its field path."""
+    if isinstance(node, SetSpec):
+        yield path, node
+    elif isinstance(node, BaseModel):
+        for name in type(node).model_fields:
+            yield from _sets(getattr(node, name), join_path(path, name))
+    elif isinstance(node, list | tuple) and node and isinstance(node[0], BaseModel):
+        for i, v in enumerate(node):
+            yield from _sets(v, join_path(path, i))
+    elif isinstance(node, dict):
+        for k, v in node.items():
+            yield from _sets(v, join_path(path, str(k)))
+
+
+def set_issues(spec: Spec) -> list[Issue]:
+    """Sets with more than :data:`MAX_SET_ROWS` vertices or facets."""
+    found = []
+    for path, S in _sets(spec):
+        if S.kind not in ("vertices", "polytope"):
+            continue
+        rows = len(S.value) if S.kind == "vertices" else len(S.value.b)
+        if rows > MAX_SET_ROWS:
+            what = "vertices" if S.kind == "vertices" else "facets (rows of A, b)"
+            found.append((join_path(path, S.kind),
+                          f"{rows} {what}; at most {MAX_SET_ROWS} are allowed (the design's "
+                          "work grows with each: see docs/scaling.md); give a box, a ball or "
+                          "a smaller polytope that contains the set"))
+    return found
 
 
 def size_issues(spec: Spec, n: int, m: int) -> list[Issue]:
