@@ -1,6 +1,6 @@
 """Tracking benchmark (issue 20): setpoints with guarantees, against the issue's targets.
 
-For every method that tracks (tube-rigid, nominal) on the DC motor of
+For every method that tracks (tube-rigid, tube-mayne-langson, nominal) on the DC motor of
 ``configs/examples/dc_motor_tracking.yaml`` and on Example 3.1 (position x1 tracked):
 
 1. r = 1 (Ex. 3.1: x1 = 5) held for ``--runs`` × ``--steps`` (default 10⁴ × 200) with the
@@ -39,7 +39,7 @@ EXAMPLES = {
     "dc-motor": (ROOT / "examples" / "dc_motor_tracking.yaml", 0, 1.0, (1.0, -0.5), 2.5),
     "ex3.1": (ROOT / "thesis" / "ch3_ex1_double_integrator.yaml", 0, 5.0, (5.0, -5.0), -150.0),
 }
-METHODS = ("tube-rigid", "nominal")
+METHODS = ("tube-rigid", "tube-mayne-langson", "nominal")
 
 
 def design(problem):  # noqa: ANN001, ANN201

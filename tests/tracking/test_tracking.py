@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MOTOR = ROOT / "configs" / "examples" / "dc_motor_tracking.yaml"
 
 
-@pytest.fixture(scope="module", params=["tube-rigid", "nominal"])
+@pytest.fixture(scope="module", params=["tube-rigid", "tube-mayne-langson", "nominal"])
 def design(request):  # noqa: ANN001, ANN201
     return make_design(load_problem(MOTOR, method=request.param))
 

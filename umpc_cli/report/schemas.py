@@ -318,14 +318,15 @@ class SimulationDoc(Header):
     (``spec`` or ``--disturbance KIND``) and ``set_probability`` (W declared a confidence
     region, or null). Those runs are outside the assumptions of the guarantee."""
     tracking: dict[str, Any] | None = None
-    """With a reference (tube-rigid, nominal: MPC for tracking): ``outputs`` (the tracked
-    outputs), ``tolerance`` (how settling and offset are defined), ``segments`` (per
-    constant piece of the schedule: ``start``, ``end``, ``r``, ``target`` — the admissible
-    steady state {x_s, u_s, y_s, admissible, distance, margin} the controller steers to —
-    ``settling_step`` {per_run, max, median, unsettled_runs}, ``offset`` {to_r, to_target}),
-    ``targets`` (the targets used, in order), ``error_per_step`` and
-    ``target_error_per_step`` ({mean, max} over runs of max_i |y_i − r_i| and of
-    max_i |y_i − y*_i|, k = 0..T−1), ``infeasible_steps`` (run-steps not solved)."""
+    """With a reference (tube-rigid, tube-mayne-langson, nominal: MPC for tracking):
+    ``outputs`` (the tracked outputs), ``tolerance`` (how settling and offset are
+    defined), ``segments`` (per constant piece of the schedule: ``start``, ``end``,
+    ``r``, ``target`` — the admissible steady state {x_s, u_s, y_s, admissible,
+    distance, margin} the controller steers to — ``settling_step`` {per_run, max,
+    median, unsettled_runs} and ``offset`` {to_r, to_target}), ``targets`` (the targets
+    used, in order), ``error_per_step`` and ``target_error_per_step`` ({mean, max} over
+    runs of max_i |y_i − r_i| and of max_i |y_i − y*_i|, k = 0..T−1) and
+    ``infeasible_steps`` (run-steps whose online problem was not solved)."""
     mission_success_rate: float = Probability
     """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set
     (and, with ``constraints.mixed`` / ``constraints.output``, whose every pair (x_k, u_k),

@@ -180,11 +180,13 @@ FIELD_DOCS: dict[str, str] = {
     "Simulation.steps": "Steps per closed-loop run. Default: 20. Unit: steps.",
     "Simulation.reference": "Setpoint schedule, piecewise constant: [{step, r}, ...] with "
                             "steps strictly increasing in 0..steps−1; r holds from its step "
-                            "on (tube-rigid, nominal). Default: reference.r throughout.",
+                            "on (tube-rigid, tube-mayne-langson, nominal). Default: "
+                            "reference.r throughout.",
     "ReferenceStep.step": "First step at which this setpoint holds. Unit: steps.",
     "ReferenceStep.r": "The setpoint from this step on (one entry per tracked output).",
     "Spec.reference": "Setpoint of the tracked outputs: umpc steers to the admissible steady "
                       "state closest to r (Limon et al.'s MPC for tracking; tube-rigid, "
+                      "tube-mayne-langson, "
                       "nominal). Default: absent, regulation to the origin.",
     "Reference.r": "The setpoint: one entry per tracked output.",
     "Reference.outputs": "The tracked outputs, by name or 0-based index (y = x without "

@@ -21,7 +21,7 @@ from umpc_cli.spec.models import METHODS, Spec
 
 TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
-TRACKING = ("tube-rigid", "nominal")
+TRACKING = ("tube-rigid", "tube-mayne-langson", "nominal")
 """Methods that track a setpoint ``reference`` (and a schedule of them)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
@@ -75,9 +75,6 @@ _TRACKING_WHY = {
                  "not implemented",
     "tube-chisci": "its tightenings S̃_k and X_f are built around the origin; an invariant "
                    "set for tracking with its cross-sections is not implemented",
-    "tube-mayne-langson": "its nominal state z₀ = z₁* is carried from the previous plan, "
-                          "whose terminal set Z_f is around the origin; tracking is not "
-                          "implemented for it",
     "smpc-ppi": "its probabilistic tightenings and terminal set are built around the "
                 "origin; tracking with them is not implemented",
     "smpc-prs": "its PRS tightening and X_f are built around the origin; tracking with them "

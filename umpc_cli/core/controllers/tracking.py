@@ -136,3 +136,25 @@ class NominalTracking(TrackingController):
     """Certainty-equivalent MPC for tracking (Limon et al. 2008): ``z₀ = x``."""
 
     free_start = False
+
+
+class MayneLangsonTracking(TrackingController):
+    """Mayne–Langson tube MPC for tracking: ``z₀ = z₁*`` of the previous plan (``x₀`` at
+    the first step), rows tightened by ``h(S, η_i)``. The shifted plan with the same θ is
+    feasible at the next step whatever r, and ``x − z ∈ S`` is kept by
+    ``e⁺ = A_K e + w`` (S RPI), so the guarantees of the rigid tube carry over."""
+
+    free_start = False
+    has_plan = False  # z₀ is memory, not a function of x alone
+
+    def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001
+        super().reset(X0, rngs)
+        self.z0 = np.array(X0, dtype=float, copy=True)
+        p = self.design.problem
+        self.A_K, self.B = p.A + p.B @ self.design.K, p.B
+
+    def parameters(self, X: np.ndarray) -> np.ndarray:
+        return super().parameters(self.z0)
+
+    def remember(self, idx: np.ndarray, Z0: np.ndarray, C: np.ndarray) -> None:
+        self.z0[idx] = Z0 @ self.A_K.T + C[:, : self.m] @ self.B.T

@@ -4,11 +4,16 @@ nominal one step ahead; ``z₀ = x₀`` at the first step), stage rows tightened
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.tube import FixedInitialState, fixed_start_qp
 from umpc_cli.core.synthesis.registry import Design
+
+if TYPE_CHECKING:
+    from umpc_cli.core.controllers.tracking import MayneLangsonTracking
 
 
 class TubeMayneLangson(FixedInitialState):
@@ -33,4 +38,13 @@ class TubeMayneLangson(FixedInitialState):
         self.z0[idx] = Z0 @ self.A_K.T + C[:, : self.m] @ self.B.T
 
 
-register_controller("tube-mayne-langson")(TubeMayneLangson)
+def controller(design: Design) -> TubeMayneLangson | MayneLangsonTracking:
+    """The regulator, or MPC for tracking when the problem has a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import MayneLangsonTracking
+
+        return MayneLangsonTracking(design)
+    return TubeMayneLangson(design)
+
+
+register_controller("tube-mayne-langson")(controller)
