@@ -79,3 +79,26 @@ def test_simulation_json_reports_targets_and_settling(tmp_path: Path, capsys) ->
     assert first["offset"]["to_r"][0] < 0.02
     assert second["offset"]["to_target"][0] < 0.02 and second["offset"]["to_r"][0] > 0.5
     assert len(t["error_per_step"]["max"]) == 200
+
+
+def test_outputs_track_with_their_limits_and_the_report_draws_r(tmp_path: Path) -> None:
+    """y = Cx with constraints.output: the target is tightened by the output limit; the
+    report draws the tracked output with r and the target."""
+    spec = tmp_path / "motor_out.yaml"
+    spec.write_text(TEXT.replace("  outputs: [angle]", "  outputs: [shaft]")
+                    .replace("reference:\n  r:", "outputs: {C: [[1, 0]], names: [shaft], "
+                             "units: [rad]}\nreference:\n  r:")
+                    .replace("  input: {box: {lower: [-1], upper: [1]}}\n",
+                             "  input: {box: {lower: [-1], upper: [1]}}\n"
+                             "  output: {box: {lower: [-1.5], upper: [1.5]}}\n"))
+    out = tmp_path / "o"
+    assert main(["simulate", str(spec), "-o", str(out), "--runs", "3", "--reference",
+                 "0:1;100:2", "-q"]) == 0
+    t = json.loads((out / "simulation.json").read_text())["tracking"]
+    assert t["outputs"] == ["shaft"] and t["infeasible_steps"] == 0
+    high = t["segments"][1]["target"]
+    assert not high["admissible"] and 1.4 < high["y_s"][0] < 1.5  # 1.5·λ·(1 − h(S, η))
+    assert t["segments"][1]["offset"]["to_target"][0] < 0.01
+    assert main(["report", str(out), "-q"]) == 0
+    html = (out / "report.html").read_text()
+    assert "Tracked outputs with the setpoint r" in html

@@ -304,9 +304,12 @@ def domains_figure(key: str, polygons: dict[str, np.ndarray], x0: np.ndarray | N
 def series_grid(key: str, data: np.ndarray, symbol: str,
                 bounds: Sequence[tuple[float | None, float | None]], caption: str,
                 ncols: int = 4, start: int = 0, names: Sequence[str] | None = None,
-                dt: float | None = None) -> Figure:
+                dt: float | None = None,
+                references: Sequence[tuple[np.ndarray, np.ndarray]] | None = None) -> Figure:
     """Per-component trajectories (runs × steps × d) against their bounds, small multiples;
-    panels titled by ``names`` (with units), time in seconds when ``dt`` is given."""
+    panels titled by ``names`` (with units), time in seconds when ``dt`` is given;
+    ``references[i] = (r_k, y*_k)`` draws component i's setpoint (black, solid steps) and
+    the admissible target it steers to (green, dotted)."""
     d = data.shape[2]
     ncols = min(ncols, d)
     nrows = -(-d // ncols)
@@ -319,6 +322,13 @@ def series_grid(key: str, data: np.ndarray, symbol: str,
             ax.set_visible(False)
             continue
         ax.plot(t, data[:, :, i].T, color="#1f77b4", lw=0.7, alpha=0.5)
+        if references is not None:
+            r, target = references[i]
+            ax.step(t, r, where="post", color="black", lw=1.1, label="setpoint r")
+            ax.step(t, target, where="post", color="#2ca02c", lw=1.4, ls=":",
+                    label="admissible target y*")
+            if i == 0:
+                ax.legend(fontsize=7, loc="best")
         for v in bounds[i]:
             if v is not None:
                 ax.axhline(v, color="#d62728", ls="--", lw=1)

@@ -396,6 +396,9 @@ def _trajectories(b: Bundle, plane: Plane) -> Section | None:
     out = (b.design or {}).get("outputs")
     if out is not None and "u" in t:
         s.figures.append(_outputs_figure(t, out, drawn, b))
+    tracking = (b.simulation or {}).get("tracking")
+    if tracking is not None and "u" in t:
+        s.figures.append(_tracking_figure(t, out, tracking, drawn, b))
     if b.design is None or "constraints" not in b.design:
         s.notes.append("Bounds are drawn only when design.json carries the constraint rows.")
     return s
@@ -414,6 +417,32 @@ def _outputs_figure(t: Any, out: dict[str, Any], drawn: str, b: Bundle) -> Any: 
                          "state", C.shape[0])
     return series_grid("outputs", y, "y", bounds, f"Output trajectories y = C x + D u "
                        f"({drawn}).", ncols=4, names=labels(b, "outputs") or None, dt=dt_of(b))
+
+
+def _tracking_figure(t: Any, out: dict[str, Any] | None, tracking: dict[str, Any],  # noqa: ANN401
+                     drawn: str, b: Bundle) -> Any:  # noqa: ANN401
+    """The tracked outputs over time with the setpoint r and the admissible target y* of
+    each piece of the schedule (simulation.json ``tracking``)."""
+    from umpc_cli.report.figures import series_grid
+
+    x, u = _subsample(t["x"]), _subsample(t["u"])
+    n, m, T = x.shape[2], u.shape[2], u.shape[1]
+    C = np.asarray(out["C"], float) if out is not None else np.eye(n)
+    D = np.asarray(out["D"], float) if out is not None else np.zeros((n, m))
+    idx = tracking.get("output_indices") or list(range(C.shape[0]))
+    y = x[:, :-1] @ C[idx].T + u @ D[idx].T
+    r, target = np.full((T, len(idx)), np.nan), np.full((T, len(idx)), np.nan)
+    for seg in tracking["segments"]:
+        r[seg["start"]:seg["end"]] = seg["r"]
+        target[seg["start"]:seg["end"]] = seg["target"]["y_s"]
+    kind = "outputs" if out is not None else "states"
+    names = [labels(b, kind)[i] for i in idx] if labels(b, kind) else None
+    return series_grid("tracking", y, "y", [(None, None)] * len(idx),
+                       f"Tracked outputs with the setpoint r (black) and the admissible target "
+                       f"y* the controller steers to (green, dotted; the target calculation "
+                       f"of simulation.json tracking.targets) ({drawn}).", ncols=4,
+                       names=names, dt=dt_of(b),
+                       references=[(r[:, i], target[:, i]) for i in range(len(idx))])
 
 
 def _bounds(design: dict[str, Any] | None, kind: str, d: int

@@ -377,8 +377,7 @@ def _reference_rows(problem: Problem) -> list[tuple[str, str]]:
     ref = problem.reference
     if ref is None:
         return []
-    names = getattr(problem, "output_map", None)
-    labels = names.names if names is not None else problem.state_names
+    labels = problem.output_map.names
     rows = [("tracked outputs", ", ".join(labels[i] for i in ref.outputs)),
             ("setpoint r", _fmt(ref.r))]
     if ref.schedule:

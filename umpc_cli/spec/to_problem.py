@@ -406,7 +406,7 @@ def to_problem(loaded: LoadedSpec) -> Problem:
 
 def output_names(spec: Spec, n: int) -> list[str]:
     """Names of the outputs y (``outputs.names``, ``y1…``; y = x: the state names)."""
-    out = getattr(spec, "outputs", None)
+    out = spec.outputs
     if out is not None:
         p = len(out.C)
         return list(out.names) if out.names is not None else [f"y{i + 1}" for i in range(p)]

@@ -63,8 +63,7 @@ def tracking_summary(design: Design, x: np.ndarray, u: np.ndarray, status: np.nd
     ref, tr = p.reference, design.data["tracking"]
     y = tracked_trajectories(design, x, u)
     R, T, _ = y.shape
-    names = getattr(p, "output_map", None)
-    labels = names.names if names is not None else p.state_names
+    labels = p.output_map.names
     r_k = np.stack([ref.at(k) for k in range(T)])  # (T, p_t)
     err = np.max(np.abs(y - r_k[None]), axis=2)  # (R, T)
     pieces, ystar_k = [], np.empty_like(r_k)
@@ -88,6 +87,7 @@ def tracking_summary(design: Design, x: np.ndarray, u: np.ndarray, status: np.nd
     terr = np.max(np.abs(y - ystar_k[None]), axis=2)
     return {
         "outputs": [labels[i] for i in ref.outputs],
+        "output_indices": list(ref.outputs),
         "tolerance": TOLERANCE_TEXT,
         "segments": pieces,
         "targets": [s["target"] for s in pieces],

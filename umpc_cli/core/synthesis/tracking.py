@@ -45,9 +45,8 @@ smallest is chosen (``θ`` is then unique); it moves an admissible target by ≈
 
 def tracked_outputs(problem: Problem) -> tuple[np.ndarray, np.ndarray]:
     """``(C_t, D_t)``: the rows of ``y = C x + D u`` that ``reference.outputs`` tracks."""
-    out = getattr(problem, "output_map", None)
-    C, D = (out.C, out.D) if out is not None else (np.eye(problem.n),
-                                                   np.zeros((problem.n, problem.m)))
+    out = problem.output_map  # y = x without outputs
+    C, D = out.C, out.D
     idx = list(problem.reference.outputs) if problem.reference is not None else list(
         range(C.shape[0]))
     return C[idx], D[idx]
