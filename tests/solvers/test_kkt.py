@@ -82,3 +82,22 @@ def test_recover_duals_from_primal_point():
     y2, z2 = chk.recover_duals(g, l, u, x, active_tol=1e-9)
     np.testing.assert_allclose(z2, z, atol=1e-12)
     assert max(chk.residuals(g, b, l, u, x, y2, z2)) < 1e-12
+
+
+def test_recover_duals_with_equalities_and_bounds():
+    """min ½‖x − p‖² s.t. x₁ + x₂ + x₃ = 0, −1 ≤ x ≤ 1, p = (2, −3, 0.5).
+
+    x = clip(p − y·1) with y = 0.5 sums to 0: x* = (1, −1, 0); stationarity
+    x − p + 1·y + z = 0 gives z* = p − x* − y = (0.5, −2.5, 0). The equality rows come
+    first in the checker's stacked matrix, so the inequality rows start at n + n_eq.
+    """
+    p = np.array([2.0, -3.0, 0.5])
+    H, g = np.eye(3), -p
+    A, b = np.ones((1, 3)), np.zeros(1)
+    C, l, u = np.eye(3), -np.ones(3), np.ones(3)
+    x = np.array([1.0, -1.0, 0.0])
+    chk = KKTChecker(H, A, C)
+    y, z = chk.recover_duals(g, l, u, x, active_tol=1e-9)
+    np.testing.assert_allclose(y, [0.5], atol=1e-12)
+    np.testing.assert_allclose(z, [0.5, -2.5, 0.0], atol=1e-12)
+    assert max(chk.residuals(g, b, l, u, x, y, z)) < 1e-12
