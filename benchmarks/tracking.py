@@ -9,8 +9,8 @@ For every method that tracks (tube-rigid, tube-mayne-langson, nominal) on the DC
 2. a change 1 → −0.5 (Ex. 3.1: 5 → −5) at mid-run under worst-case draws (vertices of W);
 3. an inadmissible r (outside the output limits): the target it converges to and the
    distance the loop ends at from it;
-4. design time and median / p95 online step time against the regulation design of the
-   same system (issue target: within 2×).
+4. design time (least of 3) and median / p95 online step time against the regulation
+   design of the same system (issue target: within 2×).
 
 Prints the tracking table (method × example). Run: ``python benchmarks/tracking.py``
 (about 10 minutes on one core at the defaults; ``--runs 1000`` for a quick look).
@@ -42,10 +42,14 @@ EXAMPLES = {
 METHODS = ("tube-rigid", "tube-mayne-langson", "nominal")
 
 
-def design(problem):  # noqa: ANN001, ANN201
-    t = time.perf_counter()
-    d = design_function(problem.method)(problem)
-    return d, time.perf_counter() - t
+def design(problem, repeat: int = 3):  # noqa: ANN001, ANN201
+    """The design and its least wall time over ``repeat`` runs (a shared machine's noise)."""
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        d = design_function(problem.method)(problem)
+        best = min(best, time.perf_counter() - t)
+    return d, best
 
 
 def violations(p, res) -> int:  # noqa: ANN001

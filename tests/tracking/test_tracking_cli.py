@@ -102,3 +102,16 @@ def test_outputs_track_with_their_limits_and_the_report_draws_r(tmp_path: Path) 
     assert main(["report", str(out), "-q"]) == 0
     html = (out / "report.html").read_text()
     assert "Tracked outputs with the setpoint r" in html
+
+
+def test_compare_tracks_or_refuses_per_method(tmp_path: Path) -> None:
+    """compare with a reference: the tracking methods run (the domain on x: θ_r is in the
+    cost only), tube-tvcs is refused naming why (so the verdict is negative, exit 1)."""
+    assert main(["compare", str(MOTOR), "--methods", "tube-rigid,tube-tvcs", "--runs", "2",
+                 "--steps", "60", "--reference", "0:1;30:-0.5", "-o", str(tmp_path), "-q"]) == 1
+    doc = json.loads((tmp_path / "comparison.json").read_text())
+    rigid, tvcs = doc["methods"]["tube-rigid"], doc["methods"]["tube-tvcs"]
+    assert rigid["status"] == "ok" and tvcs["status"] == "refused"
+    assert "origin" in tvcs["reason"]
+    values = rigid["domain"]["support"]["values"]
+    assert values[0] == pytest.approx(2.0) and values[2] == pytest.approx(2.0)  # |angle| ≤ 2

@@ -22,7 +22,13 @@ from umpc_cli.core.solvers.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.verdict import Verdict, comparison_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess
-from umpc_cli.errors import AssumptionError, BadInputError, NegativeResultError, SpecError
+from umpc_cli.errors import (
+    AssumptionError,
+    BadInputError,
+    NegativeResultError,
+    SolverError,
+    SpecError,
+)
 from umpc_cli.pipeline.budget import stage_progress
 from umpc_cli.pipeline.stages import (
     check_initial_state,
@@ -51,8 +57,18 @@ def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
     if not isinstance(ctrl, ParametricController):
         return None
     qp = ctrl.qp
-    D = effective_domain(qp.G_p, qp.G, qp.h)
+    n = ctrl.design.problem.n  # tracking: p = (x, θ_r), and θ_r enters the cost only
+    note = None
+    try:
+        D = effective_domain(qp.G_p[:, :n], qp.G, qp.h)
+    except SolverError as exc:  # e.g. tracking's Ω_λ: facets 1e-8 apart, a polygon of slivers
+        if "polygon" not in str(exc):
+            raise
+        D = effective_domain(qp.G_p[:, :n], qp.G, qp.h, polygon=False)
+        note = f"polygon not drawn ({exc}); the support values are exact"
     doc: dict[str, Any] = {"support": {"directions": D.directions, "values": D.support}}
+    if note is not None:
+        doc["note"] = note
     if D.vertices is not None:
         doc["vertices"] = D.vertices
         doc["area"] = D.area

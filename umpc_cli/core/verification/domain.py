@@ -85,13 +85,15 @@ def exact_polygon(proj: _Projection, tol: float = 1e-9, max_lps: int = 2000) -> 
     raise SolverError(f"effective domain polygon not exact after {max_lps} LPs")
 
 
-def effective_domain(G_p: np.ndarray, G: np.ndarray, h: np.ndarray) -> Domain:
-    """``C_N`` of ``G d ≤ h − G_p x``: support on ±e_i, and for n = 2 the exact polygon."""
+def effective_domain(G_p: np.ndarray, G: np.ndarray, h: np.ndarray, polygon: bool = True
+                     ) -> Domain:
+    """``C_N`` of ``G d ≤ h − G_p x``: support on ±e_i, and for n = 2 (unless ``polygon``
+    is False) the exact polygon."""
     proj = _Projection(G_p, G, h)
     n = proj.n
     E = np.vstack([np.eye(n), -np.eye(n)])
     sup = np.array([proj.argmax(e)[0] for e in E])
-    if n != 2:
+    if n != 2 or not polygon:
         return Domain(E, sup, lps=proj.count)
     V = exact_polygon(proj)
     return Domain(E, sup, V, _area(V), proj.count)
