@@ -12,7 +12,13 @@ the C pair is compiled with ``cc -O2`` and a timing driver that replays ``simula
 states (1000 runs × 20 / 25 steps) through ``umpc_step`` (the previous region tried first,
 as in a real loop) and through ``umpc_eval`` without a hint (sequential point location, the
 worst case). Prints medians over repetitions.
-Run: ``python benchmarks/export.py [--vehicle] [--skip-2d]``.
+Issue #24 (``--table``): per case the law (explicit / implicit), the regions or the QP
+size, the export time, code + data bytes of the compiled controller (``size`` of the
+objects, DAQP's included), the C step's median and worst time over every step of a
+closed-loop replay of ``simulate`` (a timing main, ``clock_gettime`` around each
+``umpc_step``, best of 3 passes per step), DAQP's iteration certificate (or its empirical
+maximum), and the replay error max |u_C − u_simulate|.
+Run: ``python benchmarks/export.py [--table] [--vehicle] [--skip-2d]``.
 """
 
 from __future__ import annotations
@@ -50,9 +56,9 @@ int main(void) {
         double t0 = now();
         for (int r = 0; r < hdr[0]; ++r) {
             umpc_state st;
-            umpc_reset(&st, x + (long)r * hdr[1] * UMPC_NX);
+            umpc_init(&st);
             for (int k = 0; k < hdr[1]; ++k) {
-                umpc_step(&st, x + ((long)r * hdr[1] + k) * UMPC_NX, u);
+                umpc_step(&st, x + ((long)r * hdr[1] + k) * UMPC_NX, NULL, u);
                 sink += u[0];
             }
         }
@@ -68,6 +74,109 @@ int main(void) {
     return 0;
 }
 """
+
+
+STEP_DRIVER = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "umpc_controller.h"
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
+                          return t.tv_sec + 1e-9 * t.tv_nsec; }
+/* stdin: int32 runs, steps; runs*steps*UMPC_NX doubles. stdout: the inputs, then per step
+ * the best of 3 closed-loop passes' time (s), then the statuses (int32). */
+int main(void) {
+    int hdr[2];
+    if (fread(hdr, sizeof(int), 2, stdin) != 2) return 2;
+    long n = (long)hdr[0] * hdr[1];
+    double *x = malloc(sizeof(double) * n * UMPC_NX), *u = malloc(sizeof(double) * n * UMPC_NU);
+    double *t = malloc(sizeof(double) * n);
+    int *st = malloc(sizeof(int) * n);
+    umpc_state *s = malloc(sizeof(umpc_state));
+    if (fread(x, sizeof(double), n * UMPC_NX, stdin) != (size_t)(n * UMPC_NX)) return 2;
+    for (long i = 0; i < n; ++i) t[i] = 1e9;
+    for (int pass = 0; pass < 3; ++pass)
+        for (int r = 0; r < hdr[0]; ++r) {
+            umpc_init(s);
+            for (int k = 0; k < hdr[1]; ++k) {
+                long i = (long)r * hdr[1] + k;
+                double t0 = now();
+                st[i] = umpc_step(s, x + i * UMPC_NX, NULL, u + i * UMPC_NU);
+                double dt = now() - t0;
+                if (dt < t[i]) t[i] = dt;
+            }
+        }
+    fwrite(u, sizeof(double), n * UMPC_NU, stdout);
+    fwrite(t, sizeof(double), n, stdout);
+    fwrite(st, sizeof(int), n, stdout);
+    return 0;
+}
+"""
+
+
+def table_row(spec: Path, law: str, runs: int = 1000, steps: int = 40,
+              certify_seconds: float = 60.0) -> str:
+    """One row of the issue #24 table (module docstring)."""
+    import json
+
+    cc = shutil.which("cc") or "cc"
+    design = umpc.design(spec)
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        design.export(tmp, format="c", law=law, certify_seconds=certify_seconds)
+        export_s = time.perf_counter() - t
+        doc = json.loads((Path(tmp) / "controller.json").read_text(encoding="utf-8"))
+        srcs = sorted(p.name for p in Path(tmp).glob("*.c"))
+        objs = []
+        for src in srcs:
+            obj = Path(tmp) / (src[:-2] + ".o")
+            subprocess.run([cc, "-std=c99", "-O2", "-c", src, "-o", str(obj)], check=True,
+                           cwd=tmp)
+            objs.append(str(obj))
+        sz = subprocess.run(["size", "-t", *objs], capture_output=True, text=True,
+                            check=True).stdout.splitlines()[-1].split()
+        text, data, bss = (int(v) for v in sz[:3])
+        (Path(tmp) / "steps.c").write_text(STEP_DRIVER, encoding="utf-8")
+        exe = Path(tmp) / "steps"
+        subprocess.run([cc, "-std=c99", "-O2", "-o", str(exe), "steps.c", *srcs, "-lm"],
+                       check=True, cwd=tmp)
+        sim = umpc.simulate(design, runs=runs, steps=steps, seed=0)
+        X = np.ascontiguousarray(sim.x[:, :-1], dtype=np.float64)
+        data_in = np.array([runs, steps], dtype=np.int32).tobytes() + X.tobytes()
+        out = subprocess.run([str(exe)], input=data_in, capture_output=True, check=True).stdout
+    n, m = runs * steps, sim.u.shape[2]
+    u = np.frombuffer(out[: 8 * n * m]).reshape(runs, steps, m)
+    dt = np.frombuffer(out[8 * n * m: 8 * n * (m + 1)])
+    status = np.frombuffer(out[8 * n * (m + 1):], dtype=np.int32)
+    err = float(np.abs(u - sim.u).max())
+    if doc["evaluator"] == "explicit":
+        size_txt = f"{doc['explicit']['count']} regions"
+        its = "—"
+    else:
+        q = doc["implicit"]["qp_size"]
+        size_txt = f"{q['variables']} var × {q['inequalities']} ineq"
+        c = doc["implicit"]["certificate"]
+        its = (f"{c['worst_case_iterations']} ({c['method']})" if c["worst_case_iterations"]
+               is not None else f"not certified; sampled max {c['empirical_max_iterations']}")
+    bad = int(np.sum(status < 0))
+    return (f"| {spec.stem} | {doc['evaluator']} | {size_txt} | {export_s:.1f} | "
+            f"{text + data} (+{bss} bss) | {1e9 * np.median(dt):.0f} ns | "
+            f"{1e9 * dt.max():.0f} ns | {its} | {err:.1e} | {bad} |")
+
+
+def bench_table() -> None:
+    """The issue #24 table."""
+    print("| case | law | regions / QP | export s | code+data bytes | C step median | "
+          "C step worst | DAQP iterations | replay error | fallback steps |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    ex = ROOT.parent / "examples"
+    for spec, law in [(ROOT / "ch3_ex1_double_integrator.yaml", "explicit"),
+                      (ROOT / "ch3_ex1_double_integrator.yaml", "implicit"),
+                      (ROOT / "ch4_dcdc.yaml", "explicit"), (ROOT / "ch4_dcdc.yaml", "implicit"),
+                      (ROOT / "ch3_ex2_ac9.yaml", "implicit"),
+                      (ex / "vehicle_lateral.yaml", "implicit")]:
+        print(table_row(spec, law), flush=True)
 
 
 def bench(spec: str, reps: int = 7) -> None:
@@ -161,6 +270,9 @@ def bench_vehicle(max_seconds: float = 3600.0) -> None:
 if __name__ == "__main__":
     import sys
 
+    if "--table" in sys.argv:
+        bench_table()
+        sys.exit(0)
     if "--skip-2d" not in sys.argv:
         bench("ch3_ex1_double_integrator.yaml")
         bench("ch4_dcdc.yaml")

@@ -131,10 +131,13 @@ class Design:
         return Controller(self, seed)
 
     def export(self, folder: str | Path, format: str = "json", *,  # noqa: A002
-               max_regions: int = 5000, max_seconds: float = 120.0) -> list[Path]:
+               max_regions: int = 5000, max_seconds: float = 120.0, law: str = "auto",
+               certify_seconds: float = 60.0) -> list[Path]:
         """Write ``design.json`` and ``controller.json`` into ``folder`` (as ``umpc export``):
         the online QP, the explicit law where it is enumerated within the budget, and with
-        ``format="c"`` the C99 evaluator ``umpc_controller.h/.c``. Returns the paths.
+        ``format="c"`` the C99 controller ``umpc_controller.h/.c`` — of the explicit law, or
+        (``law="implicit"``, or auto without an explicit law) of the QP solved by DAQP,
+        whose C files are written beside it (docs/export.md). Returns the paths.
 
         Raises
         ------
@@ -153,7 +156,8 @@ class Design:
             run = export_tables(Path(folder), self.to_dict(), Path(folder), format, sha)
         else:
             run = export_design(self.core, sha, Path(folder), format, max_regions=max_regions,
-                                max_seconds=max_seconds)
+                                max_seconds=max_seconds, law=law,
+                                certify_seconds=certify_seconds)
         return [path, *run.paths]
 
     def __repr__(self) -> str:

@@ -39,11 +39,14 @@ class Export:
 def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI's --format
            out: str | Path | None = None, spec: str | Path | None = None,
            max_regions: int = 5000, max_seconds: float = 120.0,
-           redesign: bool = False) -> Export:
+           redesign: bool = False, law: str = "auto", certify_seconds: float = 60.0
+           ) -> Export:
     """Export the controller designed in ``folder`` (the output folder of ``umpc design`` or
     :meth:`Design.save`) into ``out`` (default ``folder``): its parametric QP, the explicit
     law where it is enumerated exactly within ``max_regions`` regions and ``max_seconds``,
-    and with ``format="c"`` the C99 evaluator. The design is rebuilt from the spec
+    and with ``format="c"`` the C99 controller — of the explicit law, or (``law="implicit"``,
+    or auto without an explicit law) of the QP solved by DAQP with its iteration certificate
+    within ``certify_seconds`` (docs/export.md). The design is rebuilt from the spec
     ``design.json`` records (or ``spec``), whose sha256 must match — or, unless
     ``redesign``, the authenticated design an earlier command kept in ``folder`` for that
     spec (``notes`` then says "design reused from ...").
@@ -53,11 +56,12 @@ def export(folder: str | Path, format: str = "json", *,  # noqa: A002 - the CLI'
     umpc.errors.AssumptionError
         The design's checks failed.
     umpc.errors.NegativeResultError
-        ``format="c"`` without an explicit law to evaluate.
+        ``format="c", law="explicit"`` without an explicit law to evaluate.
     umpc.errors.BadInputError
         No design in ``folder``, a method without a stationary law, a bad option.
     """
     run = run_export(Path(folder), format, None if out is None else Path(out),
                      spec=None if spec is None else Path(spec), max_regions=max_regions,
-                     max_seconds=max_seconds, redesign=redesign)
+                     max_seconds=max_seconds, redesign=redesign, law=law,
+                     certify_seconds=certify_seconds)
     return Export(to_jsonable(run.document), list(run.paths), list(run.notes))

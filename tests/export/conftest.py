@@ -14,50 +14,62 @@ DRIVER = r"""
 #include <stdlib.h>
 #include "umpc_controller.h"
 /* stdin: int32 runs, steps; then runs*steps*UMPC_NX doubles (the states met).
- * stdout: runs*steps*UMPC_NU doubles (inputs), then runs*steps int32 (regions). */
+ * stdout: runs*steps*UMPC_NU doubles (inputs), then runs*steps int32 (statuses: the
+ * region of an explicit law), then runs*steps int32 (DAQP's iterations; 0: explicit). */
 int main(void) {
     int hdr[2];
     if (fread(hdr, sizeof(int), 2, stdin) != 2) return 2;
     long n = (long)hdr[0] * hdr[1];
     double *x = malloc(sizeof(double) * n * UMPC_NX), *u = malloc(sizeof(double) * n * UMPC_NU);
-    int *reg = malloc(sizeof(int) * n);
+    int *reg = malloc(sizeof(int) * n), *its = malloc(sizeof(int) * n);
+    umpc_state *st = malloc(sizeof(umpc_state));
     if (fread(x, sizeof(double), n * UMPC_NX, stdin) != (size_t)(n * UMPC_NX)) return 2;
     for (int r = 0; r < hdr[0]; ++r) {
-        umpc_state st;
-        umpc_reset(&st, x + (long)r * hdr[1] * UMPC_NX);
+        umpc_init(st);
         for (int k = 0; k < hdr[1]; ++k) {
             long i = (long)r * hdr[1] + k;
-            reg[i] = umpc_step(&st, x + i * UMPC_NX, u + i * UMPC_NU);
+            reg[i] = umpc_step(st, x + i * UMPC_NX, NULL, u + i * UMPC_NU);
+#if UMPC_MAX_ITERATIONS > 0
+            its[i] = st->iterations;
+#else
+            its[i] = 0;
+#endif
         }
     }
     fwrite(u, sizeof(double), n * UMPC_NU, stdout);
     fwrite(reg, sizeof(int), n, stdout);
+    fwrite(its, sizeof(int), n, stdout);
     return 0;
 }
 """
+CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
-def compile_driver(folder: Path) -> Path:
-    """Compile the exported C pair with the replay driver (strict C99, warnings as errors)."""
+def compile_driver(folder: Path, extra: tuple[str, ...] = ()) -> Path:
+    """Compile the exported C (the controller, and DAQP's files of an implicit law) with
+    the replay driver (strict C99, warnings as errors)."""
     cc = shutil.which("cc")
     if cc is None:
         pytest.skip("no C compiler (cc) on this machine")
     (folder / "driver.c").write_text(DRIVER, encoding="utf-8")
-    exe = folder / "replay"
-    subprocess.run([cc, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror",
-                    "-o", str(exe), str(folder / "driver.c"),
-                    str(folder / "umpc_controller.c"), "-lm"], check=True, cwd=folder)
+    exe = folder / ("replay" + "".join(extra).replace("-", "_"))
+    sources = [str(folder / "driver.c")] + sorted(
+        str(p) for p in folder.glob("*.c") if p.name != "driver.c")
+    subprocess.run([cc, *CFLAGS, *extra, "-o", str(exe), *sources, "-lm"], check=True,
+                   cwd=folder)
     return exe
 
 
-def replay(exe: Path, X: np.ndarray, nu: int) -> tuple[np.ndarray, np.ndarray]:
-    """Inputs (runs, steps, nu) and regions (runs, steps) of the C law at the states X
-    (runs, steps, nx), one closed loop per run."""
+def replay(exe: Path, X: np.ndarray, nu: int, iterations: bool = False
+           ) -> tuple[np.ndarray, ...]:
+    """Inputs (runs, steps, nu) and statuses (runs, steps; an explicit law's regions) of
+    the C controller at the states X (runs, steps, nx), one closed loop per run (and DAQP's
+    iteration counts, with ``iterations``)."""
     runs, steps, _ = X.shape
     data = np.array([runs, steps], dtype=np.int32).tobytes() + np.ascontiguousarray(
         X, dtype=np.float64).tobytes()
     out = subprocess.run([str(exe)], input=data, capture_output=True, check=True).stdout
     n = runs * steps
     u = np.frombuffer(out[: 8 * n * nu], dtype=np.float64).reshape(runs, steps, nu)
-    reg = np.frombuffer(out[8 * n * nu:], dtype=np.int32).reshape(runs, steps)
-    return u, reg
+    rest = np.frombuffer(out[8 * n * nu:], dtype=np.int32).reshape(2, runs, steps)
+    return (u, rest[0], rest[1]) if iterations else (u, rest[0])

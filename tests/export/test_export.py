@@ -203,21 +203,24 @@ def test_schema_validates_the_exports(ex31: tuple[Path, dict], dcdc: tuple[Path,
 
 
 @pytest.mark.slow
-def test_ac9_exports_the_qp_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_ac9_explicit_law_does_not_fit(tmp_path: Path, capsys: pytest.CaptureFixture[str]
+                                       ) -> None:
     assert main(["design", str(ROOT / "configs" / "thesis" / "ch3_ex2_ac9.yaml"), "-o",
                  str(tmp_path), "--quiet"]) == 0
-    # the C the user asked for cannot be written: exit 1 naming why, nothing written
-    assert main(["export", str(tmp_path), "--format", "c", "--max-seconds", "10"]) == 1
+    # the explicit C the user asked for cannot be written: exit 1 naming why, nothing written
+    assert main(["export", str(tmp_path), "--format", "c", "--law", "explicit",
+                 "--max-seconds", "10"]) == 1
     err = capsys.readouterr().err
-    assert "nothing written (no C evaluator without the explicit law)" in err
+    assert "nothing written (no explicit law)" in err
     assert "enumeration stopped" in err and "exported alone" not in err
     assert not (tmp_path / "umpc_controller.c").exists()
     assert not (tmp_path / "controller.json").exists()
-    assert main(["export", str(tmp_path), "--max-seconds", "10"]) == 0
+    assert main(["export", str(tmp_path), "--law", "explicit", "--max-seconds", "10"]) == 0
     err = capsys.readouterr().err
     assert "explicit law not exported" in err
     doc = json.loads((tmp_path / "controller.json").read_text(encoding="utf-8"))
     assert doc["explicit"] is None and doc["qp"]["H"] and "stopped" in doc["explicit_omitted"]
+    assert doc["implicit"] is None
 
 
 def test_the_law_is_verified_before_it_is_written(ex31: tuple[Path, dict]) -> None:

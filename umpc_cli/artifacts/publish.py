@@ -39,7 +39,10 @@ MANIFEST = "manifest.json"
 FORMAT = 1
 #: Files umpc publishes; any of them in a folder must belong to a complete set.
 ARTIFACT_FILES = ("design.json", "simulation.json", "trajectories.npz", "comparison.json",
-                  "certificate.json", "controller.json", "umpc_controller.h", "umpc_controller.c")
+                  "certificate.json", "controller.json", "umpc_controller.h", "umpc_controller.c",
+                  # the implicit law's solver (DAQP, copied beside the C controller)
+                  "daqp.c", "auxiliary.c", "factorization.c", "daqp.h", "auxiliary.h",
+                  "factorization.h", "types.h", "constants.h", "LICENSE-DAQP")
 
 
 MAX_FILE_BYTES = 16 << 30

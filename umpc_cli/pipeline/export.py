@@ -32,9 +32,15 @@ from umpc_cli.core.controllers.export import (
     explicit_law,
     export_qp,
 )
+from umpc_cli.core.solvers.ldp import DenseLDP, dense_ldp
 from umpc_cli.core.solvers.mpqp import Enumeration, enumerate_regions
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.explicit_law import LawVerification, verify_law
+from umpc_cli.core.verification.iterations import (
+    IterationCertificate,
+    certify_iterations,
+    feasible_parameters,
+)
 from umpc_cli.errors import (
     ArtifactError,
     AssumptionError,
@@ -50,6 +56,14 @@ from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec import DigestMismatch, load_problem
 
 FORMATS = ("json", "c")
+LAWS = ("auto", "explicit", "implicit")
+"""``--law``: auto is the explicit law where it is enumerated (and verified) within the
+budget, else the implicit one (the QP solved online by DAQP)."""
+CERTIFY_SAMPLES = 2000
+"""Feasible parameters at which DAQP's iteration count is measured (the empirical maximum,
+and the check that the certificate is not below any of them)."""
+
+
 
 
 @dataclass
@@ -183,19 +197,39 @@ def verification_samples(regions: int) -> int:
     return max(4000, 4 * regions)
 
 
+def check_target(target: Path) -> None:
+    """An output folder that exists as a file, or cannot be written, is bad input (checked
+    before any work, so nothing is half written)."""
+    import os
+
+    probe = target
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise BadInputError(f"{probe}: is a file, not a folder (give -o a folder to write "
+                            "the controller into)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise BadInputError(f"{probe}: not writable (give -o a folder you can write)")
+
+
 def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = None,
                max_regions: int = 5000, max_seconds: float = 120.0,
-               redesign: bool = False) -> ExportRun:
-    """``umpc export``: controller.json (and, with ``--format c``, the C evaluator)."""
+               redesign: bool = False, law: str = "auto", certify_seconds: float = 60.0
+               ) -> ExportRun:
+    """``umpc export``: controller.json (and, with ``--format c``, the C controller)."""
     if fmt not in FORMATS:
         raise BadInputError(f"--format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
-    if max_regions < 1 or not max_seconds > 0:
-        raise BadInputError("--max-regions must be ≥ 1 and --max-seconds > 0")
+    if law not in LAWS:
+        raise BadInputError(f"--law: expected one of {', '.join(LAWS)}, got {law!r}")
+    if max_regions < 1 or not max_seconds > 0 or not certify_seconds > 0:
+        raise BadInputError("--max-regions must be ≥ 1, --max-seconds and --certify-seconds "
+                            "> 0")
     folder = Path(folder)
     if not folder.is_dir():
         raise BadInputError(f"{folder}: no such directory (give the output folder of "
                             "umpc design)")
     target = Path(out) if out is not None else folder
+    check_target(target)
     doc, entry = design_entry(folder)
     if doc["method"] == "mwcc-dp":
         return export_tables(folder, doc, target, fmt, entry["files"]["design.json"])
@@ -204,44 +238,107 @@ def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = 
     notes: list[str] = []
     design, _, sha = rebuild_design(folder, spec, redesign=redesign, notes=notes)
     run = export_design(design, sha, target, fmt, max_regions=max_regions,
-                        max_seconds=max_seconds)
+                        max_seconds=max_seconds, law=law, certify_seconds=certify_seconds)
     run.notes[:0] = notes
     return run
 
 
+def implicit_law(qp: ExportedQP, certify_seconds: float, samples: int = CERTIFY_SAMPLES
+                 ) -> tuple[DenseLDP, IterationCertificate]:
+    """DAQP's LDP of ``qp`` and the certificate of its iteration count over the feasible
+    parameters (:mod:`umpc_cli.core.verification.iterations`)."""
+    ldp = dense_ldp(qp)
+    cols = qp.qp_columns()
+    theta = feasible_parameters(qp.G, qp.g, qp.E[:, cols], samples, np.random.default_rng(0))
+    P = np.zeros((len(theta), qp.n_p))
+    P[:, cols] = theta
+    cert = certify_iterations(ldp, cols, qp.G, qp.g, qp.E, P, max_seconds=certify_seconds)
+    return ldp, cert
+
+
 def export_design(design: Design, sha: str, target: Path, fmt: str, *,
-                  max_regions: int = 5000, max_seconds: float = 120.0) -> ExportRun:
-    """controller.json (and the C pair) of a design whose design.json has sha256 ``sha``."""
+                  max_regions: int = 5000, max_seconds: float = 120.0, law: str = "auto",
+                  certify_seconds: float = 60.0) -> ExportRun:
+    """controller.json (and the C files) of a design whose design.json has sha256 ``sha``.
+
+    Every file's content is made before the first is written, so a refusal or a failure
+    leaves no partial set."""
     if fmt not in FORMATS:
         raise BadInputError(f"format: expected one of {', '.join(FORMATS)}, got {fmt!r}")
+    if law not in LAWS:
+        raise BadInputError(f"law: expected one of {', '.join(LAWS)}, got {law!r}")
     if not design.ok:
         bad = next(c for c in design.checks if not c.ok)
         raise AssumptionError(f"refusing to export a design whose checks failed: "
                               f"'{bad.name}' ({bad.detail})", check=bad.name)
     qp = export_qp(design)
-    law, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds)
-    cdoc = controller_document(design, sha, qp=qp, law=law, enumeration=en, omitted=omitted,
-                               verification=ver)
-    run = ExportRun(design, cdoc)
-    if omitted:
-        run.notes.append(omitted)
-    if fmt == "c" and law is None:
-        # checked before anything is written: the C the user asked for cannot be had
+    ex, en, omitted, ver = None, None, None, None
+    if law != "implicit":
+        ex, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds)
+    if law == "explicit" and ex is None and fmt == "c":
         why = (omitted or "").removeprefix("explicit law not exported: ").replace(
             "; the QP is exported alone", "")
         raise NegativeResultError(
-            f"--format c: nothing written (no C evaluator without the explicit law): {why}; "
-            "for the QP alone (controller.json) use --format json")
-    sources = {}
+            f"--format c --law explicit: nothing written (no explicit law): {why}; "
+            "--law implicit (or auto) exports the QP with its solver instead")
+    implicit = None
+    if law == "implicit" or (law == "auto" and ex is None):
+        implicit = implicit_law(qp, certify_seconds)
+        if omitted:
+            omitted = omitted.replace("the QP is exported alone",
+                                      "the implicit law (QP and solver) is exported instead")
+    cdoc = controller_document(design, sha, qp=qp, law=ex, enumeration=en, omitted=omitted,
+                               verification=ver, implicit=None if implicit is None
+                               else implicit_doc(qp, *implicit))
+    run = ExportRun(design, cdoc)
+    if omitted:
+        run.notes.append(omitted)
+    if implicit is not None and implicit[1].method == "empirical":
+        run.notes.append(f"DAQP's iteration count is not certified ({implicit[1].reason}); "
+                         f"the C step's limit is {implicit[1].limit}, twice the largest count "
+                         f"met at {implicit[1].samples} sampled feasible parameters")
+    files: dict[str, str | bytes] = {}
     if fmt == "c":
-        from umpc_cli.artifacts.controller_code import c_sources
+        from umpc_cli.artifacts import controller_code as cc
 
-        sources = c_sources(qp, law, design.method, sha, design.problem.name)
-    run.paths = publish_export(target, validate_document("controller", cdoc), sources)
+        if implicit is not None:
+            ldp, cert = implicit
+            files.update(cc.implicit_sources(qp, ldp, cert.limit, certificate_comment(cert),
+                                             design.method, sha, design.problem.name))
+            files.update(cc.daqp_sources())
+        else:
+            files.update(cc.c_sources(qp, ex, design.method, sha, design.problem.name))
+    run.paths = publish_export(target, validate_document("controller", cdoc), files)
     return run
 
 
-def publish_export(target: Path, cdoc: dict[str, Any], sources: dict[str, str]) -> list[Path]:
+def certificate_comment(cert: IterationCertificate) -> str:
+    """What ``UMPC_MAX_ITERATIONS`` is, for the C header."""
+    if cert.method == "exact":
+        return (f"certified worst case of DAQP's iterations over the feasible parameter set "
+                f"(exact: partition along the iterations, {cert.leaves} leaves)")
+    if cert.method == "bound":
+        return ("certified upper bound of DAQP's iterations over the feasible parameter set "
+                "(partition along the iterations, every blocking candidate followed)")
+    return (f"NOT certified ({cert.reason}): twice the largest iteration count "
+            f"({cert.empirical_max}) met at {cert.samples} sampled feasible parameters; "
+            "DAQP stops there (fallback)")
+
+
+def implicit_doc(qp: ExportedQP, ldp: DenseLDP, cert: IterationCertificate) -> dict[str, Any]:
+    """The ``implicit`` block of controller.json."""
+    from umpc_cli.artifacts.controller_code import DAQP_PRIMAL_TOL, DAQP_VERSION
+
+    return {"solver": f"DAQP {DAQP_VERSION} (dual active-set, daqp_ldp; MIT licence)",
+            "qp_size": {"variables": ldp.n_d, "inequalities": int(qp.G.shape[0]),
+                        "solver_rows": ldp.n_c, "parameter_rows": int(ldp.zero_rows.size)},
+            "start": "empty working set at every step",
+            "primal_tolerance": DAQP_PRIMAL_TOL,
+            "certificate": cert.as_dict()}
+
+
+def publish_export(target: Path, cdoc: dict[str, Any], sources: dict[str, str | bytes]
+                   ) -> list[Path]:
     """controller.json and the C files as one artifact set of ``target`` (set ``export``):
     staged beside it, fsynced, renamed into place with manifest.json last, so a reader
     never accepts a controller.json, .h and .c of different exports (a set published
@@ -251,7 +348,8 @@ def publish_export(target: Path, cdoc: dict[str, Any], sources: dict[str, str]) 
             target, "export", spec_sha256=cdoc["spec_sha256"], method=cdoc["method"],
             design_sha256=cdoc["design_sha256"]) as staged:
         paths = [staged.write_json("controller.json", cdoc)]
-        paths += [staged.write_bytes(name, text.encode("utf-8"))
+        paths += [staged.write_bytes(name, text.encode("utf-8") if isinstance(text, str)
+                                     else text)
                   for name, text in sources.items()]
     return paths
 

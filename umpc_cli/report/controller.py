@@ -54,7 +54,8 @@ def explicit_doc(law: ExplicitLaw, en: Enumeration,
 def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | None = None,
                         law: ExplicitLaw | None = None, enumeration: Enumeration | None = None,
                         omitted: str | None = None, tables: dict[str, Any] | None = None,
-                        verification: LawVerification | None = None) -> dict[str, Any]:
+                        verification: LawVerification | None = None,
+                        implicit: dict[str, Any] | None = None) -> dict[str, Any]:
     """``controller.json``: the QP (or, for gridded policies, the tables), the parameter's
     definition, the fallback, the design's identity and, where enumerated, the explicit law."""
     p = design.problem
@@ -88,4 +89,6 @@ def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | 
     else:
         doc["explicit"] = None
         doc["explicit_omitted"] = omitted
+    doc["implicit"] = implicit
+    doc["evaluator"] = "explicit" if doc["explicit"] else "implicit" if implicit else None
     return doc

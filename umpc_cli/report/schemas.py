@@ -584,6 +584,33 @@ class ExplicitDoc(_Open):
     """The law's verification before it was written (every check passed, or no law)."""
 
 
+class IterationCertificateDoc(_Open):
+    """DAQP's iteration count over the feasible parameter set."""
+
+    method: Literal["exact", "bound", "empirical"]
+    """exact (partition along the iterations), bound (the same, over-approximating ratio
+    tests) or empirical (no certificate: the largest count at sampled parameters)."""
+    worst_case_iterations: int | None
+    """The certified worst case (null when not certified)."""
+    empirical_max_iterations: int
+    """The largest count met at the sampled feasible parameters."""
+    iteration_limit: int
+    """The limit the C step passes DAQP (UMPC_MAX_ITERATIONS)."""
+    reason: str | None = None
+    """Why there is no certificate (budget, singular working set), if none."""
+
+
+class ImplicitDoc(_Open):
+    """The implicit law: the QP solved online by DAQP in the exported C."""
+
+    solver: str
+    """Solver and version."""
+    qp_size: dict[str, int]
+    """Variables, inequalities, rows handed to the solver, rows on p alone."""
+    certificate: IterationCertificateDoc
+    """The iteration certificate."""
+
+
 class ControllerDoc(Header):
     """``controller.json`` (kind ``controller``, written by ``umpc export``)."""
 
@@ -600,6 +627,11 @@ class ControllerDoc(Header):
     ``explicit_omitted`` says why)."""
     tables: dict[str, Any] | None = None
     """Gridded policy tables (mwcc-dp, which has no parametric QP)."""
+    implicit: ImplicitDoc | None = None
+    """The implicit law (QP + DAQP) where it is exported (``--law implicit``, or auto
+    without an explicit law)."""
+    evaluator: Literal["explicit", "implicit"] | None = None
+    """Which law the C controller evaluates (null: the QP alone)."""
 
     @model_validator(mode="after")
     def _law(self) -> ControllerDoc:

@@ -37,6 +37,18 @@ class NominalMemory:
 
 
 @dataclass(frozen=True, eq=False)
+class PlanShift:
+    """The previous optimal plan, shifted where the QP is infeasible (smpc-ppi): its last
+    nominal state ``z_N = Z_d d + Z_p p``; the shift drops the first ``m`` entries of d,
+    appends ``K_f z_N`` and moves ``z_N`` to ``A_Kf z_N``."""
+
+    Z_d: np.ndarray
+    Z_p: np.ndarray
+    K_f: np.ndarray
+    A_Kf: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class ExportedQP:
     """The parametric QP of one controller (module docstring) and what p means.
 
@@ -64,6 +76,9 @@ class ExportedQP:
     input_box: tuple[np.ndarray, np.ndarray] | None = None
     """U when it is a box: the evaluators put an input over a bound by rounding only
     (:data:`~umpc_cli.core.controllers.base.INPUT_ROUNDING`) on the bound, as simulate does."""
+    plan: PlanShift | None = None
+    """The online fallback of methods that shift their previous plan (the implicit C step
+    does it; the explicit law, which keeps no plan, applies ``fallback_V``)."""
 
     @property
     def n_p(self) -> int:
@@ -235,7 +250,9 @@ def nominal_ocp(design: Design) -> ExportedQP:
         "the controller shifts its previous plan where the QP is infeasible (v = K_f z at "
         "the first step); the exported evaluators apply u = K x + (K_f − K) z",
         fallback_V, NominalMemory(B @ U, np.hstack([zeros((n, n)), A]),
-                                  np.hstack([zeros((n, n)), A + B @ design.K_f])))
+                                  np.hstack([zeros((n, n)), A + B @ design.K_f])),
+        plan=PlanShift(Mv[N * n:nz], np.hstack([zeros((n, n)), Mz[N * n:nz]]), design.K_f,
+                       A + B @ design.K_f))
 
 
 # --- the explicit law on p, and its reference evaluator ---------------------------------
