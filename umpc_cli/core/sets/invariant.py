@@ -50,6 +50,7 @@ def max_rpi(
     name: str = "X_f",
     progress: Callable[[str], None] | None = None,
     max_facets: int | None = None,
+    max_rows: int | None = None,
 ) -> InvariantSetResult:
     """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
 
@@ -78,7 +79,7 @@ def max_rpi(
         If not finitely determined within ``max_iter`` steps (never returned as a result).
     """
     scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
-    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0, progress)
+    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0, progress, max_rows)
     if max_facets is not None and res.set.n_facets > max_facets:
         return res  # over the caller's budget: refused there, neither certified nor rerun
     cert = certify_rpi(A_K, res.set, W)
@@ -91,9 +92,11 @@ def max_rpi(
 
 def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
              tol: Tolerances, name: str, delta: float,
-             progress: Callable[[str], None] | None = None) -> InvariantSetResult:
+             progress: Callable[[str], None] | None = None,
+             max_rows: int | None = None) -> InvariantSetResult:
     """The iteration of :func:`max_rpi` with ``δ`` subtracted per step; ``progress`` (from
-    the caller's budget) hears of each iteration."""
+    the caller's budget) hears of each iteration; more than ``max_rows`` rows kept is
+    :class:`TooManyRows`."""
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
     box = _bounding_box(lp, A_K.shape[0])
@@ -136,6 +139,10 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
         lp.add_rows(rows[new], rhs[new])
         kept_A.append(rows[new])
         kept_b.append(rhs[new])
+        kept = sum(len(b) for b in kept_b)
+        if max_rows is not None and kept > max_rows:
+            raise TooManyRows(f"{name}: {kept} rows after {j} iterations, more than the "
+                              f"{max_rows} asked for", iterations=j)
     raise NotConvergedError(
         f"{name}: the maximal invariant set was not finitely determined within "
         f"{max_iter} iterations",
@@ -154,15 +161,19 @@ def _bounding_box(lp: PolytopeLP, n: int) -> tuple[np.ndarray, np.ndarray] | Non
     return -values[n:], values[:n]
 
 
+class TooManyRows(NotConvergedError):
+    """The iteration kept more rows than its caller's ``max_rows`` (it stopped there)."""
+
+
 def max_pi(
     A: np.ndarray, X0: HPolytope, *, max_iter: int = 200, tol: Tolerances = DEFAULT_TOLERANCES,
     name: str = "Z_f", progress: Callable[[str], None] | None = None,
-    max_facets: int | None = None,
+    max_facets: int | None = None, max_rows: int | None = None,
 ) -> InvariantSetResult:
     """Maximal positively invariant set of ``z⁺ = A z`` in ``X_0`` (no disturbance); with
     ``max_facets``, a set of more facets is returned uncertified (for the caller to refuse)."""
     return max_rpi(A, X0, None, max_iter=max_iter, tol=tol, name=name, progress=progress,
-                   max_facets=max_facets)
+                   max_facets=max_facets, max_rows=max_rows)
 
 
 @dataclass(frozen=True, slots=True)

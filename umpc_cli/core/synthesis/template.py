@@ -249,6 +249,10 @@ def _multipliers(P: np.ndarray, q: np.ndarray, res, y: np.ndarray) -> np.ndarray
     return lam
 
 
+#: The λ-contractive set of A_K/λ is given up once its iteration keeps this many rows per
+#: facet of the budget (the shipped examples end with ≤ 2.4 rows kept per facet).
+ROWS_PER_FACET = 3
+
 #: Modal coordinates are used only while ``cond(T)`` stays below this (else rounding in
 #: ``T⁻¹`` would blur the contraction).
 MAX_MODAL_COND = 1e8
@@ -404,7 +408,7 @@ def contractive_normals(A_K: np.ndarray, X0: HPolytope, max_facets: int, name: s
         If Ω has more than ``max_facets`` facets or is not found within the iteration budget.
     """
     from umpc_cli.core.linalg import spectral_radius
-    from umpc_cli.core.sets.invariant import max_pi
+    from umpc_cli.core.sets.invariant import TooManyRows, max_pi
     from umpc_cli.errors import NotConvergedError
 
     rho = spectral_radius(A_K)
@@ -412,11 +416,13 @@ def contractive_normals(A_K: np.ndarray, X0: HPolytope, max_facets: int, name: s
     why = f"a λ-contractive set (λ = {lam:.4g})"
     try:
         omega = max_pi(A_K / lam, X0, max_iter=500, name=f"{name} template",
-                       max_facets=max_facets)
+                       max_facets=max_facets, max_rows=ROWS_PER_FACET * max_facets)
+    except TooManyRows as exc:
+        omega, have = None, exc.message.split(": ", 1)[1]
     except NotConvergedError:
-        omega = None
+        omega, have = None, "not finitely determined"
     if omega is None or omega.set.n_facets > max_facets:
-        have = "not finitely determined" if omega is None else f"{omega.set.n_facets} facets"
+        have = have if omega is None else f"{omega.set.n_facets} facets"
         raise AssumptionError(
             f"{name}: no RPI template set on ≤ {max_facets} normals was found: the Trodden LP "
             f"is unbounded on the default normals and {why} has {have}; raise "
