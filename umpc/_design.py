@@ -207,7 +207,8 @@ class Controller:
         self._k += 1
         self.status = [_STATUS_NAMES[int(c)] for c in r.status]
         self.value = np.asarray(r.value)
-        return applied_input(np.asarray(r.u, dtype=float), input_box(self.design.core.problem.U))
+        return applied_input(np.asarray(r.u, dtype=float),
+                             input_box(self.design.core.problem.plant.U))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """The input ``(m,)`` at state ``x`` ``(n,)`` (one run)."""
@@ -218,7 +219,7 @@ class Controller:
         return self.step(x[None, :])[0]
 
     def _states(self, X: np.ndarray) -> np.ndarray:
-        n = self.design.core.problem.n
+        n = self.design.core.problem.plant.n  # x, also for a rate design (u_{k−1} kept inside)
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != n:
             raise BadInputError(f"expected states with {n} entries, got shape {X.shape}")

@@ -128,7 +128,7 @@ def _x0(design: Design, x0: np.ndarray | None, runs: int | None = None
         if p.x0 is None:
             raise BadInputError("x0: not given and simulation.x0 is not set in the spec")
         return np.asarray(p.x0, dtype=float)
-    n = p.n
+    n = p.plant.n  # x₀ in x (a rate design starts from ξ₀ = (x₀, u_prev))
     want = f"{n} finite numbers" + (f" or a ({runs}, {n}) array" if runs is not None else "")
     try:
         raw = np.asarray(x0)

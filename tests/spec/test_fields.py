@@ -59,6 +59,8 @@ BASE = {"version": 1, "name": "t", "system": {"A": [[1, 1], [0, 1]], "B": [[0.5]
         "cost": {"Q": {"eye": 2}, "R": 1}, "horizon": 5}
 VALUES: dict[str, object] = {
     "constraints.output": {"box": {"lower": [-1, -1], "upper": [1, 1]}},
+    "constraints.input_rate": {"box": {"lower": [-1], "upper": [1]}}, "cost.R_delta": 1.0,
+    "simulation.u_prev": [0.0],
     "cost.x_ref": [1, 0], "cost.P": [[1, 0], [0, 1]], "feedback.K": [[-0.5, -1]],
     "feedback.K_f": [[-0.5, -1]], "disturbance.set_probability": 0.9,
     "controller.chance": {}, "controller.chance.state_risk": 0.1,
@@ -121,6 +123,7 @@ def test_x_ref_with_tube_tvcs_is_exit_2(tmp_path: Path, capsys) -> None:  # noqa
                     else [cmd, str(spec)]) == 2
         err = capsys.readouterr().err
         assert "cost.x_ref" in err and "tube-tvcs" in err and "mwcc-dp" in err, err
+        assert "reference: {r: [...], outputs: [...]}" in err, err  # the migration
         assert "line" in err  # positioned like every spec error
 
 

@@ -12,10 +12,10 @@ from umpc_cli.spec.keys import keys_at
 
 
 def test_no_suggestion_from_another_block(tmp_path: Path) -> None:
-    con = {"input_rate": {"box": {"lower": [-1], "upper": [1]}},
+    con = {"input_risks": {"box": {"lower": [-1], "upper": [1]}},
            "input": {"box": {"lower": [-1], "upper": [1]}}}
     got = issues(tmp_path, variant(constraints=con))
-    assert got == [("constraints.input_rate", "unknown key 'input_rate'")]
+    assert got == [("constraints.input_risks", "unknown key 'input_risks'")]
 
 
 @pytest.mark.parametrize(("changes", "path", "hint"), [
@@ -42,5 +42,5 @@ def test_keys_at_walks_union_tags() -> None:
     assert keys_at(("disturbance", "distribution", "moments", "sample_as", "gaussian", "x")) \
         == ["cov", "mean", "type"]
     assert keys_at(("system", "continuous", "x")) == ["Ac", "Bc", "discretization", "dt"]
-    assert keys_at(("constraints", "x")) == ["input", "mixed", "output", "state"]
+    assert keys_at(("constraints", "x")) == ["input", "input_rate", "mixed", "output", "state"]
     assert "horizon" in keys_at(("x",))

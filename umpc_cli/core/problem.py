@@ -24,6 +24,7 @@ from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 
 if TYPE_CHECKING:
     from umpc_cli.core.initial_state import InitialState
+    from umpc_cli.core.rate import RateLift
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,11 +140,17 @@ class Problem:
     reference: Reference | None = None  # setpoint tracking (Limon et al. 2010); None: regulate
     outputs: Outputs | None = None  # y = C x + D u; None: y = x
     Y_out: HPolytope | None = None  # constraints.output, {y : H_y y ≤ h}
+    rate: RateLift | None = None  # input_rate / R_delta: this is the problem of ξ = (x, u_{k−1})
 
     @property
     def n(self) -> int:
         """State dimension."""
         return self.A.shape[0]
+
+    @property
+    def plant(self) -> Problem:
+        """The problem in x and u: itself, or what the rate augmentation started from."""
+        return self if self.rate is None else self.rate.base
 
     @property
     def m(self) -> int:

@@ -154,6 +154,11 @@ def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
                             f"from (its sha256 is not spec_sha256 {doc['spec_sha256'][:12]}…; "
                             "not parsed); run umpc design again or pass --spec with the "
                             "original file") from None
+    if problem.rate is not None:
+        raise BadInputError(f"{path}: export of a rate-augmented design (constraints."
+                            "input_rate / cost.R_delta) is not implemented: its QP's parameter "
+                            "is ξ = (x, u_{k−1}) and its output Δu, so the exported law would "
+                            "need the previous input as memory; design without them to export")
     design = obtain_design(problem, folder, redesign=redesign,
                            notice=None if notes is None else notes.append)
     again = design_document(design)

@@ -127,6 +127,8 @@ def _load_trajectories(folder: Path, sim: dict[str, Any] | None) -> dict[str, np
 
     check_trajectories(out, sim, str(path))
     z = out.get("z")
+    if z is not None and z.ndim == 3 and z.shape[2] > x.shape[2]:  # nominal ξ = (z_x, z_u)
+        z = out["z"] = z[..., :x.shape[2]]  # of a rate-augmented design: its x-block
     if z is not None and (z.shape[:2] != (x.shape[0], x.shape[1] - 1) or np.isnan(z).all()):
         out.pop("z")
     return out

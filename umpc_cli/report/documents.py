@@ -76,11 +76,17 @@ def design_document(design: Design) -> dict[str, Any]:
         if D is not None and D.is_polytopic:
             doc["disturbance_input"]["set"] = polytope_doc(D.to_hpolytope())
     if p.outputs is not None or p.Y_out is not None:  # y = C x + D u (default y = x)
-        o = p.output_map
+        o = p.plant.output_map  # in x and u, also for a rate-augmented design
         doc["outputs"] = {"C": o.C, "D": o.D,
                           **({} if p.Y_out is None else {"set": polytope_doc(p.Y_out)})}
     Y = p.stage_constraints()
     doc["constraints"] = {"C": Y.C, "D": Y.D, "labels": list(Y.labels)}  # c_iᵀx + d_iᵀu ≤ 1 (3.3)
+    if p.rate is not None:  # the design is of ξ = (x, u_{k−1}) with input Δu (core/rate.py)
+        lift, Yp = p.rate, p.plant.stage_constraints()
+        doc["rate"] = {"state": "xi = (x, u_{k-1})", "input": "delta_u = u_k - u_{k-1}",
+                       "R_delta": lift.R_delta, "u_prev": lift.u_prev,
+                       **({} if lift.Delta is None else {"set": polytope_doc(lift.Delta)}),
+                       "constraints": {"C": Yp.C, "D": Yp.D, "labels": list(Yp.labels)}}
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
     doc["sets_info"] = {name: {"facets": S.n_facets, **design.sets_info.get(name, {})}
                         for name, S in design.sets.items()}
@@ -112,6 +118,10 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
             "mixed_violation_rate": s.mixed_violation_rate,
             "mixed_violation_interval": {"lower": s.mixed_interval[0],
                                          "upper": s.mixed_interval[1]}}),
+        **({} if s.input_rate_violation_rate is None else {
+            "input_rate_violation_rate": s.input_rate_violation_rate,
+            "input_rate_violation_interval": {"lower": s.input_rate_interval[0],
+                                              "upper": s.input_rate_interval[1]}}),
         **({} if s.output_violation_rate is None else {
             "output_violation_rate": s.output_violation_rate,
             "output_violation_interval": {"lower": s.output_interval[0],
@@ -130,7 +140,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         "solver": s.solver,
         "timings_s": timings,
     })
-    doc.update(labels_doc(design.problem))
+    doc.update(labels_doc(design.problem.plant))
     return doc
 
 

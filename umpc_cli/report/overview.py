@@ -134,7 +134,7 @@ def _simulation_part(b: Bundle, verdicts: list[tuple[str, bool]], words: list[st
     checks = m.get("closed_loop_checks") or []
     x0 = x0_phrase(m["x0"], _names(b, "states"))
     text = f"Simulated: {R} closed-loop runs of {T} steps{_seconds(T, dt)} from {x0}. "
-    rows_of = {g: np.asarray(m[f"{g}_violation_rate"]) for g in ("output", "mixed")
+    rows_of = {g: np.asarray(m[f"{g}_violation_rate"]) for g in ("input_rate", "output", "mixed")
                if m.get(f"{g}_violation_rate") is not None}
     names = ["state", "input", *rows_of]
     groups = ", ".join(names[:-1]) + f" or {names[-1]}"

@@ -311,6 +311,11 @@ class SimulationDoc(Header):
     y_k = C x_k + D u_k lies outside the output constraint set."""
     output_violation_interval: Interval | None = None
     """Exact Clopper–Pearson interval of each per-step output violation rate."""
+    input_rate_violation_rate: list[float] | None = None
+    """With ``constraints.input_rate``: per step k = 0..T−1, the fraction of runs whose
+    Δu_k = u_k − u_{k−1} (u_{−1} = ``simulation.u_prev``) lies outside the rate set."""
+    input_rate_violation_interval: Interval | None = None
+    """Exact Clopper–Pearson interval of each per-step input-rate violation rate."""
     disturbance_outside: dict[str, Any] | None = None
     """Methods whose guarantee assumes w ∈ W (tube methods, smpc-prs): ``steps`` (per step
     k = 0..T−1, the runs whose drawn w_k lies outside W; of d outside D with
@@ -369,7 +374,7 @@ class SimulationDoc(Header):
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:
         for name in ("state_violation_rate", "input_violation_rate", "mixed_violation_rate",
-                     "output_violation_rate"):
+                     "output_violation_rate", "input_rate_violation_rate"):
             rate = getattr(self, name)
             if rate is None:
                 continue

@@ -93,6 +93,13 @@ class Plane:
     notes: list[str]
 
 
+def _constraint_rows(design: dict[str, Any]) -> Any:  # noqa: ANN401
+    """The normalized rows in x and u: design.json ``constraints``, or with a rate
+    augmentation (rows in ξ = (x, u_{k−1}) and Δu) those of the plant, ``rate.constraints``."""
+    rate = design.get("rate")
+    return rate.get("constraints") if isinstance(rate, dict) else design.get("constraints")
+
+
 def _plane(design: dict[str, Any] | None) -> Plane:
     """Reconstruct 𝒳 and 𝒳_k = {x : c_iᵀx ≤ 1 − f_(k,i)} (3.18) where the artifact allows."""
     if design is None:
@@ -101,7 +108,7 @@ def _plane(design: dict[str, Any] | None) -> Plane:
             for k, S in design["sets"].items() if S["A"] and len(S["A"][0]) == 2}
     notes: list[str] = []
     X, layers = None, []
-    rows, tight = design.get("constraints"), design["tightening"]
+    rows, tight = _constraint_rows(design), design["tightening"]
     if isinstance(rows, dict) and "C" in rows:
         C = np.asarray(rows["C"], float).reshape(-1, 2)
         D = np.asarray(rows.get("D") or np.zeros((C.shape[0], 0)), float).reshape(C.shape[0], -1)
@@ -352,7 +359,7 @@ def _sets_projected(b: Bundle) -> Section | None:
 
 def _state_rows(d: dict[str, Any], n: int) -> tuple[np.ndarray, np.ndarray] | None:
     """𝒳 = {x : c_iᵀx ≤ 1} from design.json's normalized rows that involve x only."""
-    rows = d.get("constraints")
+    rows = _constraint_rows(d)
     if not isinstance(rows, dict) or "C" not in rows:
         return None
     C = np.asarray(rows["C"], float).reshape(-1, n)
@@ -449,7 +456,7 @@ def _bounds(design: dict[str, Any] | None, kind: str, d: int
             ) -> list[tuple[float | None, float | None]]:
     """Per-component box bounds from normalized rows with one nonzero entry."""
     out: list[list[float | None]] = [[None, None] for _ in range(d)]
-    rows = (design or {}).get("constraints")
+    rows = _constraint_rows(design or {})
     if not isinstance(rows, dict):
         return [tuple(v) for v in out]
     C = np.asarray(rows.get("C", []), float)
@@ -658,8 +665,8 @@ def _violations(b: Bundle) -> Section | None:
     s = Section("violations", "Constraint violations")
     cc = m.get("chance_constraints") or {}
     series = []
-    for label, key in (("state", "state"), ("input", "input"), ("output", "output"),
-                       ("mixed", "mixed")):
+    for label, key in (("state", "state"), ("input", "input"), ("input rate", "input_rate"),
+                       ("output", "output"), ("mixed", "mixed")):
         if m.get(f"{key}_violation_rate") is None:
             continue
         rate = np.asarray(m[f"{key}_violation_rate"], float)
@@ -701,7 +708,8 @@ def _violations(b: Bundle) -> Section | None:
                                          f"{mission.get('upper', 1):.6g}]"),
             ("confidence", mission.get("confidence"))]))
     si, ui = m.get("state_violation_interval"), m.get("input_violation_interval")
-    row_groups = [g for g in ("output", "mixed") if m.get(f"{g}_violation_rate") is not None]
+    row_groups = [g for g in ("input_rate", "output", "mixed")
+                  if m.get(f"{g}_violation_rate") is not None]
 
     def row_cells(k: int) -> list[Cell]:
         cells = []

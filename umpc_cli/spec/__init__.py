@@ -356,6 +356,9 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
             "H_y C x + H_y D u ≤ h)")] if problem.Y_out is not None else []),
         ("mixed constraints", mixed),
         ("stage constraint rows", str(problem.stage_constraints().n_rows)),
+        *([("rate augmentation", f"ξ = (x, u_{{k−1}}) driven by Δu: state set X × U, input "
+            f"set Δ ({rows(problem.rate.Delta)}), R_delta {_fmt(problem.rate.R_delta)}, "
+            f"u_prev {_fmt(problem.rate.u_prev)}")] if problem.rate is not None else []),
         *_disturbance_rows(problem),
         ("Q", _fmt(problem.Q)),
         ("R", _fmt(problem.R)),

@@ -103,6 +103,11 @@ FIELD_DOCS: dict[str, str] = {
                           "H_y C x + H_y D u ≤ h; taken by the tube methods and nominal. "
                           "Default: absent, no output constraints.",
     "Constraints.mixed": "Rows of C x + D u ≤ b. Default: absent, no mixed constraints.",
+    "Constraints.input_rate": "A set Δ on the input rate Δu_k = u_k − u_{k−1} (polytopic, "
+                              "0 strictly inside); the state is augmented to ξ = (x, u_{k−1}) "
+                              "with input Δu, so every set and certificate of the method is "
+                              "of ξ (tube methods and nominal). Needs cost.R_delta. Default: "
+                              "absent, no rate limit. Unit: that of each input per step.",
     "MixedConstraints.C": "State coefficients C (rows × n).",
     "MixedConstraints.D": "Input coefficients D (rows × m).",
     "MixedConstraints.b": "Right-hand sides (all > 0: the origin inside).",
@@ -110,6 +115,10 @@ FIELD_DOCS: dict[str, str] = {
     "Cost.R": "Input weight R (m × m, symmetric positive definite).",
     "Cost.P": "Terminal weight P (n × n), or lqr: the Riccati solution of (A, B, Q, R). "
               "Default: lqr.",
+    "Cost.R_delta": "Weight R_Δ (m × m, symmetric positive definite) of Δu_k = u_k − u_{k−1} "
+                    "in the stage cost xᵀQx + uᵀRu + ΔuᵀR_Δ Δu (augments the state to "
+                    "ξ = (x, u_{k−1})). Default: absent, no rate penalty (required with "
+                    "constraints.input_rate).",
     "Cost.x_ref": "Target state of the stage cost. Default: the origin.",
     "Feedback.K": "Tube feedback K (m × n), or lqr. Default: lqr.",
     "Feedback.K_f": "Terminal feedback K_f (m × n), or lqr, where the method has one. "
@@ -191,6 +200,9 @@ FIELD_DOCS: dict[str, str] = {
     "Reference.r": "The setpoint: one entry per tracked output.",
     "Reference.outputs": "The tracked outputs, by name or 0-based index (y = x without "
                          "outputs: the state names). Default: all outputs.",
+    "Simulation.u_prev": "The input before the run, u_{−1} (m numbers, in constraints.input): "
+                         "the first rate is Δu_0 = u_0 − u_prev. With constraints.input_rate "
+                         "or cost.R_delta only. Default: 0. Unit: that of each input.",
     "Simulation.runs": "Monte Carlo runs. Default: 100. Unit: runs.",
     "Simulation.seed": "Seed of the disturbance streams (same seed, same artifacts). "
                        "Default: 0. Unit: none.",

@@ -35,6 +35,11 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     # output rows are mixed rows H_y C x + H_y D u ≤ h of the stage set (3.3): the methods
     # that read the stage set take them; ch. 4-7 tighten state and input sets only
     "constraints.output": (*TUBES, "nominal"),
+    # the rate augmentation ξ = (x, u_{k−1}) (core/rate.py) turns U into a state constraint
+    # of ξ and adds the rows [C D] ξ + D Δu ≤ b: hard state sets and mixed rows
+    "constraints.input_rate": (*TUBES, "nominal"),
+    "cost.R_delta": (*TUBES, "nominal"),
+    "simulation.u_prev": (*TUBES, "nominal"),
     "cost.P": METHODS,
     "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
     "feedback.K_f": ("tube-mayne-langson", "tube-rigid", "smpc-ppi"),
@@ -68,6 +73,10 @@ _WHY = {
                   "setpoint)",
     "constraints.output": "output rows H_y C x + H_y D u ≤ h are mixed rows, and it "
                           "tightens state and input sets only",
+    **dict.fromkeys(("constraints.input_rate", "cost.R_delta", "simulation.u_prev"),
+                    "rate limits and penalties augment the state to ξ = (x, u_{k−1}), which "
+                    "makes the hard input limits U a state constraint of ξ and the mixed "
+                    "rows [C D] ξ + D Δu ≤ b; it has neither hard state sets nor mixed rows"),
 }
 _TRACKING_WHY = {
     "tube-tvcs": "its terminal tightening g (3.20) is built on X_f, an RPI set around the "

@@ -268,13 +268,15 @@ class Constraints(_Model):
     input: SetSpec | None = None
     output: SetSpec | None = None
     mixed: MixedConstraints | None = None
+    input_rate: SetSpec | None = None  # a set on Δu_k = u_k − u_{k−1}
 
     @model_validator(mode="after")
     def _at_least_one(self) -> Constraints:
         if self.state is None and self.input is None and self.mixed is None \
-                and self.output is None:
+                and self.output is None and self.input_rate is None:
             raise PydanticCustomError("constraints",
-                                      "give at least one of state, input, output, mixed")
+                                      "give at least one of state, input, output, mixed, "
+                                      "input_rate")
         return self
 
 
@@ -285,6 +287,7 @@ class Cost(_Model):
     R: Matrix
     P: MatrixOrLqr = "lqr"
     x_ref: Vector | None = None
+    R_delta: Matrix | None = None  # weight of Δu_k = u_k − u_{k−1}
 
 
 class Feedback(_Model):
@@ -413,6 +416,7 @@ class Simulation(_Model):
     steps: Annotated[int, Field(ge=1)] = 20
     runs: Annotated[int, Field(ge=1)] = 100
     seed: Annotated[int, Field(ge=0)] = 0
+    u_prev: Vector | None = None  # u_{−1} of the rate augmentation (default 0)
     reference: Annotated[list[ReferenceStep], Field(min_length=1)] | None = None
 
 

@@ -111,6 +111,7 @@ def check_spec(spec: Spec) -> list[Issue]:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
     p_out = _check_outputs(c, spec, n, m)
     _check_constraints(c, spec, n, m, p_out)
+    _check_rate(c, spec, n, m)
     _check_disturbance(c, spec, n)
     _check_labels(c, spec, n, m)
     _check_reference(c, spec, n)
@@ -220,6 +221,60 @@ def _check_outputs(c: _Collector, spec: Spec, n: int, m: int) -> int | None:
             c.add("outputs.names", f"names must be distinct; '{dup}' appears {v.count(dup)} "
                   "times")
     return p if ok else None
+
+
+def rate_augmented(spec: Spec) -> bool:
+    """``constraints.input_rate`` or ``cost.R_delta``: the methods design for ξ = (x, u_{k−1})."""
+    return spec.constraints.input_rate is not None or spec.cost.R_delta is not None
+
+
+_AUGMENTED = ("with constraints.input_rate or cost.R_delta the methods design for "
+              "ξ = (x, u_{k−1}) with input Δu")
+
+
+def _check_rate(c: _Collector, spec: Spec, n: int, m: int) -> None:
+    """The rate set Δ (on Δu, m-dimensional, 0 strictly inside: holding the input is
+    always allowed), R_delta (m × m, positive definite: the input weight of the augmented
+    problem), u_prev (m entries, in U: it is the u-block of ξ₀ ∈ X × U), and what the
+    augmentation cannot take (matrices of the x-problem's P, K, K_f; a law of x₀)."""
+    con, cost, sim = spec.constraints, spec.cost, spec.simulation
+    if con.input_rate is not None:
+        _check_set(c, "constraints.input_rate", con.input_rate, m, "m", constraint=True)
+    if cost.R_delta is not None:
+        R = _arr(cost.R_delta)
+        if c.shape("cost.R_delta", R, m, m, f" (R_delta is m×m = {m}×{m})") and \
+                c.symmetric("cost.R_delta", R, "R_delta"):
+            c.definite("cost.R_delta", R, True, "R_delta")
+    elif con.input_rate is not None:
+        c.add("cost.R_delta", "required with constraints.input_rate: the input of the "
+              "augmented problem ξ = (x, u_{k−1}) is Δu, and R_delta (m × m, positive "
+              "definite) is its weight in the stage cost xᵀQx + uᵀRu + ΔuᵀR_delta Δu")
+    if sim.u_prev is not None:
+        if not rate_augmented(spec):
+            c.add("simulation.u_prev", "u_prev is u_{−1}, the input before the run, used only "
+                  "with constraints.input_rate or cost.R_delta; remove it or give one of them")
+        elif c.length("simulation.u_prev", _arr(sim.u_prev), m, f" (m = {m})") and \
+                con.input is not None and _polytopic(con.input):
+            from umpc_cli.spec.to_problem import constraint_polytope
+
+            U = constraint_polytope(con.input, m)
+            u = _arr(sim.u_prev)
+            if U is not None and np.any(U.A @ u > U.b):
+                i = int(np.argmax(U.A @ u - U.b))
+                c.add("simulation.u_prev", f"u_prev = {u.tolist()} lies outside "
+                      f"constraints.input (row {i}: {float(U.A[i] @ u):.6g} > "
+                      f"{float(U.b[i]):.6g}); u_{{−1}} must lie in U")
+    if not rate_augmented(spec):
+        return
+    for path, v in (("cost.P", cost.P), ("feedback.K", spec.feedback.K),
+                    ("feedback.K_f", spec.feedback.K_f)):
+        if not isinstance(v, str):
+            size = f"{n + m}×{n + m}" if path == "cost.P" else f"{m}×{n + m}"
+            c.add(path, f"{_AUGMENTED}, for which {path.split('.')[1]} is {size}; give lqr "
+                  "(computed for ξ)")
+    if isinstance(sim.x0, InitialStateLaw):
+        c.add("simulation.x0", f"{_AUGMENTED}; a law of initial states is not lifted to ξ "
+              "yet: give one x0")
 
 
 def _check_constraints(c: _Collector, spec: Spec, n: int, m: int, p: int | None = None

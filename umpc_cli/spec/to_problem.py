@@ -318,7 +318,29 @@ def _positive_int(value: int | None, flag: str, minimum: int) -> int | None:
 
 
 def to_problem(loaded: LoadedSpec) -> Problem:
-    """The core problem of a validated spec, as written (no overrides)."""
+    """The core problem of a validated spec, as written (no overrides); with
+    ``constraints.input_rate`` or ``cost.R_delta`` that of ξ = (x, u_{k−1})
+    (:mod:`umpc_cli.core.rate`)."""
+    return with_rate(loaded, plant_problem(loaded))
+
+
+def with_rate(loaded: LoadedSpec, base: Problem) -> Problem:
+    """``base`` augmented by the spec's rate limit and penalty (unchanged without them)."""
+    spec = loaded.spec
+    con, cost = spec.constraints, spec.cost
+    if con.input_rate is None and cost.R_delta is None:
+        return base
+    from umpc_cli.core.rate import augment
+
+    m = base.m
+    Delta = constraint_polytope(con.input_rate, m) if con.input_rate is not None else None
+    u_prev = spec.simulation.u_prev
+    return augment(base, Delta, np.array(cost.R_delta, dtype=float),
+                   np.zeros(m) if u_prev is None else np.array(u_prev, dtype=float))
+
+
+def plant_problem(loaded: LoadedSpec) -> Problem:
+    """The core problem in x and u (no rate augmentation, no overrides)."""
     spec: Spec = loaded.spec
     sysm = spec.system
     dist = spec.disturbance
@@ -567,7 +589,7 @@ def load_problem(
         "N": _positive_int(horizon, "--horizon", 1),
     }
     loaded = load_document(path, expect_sha256)
-    problem = to_problem(loaded)
+    problem = plant_problem(loaded)  # overrides on x and u, then the rate augmentation
     changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
     if method is not None:
         refuse_unused(loaded, method, " (--method)")
@@ -591,4 +613,4 @@ def load_problem(
         law = override_distribution(disturbance, problem.d_distribution, problem.d_set)
         changes["distribution"] = with_input(problem.E, None, law)[1]
         changes["disturbance_source"] = f"--disturbance {disturbance}"
-    return replace(problem, **changes) if changes else problem
+    return with_rate(loaded, replace(problem, **changes) if changes else problem)

@@ -69,7 +69,8 @@ def register(app: typer.Typer) -> None:
             ["max state violation rate", f"{sv.max(initial=0):.4g}"],
             ["max input violation rate", f"{uv.max(initial=0):.4g}"],
             *[[f"max {g} violation rate", f"{max(doc[f'{g}_violation_rate'], default=0):.4g}"]
-              for g in ("output", "mixed") if doc.get(f"{g}_violation_rate") is not None],
+              for g in ("input_rate", "output", "mixed")
+              if doc.get(f"{g}_violation_rate") is not None],
             *[[f"max {k} excess (A x − b)", f"{v:.3g}"]
               for k, v in doc["max_excess"].items() if v is not None and v > 0],
             ["mission success rate", f"{doc['mission_success_rate']:.6g}"],

@@ -95,9 +95,14 @@ def build_controller(design: Design) -> Controller:
     if design.method not in _CONTROLLERS:
         load_method(_METHODS_PACKAGE, design.method)
     try:
-        return _CONTROLLERS[design.method](design)
+        ctrl = _CONTROLLERS[design.method](design)
     except KeyError:
         raise KeyError(f"no controller registered for {design.method!r}") from None
+    if getattr(design.problem, "rate", None) is not None:  # ξ = (x, u_{k−1}), u_{k−1} kept
+        from umpc_cli.core.controllers.rate import rate_controller
+
+        return rate_controller(design, ctrl)
+    return ctrl
 
 
 def registered_controllers() -> list[str]:

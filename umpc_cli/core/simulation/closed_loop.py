@@ -86,13 +86,16 @@ def run_closed_loop(
     AssumptionError
         If there is no distribution to draw w from.
     """
-    p = design.problem
+    p = design.problem.plant  # in x and u (a rate-augmented design keeps u_{k−1} itself)
     dist = disturbance if disturbance is not None else p.distribution
     if dist is None:
         raise AssumptionError("no disturbance distribution to simulate with",
                               check="disturbance.distribution")
     n, m = p.n, p.m
-    X0 = np.broadcast_to(initial_states(x0, seed, first_run, runs), (runs, n)).copy()
+    X0 = initial_states(x0, seed, first_run, runs)
+    if design.problem.rate is not None:  # given ξ₀ = (x₀, u_{−1}): x₀
+        X0 = np.atleast_2d(X0)[:, :n]
+    X0 = np.broadcast_to(X0, (runs, n)).copy()
     W = draw_disturbances(dist, seed, first_run, runs, steps)
     ctrl = controller if controller is not None else build_controller(design)
     ctrl.reset(X0, RunStreams(seed, first_run, runs, CONTROLLER_STREAM))
@@ -112,7 +115,7 @@ def run_closed_loop(
         U[:, k] = u
         if r.z is not None:
             if Z is None:
-                Z = np.full((runs, steps, n), np.nan)
+                Z = np.full((runs, steps, np.shape(r.z)[-1]), np.nan)  # ξ with a rate lift
             Z[:, k] = r.z
         status[:, k] = r.status
         value[:, k] = r.value

@@ -3,7 +3,7 @@ verdicts, set entry steps, closed-loop cost, solver statistics."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -48,6 +48,8 @@ class SimulationSummary:
     mixed_interval: tuple[np.ndarray, np.ndarray] | None = None
     output_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no output set)
     output_interval: tuple[np.ndarray, np.ndarray] | None = None
+    input_rate_violation_rate: np.ndarray | None = None  # steps 0..T-1 (None: no rate set)
+    input_rate_interval: tuple[np.ndarray, np.ndarray] | None = None
     disturbance_outside: dict[str, Any] | None = None  # methods that assume w ∈ W
     tracking: dict[str, Any] | None = None  # setpoint tracking (core/simulation/tracking.py)
 
@@ -147,9 +149,16 @@ def stage_costs(design: Design, res: ClosedLoopResult) -> np.ndarray:
 def trajectory_stage_costs(p: Problem, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     """The spec's stage cost ``ℓ(x_k, u_k) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu`` of trajectories
     ``x`` (runs × (T+1) × n) and ``u`` (runs × T × m), per run and step k = 0..T−1: one
-    cost for every method, unlike each method's own value function."""
+    cost for every method, unlike each method's own value function. With a rate
+    augmentation, ``+ Δu_kᵀR_delta Δu_k`` (the cost the augmented design minimizes, up to
+    the constant ``u_{−1}ᵀR u_{−1}``)."""
+    lift, p = p.rate, p.plant
     dx = x[:, :-1] - (p.x_ref if p.x_ref is not None else 0.0)
-    return np.einsum("rti,ij,rtj->rt", dx, p.Q, dx) + np.einsum("rti,ij,rtj->rt", u, p.R, u)
+    ell = np.einsum("rti,ij,rtj->rt", dx, p.Q, dx) + np.einsum("rti,ij,rtj->rt", u, p.R, u)
+    if lift is not None:
+        du = lift.du(u)
+        ell = ell + np.einsum("rti,ij,rtj->rt", du, lift.R_delta, du)
+    return ell
 
 
 def solver_stats(res: ClosedLoopResult, controller_stats: dict | None) -> dict[str, Any]:
@@ -288,17 +297,22 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
               controller_stats: dict | None = None, confidence: float = 0.99
               ) -> SimulationSummary:
     """Summary of one Monte Carlo run of ``design``."""
-    p = design.problem
+    lift, p = design.problem.rate, design.problem.plant  # counted in x and u
     R, T = res.u.shape[:2]
     sv = violations(p.X, res.x[:, 1:])
     uv = violations(p.U, res.u)
     row_ex = {g: e for g, e in (("mixed", mixed_excess(p.mixed, res.x, res.u)),
                                 ("output", mixed_excess(p.output_rows(), res.x, res.u)))
               if e is not None}
+    xi_res = res
+    if lift is not None:  # Δu_k ∈ Δ (k = 0..T−1, u_{−1} = u_prev); sets and checks on ξ
+        if lift.Delta is not None:
+            row_ex["input_rate"] = lift.rate_excess(res.u)
+        xi_res = replace(res, x=lift.xi(res.x, res.u), u=lift.du(res.u))
     ks, ku = sv.sum(axis=0), uv.sum(axis=0)
     s_lo, s_hi = clopper_pearson_vec(ks, R, confidence)
     u_lo, u_hi = clopper_pearson_vec(ku, R, confidence)
-    steps, fractions = entry_steps(design.sets, res.x)
+    steps, fractions = entry_steps(design.sets, xi_res.x)
     costs = stage_costs(design, res)
     risks = group_risks(design)
     chance = {}
@@ -318,7 +332,7 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
     for check in CLOSED_LOOP_CHECKS.get(design.method, ()):
-        c = check(design, res)
+        c = check(design, xi_res)
         if c is not None:
             checks.append(c)
     solved = res.status == SolveStatus.OPTIMAL.code
@@ -326,7 +340,8 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     total = np.where(solved, res.value, 0.0).sum(axis=0)
     mean_value = np.where(count > 0, total / np.maximum(count, 1), np.nan)
     return SimulationSummary(
-        runs=R, steps=T, seed=seed, x0=np.asarray(x0) if is_point(x0) else x0,
+        runs=R, steps=T, seed=seed,
+        x0=(np.asarray(x0)[:p.n] if lift is not None else np.asarray(x0)) if is_point(x0) else x0,
         state_violation_rate=ks / R, input_violation_rate=ku / R,
         state_interval=(s_lo, s_hi), input_interval=(u_lo, u_hi),
         mission_success_rate=float(mission.mean()),
@@ -343,6 +358,8 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         mixed_interval=rates.get("mixed", (None, None))[1],
         output_violation_rate=rates.get("output", (None, None))[0],
         output_interval=rates.get("output", (None, None))[1],
+        input_rate_violation_rate=rates.get("input_rate", (None, None))[0],
+        input_rate_interval=rates.get("input_rate", (None, None))[1],
         disturbance_outside=outside_doc(p, res.w) if design.method in ASSUMES_W else None,
         tracking=_tracking(design, res),
     )

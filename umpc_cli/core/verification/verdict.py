@@ -122,7 +122,7 @@ def simulation_verdict(doc: dict[str, Any], design_checks: list[dict[str, Any]])
     runs = int(doc["runs"])
     chance = doc.get("chance_constraints") or {}
     excess = doc.get("max_excess") or {}
-    for name in ("state", "input", "output", "mixed"):
+    for name in ("state", "input", "input_rate", "output", "mixed"):
         if name in chance:
             cases.append(_group_case(name, chance[name], runs, excess.get(name)))
     mission = chance.get("mission") or {}
