@@ -140,7 +140,7 @@ def test_bad_outputs_are_exit_2_naming_the_field(tmp_path: Path, capsys, edit, f
     assert not (tmp_path / "o").exists()  # before any work
 
 
-@pytest.mark.parametrize("method", ["smpc-ppi", "smpc-prs", "smpc-mwps", "mwcc-dp"])
+@pytest.mark.parametrize("method", ["smpc-ppi", "smpc-prs", "mwcc-dp"])
 def test_methods_without_mixed_rows_refuse_output_constraints(tmp_path: Path, capsys,  # noqa: ANN001
                                                               method: str) -> None:
     d = _ex31_with_output()

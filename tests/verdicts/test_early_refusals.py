@@ -38,19 +38,22 @@ def test_steps_longer_than_the_mission_fail_in_validate(tmp_path: Path, capsys, 
 
 
 def test_compare_reports_each_method_and_exits_1_on_a_refusal(tmp_path: Path) -> None:
-    spec = tmp_path / "ex31.yaml"  # without mrpi_epsilon, which smpc-mwps would not use
-    spec.write_text(EX31.read_text().replace("  mrpi_epsilon: 1.0e-4", "  # no epsilon"))
+    spec = tmp_path / "ex31.yaml"  # without mrpi_epsilon, which smpc-ppi would not use, and
+    # with a slack mixed row, which smpc-ppi refuses in its design (ch. 4 has none)
+    spec.write_text(EX31.read_text().replace("  mrpi_epsilon: 1.0e-4", "  # no epsilon")
+                    .replace("  input: {box:", "  mixed: {C: [[1, 0]], D: [[1]], b: [1000]}\n"
+                             "  input: {box:"))
     out = tmp_path / "out"
-    assert main(["compare", str(spec), "--methods", "tube-tvcs,smpc-mwps,tube-rigid",
+    assert main(["compare", str(spec), "--methods", "tube-tvcs,smpc-ppi,tube-rigid",
                  "--x0", "48,-7", "--runs", "20", "--steps", "10", "-o", str(out),
                  "--quiet"]) == 1
     doc = json.loads((out / "comparison.json").read_text())
     m = doc["methods"]
-    assert list(m) == ["tube-tvcs", "smpc-mwps", "tube-rigid"]
+    assert list(m) == ["tube-tvcs", "smpc-ppi", "tube-rigid"]
     assert m["tube-tvcs"]["status"] == m["tube-rigid"]["status"] == "ok"
     assert m["tube-rigid"]["closed_loop_cost"]["mean"] > 0  # run despite the refusal
-    assert m["smpc-mwps"]["status"] == "refused"
-    assert "no input or mixed constraints" in m["smpc-mwps"]["reason"]
+    assert m["smpc-ppi"]["status"] == "refused"
+    assert "no mixed constraints" in m["smpc-ppi"]["reason"]
     # a field one method does not use refuses that method only
     assert main(["compare", str(EX31), "--methods", "tube-tvcs,smpc-ppi", "--x0", "48,-7",
                  "--runs", "20", "-o", str(out), "--quiet"]) == 1

@@ -73,8 +73,13 @@ def method_guarantee(design: Design) -> dict[str, Any] | None:
     if g is not None:
         return dict(g)
     if "S" in design.info:
-        return scenario_guarantee(float(design.info["S"]), float(design.info.get("beta", 0.0)),
-                                  str(design.info.get("pools", "fixed")))
+        g = scenario_guarantee(float(design.info["S"]), float(design.info.get("beta", 0.0)),
+                               str(design.info.get("pools", "fixed")))
+        rows = design.info.get("stage_rows")
+        if rows:  # input, mixed and output rows of (7.26): what holds for them, and how
+            g["statement"] += f"; {rows['statement']}"
+            g["stage_rows"] = list(rows["labels"])
+        return g
     return None
 
 

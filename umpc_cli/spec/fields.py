@@ -34,7 +34,7 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     "simulation.reference": TRACKING,
     # output rows are mixed rows H_y C x + H_y D u ≤ h of the stage set (3.3): the methods
     # that read the stage set take them; ch. 4-7 tighten state and input sets only
-    "constraints.output": (*TUBES, "nominal"),
+    "constraints.output": (*TUBES, "nominal", "smpc-mwps"),  # smpc-mwps: rows of (7.26)
     # the rate augmentation ξ = (x, u_{k−1}) (core/rate.py) turns U into a state constraint
     # of ξ and adds the rows [C D] ξ + D Δu ≤ b: hard state sets and mixed rows
     "constraints.input_rate": (*TUBES, "nominal"),

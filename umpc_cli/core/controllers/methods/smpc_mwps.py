@@ -27,6 +27,9 @@ Per-step records for the lead (arrays (R, N̄), NaN/0 where not computed): ``S_h
 ``S_lo``/``S_hi`` (99 % Clopper–Pearson of Ŝ_k), ``S_target`` (S_k), ``N_k``;
 ``profile`` holds seconds spent in estimation, scenarios and QPs.
 
+Input, mixed and output rows (design ``rows``) enter (7.26) at offsets τ = 0..L−1,
+tightened by the scenario maxima of ``(C_y + D_y K) ẽ_τ`` (ẽ_0 = 0), like the states.
+
 If (7.26) is infeasible (or unsolved), the previous policy is kept (π^k = π^{k−1},
 Corollary 7.2) and a_k = ā_k^{k−1} + K(s_k − s̄_k^{k−1}); at k = 0, a = K s_0.
 """
@@ -65,9 +68,15 @@ class MwpsController(Controller):
         p, dat = design.problem, design.data
         self.opt, self.qps = dat["options"], dat["qps"]
         self.C, self.c, self.A_K, self.K = dat["C"], dat["c"], dat["A_K"], design.K
+        self.rows = dat.get("rows")  # input, mixed and output rows of (7.26), or None
+        # the scenarios tighten the state rows C and the stage rows η = C_y + D_y K at once
+        self.C_t = self.C if self.rows is None else np.vstack([self.C, self.rows.eta])
+        self.c_t = self.c if self.rows is None else np.concatenate(
+            [self.c, np.zeros(self.rows.b.size)])
         self.dist = p.distribution
         self.n, self.m, self.Nb = p.n, p.m, self.opt.length
-        self.batch = {L: BatchQP(2.0 * qp.H, qp.G, p.tolerances) for L, qp in self.qps.items()}
+        self.batch = {L: BatchQP(2.0 * qp.H, qp.G if qp.G_y is None else np.vstack([qp.G, qp.G_y]),
+                                 p.tolerances) for L, qp in self.qps.items()}
         self.emap = {L: error_map(self.A_K, L) for L in self.qps}
         self.AK_pow = np.stack([np.linalg.matrix_power(self.A_K, t) for t in range(self.Nb + 1)])
         self.dk = [d_k(self.Nb, k, self.n, self.m, self.opt.d_k) for k in range(self.Nb)]
@@ -98,11 +107,14 @@ class MwpsController(Controller):
         W = self.dist.sample(rng, count * L).reshape(count, L, self.n)
         return project(error_samples(W, self.emap[L]), self.C)
 
-    def _mission_Hs(self, idx: np.ndarray, counts: np.ndarray, L: int) -> np.ndarray:
-        """Rollouts of missions ``idx``, each from its own generator, stacked (Σ counts, L, n_c)."""
+    def _mission_Hs(self, idx: np.ndarray, counts: np.ndarray, L: int,
+                    C: np.ndarray | None = None) -> np.ndarray:
+        """Rollouts of missions ``idx``, each from its own generator, stacked (Σ counts, L,
+        rows of C; default the state rows)."""
         W = np.concatenate([self.dist.sample(self.rngs[i], int(c) * L)
                             for i, c in zip(idx, counts, strict=True)])
-        return project(error_samples(W.reshape(-1, L, self.n), self.emap[L]), self.C)
+        return project(error_samples(W.reshape(-1, L, self.n), self.emap[L]),
+                       self.C if C is None else C)
 
     _BLOCK = 4096
     _POOL_KEY = 2**31 - 1
@@ -175,27 +187,53 @@ class MwpsController(Controller):
     # --- step 3: tightening and QP -----------------------------------------------------
 
     def _tightening(self, k: int, N_k: np.ndarray) -> np.ndarray:
+        """𝓘 (R, L, rows of C_t): row-wise maxima of C_t ẽ_τ, τ = 1..L, over N_k scenarios
+        plus c_t (the state rows; then the stage rows η, whose offsets are shifted by one
+        in :meth:`_bounds`)."""
         L = self.Nb - k
-        T = np.empty((len(N_k), L, self.C.shape[0]))
+        C, c = self.C_t, self.c_t
+        T = np.empty((len(N_k), L, C.shape[0]))
         if self.opt.pools == "fixed":
             need = int(N_k.max())
             have = self._fixed_tight.get(k)
             if have is None or have.shape[0] < need:
                 E = self._fixed_samples(k, 1, need)
-                self._fixed_tight[k] = prefix_tightening(E, self.C, self.c)
+                self._fixed_tight[k] = prefix_tightening(E, C, c)
             return self._fixed_tight[k][N_k - 1]
         if self.opt.pools == "shared":
             for idx in self._pool_groups(len(N_k)):
                 W = self.dist.sample(self.rngs[int(idx[0])], int(N_k[idx].max()) * L)
                 E = error_samples(W.reshape(-1, L, self.n), self.emap[L])
-                T[idx] = prefix_tightening(E, self.C, self.c)[N_k[idx] - 1]
+                T[idx] = prefix_tightening(E, C, c)[N_k[idx] - 1]
             return T
         for idx in self._sub_batches(len(N_k), int(N_k.max()) * L):
-            Hs = self._mission_Hs(idx, N_k[idx], L)
+            Hs = self._mission_Hs(idx, N_k[idx], L, C)
             ends = np.cumsum(N_k[idx])
             for i, a, b in zip(idx, ends - N_k[idx], ends, strict=True):
-                T[i] = Hs[a:b].max(axis=0) + self.c
+                T[i] = Hs[a:b].max(axis=0) + c
         return T
+
+    def _bounds(self, X: np.ndarray, T: np.ndarray, qp: HorizonQP) -> np.ndarray:
+        """Right-hand sides of (7.26d): ``−𝓘 − G_s s_k`` for the states at τ = 1..L, then
+        ``b_y − 𝓘_y[τ] − G_ys s_k`` for the stage rows at τ = 0..L−1 (𝓘_y[0] = 0)."""
+        R, L, n_c = len(X), qp.L, self.C.shape[0]
+        U = -T[:, :, :n_c].reshape(R, -1) - X @ qp.G_s.T
+        if self.rows is None:
+            return U
+        T_y = np.zeros((R, L, self.rows.b.size))
+        T_y[:, 1:] = T[:, :L - 1, n_c:]
+        U_y = (self.rows.b - T_y).reshape(R, -1) - X @ qp.G_ys.T
+        return np.hstack([U, U_y])
+
+    def _shifted_guess(self, L: int) -> np.ndarray | None:
+        """The active set of the previous step's rows, without the rows of its first offset."""
+        if self.active is None:
+            return None
+        n_c = self.C.shape[0]
+        if self.rows is None:
+            return self.active[:, n_c:]
+        L_prev, r = L + 1, self.rows.b.size
+        return np.hstack([self.active[:, n_c:L_prev * n_c], self.active[:, L_prev * n_c + r:]])
 
     _RECORDS = ("S_hat", "S_lo", "S_hi", "S_target", "N_k")
     #: the cached pools and sample sizes are functions of the design seed and (ε, d) alone
@@ -256,9 +294,8 @@ class MwpsController(Controller):
         T = self._tightening(k, N_k)
         t2 = time.perf_counter()
         g = 2.0 * X @ qp.F.T
-        U = -T.reshape(R, -1) - X @ qp.G_s.T
-        guess = None if self.active is None else self.active[:, self.C.shape[0]:]
-        abar, status, self.active, fallbacks = self.batch[L].solve(g, U, guess)
+        U = self._bounds(X, T, qp)
+        abar, status, self.active, fallbacks = self.batch[L].solve(g, U, self._shifted_guess(L))
         t3 = time.perf_counter()
         self.profile["estimate_s"] += t1 - t0
         self.profile["scenarios_s"] += t2 - t1

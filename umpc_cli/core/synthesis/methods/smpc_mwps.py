@@ -96,7 +96,9 @@ def condensed(A: np.ndarray, B: np.ndarray, L: int) -> tuple[np.ndarray, np.ndar
 @dataclass(frozen=True, eq=False)
 class HorizonQP:
     """QP (7.26) over L remaining steps, condensed on s̄_k = s_k:
-    ``J = āᵀHā + 2 s_kᵀFᵀā + s_kᵀY s_k`` s.t. ``G ā ≤ −vec(𝓘) − G_s s_k``."""
+    ``J = āᵀHā + 2 s_kᵀFᵀā + s_kᵀY s_k`` s.t. ``G ā ≤ −vec(𝓘) − G_s s_k`` (states at
+    τ = 1..L) and, with input, mixed or output rows ``C_y s + D_y a ≤ b_y``,
+    ``G_y ā ≤ vec(b_y − 𝓘_y) − G_ys s_k`` (at τ = 0..L−1)."""
 
     L: int
     Phi: np.ndarray
@@ -106,11 +108,54 @@ class HorizonQP:
     Y: np.ndarray
     G: np.ndarray
     G_s: np.ndarray
+    G_y: np.ndarray | None = None
+    G_ys: np.ndarray | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class StageRows:
+    """Input, mixed and output rows ``C_y s + D_y a ≤ b_y`` of (7.26), planned robustly over
+    the scenarios like the states: under the feedback reading ``a_t = ā_t + K ẽ_t`` the
+    rows at offset τ are ``C_y s̄_τ + D_y ā_τ + η ẽ_τ ≤ b_y`` with ``η = C_y + D_y K``, so
+    𝓘_y[τ] = max over the N_k scenarios of ``η ẽ_τ`` (ẽ_0 = 0: the applied ā_k meets them
+    exactly)."""
+
+    C: np.ndarray
+    D: np.ndarray
+    b: np.ndarray
+    eta: np.ndarray
+    labels: tuple[str, ...]
+
+
+def stage_rows(problem: Problem, K: np.ndarray) -> StageRows | None:
+    """The input (U), mixed and output rows of the problem (``None`` without any)."""
+    n = problem.n
+    C, D, b, labels = [], [], [], []
+
+    def add(Ci: np.ndarray, Di: np.ndarray, bi: np.ndarray, group: str) -> None:
+        keep = np.isfinite(bi)
+        C.append(Ci[keep])
+        D.append(Di[keep])
+        b.append(bi[keep])
+        labels.extend(f"{group}[{i}]" for i in np.flatnonzero(keep))
+
+    if problem.U is not None:
+        add(np.zeros((problem.U.n_facets, n)), problem.U.A, problem.U.b, "input")
+    out = problem.output_rows()
+    if out is not None:
+        add(*out, "output")
+    if problem.mixed is not None:
+        add(*problem.mixed, "mixed")
+    if not labels:
+        return None
+    Cy, Dy = np.vstack(C), np.vstack(D)
+    return StageRows(Cy, Dy, np.concatenate(b), Cy + Dy @ K, tuple(labels))
 
 
 def horizon_qp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Q_N: np.ndarray,
-               C: np.ndarray, L: int) -> HorizonQP:
-    """The condensed (7.26a)–(7.26d) for L remaining steps (cost (7.26a), rows (7.26d))."""
+               C: np.ndarray, L: int, rows: StageRows | None = None) -> HorizonQP:
+    """The condensed (7.26a)–(7.26d) for L remaining steps (cost (7.26a), rows (7.26d)),
+    with the stage rows ``rows`` at τ = 0..L−1 when given."""
     m = B.shape[1]
     Phi, Gam = condensed(A, B, L)
     W = [Q] * L + [Q_N]
@@ -119,7 +164,16 @@ def horizon_qp(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray, Q_N: 
     Y = sum(Phi[t].T @ W[t] @ Phi[t] for t in range(L + 1))
     G = np.vstack([C @ Gam[t] for t in range(1, L + 1)]).reshape(-1, m * L)
     G_s = np.vstack([C @ Phi[t] for t in range(1, L + 1)])
-    return HorizonQP(L, Phi, Gam, 0.5 * (H + H.T), F, Y, G, G_s)
+    G_y = G_ys = None
+    if rows is not None:
+        blocks = []
+        for t in range(L):
+            pick = np.zeros((m, m * L))
+            pick[:, t * m:(t + 1) * m] = np.eye(m)
+            blocks.append(rows.C @ Gam[t] + rows.D @ pick)
+        G_y = np.vstack(blocks)
+        G_ys = np.vstack([rows.C @ Phi[t] for t in range(L)])
+    return HorizonQP(L, Phi, Gam, 0.5 * (H + H.T), F, Y, G, G_s, G_y, G_ys)
 
 
 def _checks(problem: Problem, K: np.ndarray, Q_N: np.ndarray, opt: MissionOptions) -> list[Check]:
@@ -132,9 +186,6 @@ def _checks(problem: Problem, K: np.ndarray, Q_N: np.ndarray, opt: MissionOption
         schur_check("A_K Schur (K stabilizing, §7.5.1)", A_K, problem, "feedback.K"),
         Check("safe set S = {s : Cs + c ≤ 0} given (7.18)", problem.X is not None, None,
               "constraints.state is the safe set", "constraints.state"),
-        Check("no input or mixed constraints (§7.5 constrains states only)",
-              problem.U is None and problem.mixed is None, None,
-              "the scheme (7.26) has no input constraints", "constraints"),
         Check("disturbance distribution given", dist is not None, None,
               "scenarios and S_k are sampled from it", "disturbance.distribution"),
         Check("w zero-mean (§7.5.1)", zero_mean,
@@ -183,27 +234,47 @@ def design(problem: Problem) -> Design:
     n, m, Nb = problem.n, problem.m, opt.length
     S = float(opt.S0 * np.prod(opt.gamma))
     C, c = problem.X.A, -problem.X.b  # thesis form C s + c ≤ 0
+    rows = stage_rows(problem, K)
     with timer("QP (7.26) per horizon"):
-        qps = {L: horizon_qp(problem.A, problem.B, problem.Q, problem.R, Q_N, C, L)
+        qps = {L: horizon_qp(problem.A, problem.B, problem.Q, problem.R, Q_N, C, L, rows)
                for L in range(1, Nb + 1)}
     with timer("sample sizes"):
         tables = sample_size_tables(opt, n, m, opt.S0)
         used = np.array([sample_size(1.0 - opt.S0, opt.beta, d_k(Nb, k, n, m, opt.d_k),
                                      opt.sample_bound) for k in range(Nb)], dtype=float)
     n_c = C.shape[0]
+    n_y = 0 if rows is None else rows.b.size
     info = {
         "mission_length": Nb, "S0": opt.S0, "gamma": opt.gamma.tolist(), "beta": opt.beta,
         "S": S, "sample_bound": opt.sample_bound, "d_k_reading": opt.d_k,
         "estimate_samples": opt.estimate_samples, "pools": opt.pools,
         "missions_independent": opt.pools != "shared",
-        "N_0": int(used[0]), "qp_condensed": {"variables": Nb * m, "inequalities": Nb * n_c},
+        "N_0": int(used[0]),
+        "qp_condensed": {"variables": Nb * m, "inequalities": Nb * (n_c + n_y)},
         "horizon": "shrinking: N̄ − k at time k",
+        **({} if rows is None else {"stage_rows": {
+            "labels": list(rows.labels),
+            "statement": STAGE_ROWS_STATEMENT.format(groups=_groups(rows))}}),
     }
     return Design(
         method=METHOD, problem=problem, K=K, P=Q_N, checks=checks,
         tightening={"N_k_at_S0": used, **tables},
         qp_size={"variables": Nb * m + (Nb + 1) * n, "equalities": (Nb + 1) * n,
-                 "inequalities": Nb * n_c},
+                 "inequalities": Nb * (n_c + n_y)},
         timings_s=timer.timings, info=info,
-        data={"options": opt, "qps": qps, "C": C, "c": c, "A_K": problem.A + problem.B @ K},
+        data={"options": opt, "qps": qps, "C": C, "c": c, "A_K": problem.A + problem.B @ K,
+              "rows": rows},
     )
+
+
+STAGE_ROWS_STATEMENT = (
+    "the {groups} rows are hard constraints of the scenario program (7.26), robust over its "
+    "N_k scenarios like the states (a_t = ā_t + K ẽ_t): the applied input a_k = ā_k meets "
+    "them exactly at every step where (7.26) is feasible; at a step where it is not, the "
+    "previous policy's a_k = ā_k + K(s_k − s̄_k) (Corollary 7.2) may leave them (counted by "
+    "simulate); they are not part of the mission's safe event, which is of the states")
+
+
+def _groups(rows: StageRows) -> str:
+    seen = dict.fromkeys(lab.split("[")[0] for lab in rows.labels)
+    return ", ".join(seen)
