@@ -100,7 +100,8 @@ FIELD_DOCS: dict[str, str] = {
                          "absent, no input constraints.",
     "Constraints.output": "A set on the outputs y = C x + D u (box/polytope/vertices/ball of "
                           "norm 1 or inf, origin inside), lowered to the stage rows "
-                          "H_y C x + H_y D u ≤ h; taken by the tube methods and nominal. "
+                          "H_y C x + H_y D u ≤ h; taken by the tube methods, nominal and "
+                          "smpc-mwps (rows of (7.26)). "
                           "Default: absent, no output constraints.",
     "Constraints.mixed": "Rows of C x + D u ≤ b. Default: absent, no mixed constraints.",
     "Constraints.input_rate": "A set Δ on the input rate Δu_k = u_k − u_{k−1} (polytopic, "
