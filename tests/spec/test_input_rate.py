@@ -169,3 +169,20 @@ def test_export_refuses_a_rate_design(tmp_path: Path, capsys) -> None:  # noqa: 
     assert main(["export", str(out), "-o", str(tmp_path / "e")]) == 2
     assert "rate-augmented" in capsys.readouterr().err
     assert not (tmp_path / "e").exists()
+
+
+def test_a_setpoint_with_a_rate_limit(tmp_path: Path) -> None:
+    """reference r = 1 rad on the rate-limited motor (tube-rigid, the tracking MPC on ξ):
+    the angle settles within 2 % under worst-case draws, no rate or output violation."""
+    d = _motor()
+    d["reference"] = {"r": [1.0]}
+    d["controller"] = {"method": "tube-rigid"}
+    d["simulation"]["x0"] = [0.0, 0.0]
+    out = tmp_path / "t"
+    assert main(["simulate", str(_write(tmp_path, d)), "-o", str(out), "--runs", "10",
+                 "--steps", "40", "--quiet", "--disturbance", "vertices"]) == 0
+    doc = json.loads((out / "simulation.json").read_text())
+    seg = doc["tracking"]["segments"][0]
+    assert seg["settling_step"]["unsettled_runs"] == 0 and seg["offset"]["to_r"][0] < 0.02
+    assert max(doc["input_rate_violation_rate"]) == 0.0
+    assert max(doc["output_violation_rate"]) == 0.0

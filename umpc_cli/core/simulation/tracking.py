@@ -37,7 +37,7 @@ TOLERANCE_TEXT = ("settled from the first step after which every tracked output 
 
 def tracked_trajectories(design: Design, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     """``y_k = C_t x_k + D_t u_k`` for k = 0..T−1: (runs, T, p_t)."""
-    C_t, D_t = tracked_outputs(design.problem)
+    C_t, D_t = tracked_outputs(design.problem.plant)  # x and u (also with a rate lift)
     T = u.shape[1]
     return x[:, :T] @ C_t.T + u @ D_t.T
 
