@@ -32,8 +32,9 @@ def test_compare_table_fits_80_columns_and_has_a_common_cost(
     code, _, err = run(capsys, "compare", EX31, "-o", tmp_path / "c", "--methods",
                        ",".join(methods), "--runs", "20")
     assert code == 1  # x₀ is outside the domains of the rigid tubes: refused (issue 19)
-    assert "…" not in err
-    assert max(len(ln) for ln in err.splitlines() if ln.startswith(("┃", "│"))) <= 80
+    rows = [ln for ln in err.splitlines() if ln.startswith(("┃", "│"))]
+    assert not any("…" in ln for ln in rows)  # no cell cut (a slow stage's line may say …)
+    assert max(len(ln) for ln in rows) <= 80
     for name in methods:
         assert any(ln.startswith(f"│ {name} ") for ln in err.splitlines()), name
     assert "common cost" in err and "the same for every method" in err
