@@ -17,7 +17,7 @@ import umpc
 from umpc_cli.cli.app import main
 from umpc_cli.core.controllers.export import export_qp
 from umpc_cli.core.solvers.ldp import dense_ldp
-from umpc_cli.core.verification.iterations import dual_active_set
+from umpc_cli.core.verification.iterations import dual_active_set, feasible_parameters
 
 from .conftest import compile_driver, replay
 
@@ -191,3 +191,38 @@ def test_c_replays_1000_runs_of_40_steps(exported, name: str) -> None:  # noqa: 
     assert np.all(status == 0)
     assert its.max() <= doc["implicit"]["certificate"]["iteration_limit"]
     assert np.abs(u - sim.u).max() <= tolerance(doc, sim.u)
+
+
+def test_dcdc_certificate_is_exact_and_the_c_never_exceeds_it(tmp_path: Path) -> None:
+    """DC-DC (smpc-ppi, θ = z): the partition finishes; DAQP in C at a dense grid of the
+    nominal state z (the QP's parameter; x only enters u) and along simulate's loops never
+    needs more iterations than the certified worst case (15; the 61 × 61 grid meets 13),
+    and the C's counts are the reference method's."""
+    assert main(["design", str(DCDC), "-o", str(tmp_path), "--quiet"]) == 0
+    assert main(["export", str(tmp_path), "--format", "c", "--law", "implicit",
+                 "--certify-seconds", "300", "--quiet"]) == 0
+    doc = json.loads((tmp_path / "controller.json").read_text(encoding="utf-8"))
+    cert = doc["implicit"]["certificate"]
+    assert cert["method"] == "exact" and cert["worst_case_iterations"] == cert["iteration_limit"]
+    worst = cert["worst_case_iterations"]
+    assert worst >= cert["empirical_max_iterations"]
+    exe = compile_driver(tmp_path)
+    qp = export_qp(umpc.design(DCDC).core)
+    ldp = dense_ldp(qp)
+    cols = qp.qp_columns()
+    S = feasible_parameters(qp.G, qp.g, qp.E[:, cols], 500, np.random.default_rng(0))
+    lo, hi = S.min(axis=0), S.max(axis=0)
+    lo, hi = lo - 0.1 * (hi - lo), hi + 0.1 * (hi - lo)
+    a, b = np.meshgrid(*(np.linspace(lo[k], hi[k], 61) for k in range(2)))
+    P = np.zeros((a.size, qp.n_p))
+    P[:, cols] = np.column_stack([a.ravel(), b.ravel()])
+    # each grid point is the first step of a loop started at x0 = z0 = that point
+    X = P[:, cols][:, None, :]
+    _, status, its = replay(exe, X, 1, iterations=True)
+    solved = status[:, 0] == 0
+    assert solved.sum() > 100 and its[solved].max() <= worst
+    refs = [dual_active_set(ldp, ldp.rhs(p))[1] for p in P[solved]]
+    assert np.array_equal(its[solved, 0], refs)
+    sim = umpc.simulate(umpc.design(DCDC), runs=300, steps=25, seed=3)
+    _, status, its = replay(exe, sim.x[:, :-1], 1, iterations=True)
+    assert np.all(status == 0) and its.max() <= worst
