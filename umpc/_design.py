@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -254,7 +255,7 @@ def design(spec: Spec | str | Path, method: str | None = None, *,
     umpc.errors.TimeLimitError
         ``time_limit`` spent (the stage named).
     """
-    from umpc_cli.pipeline.budget import run_budget
+    from umpc_cli.pipeline.budget import current, run_budget
     from umpc_cli.pipeline.stages import (
         initial_state_checks,
         make_design,
@@ -266,7 +267,8 @@ def design(spec: Spec | str | Path, method: str | None = None, *,
     folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
     file = spec if isinstance(spec, str | Path) else spec.path if isinstance(spec, Spec) \
         else None
-    with run_budget(time_limit, on_stage):
+    inside = current() is not None and time_limit is None and on_stage is None
+    with nullcontext() if inside else run_budget(time_limit, on_stage):  # a caller's budget
         if write and file is not None:  # the command's pipeline: design.json names the file
             run = run_design(Path(file), folder, method)
             return Design(run.design, spec if isinstance(spec, Spec) else load_spec(file),

@@ -5,14 +5,18 @@ them (same seeds, same artifacts)."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from umpc._context import OnStage, running
 from umpc._design import Design
+from umpc._design import design as _design
 from umpc._guard import public, public_class
+from umpc._spec import Spec, load_spec
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
@@ -22,9 +26,10 @@ from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.core.verification.verdict import certificate_verdict, simulation_verdict
-from umpc_cli.distributed.chunks import InProcess, run_chunks
+from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
+from umpc_cli.pipeline.budget import Progress, stage_progress
 from umpc_cli.pipeline.certify import (
     CERTIFY_CHUNK,
     DEFAULT_MAX_MISSIONS,
@@ -36,7 +41,10 @@ from umpc_cli.pipeline.certify import (
 from umpc_cli.pipeline.stages import (
     assert_checks,
     check_initial_state,
+    output_dir,
     require_initial_law,
+    run_simulation,
+    select_policy,
     simulate_chunks,
 )
 from umpc_cli.report.documents import certificate_document, simulation_document
@@ -55,7 +63,8 @@ class Simulation:
     """Closed-loop Monte Carlo: ``x`` (runs × (steps+1) × n, ``x[:, 0] = x₀``), ``u``
     (runs × steps × m), ``w`` (runs × steps × n), ``z`` (nominal states, or ``None``),
     ``status`` (runs × steps, codes with the legend in ``summary["solver"]``), ``value``
-    (online optimal values), and ``summary``: the ``simulation.json`` document."""
+    (online optimal values), ``summary``: the ``simulation.json`` document, ``path``: where
+    it was written (else ``None``), ``design``: the :class:`Design` that ran."""
 
     x: np.ndarray
     u: np.ndarray
@@ -64,6 +73,8 @@ class Simulation:
     status: np.ndarray
     value: np.ndarray
     summary: dict[str, Any] = field(repr=False)
+    path: Path | None = None
+    design: Design | None = field(default=None, repr=False)
 
     @property
     def verdict(self) -> dict[str, Any]:
@@ -170,9 +181,15 @@ def _count(value: int | None, default: int, name: str, minimum: int = 1) -> int:
 
 
 @public
-def simulate(design: Design, runs: int | None = None, steps: int | None = None,
-             seed: int | None = None, *, x0: np.ndarray | None = None,
-             disturbance: str | None = None) -> Simulation:
+def simulate(design: Design | Spec | str | Path, runs: int | None = None,
+             steps: int | None = None, seed: int | None = None, *,
+             x0: np.ndarray | None = None, disturbance: str | None = None,
+             method: str | None = None, policy: str | None = None,
+             out: str | Path | bool | None = None, workers: int | None = None,
+             scheduler: str | None = None, time_limit: float | None = None,
+             on_stage: OnStage | None = None, progress: Progress | None = None,
+             notice: Callable[[str], None] | None = None, redesign: bool = False,
+             reference: str | None = None) -> Simulation:
     """``runs`` closed-loop runs of ``steps`` steps from ``x0`` (defaults: the spec's
     ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``
     (and, when ``simulation.x0`` is a law, its x₀ from ``(i, 2)``). ``x0`` may be one state
@@ -181,6 +198,17 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     the same numbers as ``umpc simulate`` with the same options. ``disturbance`` draws w
     another way (``"vertices"``: from the vertices of the bounded set, the worst case).
 
+    ``design`` may also be a spec (a path or :class:`Spec`): it is designed first, under
+    ``method`` if given (and, for mwcc-dp, runs the policy ``policy``). With a spec file and
+    ``out``, the call is ``umpc simulate SPEC -o OUT``: its pipeline, its
+    ``simulation.json`` and ``trajectories.npz`` in ``out`` (``True``:
+    ``./umpc-out/<spec name>/``), its finished chunks kept there so an interrupted call
+    resumes (``x0`` is then the spec's), the design an earlier command kept there reused
+    unless ``redesign``, and ``reference`` (``--reference R|STEP:R;...``) overriding the
+    spec's setpoint schedule. Otherwise ``out`` writes the result as
+    :meth:`Simulation.save` does. ``workers``, ``scheduler``, ``time_limit``, ``on_stage``,
+    ``progress`` and ``notice``: as for every long call (``docs/api.md``, "Long calls").
+
     Raises
     ------
     umpc.errors.InfeasibleStateError
@@ -188,6 +216,50 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     umpc.errors.BadInputError
         A bad option.
     """
+    write = out is not None and out is not False
+    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
+    if isinstance(design, Design):
+        if method is not None or policy is not None:
+            raise BadInputError("method and policy go with a spec; a Design has its own "
+                                "method (umpc.design(spec, method=...))")
+    else:
+        file = design if isinstance(design, str | Path) else design.path \
+            if isinstance(design, Spec) else None
+        if file is None and not isinstance(design, Spec):
+            raise BadInputError(f"simulate: expected a Design, a Spec or a spec path, got "
+                                f"{type(design).__name__}")
+        if write and file is not None:  # the command
+            if x0 is not None:
+                raise BadInputError("x0: with a spec file and out, the runs start from the "
+                                    "spec's simulation.x0 (as umpc simulate does)")
+            with running(time_limit, on_stage, workers, scheduler) as executor:
+                run = run_simulation(Path(file), folder, method=method, runs=runs, steps=steps,
+                                     seed=seed, disturbance=disturbance, policy=policy,
+                                     progress=progress, executor=executor, notice=notice,
+                                     redesign=redesign, reference=reference)
+            spec = design if isinstance(design, Spec) else load_spec(file)
+            a = run.arrays
+            return Simulation(a["x"], a["u"], a["w"],
+                              None if np.isnan(a["z"]).all() else a["z"], a["status"],
+                              a["value"], to_jsonable(run.document),
+                              run.out / "simulation.json", Design(run.design, spec))
+    if reference is not None or redesign:
+        raise BadInputError("reference and redesign go with a spec file and out= (the "
+                            "command's pipeline); a setpoint otherwise goes in the spec")
+    with running(time_limit, on_stage, workers, scheduler) as executor:
+        if not isinstance(design, Design):
+            design = _design(design, method)
+            select_policy(design.core, policy)
+        sim = _simulate(design, runs, steps, seed, x0, disturbance, executor, progress)
+    if write:
+        sim = replace(sim, path=sim.save(output_dir(folder, design.core.problem)))
+    return sim
+
+
+def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | None,
+              x0: np.ndarray | None, disturbance: str | None, executor: Executor,
+              progress: Progress | None) -> Simulation:
+    """The runs of :func:`simulate` from a design."""
     p = design.core.problem
     if runs is None and x0 is not None and isinstance(x0, np.ndarray | list | tuple):
         try:
@@ -205,9 +277,11 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
                                                                   p.W)
     t0 = time.perf_counter()
     ctrl = check_initial_state(design.core, x)
-    arrays, fallbacks, stats = simulate_chunks(design.core, x, runs=runs, steps=steps,
-                                               seed=seed, disturbance=dist, store=None,
-                                               chunk=CHUNK, controller=ctrl)
+    with stage_progress(progress)("simulating runs", runs) as advance:
+        arrays, fallbacks, stats = simulate_chunks(design.core, x, runs=runs, steps=steps,
+                                                   seed=seed, disturbance=dist, store=None,
+                                                   chunk=CHUNK, controller=ctrl,
+                                                   advance=advance, executor=executor)
     z = None if np.isnan(arrays["z"]).all() else arrays["z"]
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
                            arrays["value"], arrays["solve_time_s"], fallbacks)
@@ -222,7 +296,7 @@ def simulate(design: Design, runs: int | None = None, steps: int | None = None,
     doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.core.checks]
                                         ).as_dict()
     doc = to_jsonable(validate_document("simulation", doc))
-    return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc)
+    return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc, None, design)
 
 
 @public

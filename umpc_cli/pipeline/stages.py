@@ -362,6 +362,7 @@ class SimulationRun:
     design: Design
     document: dict[str, Any]
     out: Path
+    arrays: dict[str, np.ndarray]
 
 
 def select_policy(design: Design, policy: str | None) -> None:
@@ -436,7 +437,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                 k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
             staged.write_json("simulation.json", validate_document("simulation", doc))
         store.clear()
-    return SimulationRun(problem, design, doc, folder)
+    return SimulationRun(problem, design, doc, folder, arrays)
 
 
 def assert_checks(design: Design) -> None:

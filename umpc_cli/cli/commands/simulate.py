@@ -24,7 +24,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, render_verdict, table
-from umpc_cli.cli.progress import run_budget
+from umpc_cli.cli.progress import stage_lines
 
 
 def register(app: typer.Typer) -> None:
@@ -47,23 +47,20 @@ def register(app: typer.Typer) -> None:
         """Closed-loop Monte Carlo with the designed controller."""
         import numpy as np
 
-        from umpc_cli.distributed.cluster import cluster_options, open_executor
-        from umpc_cli.pipeline.stages import run_simulation
+        import umpc
 
         o = Output(json, quiet)
-        cluster = cluster_options(workers, scheduler)  # checked before any work
-        with run_budget(o, time_limit), junit_on_failure(junit, "simulate", spec), \
-                open_executor(cluster) as executor:
-            run = run_simulation(spec, out, method=method, runs=runs, steps=steps, seed=seed,
-                                 disturbance=disturbance, policy=policy, progress=o.progress,
-                                 executor=executor, notice=o.print,
-                                 redesign=redesign,
-                                 reference=reference)
-        doc = run.document
+        with stage_lines(o) as on_stage, junit_on_failure(junit, "simulate", spec):
+            run = umpc.simulate(spec, runs, steps, seed, method=method, policy=policy,
+                                disturbance=disturbance, out=out if out is not None else True,
+                                workers=workers, scheduler=scheduler, time_limit=time_limit,
+                                on_stage=on_stage, progress=o.progress, notice=o.print,
+                                redesign=redesign, reference=reference)
+        doc = run.summary
         sv, uv = np.asarray(doc["state_violation_rate"]), np.asarray(doc["input_violation_rate"])
         sol = doc["solver"]
-        law = run.problem.initial_state
-        o.print(table(f"{run.problem.name} · {run.design.method}: {doc['runs']} runs × "
+        law = run.design.core.problem.initial_state
+        o.print(table(f"{doc['spec_name']} · {run.design.method}: {doc['runs']} runs × "
                       f"{doc['steps']} steps", ["quantity", "value"], [
             *([["initial states", law.describe()]] if law is not None else []),
             ["max state violation rate", f"{sv.max(initial=0):.4g}"],
@@ -99,7 +96,7 @@ def register(app: typer.Typer) -> None:
         for c in doc["closed_loop_checks"]:
             mark = "[green]✓[/green]" if c["ok"] else "[red]✗[/red]"
             o.print(f"{mark} {c['name']}: {c['detail']}")
-        o.print(f"wrote [bold]{run.out / 'simulation.json'}[/bold] and trajectories.npz")
+        o.print(f"wrote [bold]{run.path}[/bold] and trajectories.npz")
         o.result(doc)
         if junit is not None:
             from umpc_cli.report.junit import write_junit
