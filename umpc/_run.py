@@ -26,7 +26,7 @@ from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.core.verification.verdict import certificate_verdict, simulation_verdict
-from umpc_cli.distributed.chunks import Executor, InProcess, run_chunks
+from umpc_cli.distributed.chunks import Executor, run_chunks
 from umpc_cli.distributed.tasks import MissionChunks
 from umpc_cli.errors import BadInputError
 from umpc_cli.pipeline.budget import Progress, stage_progress
@@ -37,6 +37,7 @@ from umpc_cli.pipeline.certify import (
     conditional_guarantee,
     design_target,
     method_guarantee,
+    run_certificate,
 )
 from umpc_cli.pipeline.stages import (
     assert_checks,
@@ -300,9 +301,16 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
 
 
 @public
-def verify_mwps(design: Design, missions: int | str | None = None, confidence: float = 0.99,
-                threshold: float | None = None, *, length: int | None = None,
-                seed: int | None = None, max_missions: int | None = None) -> Certificate:
+def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None = None,
+                confidence: float = 0.99, threshold: float | None = None, *,
+                length: int | None = None, seed: int | None = None,
+                max_missions: int | None = None, method: str | None = None,
+                policy: str | None = None, out: str | Path | bool | None = None,
+                workers: int | None = None, scheduler: str | None = None,
+                time_limit: float | None = None, on_stage: OnStage | None = None,
+                progress: Progress | None = None,
+                notice: Callable[[str], None] | None = None, redesign: bool = False,
+                reference: str | None = None) -> Certificate:
     """The mission-wide probability of safety of ``design``'s closed loop, certified at
     ``confidence`` against ``threshold`` (default: the design's MWPS target, S or 1 − risk),
     over missions of ``length`` steps from the spec's x₀, mission i drawing from
@@ -325,6 +333,16 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     in ``certificate.json``; ``sequential`` (auto only) gives the prior, the checks made
     and the missions per check.
 
+    ``design`` may also be a spec (a path or :class:`Spec`), designed first under
+    ``method`` (mwcc-dp: running ``policy``). With a spec file and ``out``, the call is
+    ``umpc verify-mwps SPEC -o OUT``: its pipeline and its ``certificate.json`` in ``out``
+    (``True``: ``./umpc-out/<spec name>/``), finished chunks of missions kept there so an
+    interrupted call resumes, the design an earlier command kept there reused unless
+    ``redesign``, ``reference`` (``--reference``) overriding the setpoint. Otherwise
+    ``out`` writes the certificate as :meth:`Certificate.save` does. ``workers``,
+    ``scheduler``, ``time_limit``, ``on_stage``, ``progress`` and ``notice``: as for every
+    long call (``docs/api.md``, "Long calls").
+
     Raises
     ------
     umpc.errors.AssumptionError
@@ -332,6 +350,47 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     umpc.errors.BadInputError
         No safe set (``constraints.state``), no threshold, or a bad option.
     """
+    write = out is not None and out is not False
+    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
+    if isinstance(design, Design):
+        if method is not None or policy is not None:
+            raise BadInputError("method and policy go with a spec; a Design has its own "
+                                "method (umpc.design(spec, method=...))")
+    else:
+        file = design if isinstance(design, str | Path) else design.path \
+            if isinstance(design, Spec) else None
+        if file is None and not isinstance(design, Spec):
+            raise BadInputError(f"verify_mwps: expected a Design, a Spec or a spec path, got "
+                                f"{type(design).__name__}")
+        if write and file is not None:  # the command
+            with running(time_limit, on_stage, workers, scheduler) as executor:
+                run = run_certificate(Path(file), folder, missions=missions,
+                                      confidence=confidence, threshold=threshold, seed=seed,
+                                      method=method, length=length, policy=policy,
+                                      max_missions=max_missions, progress=progress,
+                                      executor=executor, notice=notice, redesign=redesign,
+                                      reference=reference)
+            spec = design if isinstance(design, Spec) else load_spec(file)
+            return Certificate(to_jsonable(run.document), run.path, Design(run.design, spec))
+    if reference is not None or redesign:
+        raise BadInputError("reference and redesign go with a spec file and out= (the "
+                            "command's pipeline); a setpoint otherwise goes in the spec")
+    with running(time_limit, on_stage, workers, scheduler) as executor:
+        if not isinstance(design, Design):
+            design = _design(design, method)
+            select_policy(design.core, policy)
+        cert = _verify(design, missions, confidence, threshold, length, seed, max_missions,
+                       executor, progress)
+    if write:
+        cert.path = cert.save(output_dir(folder, design.core.problem))
+    return cert
+
+
+def _verify(design: Design, missions: int | str | None, confidence: float,
+            threshold: float | None, length: int | None, seed: int | None,
+            max_missions: int | None, executor: Executor, progress: Progress | None
+            ) -> Certificate:
+    """The certificate of :func:`verify_mwps` for a design."""
     p = design.core.problem
     if not _probability(confidence):
         raise BadInputError(f"confidence must lie in (0, 1), got {confidence!r}")
@@ -373,8 +432,9 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
             return state.done
 
         work = MissionChunks(design.core, x, count, length, seed, size, p.X)
-        run_chunks(work, executor=InProcess(), store=None, stop=stop,
-                   on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, size)))
+        with stage_progress(progress)("missions", count) as advance:
+            run_chunks(work, executor=executor, store=None, stop=stop,
+                       on_chunk=lambda i, arrays: _take(parts, arrays, size, advance))
         counts = mwps.combine(parts)
         mwps.require_independent(counts)
         cert = mwps.sequential_certificate(state)
@@ -383,8 +443,9 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
             "missions_per_check": size}
     else:
         work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X)
-        run_chunks(work, executor=InProcess(), store=None,
-                   on_chunk=lambda i, arrays: parts.append(MissionChunks.counts(arrays, CHUNK)))
+        with stage_progress(progress)("missions", count) as advance:
+            run_chunks(work, executor=executor, store=None,
+                       on_chunk=lambda i, arrays: _take(parts, arrays, CHUNK, advance))
         counts = mwps.combine(parts)
         cert = mwps.certify(counts, confidence, float(thr))
     cert = conditional_guarantee(cert, design.core, replace(p, seed=seed))
@@ -398,6 +459,12 @@ def verify_mwps(design: Design, missions: int | str | None = None, confidence: f
     doc["verdict"] = certificate_verdict(doc, [c.as_dict() for c in design.core.checks]
                                          ).as_dict()
     return Certificate(to_jsonable(validate_document("certificate", doc)), None, design)
+
+
+def _take(parts: list[mwps.MissionCounts], arrays: dict[str, np.ndarray], size: int,
+          advance: Callable[[int], None]) -> None:
+    parts.append(MissionChunks.counts(arrays, size))
+    advance(parts[-1].missions)
 
 
 @public

@@ -22,7 +22,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, junit_on_failure, render_verdict, table
-from umpc_cli.cli.progress import run_budget
+from umpc_cli.cli.progress import stage_lines
 
 
 def register(app: typer.Typer) -> None:
@@ -62,20 +62,17 @@ def register(app: typer.Typer) -> None:
         is exact one-sided Clopper–Pearson; --missions auto is a beta-binomial mixture
         confidence sequence, valid whenever it stops.
         """
-        from umpc_cli.distributed.cluster import cluster_options, open_executor
-        from umpc_cli.pipeline.certify import run_certificate
+        import umpc
 
         o = Output(json, quiet)
-        cluster = cluster_options(workers, scheduler)  # checked before any work
-        with run_budget(o, time_limit), junit_on_failure(junit, "verify-mwps", spec), \
-                open_executor(cluster) as executor:
-            run = run_certificate(spec, out, missions=missions, confidence=confidence,
-                                  threshold=threshold, seed=seed, method=method, length=length,
-                                  policy=policy, max_missions=max_missions, progress=o.progress,
-                                  executor=executor, notice=o.print,
-                                  redesign=redesign,
-                                  reference=reference)
-        d = run.document
+        with stage_lines(o) as on_stage, junit_on_failure(junit, "verify-mwps", spec):
+            d = umpc.verify_mwps(spec, missions, confidence, threshold, length=length,
+                                 seed=seed, max_missions=max_missions, method=method,
+                                 policy=policy, out=out if out is not None else True,
+                                 workers=workers, scheduler=scheduler, time_limit=time_limit,
+                                 on_stage=on_stage, progress=o.progress, notice=o.print,
+                                 redesign=redesign, reference=reference)
+        law = d.design.core.problem.initial_state
         what = d["certifies"]
         rows = [
             ["procedure", d["procedure"]],
@@ -91,8 +88,7 @@ def register(app: typer.Typer) -> None:
             ["certifies", f"{what['method']}, design seed {what['design_seed']}"
              + (f", pool seed {what['pool_seed']} ({what['pools']})" if "pool_seed" in what
                 else "") + f", mission seed {what['mission_seed']}"],
-            ["  initial state", str(what["x0"]) if run.problem.initial_state is None
-             else run.problem.initial_state.describe()],
+            ["  initial state", str(what["x0"]) if law is None else law.describe()],
             ["  disturbance", str(what["disturbance"])],
         ]
         rows += [[f"  {f} sha256", h] for f, h in what["inputs_sha256"].items()]
@@ -103,7 +99,7 @@ def register(app: typer.Typer) -> None:
                          if g.get("confidence") is not None else
                          f"none (pools: {g.get('pools')}; S = {g['mwps']:.6g} is the target: "
                          "this certificate is the guarantee)"])
-        o.print(table(f"{run.problem.name} · {run.design.method}: mission-wide safety",
+        o.print(table(f"{d['spec_name']} · {d.design.method}: mission-wide safety",
                       ["quantity", "value"], rows))
         verdict = {"certified": "[green]certified[/green]",
                    "refuted": "[red]refuted[/red] (upper bound < threshold)"}.get(
@@ -113,9 +109,8 @@ def register(app: typer.Typer) -> None:
                 "continuing it is allowed)" if d["procedure"] != "clopper-pearson" else
                 "use --missions auto, which may go on until it decides; a fixed-n rerun "
                 "with more missions of this seed re-uses these missions and voids its bound"))
-        law = run.problem.initial_state
         o.print(f"{verdict}" + (f" for {law.describe()}" if law is not None else "")
-                + f": wrote [bold]{run.path}[/bold]")
+                + f": wrote [bold]{d.path}[/bold]")
         o.result(d)
         if junit is not None:
             from umpc_cli.report.junit import write_junit
