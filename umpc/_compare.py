@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -107,7 +107,8 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
             out: str | Path | bool | None = None, workers: int | None = None,
             scheduler: str | None = None, time_limit: float | None = None,
             on_stage: OnStage | None = None, progress: Progress | None = None,
-            redesign: bool = False) -> Comparison:
+            notice: Callable[[str], None] | None = None, redesign: bool = False,
+            reference: str | None = None) -> Comparison:
     """The problem of ``spec`` under each of ``methods`` from a common x₀ (``x0``, else
     the spec's ``simulation.x0``), every method drawing the same disturbances (run i from
     ``SeedSequence(seed, spawn_key=(i, 0))``): effective domains, the common closed-loop
@@ -124,7 +125,9 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
     ``time_limit``, ``on_stage`` and ``progress``: as for every long call
     (``docs/api.md``, "Long calls"). With ``out``, each method's design kept there by an
     earlier call or command for the same spec, method, options and umpc version is reused
-    (authenticated, as ``umpc compare``); ``redesign=True`` designs afresh.
+    (authenticated, as ``umpc compare``); ``redesign=True`` designs afresh. ``reference``
+    (``--reference R|STEP:R;...``) overrides the spec's setpoint schedule; ``notice``: as
+    for every long call.
 
     Raises
     ------
@@ -142,5 +145,5 @@ def compare(spec: Spec | str | Path, methods: Sequence[str], runs: int | None = 
     with running(time_limit, on_stage, workers, scheduler) as executor:
         run = run_comparison(path, folder, methods=names, runs=runs, steps=steps, seed=seed,
                              x0=_x0(x0), progress=progress, executor=executor, write=write,
-                             redesign=redesign)
+                             notice=notice, redesign=redesign, reference=reference)
     return Comparison(to_jsonable(run.document), run.path)

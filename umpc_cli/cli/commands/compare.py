@@ -22,7 +22,7 @@ from umpc_cli.cli.commands.options import (
     WorkersOpt,
 )
 from umpc_cli.cli.console import Output, render_verdict, table
-from umpc_cli.cli.progress import run_budget
+from umpc_cli.cli.progress import stage_lines
 from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
 
@@ -54,21 +54,21 @@ def register(app: typer.Typer) -> None:
         time_limit: TimeLimitOpt = None, redesign: RedesignOpt = False,
     ) -> None:
         """Effective domains, averaged value function per step, QP sizes and timings."""
-        from umpc_cli.distributed.cluster import cluster_options, open_executor
-        from umpc_cli.pipeline.comparison import run_comparison
+        import umpc
 
         o = Output(json, quiet)
         names = [m for m in methods.replace(" ", "").split(",") if m]
         if not names:
             raise BadInputError("--methods: give at least one method")
-        cluster = cluster_options(workers, scheduler)  # checked before any work
-        with run_budget(o, time_limit), open_executor(cluster) as executor:
-            run = run_comparison(spec, out, methods=names, runs=runs, steps=steps, seed=seed,
-                                 x0=_floats(x0), progress=o.progress, executor=executor,
-                                 notice=o.print, redesign=redesign,
-                                 reference=reference)
+        start = _floats(x0)
+        with stage_lines(o) as on_stage:
+            run = umpc.compare(spec, names, runs, steps, seed, x0=start,
+                               out=out if out is not None else True, workers=workers,
+                               scheduler=scheduler, time_limit=time_limit, on_stage=on_stage,
+                               progress=o.progress, notice=o.print, redesign=redesign,
+                               reference=reference)
         rows, notes = [], []
-        for name, e in run.document["methods"].items():
+        for name, e in run.methods.items():
             dom = e.get("domain") or {}
             mc = e.get("mean_cost_per_step")
             total = sum(v for v in mc if v is not None) if mc else None
@@ -82,7 +82,7 @@ def register(app: typer.Typer) -> None:
                          f"{1e6 * st['median']:.1f}" if st else "—"])
             if e.get("note"):
                 notes.append(f"{name}: {e['note']}")
-        o.print(table(f"{run.problem.name}: comparison", [
+        o.print(table(f"{run.document['spec_name']}: comparison", [
             "method", "area of C_N", "common cost Σ ℓ", "own value Σ V",
             "QP vars", "QP ineqs", "median solve [µs]"], rows))
         o.print("common cost: mean over runs of Σ_k ℓ(x_k, u_k) with the spec's "
@@ -93,4 +93,4 @@ def register(app: typer.Typer) -> None:
             o.print(f"note — {line}")
         o.print(f"wrote [bold]{run.path}[/bold]")
         o.result(run.document)
-        render_verdict(o, run.document["verdict"])  # exit 1 if a method was refused or failed
+        render_verdict(o, run.verdict)  # exit 1 if a method was refused or failed
