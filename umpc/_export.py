@@ -30,8 +30,11 @@ class Export:
 
     def summary(self) -> dict[str, Any]:
         """What ``umpc export --json`` prints."""
+        imp = self.document.get("implicit")
         return {"controller": str(self.paths[0]), "files": [str(p) for p in self.paths],
                 "method": self.document["method"], "regions": self.regions,
+                "law": self.document.get("evaluator"),
+                "max_iterations": imp["certificate"]["iteration_limit"] if imp else None,
                 "notes": list(self.notes)}
 
 

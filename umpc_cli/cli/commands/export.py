@@ -52,13 +52,13 @@ def register(app: typer.Typer) -> None:
 
         A design whose checks failed is refused (exit 1).
         """
+        import umpc
         from umpc_cli.cli.console import Output
-        from umpc_cli.pipeline.export import run_export
 
         o = Output(json, quiet)
-        run = run_export(folder, fmt, out, spec=spec, max_regions=max_regions,
-                         max_seconds=max_seconds, redesign=redesign, law=law,
-                         certify_seconds=certify_seconds)
+        run = umpc.export(folder, fmt, out=out, spec=spec, max_regions=max_regions,
+                          max_seconds=max_seconds, redesign=redesign, law=law,
+                          certify_seconds=certify_seconds)
         ex = run.document.get("explicit")
         if ex:
             en = ex["enumeration"]
@@ -78,9 +78,4 @@ def register(app: typer.Typer) -> None:
             o.print(f"[yellow]note:[/yellow] {note}")
         for p in run.paths:
             o.print(f"wrote [bold]{p}[/bold]")
-        o.result({"controller": str(run.paths[0]), "files": [str(p) for p in run.paths],
-                  "method": run.document["method"],
-                  "regions": ex["count"] if ex else None,
-                  "law": run.document.get("evaluator"),
-                  "max_iterations": imp["certificate"]["iteration_limit"] if imp else None,
-                  "notes": run.notes})
+        o.result(run.summary())
