@@ -93,6 +93,15 @@ def test_the_api_sits_between_the_cli_and_the_pipeline() -> None:
     assert {"umpc.sets", "umpc._design"} <= seen  # the detector sees imports of umpc
 
 
+def test_commands_call_the_api_not_the_pipeline() -> None:
+    """Each command is one ``umpc.*`` call and the rendering of its result: ``cli/`` imports
+    no pipeline, chunks or core (the ``cli-over-api`` contract, with indirect imports)."""
+    assert violations("cli", forbidden=("umpc_cli.pipeline", "umpc_cli.distributed",
+                                        "umpc_cli.core")) == []
+    calls = {n for p in modules("cli/commands") for _, n in imported(p, "umpc")}
+    assert "umpc" in calls  # the detector sees the commands' imports of umpc
+
+
 def test_pipeline_imports_no_cli_and_no_api() -> None:
     assert modules("pipeline"), "the pipeline layer is missing"
     assert violations("pipeline", forbidden=("umpc_cli.cli",)) == []

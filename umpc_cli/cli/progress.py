@@ -12,9 +12,6 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from umpc_cli.core.budget import Budget
-from umpc_cli.pipeline import budget as _budget
-
 SHOW_AFTER_S = 1.0
 REPEAT_S = 10.0
 
@@ -71,10 +68,3 @@ def stage_lines(output) -> Iterator[StageLines | None]:  # noqa: ANN001 - cli.co
         if reporter is not None:
             reporter.close()
 
-
-@contextmanager
-def run_budget(output, time_limit: float | None) -> Iterator[Budget]:  # noqa: ANN001
-    """The budget of one command: ``--time-limit`` and stage lines on ``output``'s stderr
-    console (when shown)."""
-    with stage_lines(output) as reporter, _budget.run_budget(time_limit, reporter) as b:
-        yield b

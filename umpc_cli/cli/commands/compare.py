@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from umpc import method_names
 from umpc_cli.cli.commands.options import (
     DebugOpt,
     JsonOpt,
@@ -23,7 +24,6 @@ from umpc_cli.cli.commands.options import (
 )
 from umpc_cli.cli.console import Output, render_verdict, table
 from umpc_cli.cli.progress import stage_lines
-from umpc_cli.core.synthesis.methods import method_names
 from umpc_cli.errors import BadInputError
 
 

@@ -11,7 +11,7 @@ from typing import Annotated
 
 import typer
 
-from umpc_cli.core.synthesis.methods import method_names
+from umpc import method_names
 
 SpecArg = Annotated[Path, typer.Argument(help="The problem spec (YAML, version 1).",
                                          show_default=False, metavar="SPEC")]
