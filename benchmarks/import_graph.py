@@ -44,19 +44,19 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("core.sets", ("umpc_cli.core.sets",)),
     ("core.solvers", ("umpc_cli.core.solvers",)),
     ("core.numerics", ("umpc_cli.core.linalg", "umpc_cli.core.tolerances",
-                       "umpc_cli.core.seeding", "umpc_cli.core.budget", "umpc_cli.core=")),
+                       "umpc_cli.core.seeding", "umpc_cli.core.budget", "umpc_cli.core.status",
+                       "umpc_cli.core=")),
     ("errors", ("umpc_cli.errors",)),
     ("umpc_cli", ("umpc_cli=",)),  # the package root: __version__ only
 ]
 # rank: lower = higher up. Siblings share a rank (no order between them).
 RANK = {"cli": 0, "api": 1, "pipeline": 2, "distributed": 3, "spec": 4, "report": 4,
         "artifacts": 4, "core.simulation": 5, "core.controllers": 6, "core.synthesis": 7,
-        "core.verification": 8, "core.base": 9, "core.sets": 10, "core.solvers": 10,
-        "core.numerics": 11, "errors": 12, "umpc_cli": 13}
+        "core.verification": 8, "core.base": 9, "core.solvers": 10, "core.sets": 11,
+        "core.numerics": 12, "errors": 13, "umpc_cli": 14}
 # within a rank, which sibling may import which (report reads spec and artifacts;
 # spec reads files through artifacts.identity? no: only these are allowed)
-SIBLING_OK = {("report", "artifacts"), ("spec", "artifacts"), ("core.solvers", "core.sets"),
-              ("core.sets", "core.solvers")}
+SIBLING_OK = {("report", "artifacts"), ("spec", "artifacts")}
 
 
 def layer_of(module: str) -> str | None:

@@ -36,7 +36,7 @@ from threadpoolctl import threadpool_limits
 
 from umpc_cli.core.controllers.base import build_controller
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.errors import UmpcError
 from umpc_cli.spec import load_problem

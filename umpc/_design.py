@@ -21,7 +21,7 @@ from umpc_cli.core.controllers.base import Controller as CoreController
 from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
 from umpc_cli.core.controllers.export import ReferenceController
 from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design as CoreDesign
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError, BadInputError

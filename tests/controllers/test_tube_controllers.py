@@ -11,7 +11,7 @@ from umpc_cli.core.controllers.base import build_controller
 from umpc_cli.core.distributions import VerticesOf
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
 from umpc_cli.core.simulation.summary import summarize
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.core.verification.domain import effective_domain
 from umpc_cli.spec import load_problem

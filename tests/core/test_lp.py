@@ -13,7 +13,7 @@ from umpc_cli.core.sets.lp import (
     map_highs_status,
     solve_lp,
 )
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
 from umpc_cli.errors import SolverError
 

@@ -24,7 +24,7 @@ from umpc_cli.core.distributions import Gaussian, Moments
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.methods.mwcc_dp import build_model, design_mwcc_dp
 from umpc_cli.core.synthesis.mwcc_dp.evaluate import (
     GridPolicy,

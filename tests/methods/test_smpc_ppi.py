@@ -14,7 +14,7 @@ from scipy.stats import norm
 from umpc_cli.core.distributions import Gaussian
 from umpc_cli.core.sets.basic import Box
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis import ppi
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.core.verification.stats import clopper_pearson, clopper_pearson_vec

@@ -16,7 +16,7 @@ import pytest
 from umpc_cli.core.controllers.base import build_controller
 from umpc_cli.core.linalg import spectral_radius
 from umpc_cli.core.sets.invariant import certify_rpi, mrpi_outer
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
 from umpc_cli.spec import load_problem
 

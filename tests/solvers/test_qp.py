@@ -16,7 +16,7 @@ from umpc_cli.core.solvers.proxsuite_qp import (
     map_proxsuite_status,
 )
 from umpc_cli.core.solvers.qp import DenseQP, SparseQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 INF = np.inf
 E0 = np.zeros((0, 3))

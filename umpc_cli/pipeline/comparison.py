@@ -18,7 +18,7 @@ from umpc_cli.core.initial_state import initial_state_data
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize, trajectory_stage_costs
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.verdict import Verdict, comparison_verdict, simulation_verdict
 from umpc_cli.distributed.chunks import Executor, InProcess

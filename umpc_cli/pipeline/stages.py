@@ -28,7 +28,7 @@ from umpc_cli.core.initial_state import (
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.summary import summarize
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
 from umpc_cli.core.verification.checks import (
     Check,

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.sets.polytope import axis_bounds
-from umpc_cli.core.synthesis.registry import Design, load_method
+from umpc_cli.core.synthesis.registry import Design, load_method, package_methods
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,12 +115,8 @@ _METHODS_PACKAGE = "umpc_cli.core.controllers.methods"
 
 
 def _load() -> None:
-    import pkgutil
-
-    import umpc_cli.core.controllers.methods as pkg
-
-    for mod in pkgutil.iter_modules(pkg.__path__):
-        load_method(_METHODS_PACKAGE, mod.name)
+    for name in package_methods(_METHODS_PACKAGE):  # by name: no import of methods/ here
+        load_method(_METHODS_PACKAGE, name)
 
 
 INPUT_ROUNDING = 1e-9

@@ -20,7 +20,7 @@ import numpy as np
 from umpc_cli.core.controllers.base import Controller, StepResult
 from umpc_cli.core.solvers.explicit import RegionCache, active_set
 from umpc_cli.core.solvers.qp import DenseQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 
 _OPTIMAL = SolveStatus.OPTIMAL.code

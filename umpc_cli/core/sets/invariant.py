@@ -22,7 +22,7 @@ from umpc_cli.core.sets.basic import (
 )
 from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope, remove_redundancy
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError, SolverError
 

@@ -2,7 +2,7 @@
 
 All linear programs of the tool go through :func:`solve_lp` (one-off LPs, dense or sparse)
 or :class:`PolytopeLP` (many objectives over one fixed polyhedron, warm-started). HiGHS's
-model status is mapped to the shared :class:`~umpc_cli.core.solvers.status.SolveStatus`;
+model status is mapped to the shared :class:`~umpc_cli.core.status.SolveStatus`;
 an "optimal" answer is accepted only if its primal feasibility, dual feasibility and
 duality gap pass :class:`~umpc_cli.core.tolerances.Tolerances` (scipy's `_check_result`
 idea). HiGHS's dual convention, used by the checks: ``c = Aᵀy + z`` for both senses.
@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import SolverError
 

@@ -8,7 +8,7 @@ import numpy as np
 
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.lp import PolytopeLP, solve_lp
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import EmptySetError, SolverError
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.sets.lp import ChordLP, solve_lp
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 
 def parameter_box(G: np.ndarray, h: np.ndarray, G_p: np.ndarray

@@ -11,7 +11,7 @@ import numpy as np
 from umpc_cli.core.initial_state import InitialState, is_point
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
-from umpc_cli.core.solvers.status import STATUS_LEGEND, SolveStatus
+from umpc_cli.core.status import STATUS_LEGEND, SolveStatus
 from umpc_cli.core.synthesis.common import ASSUMES_W
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.stats import clopper_pearson, clopper_pearson_vec

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from umpc_cli.core.solvers.qp import DenseQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import Tolerances
 
 _OPT = SolveStatus.OPTIMAL.code

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 
 from umpc_cli.core.sets.lp import map_highs_status, new_highs, run_highs
 from umpc_cli.core.solvers.proxsuite_qp import RawAnswer
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 
 class HighsQP:

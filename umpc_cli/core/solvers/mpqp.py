@@ -38,7 +38,7 @@ import numpy as np
 from umpc_cli.core.sets.lp import PolytopeLP, polygon_vertices, solve_lp
 from umpc_cli.core.solvers.explicit import Region, RegionCache, active_set
 from umpc_cli.core.solvers.qp import DenseQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,7 +18,7 @@ import numpy as np
 import proxsuite
 import scipy.sparse as sp
 
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 _px = proxsuite.proxqp
 _Out = _px.QPSolverOutput

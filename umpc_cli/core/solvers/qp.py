@@ -35,7 +35,7 @@ from umpc_cli.core.solvers.proxsuite_qp import (
     ProxsuiteQP,
     RawAnswer,
 )
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import BadInputError
 

@@ -24,7 +24,7 @@ from umpc_cli.core.sets.basic import Ellipsoid
 from umpc_cli.core.sets.invariant import InvariantSetResult, max_pi
 from umpc_cli.core.sets.lp import PolytopeLP, solve_lp
 from umpc_cli.core.sets.polytope import HPolytope
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import CERTIFICATE_ROOM, DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError, BadInputError, SolverError
 

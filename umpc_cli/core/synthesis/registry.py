@@ -71,13 +71,23 @@ def method_module(package: str, name: str) -> str:
     return f"{package}.{name.replace('-', '_')}"
 
 
-def load_method(package: str, name: str) -> None:
-    """Import the module of method ``name`` in ``package`` if there is one (it registers)."""
+def package_methods(package: str) -> list[str]:
+    """The method names of the modules in ``package``, ``_`` read as ``-``, sorted.
+
+    The package is imported by name: a registry finds its method modules, it does not
+    depend on them (they import :func:`register`; the dependency runs that way only)."""
     import importlib
     import pkgutil
 
     pkg = importlib.import_module(package)
-    if name.replace("-", "_") in {m.name for m in pkgutil.iter_modules(pkg.__path__)}:
+    return sorted(m.name.replace("_", "-") for m in pkgutil.iter_modules(pkg.__path__))
+
+
+def load_method(package: str, name: str) -> None:
+    """Import the module of method ``name`` in ``package`` if there is one (it registers)."""
+    import importlib
+
+    if name.replace("_", "-") in package_methods(package):
         importlib.import_module(method_module(package, name))
 
 
@@ -88,9 +98,8 @@ def design_function(name: str) -> DesignFn:
     try:
         return _DESIGNS[name]
     except KeyError:
-        from umpc_cli.core.synthesis.methods import method_names
-
-        raise KeyError(f"unknown method {name!r}; known: {', '.join(method_names())}") from None
+        known = ", ".join(package_methods(_METHODS_PACKAGE))
+        raise KeyError(f"unknown method {name!r}; known: {known}") from None
 
 
 def registered_methods() -> list[str]:
@@ -104,7 +113,5 @@ _METHODS_PACKAGE = "umpc_cli.core.synthesis.methods"
 
 def _load_methods() -> None:
     """Import every method module (for :func:`registered_methods` and the tests only)."""
-    from umpc_cli.core.synthesis.methods import method_names
-
-    for name in method_names():
+    for name in package_methods(_METHODS_PACKAGE):
         load_method(_METHODS_PACKAGE, name)

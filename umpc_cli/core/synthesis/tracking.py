@@ -25,7 +25,7 @@ from umpc_cli.core.problem import Problem, StageConstraints
 from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
 from umpc_cli.core.solvers.qp import DenseQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import CERTIFICATE_ROOM as ROOM
 from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError, NotConvergedError, SolverError

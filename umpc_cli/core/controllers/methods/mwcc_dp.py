@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, StepResult, register_controller
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import BadInputError
 

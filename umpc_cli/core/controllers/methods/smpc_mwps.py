@@ -42,7 +42,7 @@ import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, StepResult, register_controller
 from umpc_cli.core.solvers.batch import BatchQP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.methods.smpc_mwps import HorizonQP
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.synthesis.scenario import (

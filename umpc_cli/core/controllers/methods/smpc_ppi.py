@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from umpc_cli.core.controllers.base import Controller, StepResult, register_controller
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.methods.smpc_ppi import NominalOCP
 from umpc_cli.core.synthesis.registry import Design
 

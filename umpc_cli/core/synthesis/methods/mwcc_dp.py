@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from umpc_cli.core.problem import Problem
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.lqr import check_weights, dlqr
 from umpc_cli.core.synthesis.mwcc_dp.evaluate import (
     GridPolicy,

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from umpc_cli.core.sets.lp import solve_lp
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.mwcc_dp.evaluate import GridPolicy, StageCost, evaluate_policy
 from umpc_cli.core.synthesis.mwcc_dp.transitions import Kernel
 from umpc_cli.errors import SolverError
