@@ -3,7 +3,7 @@
 ``UmpcError`` is the base; each class carries the ``exit_code`` the CLI exits with:
 ``BadInputError``/``SpecError``/``ArtifactError`` (2), ``NegativeResultError``/
 ``AssumptionError``/``EmptySetError``/``InfeasibleStateError`` (1), ``NumericalError``/
-``SolverError``/``NotConvergedError`` (3), ``InterruptedRun`` (130).
+``SolverError``/``NotConvergedError``/``TimeLimitError`` (3), ``InterruptedRun`` (130).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from umpc_cli.errors import (
     SolverError,
     SpecError,
     SpecIssue,
+    TimeLimitError,
     UmpcError,
 )
 
@@ -39,5 +40,6 @@ __all__ = [
     "SolverError",
     "SpecError",
     "SpecIssue",
+    "TimeLimitError",
     "UmpcError",
 ]
