@@ -10,6 +10,7 @@ exception stays attached (``__cause__``) for debugging.
 
 from __future__ import annotations
 
+import contextvars
 import functools
 import inspect
 from collections.abc import Callable
@@ -18,12 +19,18 @@ from typing import Any, TypeVar
 from umpc_cli.errors import BadInputError, UmpcError
 
 F = TypeVar("F", bound=Callable[..., Any])
+#: Set by the command line (``umpc_cli.cli.app.main``): a command is one call of this API,
+#: and an unexpected exception inside it stays what it is (``InternalError``, exit 3, as
+#: before the commands went through the API), not a ``BadInputError`` about an argument.
+PASS_THROUGH: contextvars.ContextVar[bool] = contextvars.ContextVar("umpc_guard_pass",
+                                                                    default=False)
 #: What a wrong argument raises in numpy, pathlib and attribute access.
 ARGUMENT_ERRORS = (TypeError, ValueError, AttributeError, IndexError, KeyError, OverflowError)
 
 
 def public(fn: F) -> F:
-    """Wrap ``fn`` so that only :class:`UmpcError` subclasses escape it."""
+    """Wrap ``fn`` so that only :class:`UmpcError` subclasses escape it (unless
+    :data:`PASS_THROUGH` is set: the command line's calls)."""
     name = f"umpc.{fn.__qualname__}"
 
     @functools.wraps(fn)
@@ -33,8 +40,12 @@ def public(fn: F) -> F:
         except UmpcError:
             raise
         except RecursionError:
+            if PASS_THROUGH.get():
+                raise
             raise BadInputError(f"{name}: an argument is nested too deeply") from None
         except ARGUMENT_ERRORS as exc:
+            if PASS_THROUGH.get():
+                raise
             try:
                 why = str(exc)[:200]
             except RecursionError:

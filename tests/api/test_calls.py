@@ -78,3 +78,21 @@ def test_verify_mwps_of_a_spec_with_out(tmp_path: Path) -> None:
     assert (again["successes"], again["lower_bound"]) == (cert["successes"], cert["lower_bound"])
     with pytest.raises(umpc.errors.BadInputError, match="--missions"):
         umpc.verify_mwps(EX31, missions="many", threshold=0.9, out=tmp_path)
+
+
+def test_a_bug_inside_a_command_stays_an_internal_error(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """The API's guard turns an argument error into BadInputError (exit 2) for Python
+    callers; a command is one such call, and an unexpected TypeError inside it stays an
+    InternalError (exit 3), as before the commands went through the API."""
+    from umpc_cli.cli.app import main
+
+    def broken(problem: object) -> None:
+        raise TypeError("a bug")
+
+    monkeypatch.setattr("umpc_cli.pipeline.stages.make_design", broken)
+    assert main(["design", str(EX31), "-o", str(tmp_path), "--quiet"]) == 3
+    assert "InternalError" in capsys.readouterr().err
+    with pytest.raises(umpc.errors.BadInputError, match="invalid argument"):
+        umpc.design(EX31)

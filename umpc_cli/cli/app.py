@@ -121,6 +121,9 @@ def main(argv: list[str] | None = None) -> int:
     if "--allow-outside-files" in args:  # a root option, accepted after the command too
         args = ["--allow-outside-files", *(a for a in args if a != "--allow-outside-files")]
     _show_warnings("--quiet" in args or "-q" in args)
+    from umpc._guard import PASS_THROUGH
+
+    guard = PASS_THROUGH.set(True)  # a bug inside a command's umpc.* call stays exit 3
     try:
         from threadpoolctl import threadpool_limits
 
@@ -169,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         code = _fail(int(ExitCode.NUMERICAL), "InternalError",
                      f"{type(exc).__name__}: {text} (re-run with --debug for a traceback)",
                      as_json)
+    PASS_THROUGH.reset(guard)
     from umpc_cli.cli import signals
 
     code = signals.exit_code(code)  # SIGTERM / SIGHUP: 143 / 129, handled as Ctrl-C
