@@ -36,7 +36,7 @@ import numpy as np
 
 from umpc_cli.core.sets.lp import solve_lp
 from umpc_cli.core.solvers.ldp import DenseLDP
-from umpc_cli.core.solvers.status import SolveStatus
+from umpc_cli.core.status import SolveStatus
 
 PRIMAL_TOL = 1e-6
 DUAL_TOL = 1e-12
