@@ -115,3 +115,10 @@ def test_compare_tracks_or_refuses_per_method(tmp_path: Path) -> None:
     assert "origin" in tvcs["reason"]
     values = rigid["domain"]["support"]["values"]
     assert values[0] == pytest.approx(2.0) and values[2] == pytest.approx(2.0)  # |angle| ≤ 2
+
+
+def test_the_certificate_names_the_setpoints_it_is_about(tmp_path: Path) -> None:
+    assert main(["verify-mwps", str(MOTOR), "--missions", "10", "--threshold", "0.5",
+                 "--reference", "0:1;50:-0.5", "-o", str(tmp_path), "-q"]) == 0
+    what = json.loads((tmp_path / "certificate.json").read_text())["certifies"]
+    assert what["reference"]["schedule"] == [{"step": 0, "r": [1.0]}, {"step": 50, "r": [-0.5]}]

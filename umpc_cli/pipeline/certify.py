@@ -137,6 +137,10 @@ def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Pa
     }
     if design.data.get("policy") is not None:
         out["policy"] = design.data.get("policy")
+    ref = problem.reference
+    if ref is not None:  # the setpoints the missions track (spec or --reference)
+        out["reference"] = {"outputs": list(ref.outputs), "r": ref.r.tolist(),
+                            "schedule": [{"step": k, "r": r.tolist()} for k, r in ref.schedule]}
     if pools is not None:
         out["pool_seed"] = problem.seed
         out["pools"] = pools
