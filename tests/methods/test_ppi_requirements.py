@@ -7,6 +7,7 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -93,14 +94,21 @@ def test_gaussian_without_input_risk_says_what_to_give(tmp_path: Path) -> None:
 
 def test_every_need_in_one_message(tmp_path: Path) -> None:
     d = copy.deepcopy(BASE)
-    d["constraints"]["mixed"] = {"C": [[1, 0]], "D": [[1]], "b": [1]}
     f = tmp_path / "spec.yaml"
     f.write_text(yaml.safe_dump(d, sort_keys=False))
-    with pytest.raises(AssumptionError) as e:
-        design(load_problem(f))
-    msg = e.value.message
-    assert msg.startswith("smpc-ppi needs 2 more things: (1) ")
-    assert "[constraints.mixed]" in msg and "[controller.chance.input_risk]" in msg
     out = subprocess.run([sys.executable, "-m", "umpc_cli", "design", str(f), "-o",
                           str(tmp_path / "out")], capture_output=True, text=True)
     assert out.returncode == 1 and out.stderr.count("smpc-ppi needs") == 1
+    # mixed rows reach the design only through the Python problem (a spec is refused
+    # earlier, exit 2 naming the field): one message names both needs
+    mixed = (np.array([[1.0, 0.0]]), np.array([[1.0]]), np.array([1.0]))
+    with pytest.raises(AssumptionError) as e:
+        design(replace(load_problem(f), mixed=mixed))
+    msg = e.value.message
+    assert msg.startswith("smpc-ppi needs 2 more things: (1) ")
+    assert "[constraints.mixed]" in msg and "[controller.chance.input_risk]" in msg
+    d["constraints"]["mixed"] = {"C": [[1, 0]], "D": [[1]], "b": [1]}
+    f.write_text(yaml.safe_dump(d, sort_keys=False))
+    out = subprocess.run([sys.executable, "-m", "umpc_cli", "validate", str(f)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "constraints.mixed" in out.stderr

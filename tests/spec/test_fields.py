@@ -59,6 +59,7 @@ BASE = {"version": 1, "name": "t", "system": {"A": [[1, 1], [0, 1]], "B": [[0.5]
         "cost": {"Q": {"eye": 2}, "R": 1}, "horizon": 5}
 VALUES: dict[str, object] = {
     "constraints.output": {"box": {"lower": [-1, -1], "upper": [1, 1]}},
+    "constraints.mixed": {"C": [[1, 0]], "D": [[1]], "b": [2.0]},
     "constraints.input_rate": {"box": {"lower": [-1], "upper": [1]}}, "cost.R_delta": 1.0,
     "simulation.u_prev": [0.0],
     "cost.x_ref": [1, 0], "cost.P": [[1, 0], [0, 1]], "feedback.K": [[-0.5, -1]],

@@ -53,7 +53,7 @@ def test_compare_reports_each_method_and_exits_1_on_a_refusal(tmp_path: Path) ->
     assert m["tube-tvcs"]["status"] == m["tube-rigid"]["status"] == "ok"
     assert m["tube-rigid"]["closed_loop_cost"]["mean"] > 0  # run despite the refusal
     assert m["smpc-ppi"]["status"] == "refused"
-    assert "no mixed constraints" in m["smpc-ppi"]["reason"]
+    assert m["smpc-ppi"]["reason"].startswith("constraints.mixed")
     # a field one method does not use refuses that method only
     assert main(["compare", str(EX31), "--methods", "tube-tvcs,smpc-ppi", "--x0", "48,-7",
                  "--runs", "20", "-o", str(out), "--quiet"]) == 1

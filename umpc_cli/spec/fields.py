@@ -35,6 +35,9 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     # output rows are mixed rows H_y C x + H_y D u ≤ h of the stage set (3.3): the methods
     # that read the stage set take them; ch. 4-7 tighten state and input sets only
     "constraints.output": (*TUBES, "nominal", "smpc-mwps"),  # smpc-mwps: rows of (7.26)
+    # mixed rows C x + D u ≤ b: the readers of constraints.output (mwcc-dp accepted and
+    # ignored them before; smpc-ppi/smpc-prs refused them only in their design)
+    "constraints.mixed": (*TUBES, "nominal", "smpc-mwps"),
     # the rate augmentation ξ = (x, u_{k−1}) (core/rate.py) turns U into a state constraint
     # of ξ and adds the rows [C D] ξ + D Δu ≤ b: hard state sets and mixed rows
     "constraints.input_rate": (*TUBES, "nominal"),
@@ -72,7 +75,11 @@ _WHY = {
                   "reference: {r: [...], outputs: [...]} (with outputs: {C: I} for a state "
                   "setpoint)",
     "constraints.output": "output rows H_y C x + H_y D u ≤ h are mixed rows, and it "
-                          "tightens state and input sets only",
+                          "tightens state and input sets only (mwcc-dp: its grids are the "
+                          "state and input boxes)",
+    "constraints.mixed": "mixed rows C x + D u ≤ b are not part of it: smpc-ppi and "
+                         "smpc-prs tighten state and input sets only (ch. 4, 5), mwcc-dp "
+                         "grids the state and input boxes",
     **dict.fromkeys(("constraints.input_rate", "cost.R_delta", "simulation.u_prev"),
                     "rate limits and penalties augment the state to ξ = (x, u_{k−1}), which "
                     "makes the hard input limits U a state constraint of ξ and the mixed "

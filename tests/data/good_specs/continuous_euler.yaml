@@ -9,7 +9,6 @@ system:
 constraints:
   state: {box: {lower: [-.inf, -5], upper: [.inf, 5]}}
   input: {ball: {norm: inf, radius: 2}}
-  mixed: {C: [[1, 0]], D: [[1]], b: [10]}
 disturbance:
   set: {ball: {norm: 2, radius: 0.05}}
   distribution: {type: truncated_gaussian, mean: [0, 0], cov: {eye: 2, scale: 1e-3}}
