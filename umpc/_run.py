@@ -181,6 +181,34 @@ def _count(value: int | None, default: int, name: str, minimum: int = 1) -> int:
     return int(v)
 
 
+def _route(call: str, design: Design | Spec | str | Path, method: str | None,
+           policy: str | None, out: str | Path | bool | None
+           ) -> tuple[bool, Path | None, str | Path | None]:
+    """``(write, folder, spec file)`` of a long call on ``design``: the call is the command
+    (its pipeline, its folder) when it writes and the spec comes from a file; ``folder`` is
+    ``None`` for the CLI's default ``./umpc-out/<spec name>/`` (``out=True``)."""
+    write = out is not None and out is not False
+    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
+    if isinstance(design, Design):
+        if method is not None or policy is not None:
+            raise BadInputError("method and policy go with a spec; a Design has its own "
+                                "method (umpc.design(spec, method=...))")
+        return write, folder, None
+    file = design if isinstance(design, str | Path) else design.path \
+        if isinstance(design, Spec) else None
+    if file is None and not isinstance(design, Spec):
+        raise BadInputError(f"{call}: expected a Design, a Spec or a spec path, got "
+                            f"{type(design).__name__}")
+    return write, folder, file
+
+
+def _in_memory(reference: str | None, redesign: bool) -> None:
+    """Refuse the command-only options of a call that runs in memory."""
+    if reference is not None or redesign:
+        raise BadInputError("reference and redesign go with a spec file and out= (the "
+                            "command's pipeline); a setpoint otherwise goes in the spec")
+
+
 @public
 def simulate(design: Design | Spec | str | Path, runs: int | None = None,
              steps: int | None = None, seed: int | None = None, *,
@@ -217,36 +245,23 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
     umpc.errors.BadInputError
         A bad option.
     """
-    write = out is not None and out is not False
-    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
-    if isinstance(design, Design):
-        if method is not None or policy is not None:
-            raise BadInputError("method and policy go with a spec; a Design has its own "
-                                "method (umpc.design(spec, method=...))")
-    else:
-        file = design if isinstance(design, str | Path) else design.path \
-            if isinstance(design, Spec) else None
-        if file is None and not isinstance(design, Spec):
-            raise BadInputError(f"simulate: expected a Design, a Spec or a spec path, got "
-                                f"{type(design).__name__}")
-        if write and file is not None:  # the command
-            if x0 is not None:
-                raise BadInputError("x0: with a spec file and out, the runs start from the "
-                                    "spec's simulation.x0 (as umpc simulate does)")
-            with running(time_limit, on_stage, workers, scheduler) as executor:
-                run = run_simulation(Path(file), folder, method=method, runs=runs, steps=steps,
-                                     seed=seed, disturbance=disturbance, policy=policy,
-                                     progress=progress, executor=executor, notice=notice,
-                                     redesign=redesign, reference=reference)
-            spec = design if isinstance(design, Spec) else load_spec(file)
-            a = run.arrays
-            return Simulation(a["x"], a["u"], a["w"],
-                              None if np.isnan(a["z"]).all() else a["z"], a["status"],
-                              a["value"], to_jsonable(run.document),
-                              run.out / "simulation.json", Design(run.design, spec))
-    if reference is not None or redesign:
-        raise BadInputError("reference and redesign go with a spec file and out= (the "
-                            "command's pipeline); a setpoint otherwise goes in the spec")
+    write, folder, file = _route("simulate", design, method, policy, out)
+    if write and file is not None:  # the command
+        if x0 is not None:
+            raise BadInputError("x0: with a spec file and out, the runs start from the "
+                                "spec's simulation.x0 (as umpc simulate does)")
+        with running(time_limit, on_stage, workers, scheduler) as executor:
+            run = run_simulation(Path(file), folder, method=method, runs=runs, steps=steps,
+                                 seed=seed, disturbance=disturbance, policy=policy,
+                                 progress=progress, executor=executor, notice=notice,
+                                 redesign=redesign, reference=reference)
+        spec = design if isinstance(design, Spec) else load_spec(file)
+        a = run.arrays
+        return Simulation(a["x"], a["u"], a["w"],
+                          None if np.isnan(a["z"]).all() else a["z"], a["status"],
+                          a["value"], to_jsonable(run.document),
+                          run.out / "simulation.json", Design(run.design, spec))
+    _in_memory(reference, redesign)
     with running(time_limit, on_stage, workers, scheduler) as executor:
         if not isinstance(design, Design):
             design = _design(design, method)
@@ -350,31 +365,18 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
     umpc.errors.BadInputError
         No safe set (``constraints.state``), no threshold, or a bad option.
     """
-    write = out is not None and out is not False
-    folder = None if out is True or not write else Path(out)  # type: ignore[arg-type]
-    if isinstance(design, Design):
-        if method is not None or policy is not None:
-            raise BadInputError("method and policy go with a spec; a Design has its own "
-                                "method (umpc.design(spec, method=...))")
-    else:
-        file = design if isinstance(design, str | Path) else design.path \
-            if isinstance(design, Spec) else None
-        if file is None and not isinstance(design, Spec):
-            raise BadInputError(f"verify_mwps: expected a Design, a Spec or a spec path, got "
-                                f"{type(design).__name__}")
-        if write and file is not None:  # the command
-            with running(time_limit, on_stage, workers, scheduler) as executor:
-                run = run_certificate(Path(file), folder, missions=missions,
-                                      confidence=confidence, threshold=threshold, seed=seed,
-                                      method=method, length=length, policy=policy,
-                                      max_missions=max_missions, progress=progress,
-                                      executor=executor, notice=notice, redesign=redesign,
-                                      reference=reference)
-            spec = design if isinstance(design, Spec) else load_spec(file)
-            return Certificate(to_jsonable(run.document), run.path, Design(run.design, spec))
-    if reference is not None or redesign:
-        raise BadInputError("reference and redesign go with a spec file and out= (the "
-                            "command's pipeline); a setpoint otherwise goes in the spec")
+    write, folder, file = _route("verify_mwps", design, method, policy, out)
+    if write and file is not None:  # the command
+        with running(time_limit, on_stage, workers, scheduler) as executor:
+            run = run_certificate(Path(file), folder, missions=missions,
+                                  confidence=confidence, threshold=threshold, seed=seed,
+                                  method=method, length=length, policy=policy,
+                                  max_missions=max_missions, progress=progress,
+                                  executor=executor, notice=notice, redesign=redesign,
+                                  reference=reference)
+        spec = design if isinstance(design, Spec) else load_spec(file)
+        return Certificate(to_jsonable(run.document), run.path, Design(run.design, spec))
+    _in_memory(reference, redesign)
     with running(time_limit, on_stage, workers, scheduler) as executor:
         if not isinstance(design, Design):
             design = _design(design, method)
