@@ -24,7 +24,6 @@ from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 
 if TYPE_CHECKING:
     from umpc_cli.core.initial_state import InitialState
-    from umpc_cli.core.rate import RateLift
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,3 +271,37 @@ class Problem:
         from dataclasses import replace
 
         return replace(self, method=method, options=dict(options or self.options))
+
+
+@dataclass(frozen=True, eq=False)
+class RateLift:
+    """What the augmentation of :func:`umpc_cli.core.rate.augment` started from: the problem in x and u
+    (``base``), the rate set Δ (``None``: no limit), ``R_delta`` and ``u_prev`` (u_{−1})."""
+
+    base: Problem
+    Delta: HPolytope | None
+    R_delta: np.ndarray
+    u_prev: np.ndarray
+
+    def xi(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``ξ_k = (x_k, u_{k−1})``, k = 0..T, of trajectories x (…, T+1, n), u (…, T, m)."""
+        lead = np.broadcast_to(self.u_prev, (*u.shape[:-2], 1, u.shape[-1]))
+        return np.concatenate([x, np.concatenate([lead, u], axis=-2)], axis=-1)
+
+    def rate_excess(self, u: np.ndarray) -> np.ndarray | None:
+        """``max_i (a_iᵀΔu_k − b_i)`` per run and step k = 0..T−1 of the rate set Δ (``None``
+        without one), less the rounding of ``u_k − u_{k−1}``: ``u_k = u_{k−1} + Δu_k`` was
+        formed in floating point, so the difference recovers Δu_k within
+        ``4ε(|u_k| + |u_{k−1}|)`` per component, not exactly."""
+        if self.Delta is None:
+            return None
+        lead = np.broadcast_to(self.u_prev, (*u.shape[:-2], 1, u.shape[-1]))
+        prev = np.concatenate([lead, u[..., :-1, :]], axis=-2)
+        H, h = self.Delta.A, self.Delta.b
+        slack = 4 * np.finfo(float).eps * ((np.abs(u) + np.abs(prev)) @ np.abs(H).T)
+        return np.max((u - prev) @ H.T - h - slack, axis=-1)
+
+    def du(self, u: np.ndarray) -> np.ndarray:
+        """``Δu_k = u_k − u_{k−1}`` (…, T, m), with ``u_{−1} = u_prev``."""
+        lead = np.broadcast_to(self.u_prev, (*u.shape[:-2], 1, u.shape[-1]))
+        return u - np.concatenate([lead, u[..., :-1, :]], axis=-2)

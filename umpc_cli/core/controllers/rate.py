@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from umpc_cli.core.controllers.base import Controller, StepResult, applied_input, input_box
+from umpc_cli.core.controllers.protocol import (
+    Controller,
+    StepResult,
+    applied_input,
+    input_box,
+)
 from umpc_cli.core.rate import RateLift
 
 
