@@ -275,8 +275,9 @@ class Problem:
 
 @dataclass(frozen=True, eq=False)
 class RateLift:
-    """What the augmentation of :func:`umpc_cli.core.rate.augment` started from: the problem in x and u
-    (``base``), the rate set Δ (``None``: no limit), ``R_delta`` and ``u_prev`` (u_{−1})."""
+    """What the augmentation of :func:`umpc_cli.core.rate.augment` started from: the
+    problem in x and u (``base``), the rate set Δ (``None``: no limit), ``R_delta`` and
+    ``u_prev`` (u_{−1})."""
 
     base: Problem
     Delta: HPolytope | None
