@@ -87,3 +87,22 @@ def test_regulation_is_unchanged_without_a_reference() -> None:
     p = replace(load_problem(MOTOR), reference=None)
     d = make_design(p)
     assert "tracking" not in d.data and "Omega_t" not in d.sets
+
+
+@pytest.mark.parametrize("which", ["pi_margin", "containment"])
+@pytest.mark.parametrize("method", ["tube-rigid", "nominal"])
+def test_omega_a_hair_short_is_refused(method: str, which: str,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ω_λ's certificate 1e-9 short (PI margin or containment) must refuse the design:
+    the checks passed on margins ≥ −1e-6 without any test noticing."""
+    from umpc_cli.core.synthesis import tracking
+    from umpc_cli.errors import AssumptionError
+
+    real = tracking.tracking_set
+
+    def short(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        return replace(real(*args, **kwargs), **{which: -1e-9})
+
+    monkeypatch.setattr(tracking, "tracking_set", short)
+    with pytest.raises(AssumptionError, match="Omega_t"):
+        make_design(load_problem(MOTOR, method=method))
