@@ -76,6 +76,7 @@ VALUES: dict[str, object] = {
     "controller.mrpi_epsilon": 1e-3, "controller.max_iterations": 50,
     "controller.options.max_facets": 20,
     "reference": {"r": [1, 0]}, "simulation.reference": [{"step": 0, "r": [1, 0]}],
+    "measurement": {"C": [[1, 0]]}, "feedback.L": [[1.0], [0.3]],
 }
 
 

@@ -86,6 +86,35 @@ class Outputs:
 
 
 @dataclass(frozen=True, eq=False)
+class Measurement:
+    """``y_k = C x_k + v_k`` (``measurement``): what an output-feedback controller reads.
+
+    ``V`` and ``noise`` are the bounded set and the law of the p-dimensional v (with a noise
+    input F, ``v = F η``: ``LinearImage(F, ·)`` and ``LinearMap(F, ·)`` of η's, as for w);
+    both ``None``: an exact measurement, ``v = 0``. ``L`` is ``feedback.L`` (the observer
+    gain of ``x̂⁺ = A x̂ + B u + L (y − C x̂)``), ``poles`` the eigenvalues of ``A − LC`` to
+    place instead; both ``None``: the steady-state Kalman gain
+    (:mod:`umpc_cli.core.synthesis.observer`)."""
+
+    C: np.ndarray
+    V: ConvexSet | None = None
+    noise: Distribution | None = None
+    F: np.ndarray | None = None
+    L: np.ndarray | None = None
+    poles: np.ndarray | None = None
+
+    @property
+    def p(self) -> int:
+        """Number of measured outputs."""
+        return self.C.shape[0]
+
+    @property
+    def exact(self) -> bool:
+        """No noise (``v = 0``)."""
+        return self.V is None and self.noise is None
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """Everything a method needs, as arrays and sets; immutable.
 
@@ -140,6 +169,7 @@ class Problem:
     outputs: Outputs | None = None  # y = C x + D u; None: y = x
     Y_out: HPolytope | None = None  # constraints.output, {y : H_y y ≤ h}
     rate: RateLift | None = None  # input_rate / R_delta: this is the problem of ξ = (x, u_{k−1})
+    measurement: Measurement | None = None  # y = C x + v: output feedback; None: x is read
 
     @property
     def n(self) -> int:

@@ -76,6 +76,10 @@ def make_design(problem: Problem) -> Design:
         fn = design_function(problem.method)
     except KeyError as exc:
         raise BadInputError(str(exc.args[0])) from None
+    if problem.measurement is not None:  # never designed as if x were read
+        raise BadInputError("measurement: the output-feedback design is not available in "
+                            "this build yet (issue 21); remove measurement to design for "
+                            "the measured state")
     from dataclasses import replace
 
     from umpc_cli.pipeline.budget import current

@@ -267,6 +267,20 @@ def _fmt(M: np.ndarray | None) -> str:
     ).replace("\n", "")
 
 
+def _measurement_rows(problem: Problem) -> list[tuple[str, str]]:
+    """``measurement`` and the observer gain, for ``validate`` (none without them)."""
+    meas = problem.measurement
+    if meas is None:
+        return []
+    noise = ("none (v = 0)" if meas.exact else
+             f"set {_set_text(meas.V)}" if meas.V is not None else "no bounded set")
+    gain = ("Kalman (steady state, from the covariances of w and v)" if meas.L is None
+            else f"poles {_fmt(meas.poles)} → L {_fmt(meas.L)}" if meas.poles is not None
+            else f"L {_fmt(meas.L)}")
+    return [("measurement", f"y = C x + v, C {_fmt(meas.C)}, p = {meas.p}; noise {noise}"),
+            ("observer", f"x̂⁺ = A x̂ + B u + L (y − C x̂), {gain}")]
+
+
 def _disturbance_rows(problem: Problem) -> list[tuple[str, str]]:
     """W and its law; with ``disturbance.input`` those of d and the matrix E."""
     if problem.E is None:
@@ -360,6 +374,7 @@ def problem_summary(problem: Problem) -> list[tuple[str, str]]:
             f"set Δ ({rows(problem.rate.Delta)}), R_delta {_fmt(problem.rate.R_delta)}, "
             f"u_prev {_fmt(problem.rate.u_prev)}")] if problem.rate is not None else []),
         *_disturbance_rows(problem),
+        *_measurement_rows(problem),
         ("Q", _fmt(problem.Q)),
         ("R", _fmt(problem.R)),
         ("P", "lqr" if problem.P is None else _fmt(problem.P)),

@@ -124,6 +124,12 @@ FIELD_DOCS: dict[str, str] = {
     "Feedback.K": "Tube feedback K (m × n), or lqr. Default: lqr.",
     "Feedback.K_f": "Terminal feedback K_f (m × n), or lqr, where the method has one. "
                     "Default: lqr.",
+    "Feedback.L": "Observer gain L (n × p) of x̂⁺ = A x̂ + B u + L (y − C x̂), with "
+                  "measurement only; A − LC must be Schur. Or {poles: [...]}: L placing the "
+                  "eigenvalues of A − LC. Default: the steady-state Kalman gain from the "
+                  "covariances of w and v.",
+    "ObserverPoles.poles": "The eigenvalues of A − LC, real and inside the unit disc, one "
+                           "per state. Unit: none.",
     # --- controller
     "Controller.method": "The method: nominal, tube-* (ch. 3), smpc-ppi (ch. 4), smpc-prs "
                          "(ch. 5), smpc-mwps (ch. 7), mwcc-dp (ch. 6).",
@@ -214,6 +220,16 @@ FIELD_DOCS: dict[str, str] = {
     "InitialStateSamples.file": "Path of the .npy file (k × n), relative to the spec's "
                                 "folder.",
     # --- labels
+    "Spec.measurement": "What the controller measures: y = C x + v (output feedback: the "
+                        "state is estimated). Default: absent, the controller reads x.",
+    "Measurement.C": "Measurement matrix C (p × n) of y = C x + v.",
+    "Measurement.noise": "The measurement noise v: its bounded set and/or its law, as for "
+                         "the disturbance. Default: absent, v = 0.",
+    "Noise.input": "Noise input F (p × q): v = F η, and set and distribution then describe "
+                   "η. Default: absent, v = η.",
+    "Noise.set": "The bounded set V that v (or η) never leaves; must contain 0. Default: "
+                 "absent (no bounded support).",
+    "Noise.distribution": "How v (or η) is drawn. Default: uniform on the set.",
     "Spec.outputs": "The outputs y = C x + D u with their names and units (what "
                     "constraints.output constrains). Default: absent, y = x.",
     "Outputs.C": "Output matrix C (p × n).",

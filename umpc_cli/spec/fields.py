@@ -22,6 +22,8 @@ from umpc_cli.spec.models import METHODS, Spec
 TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
 TRACKING = ("tube-rigid", "tube-mayne-langson", "nominal")
+OUTPUT_FEEDBACK = (*TUBES, "nominal")
+"""Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py)."""
 """Methods that track a setpoint ``reference`` (and a schedule of them)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
@@ -43,6 +45,10 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     "constraints.input_rate": (*TUBES, "nominal"),
     "cost.R_delta": (*TUBES, "nominal"),
     "simulation.u_prev": (*TUBES, "nominal"),
+    # output feedback (Mayne et al. 2006): the estimation error set E tightens the method's
+    # constraints and its disturbance set becomes W̄ = LCE ⊕ LV (core/output_feedback.py)
+    "measurement": OUTPUT_FEEDBACK,
+    "feedback.L": OUTPUT_FEEDBACK,
     "cost.P": METHODS,
     "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
     "feedback.K_f": ("tube-mayne-langson", "tube-rigid", "smpc-ppi"),
@@ -84,6 +90,11 @@ _WHY = {
                     "rate limits and penalties augment the state to ξ = (x, u_{k−1}), which "
                     "makes the hard input limits U a state constraint of ξ and the mixed "
                     "rows [C D] ξ + D Δu ≤ b; it has neither hard state sets nor mixed rows"),
+    **dict.fromkeys(("measurement", "feedback.L"),
+                    "output feedback is implemented by the estimation-error set E of Mayne et "
+                    "al. (2006), which tightens hard constraints and robust tubes; its "
+                    "chance constraints, mission-wide sample program or grid DP over the true "
+                    "state do not take an estimate"),
 }
 _TRACKING_WHY = {
     "tube-tvcs": "its terminal tightening g (3.20) is built on X_f, an RPI set around the "

@@ -249,6 +249,29 @@ class Disturbance(_Model):
         return self
 
 
+class Noise(_Model):
+    """The measurement noise v of ``y = C x + v``: bounded set and/or law, as for the
+    disturbance; with ``input`` (F, p × q) ``v = F η`` and set and law are of η."""
+
+    input: Matrix | None = None
+    set: SetSpec | None = None
+    distribution: DistributionSpec | None = None
+
+    @model_validator(mode="after")
+    def _something(self) -> Noise:
+        if self.set is None and self.distribution is None:
+            raise PydanticCustomError("noise", "give a set, a distribution, or both")
+        return self
+
+
+class Measurement(_Model):
+    """What the controller measures: ``y_k = C x_k + v_k`` (p outputs); without ``noise``,
+    ``v = 0``."""
+
+    C: Matrix
+    noise: Noise | None = None
+
+
 # --- constraints, cost, feedback ---------------------------------------------------------
 
 
@@ -290,11 +313,21 @@ class Cost(_Model):
     R_delta: Matrix | None = None  # weight of Δu_k = u_k − u_{k−1}
 
 
+class ObserverPoles(_Model):
+    """The observer gain by pole placement: the eigenvalues of ``A − LC`` (inside the unit
+    disc; complex ones as ``[re, im]`` pairs are not accepted: real poles only)."""
+
+    poles: Vector
+
+
 class Feedback(_Model):
-    """Tube feedback ``u = v + K(x − z)`` and terminal feedback ``K_f``."""
+    """Tube feedback ``u = v + K(x − z)``, terminal feedback ``K_f`` and, with
+    ``measurement``, the observer gain ``L`` of ``x̂⁺ = A x̂ + B u + L (y − C x̂)`` (default:
+    the steady-state Kalman gain)."""
 
     K: MatrixOrLqr = "lqr"
     K_f: MatrixOrLqr = "lqr"
+    L: Matrix | ObserverPoles | None = None
 
 
 # --- controller options: one model per block ---------------------------------------------
@@ -480,6 +513,7 @@ class Spec(_Model):
     units: Units | None = None
     reference: Reference | None = None
     outputs: Outputs | None = None
+    measurement: Measurement | None = None
 
     @field_validator("version", mode="after")
     @classmethod

@@ -19,6 +19,7 @@ from umpc_cli.spec.models import (
     GaussianDist,
     InitialStateLaw,
     MomentsDist,
+    ObserverPoles,
     SetSpec,
     Spec,
     TruncatedGaussianDist,
@@ -113,6 +114,7 @@ def check_spec(spec: Spec) -> list[Issue]:
     _check_constraints(c, spec, n, m, p_out)
     _check_rate(c, spec, n, m)
     _check_disturbance(c, spec, n)
+    _check_measurement(c, spec, n)
     _check_labels(c, spec, n, m)
     _check_reference(c, spec, n)
     opts = spec.controller.options
@@ -417,6 +419,81 @@ def _check_disturbance(c: _Collector, spec: Spec, n: int) -> None:
         _nonsingular_for_ppi(c, spec, dist.distribution)
 
 
+def _check_measurement(c: _Collector, spec: Spec, n: int) -> None:
+    """``y = C x + v``: C is p × n, the noise input F p × q, its set (of η ∈ ℝ^q, or of v)
+    bounded with 0 in it (v = 0 is a possible noise: the estimator's error set E is built
+    around it), its law as for w; ``feedback.L`` n × p (or n real poles inside the unit
+    disc) and only with a measurement. Detectability of (A, C) and A − LC Schur are checked
+    on the discrete A by :func:`umpc_cli.spec.to_problem.measurement_of`."""
+    meas, L = spec.measurement, spec.feedback.L
+    if meas is None:
+        if L is not None:
+            c.add("feedback.L", "an observer gain needs measurement: {C, noise} (without "
+                  "it the controller reads the state x)")
+        return
+    if rate_augmented(spec):
+        c.add("measurement", f"output feedback with a rate limit is not implemented: "
+              f"{_AUGMENTED}, whose u-block the estimator would have to carry; remove "
+              "constraints.input_rate / cost.R_delta or measurement")
+    C = _arr(meas.C)
+    if not c.shape("measurement.C", C, None, n, f" (C is p×n, n = {n})"):
+        return
+    p = C.shape[0]
+    if isinstance(L, ObserverPoles):
+        poles = _arr(L.poles)
+        if c.length("feedback.L.poles", poles, n, f" (one per state, n = {n})"):
+            for i in np.flatnonzero(~(np.abs(poles) < 1)):
+                c.add(f"feedback.L.poles[{i}]", f"pole {poles[i]:.6g} is not inside the unit "
+                      "disc: A − LC would not be Schur")
+    elif L is not None:
+        c.shape("feedback.L", _arr(L), n, p, f" (L is n×p, n = {n}, p = {p})")
+    noise = meas.noise
+    if noise is None:
+        return
+    q, dim_name = p, "p"
+    if noise.input is not None:
+        F = _arr(noise.input)
+        if not c.shape("measurement.noise.input", F, p, None, f" (F is p×q, p = {p})"):
+            return
+        q, dim_name = F.shape[1], "q"
+    if noise.set is not None:
+        before = len(c.issues)
+        _check_set(c, "measurement.noise.set", noise.set, q, dim_name, constraint=False,
+                   what="a noise set")
+        if len(c.issues) == before and not _contains_origin(noise.set):
+            c.add(f"measurement.noise.set.{noise.set.kind}",
+                  "the noise set must contain 0 (v = 0, an exact measurement, is a possible "
+                  "noise; a biased sensor is modelled by its offset in the plant)")
+    if noise.distribution is not None:
+        _check_distribution(c, "measurement.noise.distribution", noise.distribution,
+                            noise.set, q, dim_name, set_name="measurement.noise.set")
+
+
+def _contains_origin(S: SetSpec) -> bool:
+    """``0 ∈ S`` for a well-formed set (closed: the boundary counts)."""
+    kind, v = S.kind, S.value
+    if kind == "box":
+        return bool(np.all(_arr(v.lower) <= 0) and np.all(_arr(v.upper) >= 0))
+    if kind == "ball":
+        if v.center is None:
+            return True
+        ord_ = {1: 1, 2: 2, "inf": np.inf}[v.norm]
+        return bool(np.linalg.norm(_arr(v.center), ord=ord_) <= v.radius)
+    if kind == "ellipsoid":
+        if v.center is None:
+            return True
+        x = _arr(v.center)
+        return bool(x @ np.linalg.solve(_arr(v.shape), x) <= v.radius**2 * (1 + 1e-12))
+    if kind == "polytope":
+        return bool(np.all(_arr(v.b) >= 0))
+    from scipy.optimize import linprog  # vertices: 0 = Vᵀλ, λ ≥ 0, Σλ = 1
+
+    V = _arr(v)
+    res = linprog(np.zeros(len(V)), A_eq=np.vstack([V.T, np.ones(len(V))]),
+                  b_eq=np.r_[np.zeros(V.shape[1]), 1.0], bounds=(0, None), method="highs")
+    return bool(res.status == 0)
+
+
 def _nonsingular_for_ppi(c: _Collector, spec: Spec, d: object) -> None:
     """smpc-ppi's Chebyshev ellipsoid (4.12) and its origin margin ``1 − μᵀΣ⁻¹μ ε/q`` take
     Σ⁻¹ (of d when ``disturbance.input`` is given): a singular cov is refused here."""
@@ -491,14 +568,14 @@ def _check_reference(c: _Collector, spec: Spec, n: int) -> None:
 
 
 def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, n: int,
-                        dim_name: str = "n") -> None:
+                        dim_name: str = "n", set_name: str = "disturbance.set") -> None:
     kind = d.type  # type: ignore[attr-defined]
     if kind in ("uniform", "vertices", "truncated_gaussian") and S is None:
-        c.add(f"{path}.type", f"type {kind} needs disturbance.set (the support)")
+        c.add(f"{path}.type", f"type {kind} needs {set_name} (the support)")
     if kind == "vertices" and S is not None and not _polytopic(S):
         c.add(
             f"{path}.type",
-            f"type vertices needs a polytopic disturbance.set, not a {S.kind}"
+            f"type vertices needs a polytopic {set_name}, not a {S.kind}"
             + (" with norm 2" if S.kind == "ball" else ""),
         )
     if isinstance(d, GaussianDist | TruncatedGaussianDist | MomentsDist):
@@ -515,7 +592,8 @@ def _check_distribution(c: _Collector, path: str, d: object, S: SetSpec | None, 
               "set")
     elif isinstance(d, MomentsDist):
         if d.sample_as is not None:
-            _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n, dim_name)
+            _check_distribution(c, f"{path}.sample_as", d.sample_as, S, n, dim_name,
+                                set_name)
 
 
 def _polytopic(S: SetSpec) -> bool:

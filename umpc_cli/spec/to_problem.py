@@ -32,7 +32,7 @@ from umpc_cli.core.initial_state import (
     UniformBox,
     uniform_on_polytope,
 )
-from umpc_cli.core.problem import Outputs, Problem, Reference
+from umpc_cli.core.problem import Measurement, Outputs, Problem, Reference
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.basic import Box, Ellipsoid, LinearImage, NormBall, VPolytope
 from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope
@@ -373,6 +373,7 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         Cy = np.array(o.C, dtype=float)
         Dy = np.zeros((Cy.shape[0], B.shape[1])) if o.D is None else np.array(o.D, dtype=float)
         outputs = Outputs(Cy, Dy, tuple(o.names or ()), tuple(o.units or ()))
+    measurement = measurement_of(loaded, A)
     p_out = n if outputs is None else outputs.p
     Y_out = constraint_polytope(con.output, p_out) if con.output is not None else None
     W, D = None, None
@@ -423,7 +424,54 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         reference=reference_of(spec, n),
         outputs=outputs,
         Y_out=Y_out,
+        measurement=measurement,
     )
+
+
+def measurement_of(loaded: LoadedSpec, A: np.ndarray) -> Measurement | None:
+    """``measurement`` and ``feedback.L`` as the core's :class:`Measurement` (``None``
+    without a measurement), with (A, C) detectable, the poles placeable and a given
+    ``A − LC`` Schur checked on the discrete A (exit 2 naming the field).
+
+    Raises
+    ------
+    SpecError
+        An undetectable pair, unplaceable poles, or a given L with ρ(A − LC) ≥ 1.
+    """
+    from umpc_cli.core.synthesis import observer as obs
+    from umpc_cli.errors import AssumptionError
+    from umpc_cli.spec.models import ObserverPoles
+
+    spec = loaded.spec
+    meas = spec.measurement
+    if meas is None:
+        return None
+    C = np.array(meas.C, dtype=float)
+    V, law, F = None, None, None
+    noise = meas.noise
+    if noise is not None:
+        F = None if noise.input is None else np.array(noise.input, dtype=float)
+        q = C.shape[0] if F is None else F.shape[1]
+        if noise.set is not None:
+            V = core_set(noise.set, q)
+        d = noise.distribution
+        law = (core_distribution(d, V, q, loaded, "measurement.noise.distribution")
+               if d is not None else UniformOnSet(V))
+        V, law = with_input(F, V, law)
+    L, poles = spec.feedback.L, None
+    try:
+        obs.check_detectable(A, C)
+        if isinstance(L, ObserverPoles):
+            poles = np.array(L.poles, dtype=float)
+            L = obs.place(A, C, poles)
+            obs.check_schur(A, C, L, "feedback.L.poles")
+        elif L is not None:
+            L = np.array(L, dtype=float)
+            obs.check_schur(A, C, L)
+    except AssumptionError as exc:
+        raise SpecError([loaded.issue(exc.check or "measurement", exc.message)],
+                        loaded.source) from None
+    return Measurement(C, V, law, F, L, poles)
 
 
 def output_names(spec: Spec, n: int) -> list[str]:
