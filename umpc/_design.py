@@ -12,7 +12,7 @@ import numpy as np
 from umpc import sets as _sets
 from umpc._context import OnStage
 from umpc._guard import public, public_class
-from umpc._spec import Spec, load_spec
+from umpc._spec import Spec, load_spec_for
 from umpc_cli.artifacts.atomic import dumps, to_jsonable
 from umpc_cli.artifacts.keys import SPEC_FILE, seal
 from umpc_cli.artifacts.lock import folder_lock
@@ -271,10 +271,10 @@ def design(spec: Spec | str | Path, method: str | None = None, *,
     with nullcontext() if inside else run_budget(time_limit, on_stage):  # a caller's budget
         if write and file is not None:  # the command's pipeline: design.json names the file
             run = run_design(Path(file), folder, method)
-            return Design(run.design, spec if isinstance(spec, Spec) else load_spec(file),
-                          run.path, run.document)
+            kept = spec if isinstance(spec, Spec) else load_spec_for(file, method)
+            return Design(run.design, kept, run.path, run.document)
         if not isinstance(spec, Spec):
-            spec = load_spec(spec)
+            spec = load_spec_for(spec, method)
         core = make_design(spec.problem(method))
         core.checks.extend(initial_state_checks(core))  # the spec's x₀, as `umpc design` does
         made = Design(core, spec)

@@ -16,7 +16,7 @@ from umpc._context import OnStage, running
 from umpc._design import Design
 from umpc._design import design as _design
 from umpc._guard import public, public_class
-from umpc._spec import Spec, load_spec
+from umpc._spec import Spec, load_spec_for
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
@@ -255,7 +255,7 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
                                  seed=seed, disturbance=disturbance, policy=policy,
                                  progress=progress, executor=executor, notice=notice,
                                  redesign=redesign, reference=reference)
-        spec = design if isinstance(design, Spec) else load_spec(file)
+        spec = design if isinstance(design, Spec) else load_spec_for(file, method)
         a = run.arrays
         return Simulation(a["x"], a["u"], a["w"],
                           None if np.isnan(a["z"]).all() else a["z"], a["status"],
@@ -374,7 +374,7 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
                                   max_missions=max_missions, progress=progress,
                                   executor=executor, notice=notice, redesign=redesign,
                                   reference=reference)
-        spec = design if isinstance(design, Spec) else load_spec(file)
+        spec = design if isinstance(design, Spec) else load_spec_for(file, method)
         return Certificate(to_jsonable(run.document), run.path, Design(run.design, spec))
     _in_memory(reference, redesign)
     with running(time_limit, on_stage, workers, scheduler) as executor:

@@ -140,6 +140,12 @@ def load_spec(path: str | Path) -> Spec:
     umpc.errors.SpecError
         Invalid spec.
     """
-    loaded = load_document(path)
+    return load_spec_for(path, None)
+
+
+def load_spec_for(path: str | Path, method: str | None) -> Spec:
+    """:func:`load_spec` with the fields checked against ``method`` (``--method`` /
+    ``method=``: the method that runs) instead of the spec's own."""
+    loaded = load_document(path, method=method, how=" (--method)")
     return Spec(loaded.doc.data, loaded.spec, loaded.folder, loaded.sha256, loaded.source,
                 loaded.doc, Path(path).resolve())

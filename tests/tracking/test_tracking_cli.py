@@ -122,3 +122,48 @@ def test_the_certificate_names_the_setpoints_it_is_about(tmp_path: Path) -> None
                  "--reference", "0:1;50:-0.5", "-o", str(tmp_path), "-q"]) == 0
     what = json.loads((tmp_path / "certificate.json").read_text())["certifies"]
     assert what["reference"]["schedule"] == [{"step": 0, "r": [1.0]}, {"step": 50, "r": [-0.5]}]
+
+
+EX31 = ROOT / "configs" / "thesis" / "ch3_ex1_double_integrator.yaml"
+
+
+def _ex31(tmp_path: Path, method: str = "tube-rigid") -> Path:
+    text = (EX31.read_text().replace("method: tube-tvcs", f"method: {method}")
+            .replace("x0: [48.5, -8.4]", "x0: [0, 0]"))
+    p = tmp_path / "ex31.yaml"
+    p.write_text(text + "reference: {r: [5], outputs: [0]}\n")
+    return p
+
+
+def test_costs_are_measured_from_the_target(tmp_path: Path) -> None:
+    """mean_cost and compare's common cost under a reference: from (x_s, u_s), so a loop
+    that starts at its target and holds it costs ~0 (from the origin it would cost
+    T·x_sᵀQx_s = 40·10·1 = 400)."""
+    spec = tmp_path / "motor.yaml"
+    spec.write_text(TEXT.replace("  x0: [0, 0]", "  x0: [1, 0]")
+                    .replace("    - {step: 100, r: [-0.5]}\n", ""))
+    out = tmp_path / "s"
+    assert main(["simulate", str(spec), "-o", str(out), "--runs", "2", "--steps", "40",
+                 "-q"]) == 0
+    doc = json.loads((out / "simulation.json").read_text())
+    assert 0 <= doc["mean_cost"] < 1.0, doc["mean_cost"]
+    out = tmp_path / "c"
+    assert main(["compare", str(spec), "--methods", "tube-rigid,nominal", "--runs", "2",
+                 "--steps", "40", "-o", str(out), "-q"]) == 0
+    for m in json.loads((out / "comparison.json").read_text())["methods"].values():
+        assert 0 <= m["closed_loop_cost"]["mean"] < 1.0, m["closed_loop_cost"]
+
+
+def test_settling_into_the_guaranteed_band(tmp_path: Path) -> None:
+    """Ex. 3.1, r = 5: S's band on x1 (0.25) is wider than 2 % of the step (0.1), so some
+    runs never settle at 2 %; every run settles into max(2 %, the band)."""
+    out = tmp_path / "o"
+    assert main(["simulate", str(_ex31(tmp_path)), "-o", str(out), "--runs", "30",
+                 "--steps", "60", "-q"]) == 0
+    t = json.loads((out / "simulation.json").read_text())["tracking"]
+    band = t["guaranteed_band"]
+    assert band["set"] == "S" and 0.2 < band["half_width"][0] < 0.3, band
+    seg = t["segments"][0]
+    assert seg["settling_step"]["unsettled_runs"] > 0
+    assert seg["settling_step_band"]["unsettled_runs"] == 0
+    assert seg["settling_step_band"]["max"] < 20

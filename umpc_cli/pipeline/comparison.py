@@ -17,7 +17,11 @@ from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.initial_state import initial_state_data
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
-from umpc_cli.core.simulation.summary import summarize, trajectory_stage_costs
+from umpc_cli.core.simulation.summary import (
+    design_targets,
+    summarize,
+    trajectory_stage_costs,
+)
 from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.verdict import Verdict, comparison_verdict, simulation_verdict
@@ -175,7 +179,8 @@ def run_comparison(spec: Path, out: Path | None, *, methods: list[str], runs: in
             total = np.where(ok, arrays["value"], 0.0).sum(axis=0)
             mean = [float(t / c) if c else None for t, c in zip(total, count, strict=True)]
             t = arrays["solve_time_s"].ravel()
-            ell = trajectory_stage_costs(base, arrays["x"], arrays["u"])  # runs × steps
+            ell = trajectory_stage_costs(  # runs × steps, from the target under a reference
+                base, arrays["x"], arrays["u"], design_targets(design, arrays["u"].shape[1]))
             verdict = _run_verdict(design, arrays, fallbacks, start)
             entry.update({"status": "ok" if verdict.ok else "failed",
                           "reason": "" if verdict.ok else "; ".join(

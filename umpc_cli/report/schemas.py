@@ -328,7 +328,11 @@ class SimulationDoc(Header):
     defined), ``segments`` (per constant piece of the schedule: ``start``, ``end``,
     ``r``, ``target`` — the admissible steady state {x_s, u_s, y_s, admissible,
     distance, margin} the controller steers to — ``settling_step`` {per_run, max,
-    median, unsettled_runs} and ``offset`` {to_r, to_target}), ``targets`` (the targets
+    median, unsettled_runs} within 2 % of the step, ``settling_step_band`` (the same within
+    max(2 %, the guaranteed band)) and ``offset`` {to_r, to_target}), ``guaranteed_band``
+    ({half_width per tracked output, set}: max over e in the method's tube cross-section
+    of |(C_t + D_t K) e|, the band the method guarantees around its target; 0 and set
+    null without a tube), ``targets`` (the targets
     used, in order), ``error_per_step`` and ``target_error_per_step`` ({mean, max} over
     runs of max_i |y_i − r_i| and of max_i |y_i − y*_i|, k = 0..T−1) and
     ``infeasible_steps`` (run-steps whose online problem was not solved)."""
@@ -343,7 +347,9 @@ class SimulationDoc(Header):
     ``mixed``/``output`` only with ``constraints.mixed``/``constraints.output``).
     A violation counts at any excess, so a rate caused by rounding shows here as ~1e-15."""
     mean_cost: float
-    """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost."""
+    """Mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage cost ℓ = xᵀQx + uᵀRu; with a
+    reference, measured from the target in force at step k: (x−x_s)ᵀQ(x−x_s) +
+    (u−u_s)ᵀR(u−u_s) (the tracking block's targets)."""
     mean_value_per_step: list[float | None] | None = None
     """Mean over runs of the online problem's optimal value per step (null where no run solved)."""
     entry_step: dict[str, int | None]
@@ -403,8 +409,10 @@ class MethodTimes(_Open):
 
 
 class ClosedLoopCost(_Open):
-    """The spec's stage cost ℓ(x, u) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu along the simulated
-    trajectories: the same cost for every method, so the methods can be ranked by it."""
+    """The spec's stage cost ℓ(x, u) = xᵀQx + uᵀRu along the simulated trajectories: the
+    same cost for every method, so the methods can be ranked by it. With a reference it is
+    measured from the target in force at each step, ℓ = (x−x_s)ᵀQ(x−x_s) + (u−u_s)ᵀR(u−u_s)
+    (each method's admissible target: the same for all when r is admissible for all)."""
 
     mean: float = Field(ge=0.0, description="Mean over runs of Σ_{k=0}^{T−1} ℓ(x_k, u_k).")
     per_step: list[float] = Field(description="Mean over runs of ℓ(x_k, u_k), per step k.")

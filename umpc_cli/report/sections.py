@@ -651,8 +651,10 @@ def _domains(b: Bundle) -> Section | None:
                                                   "p95 solve [µs]",
                                                   "common cost Σ_k ℓ(x_k, u_k)", "note"], rows))
     s.notes.append("Common cost: the mean over runs of Σ_k ℓ(x_k, u_k) with the spec's stage "
-                   "cost ℓ = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu, computed from the trajectories: the "
-                   "same for every method, unlike each method's own value function.")
+                   "cost ℓ = xᵀQx + uᵀRu (with a reference: (x−x_s)ᵀQ(x−x_s) + "
+                   "(u−u_s)ᵀR(u−u_s), from the target in force), computed from the "
+                   "trajectories: the same for every method, unlike each method's own value "
+                   "function.")
     return s
 
 

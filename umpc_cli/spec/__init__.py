@@ -75,9 +75,12 @@ class DigestMismatch(BadInputError):
     so that nothing of a file named by an artifact is ever echoed in a spec error)."""
 
 
-def load_document(path: str | Path, expect_sha256: str | None = None) -> LoadedSpec:
+def load_document(path: str | Path, expect_sha256: str | None = None,
+                  method: str | None = None, how: str = "") -> LoadedSpec:
     """Read, parse and validate a spec file (see :func:`load_spec`); with
-    ``expect_sha256``, bytes of another sha256 are refused unparsed (:class:`DigestMismatch`).
+    ``expect_sha256``, bytes of another sha256 are refused unparsed (:class:`DigestMismatch`);
+    ``method`` (named by ``how``, e.g. ``" (--method)"``) is the method that will run, whose
+    unused fields are refused (:func:`~umpc_cli.spec.semantic.check_spec`).
     """
     text, raw = read_text(path)
     if expect_sha256 is not None and hashlib.sha256(raw).hexdigest() != expect_sha256:
@@ -85,7 +88,7 @@ def load_document(path: str | Path, expect_sha256: str | None = None) -> LoadedS
                              f"{expect_sha256[:12]}… (the file was not parsed)")
     source = f"spec '{path}'"
     doc = parse_yaml(text, source)
-    spec = validate_document(doc, source)
+    spec = validate_document(doc, source, method, how)
     return LoadedSpec(
         spec, doc, Path(path).resolve().parent, hashlib.sha256(raw).hexdigest(), source
     )
@@ -104,8 +107,10 @@ def load_spec(path: str | Path) -> Spec:
     return load_document(path).spec
 
 
-def validate_document(doc: YamlDocument, source: str = "spec") -> Spec:
-    """Models first; if they pass, the semantic checks. One :class:`SpecError` with all issues."""
+def validate_document(doc: YamlDocument, source: str = "spec", method: str | None = None,
+                      how: str = "") -> Spec:
+    """Models first; if they pass, the semantic checks (for ``method`` when given, else the
+    spec's own). One :class:`SpecError` with all issues."""
     if not isinstance(doc.data, dict):
         line, col = doc.position("")
         raise SpecError([SpecIssue("", "a spec must be a mapping of sections", line, col)], source)
@@ -121,7 +126,7 @@ def validate_document(doc: YamlDocument, source: str = "spec") -> Spec:
         issues += [SpecIssue(p, msg, *doc.position(p)) for p, msg in raw_shape_issues(doc.data)
                    if p not in seen]
         raise SpecError(issues, source) from None
-    issues = [SpecIssue(p, msg, *doc.position(p)) for p, msg in check_spec(spec)]
+    issues = [SpecIssue(p, msg, *doc.position(p)) for p, msg in check_spec(spec, method, how)]
     if issues:
         raise SpecError(issues, source)
     return spec

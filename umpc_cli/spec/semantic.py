@@ -82,9 +82,14 @@ def _arr(v: tuple) -> np.ndarray:
     return np.array(v, dtype=float)
 
 
-def check_spec(spec: Spec) -> list[Issue]:
-    """Every semantic issue of a model-valid spec, as ``(path, message)``."""
+def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Issue]:
+    """Every semantic issue of a model-valid spec, as ``(path, message)``.
+
+    ``method`` (from ``--method``, named by ``how``) is the method that will run: the fields
+    it does not use are refused, not those the spec's own ``controller.method`` ignores."""
     c = _Collector()
+    run = method if method is not None else spec.controller.method
+    how = how if method is not None and method != spec.controller.method else ""
     c.issues += set_issues(spec)  # before any check that works on the sets' rows
     if c.issues:
         return c.issues
@@ -107,7 +112,7 @@ def check_spec(spec: Spec) -> list[Issue]:
         if not isinstance(K, str):
             c.shape(f"feedback.{key}", _arr(K), m, n, f" (K is m×n = {m}×{n})")
     if isinstance(spec.simulation.x0, InitialStateLaw):
-        _check_initial_law(c, spec, spec.simulation.x0, n)
+        _check_initial_law(c, spec, spec.simulation.x0, n, run)
     elif spec.simulation.x0 is not None:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
     p_out = _check_outputs(c, spec, n, m)
@@ -125,8 +130,8 @@ def check_spec(spec: Spec) -> list[Issue]:
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
-    c.issues += unused_fields(spec, spec.controller.method)
-    conflict = mission_steps_conflict(spec.controller.method, spec.simulation.steps,
+    c.issues += unused_fields(spec, run, how)
+    conflict = mission_steps_conflict(run, spec.simulation.steps,
                                       _mission_length(spec))
     if conflict and "steps" in spec.simulation.model_fields_set:  # else: steps = length
         c.add("simulation.steps", conflict)
@@ -141,11 +146,12 @@ def _mission_length(spec: Spec) -> int:
     return mission.length if mission is not None else spec.horizon
 
 
-def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int) -> None:
+def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int,
+                       method: str) -> None:
     """``simulation.x0`` as a law: a polytopic set of the right size (its boundedness and
     full dimension are checked where the sampler is built), or a samples file (checked
     when loaded). mwcc-dp designs its policy for one x₀, so it refuses a law."""
-    if spec.controller.method == "mwcc-dp":
+    if method == "mwcc-dp":
         c.add("simulation.x0", MWCC_DP_NEEDS_POINT)
     if law.uniform is None:
         return

@@ -636,11 +636,11 @@ def load_problem(
         "seed": _positive_int(seed, "--seed", 0),
         "N": _positive_int(horizon, "--horizon", 1),
     }
-    loaded = load_document(path, expect_sha256)
+    # the fields are checked against the method that runs (--method), not the spec's own
+    loaded = load_document(path, expect_sha256, method, " (--method)")
     problem = plant_problem(loaded)  # overrides on x and u, then the rate augmentation
     changes: dict[str, Any] = {k: v for k, v in checked.items() if v is not None}
     if method is not None:
-        refuse_unused(loaded, method, " (--method)")
         changes["method"] = method
     if method is not None or steps is not None:
         from umpc_cli.spec.fields import mission_steps_conflict

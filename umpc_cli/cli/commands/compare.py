@@ -86,7 +86,8 @@ def register(app: typer.Typer) -> None:
             "method", "area of C_N", "common cost Σ ℓ", "own value Σ V",
             "QP vars", "QP ineqs", "median solve [µs]"], rows))
         o.print("common cost: mean over runs of Σ_k ℓ(x_k, u_k) with the spec's "
-                "ℓ = xᵀQx + uᵀRu, the same for every method (compare methods by it). "
+                "ℓ = xᵀQx + uᵀRu (with a reference: from the target, (x−x_s)ᵀQ(x−x_s) + "
+                "(u−u_s)ᵀR(u−u_s)), the same for every method (compare methods by it). "
                 "Own value: Σ_k of the mean of each method's optimal value V(x_k), whose cost "
                 "definitions differ (terminal weights, tube or nominal states).")
         for line in notes:

@@ -142,19 +142,39 @@ def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dic
 
 
 def stage_costs(design: Design, res: ClosedLoopResult) -> np.ndarray:
-    """``ℓ(x_k, u_k) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu`` per run and step."""
-    return trajectory_stage_costs(design.problem, res.x, res.u)
+    """``ℓ(x_k, u_k)`` per run and step (:func:`trajectory_stage_costs`), measured from the
+    target in force at step k when the design tracks a reference."""
+    return trajectory_stage_costs(design.problem, res.x, res.u, design_targets(design,
+                                                                              res.u.shape[1]))
 
 
-def trajectory_stage_costs(p: Problem, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+def design_targets(design: Design, T: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(x_s(k), u_s(k))`` for k = 0..T−1 in x and u: the admissible target the design
+    steers to under the setpoint in force at step k; ``None`` without a reference."""
+    if "tracking" not in design.data:
+        return None
+    from umpc_cli.core.simulation.tracking import target_path
+
+    return target_path(design, T)
+
+
+def trajectory_stage_costs(p: Problem, x: np.ndarray, u: np.ndarray,
+                           targets: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The spec's stage cost ``ℓ(x_k, u_k) = (x−x_ref)ᵀQ(x−x_ref) + uᵀRu`` of trajectories
     ``x`` (runs × (T+1) × n) and ``u`` (runs × T × m), per run and step k = 0..T−1: one
-    cost for every method, unlike each method's own value function. With a rate
-    augmentation, ``+ Δu_kᵀR_delta Δu_k`` (the cost the augmented design minimizes, up to
-    the constant ``u_{−1}ᵀR u_{−1}``)."""
+    cost for every method, unlike each method's own value function. With ``targets``
+    ``(x_s, u_s)`` (T × n, T × m: the tracking target in force at each step), it is
+    measured from them, ``(x−x_s)ᵀQ(x−x_s) + (u−u_s)ᵀR(u−u_s)`` (Limon et al. 2008's
+    stage cost), so a plant held at its setpoint costs 0. With a rate augmentation,
+    ``+ Δu_kᵀR_delta Δu_k`` (the cost the augmented design minimizes, up to the constant
+    ``u_{−1}ᵀR u_{−1}``)."""
     lift, p = p.rate, p.plant
-    dx = x[:, :-1] - (p.x_ref if p.x_ref is not None else 0.0)
-    ell = np.einsum("rti,ij,rtj->rt", dx, p.Q, dx) + np.einsum("rti,ij,rtj->rt", u, p.R, u)
+    if targets is not None:
+        dx, du_s = x[:, :-1] - targets[0][None], u - targets[1][None]
+    else:
+        dx, du_s = x[:, :-1] - (p.x_ref if p.x_ref is not None else 0.0), u
+    ell = (np.einsum("rti,ij,rtj->rt", dx, p.Q, dx)
+           + np.einsum("rti,ij,rtj->rt", du_s, p.R, du_s))
     if lift is not None:
         du = lift.du(u)
         ell = ell + np.einsum("rti,ij,rtj->rt", du, lift.R_delta, du)
