@@ -145,7 +145,9 @@ def load_spec(path: str | Path) -> Spec:
 
 def load_spec_for(path: str | Path, method: str | None) -> Spec:
     """:func:`load_spec` with the fields checked against ``method`` (``--method`` /
-    ``method=``: the method that runs) instead of the spec's own."""
-    loaded = load_document(path, method=method, how=" (--method)")
+    ``method=``: the method that runs) instead of the spec's own; an unknown name is left
+    for :meth:`Spec.problem` to refuse."""
+    known = method if method in METHODS else None
+    loaded = load_document(path, method=known, how=" (--method)")
     return Spec(loaded.doc.data, loaded.spec, loaded.folder, loaded.sha256, loaded.source,
                 loaded.doc, Path(path).resolve())
