@@ -23,6 +23,7 @@ from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.artifacts.runs import check_run_size
 from umpc_cli.core.initial_state import GivenStates, InitialState
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.plant import PlantFunction, UserPlant
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.verification import mwps, sequential
 from umpc_cli.core.verification.verdict import certificate_verdict, simulation_verdict
@@ -202,6 +203,33 @@ def _route(call: str, design: Design | Spec | str | Path, method: str | None,
     return write, folder, file
 
 
+USER_PLANT_NOTE = (
+    "the runs simulated a plant of the user's own (plant=...), not the model x⁺ = Ax + Bu + "
+    "w the design was made for: every guarantee and check of the design is for the linear "
+    "model only; the rates, offsets and counts here are this plant's, measured, not "
+    "guaranteed")
+"""``simulation.json``'s ``plant_guarantee`` (and the certificate's) with a user plant."""
+
+
+def _user_plant(plant: PlantFunction | None, vectorized: bool, workers: int | None,
+                scheduler: str | None) -> UserPlant | None:
+    """The user's plant callable, checked: callable, and run in-process (user code is not
+    shipped to Dask workers)."""
+    if plant is None:
+        if vectorized:
+            raise BadInputError("plant_vectorized goes with plant=")
+        return None
+    if not callable(plant):
+        raise BadInputError(f"plant: expected a callable plant(x, u, w, k) -> x_next, got "
+                            f"{type(plant).__name__}")
+    if not isinstance(vectorized, bool):
+        raise BadInputError(f"plant_vectorized: expected True or False, got {vectorized!r}")
+    if workers is not None or scheduler is not None:
+        raise BadInputError("plant: a plant callable runs in-process (user code is not "
+                            "shipped to Dask workers); drop workers/scheduler")
+    return UserPlant(plant, vectorized)
+
+
 def _in_memory(reference: str | None, redesign: bool) -> None:
     """Refuse the command-only options of a call that runs in memory."""
     if reference is not None or redesign:
@@ -218,7 +246,8 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
              scheduler: str | None = None, time_limit: float | None = None,
              on_stage: OnStage | None = None, progress: Progress | None = None,
              notice: Callable[[str], None] | None = None, redesign: bool = False,
-             reference: str | None = None) -> Simulation:
+             reference: str | None = None, plant: PlantFunction | None = None,
+             plant_vectorized: bool = False) -> Simulation:
     """``runs`` closed-loop runs of ``steps`` steps from ``x0`` (defaults: the spec's
     ``simulation`` section), run i drawing w from ``SeedSequence(seed, spawn_key=(i, 0))``
     (and, when ``simulation.x0`` is a law, its x₀ from ``(i, 2)``). ``x0`` may be one state
@@ -238,15 +267,27 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
     :meth:`Simulation.save` does. ``workers``, ``scheduler``, ``time_limit``, ``on_stage``,
     ``progress`` and ``notice``: as for every long call (``docs/api.md``, "Long calls").
 
+    ``plant``: a plant of the user's own, ``plant(x, u, w, k) -> x_next`` called per run
+    and step (x (n,), u (m,), w (n,) the drawn disturbance, k the step), or with
+    ``plant_vectorized=True`` once per step for all runs (X (R, n), U (R, m), W (R, n) →
+    (R, n)), in place of the model ``A x + B u + w``: the same statistics, the design's
+    claims checked on this plant's trajectories, ``plant: "user"`` in the summary (its
+    guarantees are for the model only). A plant runs in-process, its runs are not
+    resumable chunks (with a spec file and ``out`` the result is written as
+    :meth:`Simulation.save` does).
+
     Raises
     ------
     umpc.errors.InfeasibleStateError
         ``x0`` is outside the feasible set of the online problem.
+    umpc.errors.PlantError
+        ``plant`` raised, or returned a next state of the wrong shape or not finite.
     umpc.errors.BadInputError
         A bad option.
     """
     write, folder, file = _route("simulate", design, method, policy, out)
-    if write and file is not None:  # the command
+    user = _user_plant(plant, plant_vectorized, workers, scheduler)
+    if write and file is not None and user is None:  # the command
         if x0 is not None:
             raise BadInputError("x0: with a spec file and out, the runs start from the "
                                 "spec's simulation.x0 (as umpc simulate does)")
@@ -266,7 +307,8 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
         if not isinstance(design, Design):
             design = _design(design, method)
             select_policy(design.core, policy)
-        sim = _simulate(design, runs, steps, seed, x0, disturbance, executor, progress)
+        sim = _simulate(design, runs, steps, seed, x0, disturbance, executor, progress,
+                        user)
     if write:
         sim = replace(sim, path=sim.save(output_dir(folder, design.core.problem)))
     return sim
@@ -274,7 +316,7 @@ def simulate(design: Design | Spec | str | Path, runs: int | None = None,
 
 def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | None,
               x0: np.ndarray | None, disturbance: str | None, executor: Executor,
-              progress: Progress | None) -> Simulation:
+              progress: Progress | None, plant: UserPlant | None = None) -> Simulation:
     """The runs of :func:`simulate` from a design."""
     p = design.core.problem
     if runs is None and x0 is not None and isinstance(x0, np.ndarray | list | tuple):
@@ -297,11 +339,13 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
         arrays, fallbacks, stats = simulate_chunks(design.core, x, runs=runs, steps=steps,
                                                    seed=seed, disturbance=dist, store=None,
                                                    chunk=CHUNK, controller=ctrl,
-                                                   advance=advance, executor=executor)
+                                                   advance=advance, executor=executor,
+                                                   plant=plant)
     z = None if np.isnan(arrays["z"]).all() else arrays["z"]
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
                            arrays["value"], arrays["solve_time_s"], fallbacks)
-    summary = summarize(design.core, res, seed=seed, x0=x, controller_stats=stats)
+    summary = summarize(design.core, res, seed=seed, x0=x, controller_stats=stats,
+                        user_plant=plant is not None)
     doc = simulation_document(design.core, summary,
                               {"simulation": time.perf_counter() - t0,
                                "design": float(design.core.timings_s.get("total", 0.0))})
@@ -309,6 +353,8 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
         doc["x0"] = initial_state_law(design.spec.data, p.initial_state)
     if disturbance is not None and doc.get("disturbance_outside") is not None:
         doc["disturbance_outside"]["source"] = f"disturbance={disturbance!r}"  # as asked
+    if plant is not None:
+        doc["plant"], doc["plant_guarantee"] = "user", USER_PLANT_NOTE
     doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.core.checks]
                                         ).as_dict()
     doc = to_jsonable(validate_document("simulation", doc))
@@ -325,7 +371,8 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
                 time_limit: float | None = None, on_stage: OnStage | None = None,
                 progress: Progress | None = None,
                 notice: Callable[[str], None] | None = None, redesign: bool = False,
-                reference: str | None = None) -> Certificate:
+                reference: str | None = None, plant: PlantFunction | None = None,
+                plant_vectorized: bool = False) -> Certificate:
     """The mission-wide probability of safety of ``design``'s closed loop, certified at
     ``confidence`` against ``threshold`` (default: the design's MWPS target, S or 1 − risk),
     over missions of ``length`` steps from the spec's x₀, mission i drawing from
@@ -358,15 +405,22 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
     ``scheduler``, ``time_limit``, ``on_stage``, ``progress`` and ``notice``: as for every
     long call (``docs/api.md``, "Long calls").
 
+    ``plant``, ``plant_vectorized``: the missions run a plant of the user's own, as for
+    :func:`simulate`; the certificate is then this plant's empirical one (``plant:
+    "user"``; the method's a-priori guarantee is for the model only).
+
     Raises
     ------
     umpc.errors.AssumptionError
         The design's checks failed, or the missions are not independent.
+    umpc.errors.PlantError
+        ``plant`` raised, or returned a next state of the wrong shape or not finite.
     umpc.errors.BadInputError
         No safe set (``constraints.state``), no threshold, or a bad option.
     """
     write, folder, file = _route("verify_mwps", design, method, policy, out)
-    if write and file is not None:  # the command
+    user = _user_plant(plant, plant_vectorized, workers, scheduler)
+    if write and file is not None and user is None:  # the command
         with running(time_limit, on_stage, workers, scheduler) as executor:
             run = run_certificate(Path(file), folder, missions=missions,
                                   confidence=confidence, threshold=threshold, seed=seed,
@@ -382,7 +436,7 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
             design = _design(design, method)
             select_policy(design.core, policy)
         cert = _verify(design, missions, confidence, threshold, length, seed, max_missions,
-                       executor, progress)
+                       executor, progress, user)
     if write:
         cert.path = cert.save(output_dir(folder, design.core.problem))
     return cert
@@ -390,8 +444,8 @@ def verify_mwps(design: Design | Spec | str | Path, missions: int | str | None =
 
 def _verify(design: Design, missions: int | str | None, confidence: float,
             threshold: float | None, length: int | None, seed: int | None,
-            max_missions: int | None, executor: Executor, progress: Progress | None
-            ) -> Certificate:
+            max_missions: int | None, executor: Executor, progress: Progress | None,
+            plant: UserPlant | None = None) -> Certificate:
     """The certificate of :func:`verify_mwps` for a design."""
     p = design.core.problem
     if not _probability(confidence):
@@ -433,7 +487,7 @@ def _verify(design: Design, missions: int | str | None, confidence: float,
             state = sequential.update(state, parts[-1].successes, parts[-1].missions)
             return state.done
 
-        work = MissionChunks(design.core, x, count, length, seed, size, p.X)
+        work = MissionChunks(design.core, x, count, length, seed, size, p.X, plant)
         with stage_progress(progress)("missions", count) as advance:
             run_chunks(work, executor=executor, store=None, stop=stop,
                        on_chunk=lambda i, arrays: _take(parts, arrays, size, advance))
@@ -444,13 +498,18 @@ def _verify(design: Design, missions: int | str | None, confidence: float,
                                if k in ("prior", "checks", "max_missions")} | {
             "missions_per_check": size}
     else:
-        work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X)
+        work = MissionChunks(design.core, x, count, length, seed, CHUNK, p.X, plant)
         with stage_progress(progress)("missions", count) as advance:
             run_chunks(work, executor=executor, store=None,
                        on_chunk=lambda i, arrays: _take(parts, arrays, CHUNK, advance))
         counts = mwps.combine(parts)
         cert = mwps.certify(counts, confidence, float(thr))
     cert = conditional_guarantee(cert, design.core, replace(p, seed=seed))
+    if plant is not None:
+        cert = replace(cert, guarantee=f"{cert.guarantee}. It is an empirical bound for the "
+                       "user's plant (plant=...); the design's guarantees are for the linear "
+                       "model x⁺ = Ax + Bu + w only")
+        extra["plant"] = "user"
     extra = {"mission_length": length, "seed": seed,
              "threshold_source": "threshold" if threshold is not None else source,
              "stagewise": mwps.stagewise(counts, float(thr), confidence),

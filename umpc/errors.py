@@ -1,7 +1,7 @@
 """The exceptions of :mod:`umpc`: the same hierarchy (and exit codes) as the command line.
 
 ``UmpcError`` is the base; each class carries the ``exit_code`` the CLI exits with:
-``BadInputError``/``SpecError``/``ArtifactError`` (2), ``NegativeResultError``/
+``BadInputError``/``SpecError``/``ArtifactError``/``PlantError`` (2), ``NegativeResultError``/
 ``AssumptionError``/``EmptySetError``/``InfeasibleStateError`` (1), ``NumericalError``/
 ``SolverError``/``NotConvergedError``/``TimeLimitError`` (3), ``InterruptedRun`` (130).
 """
@@ -19,6 +19,7 @@ from umpc_cli.errors import (
     NegativeResultError,
     NotConvergedError,
     NumericalError,
+    PlantError,
     SolverError,
     SpecError,
     SpecIssue,
@@ -37,6 +38,7 @@ __all__ = [
     "NegativeResultError",
     "NotConvergedError",
     "NumericalError",
+    "PlantError",
     "SolverError",
     "SpecError",
     "SpecIssue",

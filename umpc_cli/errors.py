@@ -76,6 +76,12 @@ class ArtifactError(BadInputError):
     """An artifact that cannot be read, is corrupt, or has the wrong kind."""
 
 
+class PlantError(BadInputError):
+    """A plant callable of the user's (``umpc.simulate(..., plant=f)``) that raised, or
+    returned a next state of the wrong shape or with non-finite values; names the call,
+    the step and the run."""
+
+
 # --- exit 1: negative answers ------------------------------------------------------------
 
 

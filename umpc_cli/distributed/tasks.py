@@ -23,6 +23,7 @@ from umpc_cli.core.initial_state import InitialState
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation import missions
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.simulation.plant import UserPlant
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification import mwps
 
@@ -46,6 +47,7 @@ class SimulationChunks:
     chunk: int
     disturbance: Distribution | None = None
     controller_stats: bool = True
+    plant: UserPlant | None = None  # user code: in-process only (umpc.simulate refuses Dask)
 
     @property
     def n_chunks(self) -> int:
@@ -58,7 +60,8 @@ class SimulationChunks:
         ctrl = build_controller(self.design)
         res = run_closed_loop(self.design, self.x0, steps=self.steps, runs=self.size(index),
                               seed=self.seed, disturbance=self.disturbance,
-                              first_run=index * self.chunk, controller=ctrl)
+                              first_run=index * self.chunk, controller=ctrl,
+                              plant=self.plant)
         z = res.z if res.z is not None else np.full_like(res.x[:, :-1], np.nan)
         out = {"x": res.x, "u": res.u, "w": res.w, "z": z, "status": res.status,
                "value": res.value, "solve_time_s": res.solve_time_s,
@@ -80,6 +83,7 @@ class MissionChunks:
     seed: int
     chunk: int
     safe_set: ConvexSet
+    plant: UserPlant | None = None  # user code: in-process only (umpc.verify_mwps refuses Dask)
 
     @property
     def n_chunks(self) -> int:
@@ -91,7 +95,8 @@ class MissionChunks:
     def compute(self, index: int) -> dict[str, np.ndarray]:
         c = missions.run_chunk(self.design, self.x0, index=index, chunk=self.chunk,
                                missions=self.missions, length=self.length, seed=self.seed,
-                               safe_set=self.safe_set, controller=self._controller())
+                               safe_set=self.safe_set, controller=self._controller(),
+                               plant=self.plant)
         return {"missions": np.array(c.missions), "successes": np.array(c.successes),
                 "stage_safe": c.stage_safe, "independent": np.array(c.independent)}
 

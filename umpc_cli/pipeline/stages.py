@@ -27,6 +27,7 @@ from umpc_cli.core.initial_state import (
 )
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
+from umpc_cli.core.simulation.plant import UserPlant
 from umpc_cli.core.simulation.summary import summarize
 from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design, design_function
@@ -333,11 +334,12 @@ def simulate_chunks(design: Design, x0: np.ndarray | InitialState, *, runs: int,
                     seed: int,
                     disturbance, store: ChunkStore | None, chunk: int,  # noqa: ANN001
                     advance=None, controller: Controller | None = None,  # noqa: ANN001
-                    executor: Executor | None = None,
+                    executor: Executor | None = None, plant: UserPlant | None = None,
                     ) -> tuple[dict[str, np.ndarray], int, dict]:
     """All runs in chunks (resumed from ``store``; each chunk with its own controller, see
-    :mod:`umpc_cli.distributed.tasks`), on ``executor`` (default in-process)."""
-    work = SimulationChunks(design, x0, runs, steps, seed, chunk, disturbance)
+    :mod:`umpc_cli.distributed.tasks`), on ``executor`` (default in-process); ``plant``: the
+    user's plant in place of the model."""
+    work = SimulationChunks(design, x0, runs, steps, seed, chunk, disturbance, plant=plant)
     parts: list[dict[str, np.ndarray]] = []
     stats_parts: list[dict[str, np.ndarray]] = []
     fallbacks = 0

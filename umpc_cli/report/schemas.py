@@ -376,6 +376,12 @@ class SimulationDoc(Header):
     """The law the disturbances of this run were drawn from: ``distribution`` in words (of
     d with ``disturbance.input``) and ``source``: ``spec`` or ``--disturbance`` (an override
     such as ``vertices``, the worst case for robust checks)."""
+    plant: Literal["user"] | None = None
+    """``user``: the runs simulated a plant of the user's own (``umpc.simulate(...,
+    plant=f)``), not the model x⁺ = Ax + Bu + w; absent for the model."""
+    plant_guarantee: str | None = None
+    """With ``plant: user``: the design's guarantees and checks are for the linear model
+    only; the numbers are this plant's, measured."""
 
     @model_validator(mode="after")
     def _per_step(self) -> SimulationDoc:
@@ -501,6 +507,9 @@ class CertificateDoc(Header):
                           "empirical bound)")
     stagewise: dict[str, Any] | None = None
     """Per-stage probabilities of safety with intervals, and the stage-wise bound (7.8)."""
+    plant: Literal["user"] | None = None
+    """``user``: the missions ran a plant of the user's own (``umpc.verify_mwps(...,
+    plant=f)``): the bound is that plant's, empirical; absent for the model."""
 
     @model_validator(mode="after")
     def _consistent(self) -> CertificateDoc:

@@ -1,4 +1,5 @@
-"""Closed-loop Monte Carlo of ``x⁺ = Ax + Bu + w`` under a designed controller.
+"""Closed-loop Monte Carlo of ``x⁺ = Ax + Bu + w`` (or of a plant of the user's own,
+:mod:`.plant`) under a designed controller.
 
 All runs advance together (one ``Controller.step`` per time step for the whole batch),
 so methods that can vectorize across runs do. Disturbances are drawn per run from that
@@ -27,6 +28,7 @@ from umpc_cli.core.seeding import (
     RunStreams,
     run_generator,
 )
+from umpc_cli.core.simulation.plant import UserPlant
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import AssumptionError
 
@@ -72,6 +74,7 @@ def run_closed_loop(
     first_run: int = 0,
     controller: Controller | None = None,
     progress: Callable[[int], None] | None = None,
+    plant: UserPlant | None = None,
 ) -> ClosedLoopResult:
     """Simulate ``runs`` closed-loop trajectories of ``steps`` steps from ``x0``.
 
@@ -80,11 +83,15 @@ def run_closed_loop(
     draws its own, see :func:`~umpc_cli.core.initial_state.initial_states`).
     ``disturbance`` overrides the
     problem's distribution (e.g. vertices of W). ``progress(k)`` is called after step k.
+    ``plant``: the user's ``x_{k+1} = f(x_k, u_k, w_k, k)`` in place of the model
+    ``A x_k + B u_k + w_k`` (w_k drawn as for the model).
 
     Raises
     ------
     AssumptionError
         If there is no distribution to draw w from.
+    PlantError
+        ``plant`` raised, or returned a next state of the wrong shape or not finite.
     """
     p = design.problem.plant  # in x and u (a rate-augmented design keeps u_{k−1} itself)
     dist = disturbance if disturbance is not None else p.distribution
@@ -121,7 +128,10 @@ def run_closed_loop(
         value[:, k] = r.value
         times[:, k] = r.solve_time_s
         fallbacks += r.fallbacks
-        X[:, k + 1] = X[:, k] @ AT + u @ BT + W[:, k]
+        if plant is None:
+            X[:, k + 1] = X[:, k] @ AT + u @ BT + W[:, k]
+        else:
+            X[:, k + 1] = plant.step(X[:, k], u, W[:, k], k, first_run)
         if progress is not None:
             progress(k)
     return ClosedLoopResult(X, U, W, Z, status, value, times, fallbacks, first_run)

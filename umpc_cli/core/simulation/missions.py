@@ -18,6 +18,7 @@ from umpc_cli.core.controllers.base import Controller, build_controller
 from umpc_cli.core.initial_state import InitialState
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
+from umpc_cli.core.simulation.plant import UserPlant
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.verification.mwps import MissionCounts, combine, mission_outcomes
 from umpc_cli.errors import BadInputError
@@ -25,16 +26,18 @@ from umpc_cli.errors import BadInputError
 
 def run_chunk(design: Design, x0: np.ndarray | InitialState, *, index: int, chunk: int,
               missions: int, length: int, seed: int, safe_set: ConvexSet,
-              controller: Controller | None = None) -> MissionCounts:
+              controller: Controller | None = None, plant: UserPlant | None = None
+              ) -> MissionCounts:
     """Missions ``index·chunk … min(missions, (index+1)·chunk) − 1`` (one chunk); for a law
     of x₀, mission j draws its own from ``SeedSequence(seed, spawn_key=(j, 2))``, so the
-    MWPS is that of x₀ ~ D and the counts do not depend on the chunk size."""
+    MWPS is that of x₀ ~ D and the counts do not depend on the chunk size. ``plant``: the
+    user's plant in place of the model (:mod:`.plant`)."""
     first = index * chunk
     runs = min(chunk, missions - first)
     if runs <= 0:
         raise BadInputError(f"chunk {index} is empty ({missions} missions, chunk {chunk})")
     res = run_closed_loop(design, x0, steps=length, runs=runs, seed=seed, first_run=first,
-                          controller=controller)
+                          controller=controller, plant=plant)
     ok, inside = mission_outcomes(res.x, safe_set)
     return MissionCounts(runs, int(ok.sum()), inside.sum(axis=0), (int(ok.sum()),), chunk,
                          bool(design.info.get("missions_independent", True)))

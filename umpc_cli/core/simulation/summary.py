@@ -314,9 +314,11 @@ CLOSED_LOOP_CHECKS = {
 
 def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
               x0: np.ndarray | InitialState,
-              controller_stats: dict | None = None, confidence: float = 0.99
-              ) -> SimulationSummary:
-    """Summary of one Monte Carlo run of ``design``."""
+              controller_stats: dict | None = None, confidence: float = 0.99,
+              user_plant: bool = False) -> SimulationSummary:
+    """Summary of one Monte Carlo run of ``design``. ``user_plant``: the runs simulated a
+    plant of the user's own, so the closed-loop checks — properties of the model's closed
+    loop (the cost decrease (3.39), Theorem 4.1's error recursion) — are not claims."""
     lift, p = design.problem.rate, design.problem.plant  # counted in x and u
     R, T = res.u.shape[:2]
     sv = violations(p.X, res.x[:, 1:])
@@ -351,7 +353,7 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     mission = ~unsafe
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
-    for check in CLOSED_LOOP_CHECKS.get(design.method, ()):
+    for check in () if user_plant else CLOSED_LOOP_CHECKS.get(design.method, ()):
         c = check(design, xi_res)
         if c is not None:
             checks.append(c)
