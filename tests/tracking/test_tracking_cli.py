@@ -56,11 +56,11 @@ def test_bad_reference_option_is_exit_2(tmp_path: Path, capsys, value: str,  # n
 
 def test_a_method_that_does_not_track_refuses_the_option(tmp_path: Path, capsys) -> None:  # noqa: ANN001
     spec = tmp_path / "reg.yaml"
-    spec.write_text(TEXT.split("reference:\n  r:")[0] + "simulation: {x0: [0, 0], steps: 20}\n")
-    assert main(["simulate", str(spec), "-o", str(tmp_path), "--method", "tube-tvcs",
+    spec.write_text(TEXT.split("reference:\n  r:")[0] + "simulation: {x0: [0, 0], steps: 10}\n")
+    assert main(["simulate", str(spec), "-o", str(tmp_path), "--method", "smpc-mwps",
                  "--reference", "1"]) == 2
     err = capsys.readouterr().err
-    assert "--reference" in err and "tube-tvcs" in err and "tube-rigid" in err, err
+    assert "--reference" in err and "smpc-mwps" in err and "tube-rigid" in err, err
 
 
 def test_simulation_json_reports_targets_and_settling(tmp_path: Path, capsys) -> None:  # noqa: ANN001
@@ -104,17 +104,18 @@ def test_outputs_track_with_their_limits_and_the_report_draws_r(tmp_path: Path) 
     assert "Tracked outputs with the setpoint r" in html
 
 
-def test_compare_tracks_or_refuses_per_method(tmp_path: Path) -> None:
+def test_compare_tracks_per_method(tmp_path: Path) -> None:
     """compare with a reference: the tracking methods run (the domain on x: θ_r is in the
-    cost only), tube-tvcs is refused naming why (so the verdict is negative, exit 1)."""
+    cost only), the rigid and the time-varying tubes alike."""
     assert main(["compare", str(MOTOR), "--methods", "tube-rigid,tube-tvcs", "--runs", "2",
-                 "--steps", "60", "--reference", "0:1;30:-0.5", "-o", str(tmp_path), "-q"]) == 1
+                 "--steps", "60", "--reference", "0:1;30:-0.5", "-o", str(tmp_path), "-q"]) == 0
     doc = json.loads((tmp_path / "comparison.json").read_text())
-    rigid, tvcs = doc["methods"]["tube-rigid"], doc["methods"]["tube-tvcs"]
-    assert rigid["status"] == "ok" and tvcs["status"] == "refused"
-    assert "origin" in tvcs["reason"]
-    values = rigid["domain"]["support"]["values"]
-    assert values[0] == pytest.approx(2.0) and values[2] == pytest.approx(2.0)  # |angle| ≤ 2
+    for name in ("tube-rigid", "tube-tvcs"):
+        entry = doc["methods"][name]
+        assert entry["status"] == "ok" and entry["infeasible_steps"] == 0, entry["reason"]
+        values = entry["domain"]["support"]["values"]
+        assert values[0] == pytest.approx(2.0, abs=1e-3)  # |angle| ≤ 2
+        assert values[2] == pytest.approx(2.0, abs=1e-3)
 
 
 def test_the_certificate_names_the_setpoints_it_is_about(tmp_path: Path) -> None:

@@ -21,9 +21,9 @@ from umpc_cli.spec.models import METHODS, Spec
 
 TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
-TRACKING = ("tube-rigid", "tube-mayne-langson", "nominal")
 OUTPUT_FEEDBACK = (*TUBES, "nominal")
 """Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py)."""
+TRACKING = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal")
 """Methods that track a setpoint ``reference`` (and a schedule of them)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
@@ -97,11 +97,6 @@ _WHY = {
                     "state do not take an estimate"),
 }
 _TRACKING_WHY = {
-    "tube-tvcs": "its terminal tightening g (3.20) is built on X_f, an RPI set around the "
-                 "origin; an invariant set for tracking with time-varying cross-sections is "
-                 "not implemented",
-    "tube-chisci": "its tightenings S̃_k and X_f are built around the origin; an invariant "
-                   "set for tracking with its cross-sections is not implemented",
     "smpc-ppi": "its probabilistic tightenings and terminal set are built around the "
                 "origin; tracking with them is not implemented",
     "smpc-prs": "its PRS tightening and X_f are built around the origin; tracking with them "

@@ -11,6 +11,14 @@ target of the setpoint in force (:meth:`TrackingDesign.target`)::
 θ_r enters the cost only: the feasible set does not depend on the setpoint, so a change of
 r keeps the shifted plan feasible (recursive feasibility, Limon et al. 2008, Lemma 1), and
 the closed loop converges to the admissible target of r (Theorem 1), inside ``x_s ⊕ S``.
+
+Time-varying cross-sections (tube-tvcs, tube-chisci): the rows are those of (3.24) on the
+predicted state ``x̂_k = A_Kᵏx + Γ_k c``: ``η_iᵀx̂_k + d_iᵀc_k ≤ 1 − f_(k,i)`` and
+``(x̂_N, θ) ∈ Ω_λ ⊖ (F_N × 0)`` (rows ``a_iᵀ(x̂_N, θ) ≤ b_i − g_i``); tube-tvcs keeps
+(3.24c) ``x − z₀ ∈ X_f``, tube-chisci has ``z₀ = x``. The shifted plan with the same θ
+and ``c_N = (M_u − K M_x)θ`` is feasible at the next step for every w ∈ W, since
+``f_(k+1) = f_k + h(W, (A_Kᵏ)ᵀη)`` and Ω_λ is robust PI (so recursive feasibility and
+robust constraint satisfaction hold whatever r does).
 """
 
 from __future__ import annotations
@@ -25,6 +33,7 @@ from umpc_cli.core.controllers.parametric import (
     stage_shift,
 )
 from umpc_cli.core.controllers.tube import PlanMixin, prediction_of, stage_block
+from umpc_cli.core.synthesis.condensed import Prediction
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.synthesis.tracking import Target, TrackingDesign
 
@@ -50,26 +59,15 @@ def tracking_cost(design: Design) -> tuple[np.ndarray, np.ndarray]:
 
 
 def tracking_qp(design: Design, free_start: bool) -> tuple[ParametricQP, np.ndarray, np.ndarray]:
-    """The QP in ``d = ξ`` (free start, rigid tube) or ``d = (c, θ)`` with ``z₀ = x``
-    (nominal), parameter ``p = (x, θ_r)``; returns ``(qp, H, S_θ)`` of :func:`tracking_cost`."""
+    """The QP in ``d = ξ`` (free start: rigid tube, tube-tvcs) or ``d = (c, θ)`` with
+    ``z₀ = x`` (nominal, tube-chisci), parameter ``p = (x, θ_r)``; returns ``(qp, H, S_θ)``
+    of :func:`tracking_cost`."""
     tr: TrackingDesign = design.data["tracking"]
     pred = prediction_of(design)
-    n, N, m, nt = pred.n, pred.N, pred.m, tr.ss.dim
-    nc = N * m
+    n, N, nt = pred.n, pred.N, tr.ss.dim
     H, S_t = tracking_cost(design)
-    st = stage_block(design, pred)  # (N, n_Y, n + Nm) on (z₀, c)
-    zero_t = np.zeros((st.shape[1], nt))
-    Om = tr.Omega
-    OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
-    # rows on ξ = (z₀, c, θ) and their x-dependence
-    blocks = []
-    if free_start:
-        S = design.sets["S"]
-        blocks.append((np.hstack([-S.A, np.zeros((S.n_facets, nc + nt))]), S.b, S.A))
-    blocks += [(np.hstack([st[k], zero_t]), 1.0 - tr.tight, np.zeros((st.shape[1], n)))
-               for k in range(N)]
-    blocks.append((np.hstack([OA_z @ pred.Phi[N], OA_z @ pred.Gamma[N], OA_t]), Om.b,
-                   np.zeros((Om.n_facets, n))))
+    blocks = (_time_varying_blocks if "f" in design.tightening else _stationary_blocks)(
+        design, pred, free_start)
     first = 1 if free_start else 0
     shift = stage_shift(blocks, first, N)
     G, h, G_x = stack(*blocks)
@@ -83,6 +81,55 @@ def tracking_qp(design: Design, free_start: bool) -> tuple[ParametricQP, np.ndar
     F = np.hstack([2 * Hdz, lin_t[n:]])
     G_p = np.hstack([G_x + G[:, :n], np.zeros((G.shape[0], nt))])
     return ParametricQP(2 * Hd, F, G[:, n:], h, G_p, shift), H, S_t
+
+
+Block = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _stationary_blocks(design: Design, pred: Prediction, free_start: bool) -> list[Block]:
+    """Rows on ``ξ = (z₀, c, θ)`` and their x-dependence: ``x − z₀ ∈ S`` (free start), the
+    stage rows ``≤ 1 − t_i`` on ``(z_k, v_k)`` and ``(z_N, θ) ∈ Ω_λ``."""
+    tr: TrackingDesign = design.data["tracking"]
+    n, N, nt = pred.n, pred.N, tr.ss.dim
+    st = stage_block(design, pred)  # (N, n_Y, n + Nm) on (z₀, c)
+    zero_t = np.zeros((st.shape[1], nt))
+    Om = tr.Omega
+    OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
+    blocks = []
+    if free_start:
+        S = design.sets["S"]
+        blocks.append((np.hstack([-S.A, np.zeros((S.n_facets, N * pred.m + nt))]), S.b, S.A))
+    blocks += [(np.hstack([st[k], zero_t]), 1.0 - tr.tight, np.zeros((st.shape[1], n)))
+               for k in range(N)]
+    blocks.append((np.hstack([OA_z @ pred.Phi[N], OA_z @ pred.Gamma[N], OA_t]), Om.b,
+                   np.zeros((Om.n_facets, n))))
+    return blocks
+
+
+def _time_varying_blocks(design: Design, pred: Prediction, free_start: bool) -> list[Block]:
+    """The rows of (3.24) with θ (module docstring): (3.24c) ``r_iᵀ(x − z₀) ≤ 1`` (free
+    start), ``η_iᵀx̂_k + d_iᵀc_k ≤ 1 − f_(k,i)`` and ``a_iᵀ(x̂_N, θ) ≤ b_i − g_i``; the
+    z₀ columns of the stage and terminal rows are 0 (x̂ does not depend on the split)."""
+    tr: TrackingDesign = design.data["tracking"]
+    n, N, nt = pred.n, pred.N, tr.ss.dim
+    nd = n + N * pred.m + nt
+    eta, f = design.data["eta"], design.tightening["f"]
+    st = stage_block(design, pred)
+    zero_t = np.zeros((st.shape[1], nt))
+    blocks = []
+    if free_start:
+        r = design.sets["X_f"].A
+        blocks.append((np.hstack([-r, np.zeros((r.shape[0], nd - n))]), np.ones(r.shape[0]),
+                       r))
+    for k in range(N):
+        AKk = pred.Phi[k]
+        Gk = st[k] - np.hstack([eta @ AKk, np.zeros((eta.shape[0], N * pred.m))])
+        blocks.append((np.hstack([Gk, zero_t]), 1.0 - f[k], eta @ AKk))
+    Om = tr.Omega
+    OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
+    blocks.append((np.hstack([np.zeros((Om.n_facets, n)), OA_z @ pred.Gamma[N], OA_t]),
+                   Om.b - tr.g, OA_z @ pred.Phi[N]))
+    return blocks
 
 
 class TrackingController(PlanMixin, ParametricController):
@@ -158,3 +205,16 @@ class MayneLangsonTracking(TrackingController):
 
     def remember(self, idx: np.ndarray, Z0: np.ndarray, C: np.ndarray) -> None:
         self.z0[idx] = Z0 @ self.A_K.T + C[:, : self.m] @ self.B.T
+
+
+class TVCSTracking(TrackingController):
+    """tube-tvcs for tracking: ``d = (z₀, c, θ)``, the rows of (3.24) with Ω_λ ⊖ F_N for
+    the terminal set, the law (3.34) ``u = c₀ + K x``."""
+
+
+class ChisciTracking(TrackingController):
+    """tube-chisci ([11]) for tracking: ``z₀ = x``, rows tightened by ``f_(k,i)``, Ω_λ ⊖ F_N
+    terminal; the cost is Limon et al.'s (deviation from the artificial steady state plus
+    the offset cost) in place of ``Σ μᵀΨμ``, which measures the deviation from the origin."""
+
+    free_start = False

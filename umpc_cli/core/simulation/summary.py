@@ -258,6 +258,8 @@ def cost_decrease_check(design: Design, res: ClosedLoopResult, tol: float = 1e-6
     """(3.39): ``V(x_{k+1}) ≤ V(x_k) − (z₀ᵀQz₀ + v₀ᵀRv₀)`` along every trajectory."""
     if res.z is None or not np.isfinite(res.value).any():
         return None
+    if "tracking" in design.data:
+        return tracking_cost_check(design, res, tol)
     p = design.problem
     V = res.value
     z0 = res.z
@@ -270,6 +272,28 @@ def cost_decrease_check(design: Design, res: ClosedLoopResult, tol: float = 1e-6
     return {"name": "cost decrease (3.39) along every trajectory",
             "ok": bool(worst <= tol), "value": worst,
             "detail": f"max_k [V(x_k+1) − V(x_k) + ‖z₀‖²_Q + ‖v₀‖²_R]/(1+V) = {worst:.3g}"}
+
+
+def tracking_cost_check(design: Design, res: ClosedLoopResult, tol: float = 1e-6
+                        ) -> dict[str, Any]:
+    """MPC for tracking (Limon et al. 2008, proof of Theorem 1): while r is constant,
+    ``V(x_{k+1}) ≤ V(x_k) − ℓ(z₀ − x_s*, v₀ − u_s*) ≤ V(x_k)`` (the shifted plan with the
+    same artificial steady state); checked on every step pair inside one piece of the
+    schedule (the value jumps where r changes: θ_r enters the cost)."""
+    V = res.value
+    T = V.shape[1]
+    same = np.ones(T - 1, dtype=bool)
+    for step, _ in design.problem.reference.schedule:
+        if 0 < step < T:
+            same[step - 1] = False
+    lhs = (V[:, 1:] - V[:, :-1])[:, same]
+    scale = 1.0 + np.abs(V[:, :-1][:, same])
+    ok = np.isfinite(lhs)
+    worst = float(np.max(np.where(ok, lhs / scale, -np.inf))) if ok.any() else 0.0
+    return {"name": "tracking cost non-increasing while r is constant (Limon et al. 2008)",
+            "ok": bool(worst <= tol), "value": worst,
+            "detail": f"max over steps inside a piece of [V(x_k+1) − V(x_k)]/(1+V) = "
+                      f"{worst:.3g}"}
 
 
 def error_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, Any] | None:

@@ -12,6 +12,12 @@ robust tube version J. Process Control 20, 2010), on the constraints a method ti
   ``(z, θ)⁺ = [[A_K, B(M_u − K M_x)], [0, I]] (z, θ)`` (the terminal law
   ``v = K(z − M_x θ) + M_u θ``) in the tightened stage set and the λ-admissible θ;
   finitely determined because λ < 1 (Gilbert & Tan 1991), certified by LP.
+* Time-varying cross-sections (tube-tvcs, tube-chisci: stage tightenings ``f_(k,i)`` of
+  (3.18)): the steady states are tightened by the limiting cross-section,
+  ``t_i = h(F, η_i) ≥ lim_k f_(k,i)`` (F ⊇ F_∞ the ε-outer minimal RPI set), and ``Ω_λ`` is
+  the maximal *robust* PI set of ``(x, θ)⁺ = A_aug (x, θ) + (w, 0)`` in the untightened
+  stage set (the role X_f of Assumption 3.3 plays for regulation), its terminal tightening
+  ``g_i = Σ_{j<N} h(W, (A_Kʲ)ᵀ a_i^x)`` the analogue of (3.20).
 """
 
 from __future__ import annotations
@@ -22,6 +28,7 @@ import numpy as np
 from scipy.linalg import null_space
 
 from umpc_cli.core.problem import Problem, StageConstraints
+from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
 from umpc_cli.core.solvers.qp import DenseQP
@@ -154,7 +161,8 @@ class TrackingSet:
 
 
 def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: np.ndarray,
-                 ss: SteadyStates, Theta: HPolytope, name: str = "Omega_t") -> TrackingSet:
+                 ss: SteadyStates, Theta: HPolytope, name: str = "Omega_t",
+                 W: ConvexSet | None = None) -> TrackingSet:
     """The invariant set for tracking ``Ω_λ`` (Limon et al. 2008, §3; 2010, §4).
 
     Rows on ``ξ = (z, θ)`` under ``v = K_f z + (M_u − K_f M_x) θ``: the tightened stage rows
@@ -165,6 +173,10 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
     otherwise tighten the Θ rows at every step and never stop). Certified by fresh LPs:
     the PI margin of every stage-family facet and the margin of every tightened stage row
     over Ω (both ≥ 0); the Θ facets' PI margin is 0 by the identity above.
+
+    With ``W`` (time-varying tubes) Ω is robust PI for ``ξ⁺ = A_aug ξ + (w, 0)``: the row
+    ``s_iᵀA_augʲ`` is tightened by ``Σ_{l<j} h(W, (s_iᵀA_augˡ)_x)`` (Kolmanovsky & Gilbert
+    1998) and the PI margin includes ``h(W, a_x)`` for every facet ``a``.
 
     Raises
     ------
@@ -181,13 +193,15 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
     budget = int(problem.options.get("max_iterations", 200))
     Omega, iterations = _stage_iteration(A_aug, stage, cap * (1.0 - ROOM), theta_rows,
                                          Theta.b, budget, problem.tolerances, name,
-                                         problem.budget.tick)
+                                         problem.budget.tick, W, n)
     moving = ~np.all(Omega.A[:, :n] == 0.0, axis=1)
     pi = 0.0
     if moving.any():
         sub = HPolytope(Omega.A[moving], Omega.b[moving])
         lp = PolytopeLP(Omega.A, Omega.b)
         reach = lp.support_upper(sub.A @ A_aug, what="Omega_t certificate")
+        if W is not None:
+            reach = reach + W.support(sub.A[:, :n])
         pi = float(np.min(sub.b - reach))
     inside = float(np.min(cap - PolytopeLP(Omega.A, Omega.b).support_upper(
         stage, what="Omega_t containment")))
@@ -196,9 +210,12 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
 
 def _stage_iteration(A: np.ndarray, H: np.ndarray, h: np.ndarray, F: np.ndarray,
                      f: np.ndarray, max_iter: int, tol, name: str,  # noqa: ANN001
-                     progress) -> tuple[HPolytope, int]:  # noqa: ANN001
-    """``{ξ : Fξ ≤ f, H Aʲ ξ ≤ h − jδ, j = 0, 1, …}`` until every new row is implied (one LP
-    per row over the rows kept so far; dropped rows stay implied as the iterates shrink).
+                     progress, W: ConvexSet | None = None,  # noqa: ANN001
+                     n: int = 0) -> tuple[HPolytope, int]:
+    """``{ξ : Fξ ≤ f, H Aʲ ξ ≤ h − t_j − jδ, j = 0, 1, …}`` until every new row is implied
+    (one LP per row over the rows kept so far; dropped rows stay implied as the iterates
+    shrink). ``t_j = 0`` without ``W``; with it ``t_j = Σ_{l<j} h(W, (H Aˡ)[:, :n])``, the
+    disturbance entering the first n coordinates.
 
     ``δ =`` :data:`STEP_ROOM`: row j's successor is row j + 1, kept with a right-hand side
     smaller by δ or dropped as implied by it, so every PI margin is ≥ δ in exact arithmetic
@@ -206,11 +223,14 @@ def _stage_iteration(A: np.ndarray, H: np.ndarray, h: np.ndarray, F: np.ndarray,
     lp = PolytopeLP(np.vstack([F, H]), np.concatenate([f, h]), tol=tol)
     kept_A, kept_b = [F, H], [f, h]
     M = np.eye(A.shape[0])
+    spent = np.zeros(H.shape[0])
     for j in range(1, max_iter + 1):
         if progress is not None:
             progress(f"{name}: iteration {j} of at most {max_iter}")
+        if W is not None:
+            spent = spent + W.support((H @ M)[:, :n])
         M = M @ A
-        rows, rhs = H @ M, h - j * STEP_ROOM
+        rows, rhs = H @ M, h - spent - j * STEP_ROOM
         values, statuses = lp.maximize_many(rows)
         new = []
         for i, (value, st) in enumerate(zip(values, statuses, strict=True)):
@@ -262,7 +282,8 @@ so the artificial steady state moves to the target as fast as the constraints al
 @dataclass(frozen=True, eq=False)
 class TrackingDesign:
     """What the tracking controller needs: steady states, Θ_λ, Ω_λ, the offset weight T,
-    the tightening ``t_i`` of the stage rows and the terminal gain."""
+    the tightening ``t_i`` of the stage rows, the terminal gain and the tightening ``g`` of
+    Ω_λ's rows in the online problem (0 but for the time-varying tubes)."""
 
     ss: SteadyStates
     Theta: HPolytope
@@ -272,6 +293,7 @@ class TrackingDesign:
     K_f: np.ndarray
     checks: list[Check]
     info: dict
+    g: np.ndarray
 
     def target(self, r: np.ndarray) -> Target:
         """The admissible target of setpoint r (:func:`target`)."""
@@ -280,14 +302,42 @@ class TrackingDesign:
 
 def design_tracking(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: np.ndarray,
                     P: np.ndarray) -> TrackingDesign:
-    """Steady states, Θ_λ, Ω_λ (certified) and T for ``problem.reference``."""
+    """Steady states, Θ_λ, Ω_λ (certified) and T for ``problem.reference``; ``tight``: the
+    stationary tightening of the stage rows (``h(S, η_i)``, or 0)."""
     ss = steady_states(problem)
     Theta = admissible_rows(Y, tight, ss)
     ts = tracking_set(problem, Y, tight, K_f, ss, Theta)
+    return _finish(problem, ss, Theta, ts, tight, K_f, P, np.zeros(ts.Omega.n_facets), [])
+
+
+def design_tracking_time_varying(problem: Problem, Y: StageConstraints, limit: np.ndarray,
+                                 K: np.ndarray, P: np.ndarray, W: ConvexSet
+                                 ) -> TrackingDesign:
+    """The same for the time-varying tubes (tube-tvcs, tube-chisci), module docstring:
+    Θ_λ tightened by ``limit`` = ``h(F, η_i)`` (the limiting cross-section), Ω_λ robust PI
+    under w ∈ W in the untightened stage set, and its terminal tightening
+    ``g_i = Σ_{j<N} h(W, (A_Kʲ)ᵀ a_i^x)`` (the analogue of (3.20); must leave ``b_i − g_i > 0``).
+    """
+    from umpc_cli.core.synthesis.common import support_sums, tightening_checks
+
+    ss = steady_states(problem)
+    Theta = admissible_rows(Y, limit, ss)
+    ts = tracking_set(problem, Y, np.zeros(Y.n_rows), K, ss, Theta, W=W)
+    n = problem.n
+    A_K = problem.A + problem.B @ K
+    g = support_sums(A_K, W, ts.Omega.A[:, :n], problem.N)[problem.N]
+    room = tightening_checks("Omega_t terminal tightening nonempty: g_i < b_i", ts.Omega.b - g,
+                             lambda i: f"Omega_t facet {i}")
+    return _finish(problem, ss, Theta, ts, np.zeros(Y.n_rows), K, P, g, [room])
+
+
+def _finish(problem: Problem, ss: SteadyStates, Theta: HPolytope, ts: TrackingSet,
+            tight: np.ndarray, K_f: np.ndarray, P: np.ndarray, g: np.ndarray,
+            extra: list[Check]) -> TrackingDesign:
     T = OFFSET_WEIGHT * (ss.M_x.T @ P @ ss.M_x + ss.M_u.T @ problem.R @ ss.M_u)
     T = 0.5 * (T + T.T)
-    checks = tracking_checks(ts, Theta, ss)
+    checks = tracking_checks(ts, Theta, ss) + extra
     info = {"facets": ts.Omega.n_facets, "certified_margin": ts.pi_margin,
             "containment_margin": ts.containment, "iterations": ts.iterations,
             "lambda": LAMBDA, "steady_state_dim": ss.dim}
-    return TrackingDesign(ss, Theta, ts.Omega, T, tight, K_f, checks, info)
+    return TrackingDesign(ss, Theta, ts.Omega, T, tight, K_f, checks, info, g)

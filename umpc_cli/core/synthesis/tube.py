@@ -315,15 +315,31 @@ def design_time_varying(problem: Problem, method: str, qp_size: QPSize) -> Desig
     sets = {"X_f": tube.X_f, "X_O": base.X_O}
     sets_info = {"X_f": {"facets": tube.X_f.n_facets, "certified_margin": tube.margin},
                  "X_O": dict(base.X_O_info)}
+    checks = base.checks + tube.checks
+    data = {"eta": base.eta, "Y": base.Y}
+    size = qp_size(tube.X_f.n_facets, base.Y.n_rows)
+    if problem.reference is not None:  # Limon et al. (2010) with the cross-sections of (3.18)
+        from umpc_cli.core.synthesis.tracking import design_tracking_time_varying
+
+        with timer("Omega_t (invariant set for tracking)"):
+            tr = design_tracking_time_varying(problem, base.Y, base.mrpi.set.support(base.eta),
+                                              base.gains.K, base.gains.P, base.W)
+        checks += tr.checks
+        raise_on_failure(checks, method)
+        sets["Omega_t"] = tr.Omega
+        sets_info["Omega_t"] = tr.info
+        data["tracking"] = tr
+        size["variables"] += tr.ss.dim
+        size["inequalities"] += tr.Omega.n_facets - tube.X_f.n_facets
     return Design(
         method=method, problem=problem, K=base.gains.K, P=base.gains.P, K_f=None,
         sets=sets, tightening={"f": tube.f, "g": tube.g},
-        checks=base.checks + tube.checks, qp_size=qp_size(tube.X_f.n_facets, base.Y.n_rows),
+        checks=checks, qp_size=size,
         timings_s=timer.timings, sets_info=sets_info,
         info={"X_f_iterations": tube.iterations, "X_f_facets": tube.X_f.n_facets,
               "mrpi_s": base.mrpi.s, "mrpi_alpha": base.mrpi.alpha,
               "mrpi_epsilon": base.mrpi.epsilon},
-        data={"eta": base.eta, "Y": base.Y},
+        data=data,
     )
 
 

@@ -4,12 +4,17 @@ terminal ``r_iᵀz_N ≤ 1 − g_i``."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FixedInitialState, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
+
+if TYPE_CHECKING:
+    from umpc_cli.core.controllers.tracking import ChisciTracking
 
 
 def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
@@ -39,4 +44,13 @@ class TubeChisci(FixedInitialState):
         super().__init__(design, qp)
 
 
-register_controller("tube-chisci")(TubeChisci)
+def controller(design: Design) -> TubeChisci | ChisciTracking:
+    """The regulator, or MPC for tracking when the problem has a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import ChisciTracking
+
+        return ChisciTracking(design)
+    return TubeChisci(design)
+
+
+register_controller("tube-chisci")(controller)

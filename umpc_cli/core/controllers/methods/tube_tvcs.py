@@ -8,12 +8,17 @@ read ``η_iᵀ(A_Kᵏx + Γ_k c) + d_iᵀc_k ≤ 1 − f_(k,i)`` (z₀ cancels: 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
 from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of, stage_block
 from umpc_cli.core.synthesis.registry import Design
+
+if TYPE_CHECKING:
+    from umpc_cli.core.controllers.tracking import TVCSTracking
 
 
 def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
@@ -45,4 +50,13 @@ class TubeTVCS(FreeInitialState):
         super().__init__(design, qp)
 
 
-register_controller("tube-tvcs")(TubeTVCS)
+def controller(design: Design) -> TubeTVCS | TVCSTracking:
+    """The regulator, or MPC for tracking when the problem has a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import TVCSTracking
+
+        return TVCSTracking(design)
+    return TubeTVCS(design)
+
+
+register_controller("tube-tvcs")(controller)
