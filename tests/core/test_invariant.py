@@ -37,10 +37,12 @@ def same_set(P: HPolytope, Q: HPolytope, count: int = 72, inner: float = 0.0) ->
 
 
 def strictly_certified(res, A_K, W) -> None:  # noqa: ANN001
-    """max_rpi's own certificate is the independent one, and its margin is ≥ 0 (no tol)."""
+    """max_rpi's own certificate (weak-duality bounds, the iteration's multipliers as
+    hints) is ≥ 0 (no tol) and never above the fresh one's margins (both are lower
+    bounds of the true margins; the fresh LPs' are the tight ones)."""
     cert = certify_rpi(A_K, res.set, W)
-    np.testing.assert_allclose(res.certificate.margins, cert.margins, atol=1e-12)
-    assert cert.worst >= 0.0
+    assert np.all(res.certificate.margins <= cert.margins + 1e-12)
+    assert res.certificate.worst >= 0.0 and cert.worst >= 0.0
 
 
 # --- maximal RPI ----------------------------------------------------------------------------
@@ -307,8 +309,8 @@ def test_max_rpi_reports_each_iteration_to_progress() -> None:
     A_K = np.array([[0.0, 1.0], [0.0, 0.0]])
     seen: list[str] = []
     res = max_rpi(A_K, box([-1, -10], [1, 10]), W_EX31, name="Ω", progress=seen.append)
-    # the plain iteration (2 steps) and the δ-tightened rerun (2 steps)
-    assert res.tightened > 0 and len(seen) == 2 * res.iterations
+    # one pass: step 1 keeps a row, so the iteration is δ-tightened from step 1 on
+    assert res.tightened > 0 and len(seen) == res.iterations
     assert seen[0] == "Ω: iteration 1 of at most 200, 4 rows"
     assert seen[1] == "Ω: iteration 2 of at most 200, 6 rows"  # |x₂| ≤ 0.9 kept
 
@@ -441,11 +443,24 @@ def test_default_names_and_budget_in_messages() -> None:
         max_rpi(0.5 * np.eye(2), box([-1, -1], [1, 1]), Box([-0.6, -0.6], [0.6, 0.6]))
 
 
-def test_progress_hears_both_passes() -> None:
+def test_progress_hears_the_rerun_of_an_x0_rpi_without_room() -> None:
+    """X_0 found RPI at step 1 but with a margin (5·10⁻¹⁰·10) below the room: the only
+    case iterated twice, and progress hears both passes."""
+    seen: list[str] = []
+    w = 10 - 5e-10
+    with pytest.raises(EmptySetError):
+        max_rpi(np.zeros((2, 2)), box([-10, -10], [10, 10]), Box([-w, -w], [w, w]),
+                name="Ω", progress=seen.append)
+    assert seen == ["Ω: iteration 1 of at most 200, 4 rows"] * 2
+
+
+def test_one_pass_when_step_1_keeps_a_row() -> None:
+    """Margin exactly 0 (a kept successor): δ-tightened from step 1 on, without a rerun —
+    step 1's LPs serve the decision; the set is the hand answer shrunk by ≤ 2δ."""
     seen: list[str] = []
     res = max_rpi(NILPOTENT, box([-1, -10], [1, 10]), W_EX31, name="Ω", progress=seen.append)
-    assert res.tightened > 0  # margin exactly 0: the δ-tightened second pass ran
-    assert seen[2] == "Ω: iteration 1 of at most 200, 4 rows"
+    assert res.tightened > 0 and len(seen) == res.iterations == 2
+    same_set(res.set, box([-1, -0.9], [1, 0.9]), inner=2 * res.tightened)
 
 
 def test_max_rpi_empty_names_the_worst_row() -> None:
@@ -580,3 +595,67 @@ def test_unique_directions_two_across_the_cut_merge_into_one() -> None:
     a = np.pi - 1e-4
     U = _unique_directions(np.array([[np.cos(a), np.sin(a)], [np.cos(-a), np.sin(-a)]]))
     assert len(U) == 1
+
+
+# --- the certificate from the iteration's multipliers -----------------------------------------
+
+SLANTED = (np.array([[0.6, 0.3, 0.0], [-0.2, 0.5, 0.1], [0.0, 0.4, -0.3]]),
+           HPolytope(np.vstack([np.eye(3), -np.eye(3), [[1.0, 1.0, 1.0]], [[1.0, -2.0, 0.5]]]),
+                     np.array([1.0, 1, 1, 1, 1, 1, 1.2, 1.5])),
+           Box(-0.05 * np.ones(3), 0.05 * np.ones(3)))
+
+
+def _hinted_run():  # noqa: ANN202
+    from umpc_cli.core.sets.invariant import _iterate
+    from umpc_cli.core.tolerances import DEFAULT_TOLERANCES
+
+    A_K, X0, W = SLANTED
+    return _iterate(A_K, X0, W, 200, DEFAULT_TOLERANCES, "X_f", 2e-7)
+
+
+def test_hinted_certificate_needs_few_lps_and_is_below_the_fresh_one() -> None:
+    """max_rpi's certificate takes the multipliers its iteration found (a kept successor's
+    own row, the LP duals that found a successor implied): most facets need no LP, and
+    each margin is a weak-duality lower bound, never above the fresh LPs' margin."""
+    A_K, _, W = SLANTED
+    run = _hinted_run()
+    hinted = certify_rpi(A_K, run.set, W, hints=run.hints)
+    fresh = certify_rpi(A_K, run.set, W)
+    assert hinted.fresh_lps < run.set.n_facets // 2
+    assert fresh.fresh_lps == run.set.n_facets
+    assert hinted.worst >= 0.0
+    assert np.all(hinted.margins <= fresh.margins + 1e-12)
+    np.testing.assert_allclose(hinted.worst, fresh.worst, atol=1e-12)
+
+
+def test_hinted_certificate_of_a_shrunk_facet_fails() -> None:
+    """With the same hints, each tight facet shrunk by 1 % is refused: the hints only
+    propose multipliers, the bound is over the certified set's own rows."""
+    A_K, _, W = SLANTED
+    run = _hinted_run()
+    cert = certify_rpi(A_K, run.set, W, hints=run.hints)
+    tight = np.flatnonzero(cert.margins < 1e-6)
+    assert tight.size > 0
+    for i in tight:
+        b = run.set.b.copy()
+        b[i] *= 0.99
+        shrunk = HPolytope(run.set.A, b)
+        assert certify_rpi(A_K, shrunk, W, hints=run.hints).worst < -1e-4
+        assert certify_rpi(A_K, shrunk, W).worst < -1e-4
+
+
+def test_hinted_certificate_with_wrong_multipliers_is_still_a_lower_bound() -> None:
+    """Hints of random multipliers (and the box of another set) change which bound is
+    found, never its soundness: every margin stays ≤ the fresh one."""
+    from umpc_cli.core.sets.invariant import Hints
+
+    A_K, _, W = SLANTED
+    run = _hinted_run()
+    rng = np.random.default_rng(3)
+    k = run.hints.rows.shape[0]
+    duals = {r: (np.arange(k), rng.uniform(0.0, 2.0, k)) for r in range(k)}
+    lo, up = run.hints.box
+    wrong = Hints(run.hints.rows, (lo, up), duals)
+    fresh = certify_rpi(A_K, run.set, W)
+    cert = certify_rpi(A_K, run.set, W, hints=wrong)
+    assert np.all(cert.margins <= fresh.margins + 1e-12)

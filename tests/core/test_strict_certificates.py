@@ -20,7 +20,7 @@ THESIS = Path(__file__).resolve().parents[2] / "configs" / "thesis"
 @pytest.mark.parametrize("config", ["ch3_ex1_double_integrator", "ch3_ex2_ac9"])
 def test_x_f_is_strictly_rpi(config: str) -> None:
     """The claimed X_f passes a fresh certificate with every facet margin ≥ 0 (AC9 needs
-    max_rpi's δ-tightened rerun: its plain iteration leaves a margin of −4.5e-13)."""
+    max_rpi's δ-tightening: its plain iteration leaves a margin of −4.5e-13)."""
     d = design_function("tube-tvcs")(load_problem(THESIS / f"{config}.yaml"))
     A_K = d.problem.A + d.problem.B @ d.K
     cert = certify_rpi(A_K, d.sets["X_f"], d.problem.W)

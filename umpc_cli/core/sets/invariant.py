@@ -21,7 +21,12 @@ from umpc_cli.core.sets.basic import (
     reachable_set,
 )
 from umpc_cli.core.sets.lp import PolytopeLP
-from umpc_cli.core.sets.polytope import HPolytope, hull_to_hpolytope, remove_redundancy
+from umpc_cli.core.sets.polytope import (
+    HPolytope,
+    axis_box,
+    hull_to_hpolytope,
+    remove_redundancy,
+)
 from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import DEFAULT_TOLERANCES, Tolerances
 from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError, SolverError
@@ -38,6 +43,7 @@ class InvariantSetResult:
     iterations: int
     certificate: RPICertificate | None = None
     tightened: float = 0.0
+    hints: Hints | None = None  # the iteration's multipliers, for certify_rpi (then dropped)
 
 
 def max_rpi(
@@ -56,19 +62,23 @@ def max_rpi(
 
     Iterates ``X_{j+1} = {x : A_K x ∈ X_j ⊖ W} ∩ X_0``, written out as
     ``H A_Kʲ x ≤ h − Σ_{l<j} h(W, (A_Kˡ)ᵀ Hᵀ)``. A new row implied by ``X_j`` (one LP) is
-    dropped at once (it stays implied, since the iterates shrink); when every row of a
-    step is implied, ``X_{j+1} = X_j`` and the set is finitely determined.
+    dropped at once, and its successors are never formed: if ``X_j`` implies ``a x ≤ c``,
+    ``X_{j+1}`` implies ``a A_K x ≤ c − h(W, a)``. When no row of a step is kept,
+    ``X_{j+1} = X_j`` and the set is finitely determined.
 
     Strictly certified (but a set over ``max_facets``, returned as found for the caller to
-    refuse): the result carries the independent certificate
-    (:func:`certify_rpi`, fresh LPs over the set). A row dropped as implied "up to
-    ``τ = tol.containment·max(1, |rhs|)``" may leave a facet margin down to −τ, and a
-    margin of exactly 0 is ±1e-16 after rounding (e.g. rescaling rows); unless every margin
-    is ≥ 1e-10·max(1, |h|) (room for rounding and the certificate's LP error), the
-    iteration is rerun with an extra tightening ``δ = 2 τ_max`` per step (``tightened``):
-    row i's successor is its step-(j+1) row, kept (margin ≥ δ) or dropped as implied up to
-    τ (margin ≥ δ − τ ≥ δ/2), so every margin is then ≥ 0 with room for the certificate's
-    own LP error, at the price of right-hand sides smaller by at most ``j·δ``.
+    refuse): the result carries :func:`certify_rpi`'s certificate, a weak-duality bound per
+    facet from the set's own rows, the iteration's multipliers serving as hints. A row
+    dropped as implied "up to ``τ = tol.containment·max(1, |rhs|)``" may leave a facet
+    margin down to −τ, and a facet whose successor is a facet has a margin of exactly 0
+    (±1e-16 after rounding). So unless step 1 ends the iteration (X_0 is RPI) with every
+    margin ≥ 1e-10·max(1, |h|), an extra tightening ``δ = 2 τ_max`` is subtracted per step
+    from step 1 on (``tightened``; decided on step 1's LPs, which serve both cases — no
+    second pass): row i's successor is its step-(j+1) row, kept (margin ≥ δ) or dropped as
+    implied up to τ (margin ≥ δ − τ ≥ δ/2), so every margin is ≥ 0 with room for rounding
+    and the LP error, at the price of right-hand sides smaller by at most ``j·δ``. Only an
+    X_0 found RPI at step 1 with a margin in (−τ, 1e-10·max(1, |h|)) is iterated again,
+    with δ.
 
     Raises
     ------
@@ -79,69 +89,88 @@ def max_rpi(
         If not finitely determined within ``max_iter`` steps (never returned as a result).
     """
     scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
-    res = _iterate(A_K, X0, W, max_iter, tol, name, 0.0, progress, max_rows)
-    if max_facets is not None and res.set.n_facets > max_facets:
-        return res  # over the caller's budget: refused there, neither certified nor rerun
-    cert = certify_rpi(A_K, res.set, W)
-    if cert.worst >= _ROOM * scale:
-        return replace(res, certificate=cert)
     delta = 2.0 * tol.containment * scale
-    res = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress)
-    return replace(res, certificate=certify_rpi(A_K, res.set, W), tightened=delta)
+    run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows)
+    if max_facets is not None and run.set.n_facets > max_facets:
+        return run  # over the caller's budget: refused there, not certified
+    cert = certify_rpi(A_K, run.set, W, hints=run.hints)
+    if run.tightened == 0.0 and cert.worst < _ROOM * scale:  # X_0 is RPI, without room
+        run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows,
+                       tighten=True)
+        cert = certify_rpi(A_K, run.set, W, hints=run.hints)
+    return replace(run, certificate=cert, hints=None)
+
+
+@dataclass(frozen=True, slots=True)
+class Hints:
+    """Multipliers the iteration of :func:`max_rpi` found, for :func:`certify_rpi`.
+
+    ``rows``: the kept rows in order (X_0's first; the LP of each step had a prefix of them
+    as its rows); ``box``: ``[lo, up]`` ⊇ X_0 ⊇ the set (HiGHS's values), or None;
+    ``duals[r]``: for kept row r whose successor an LP found implied, that LP's row duals
+    ``(indices into rows, values > 0)``. Only hints: a certificate built from them is a
+    weak-duality bound over the certified set's own rows, valid whatever they are."""
+
+    rows: np.ndarray
+    box: tuple[np.ndarray, np.ndarray] | None
+    duals: dict[int, tuple[np.ndarray, np.ndarray]]
 
 
 def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
              tol: Tolerances, name: str, delta: float,
              progress: Callable[[str], None] | None = None,
-             max_rows: int | None = None) -> InvariantSetResult:
-    """The iteration of :func:`max_rpi` with ``δ`` subtracted per step; ``progress`` (from
-    the caller's budget) hears of each iteration; more than ``max_rows`` rows kept is
-    :class:`TooManyRows`."""
+             max_rows: int | None = None, *, tighten: bool | None = None
+             ) -> InvariantSetResult:
+    """The iteration of :func:`max_rpi`, ``δ`` subtracted per step when ``tighten`` (None:
+    when step 1 keeps a row); ``progress`` (from the caller's budget) hears of each
+    iteration; more than ``max_rows`` rows kept is :class:`TooManyRows`."""
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
-    box = _bounding_box(lp, A_K.shape[0])
+    box = _bounding_box(lp, H, h)
     kept_A, kept_b = [H], [h]
+    n_kept = h.size
+    duals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    active = np.arange(h.size)  # rows of X_0 whose latest successor was kept ...
+    owner = np.arange(h.size)  # ... as kept row owner[i]
     M = np.eye(A_K.shape[0])  # A_Kʲ
     shift = np.zeros(h.size)
     for j in range(1, max_iter + 1):
         if progress is not None:
-            progress(f"{name}: iteration {j} of at most {max_iter}, "
-                     f"{sum(len(b) for b in kept_b)} rows")
+            progress(f"{name}: iteration {j} of at most {max_iter}, {n_kept} rows")
         if W is not None:
-            shift = shift + W.support(H @ M)
-        shift = shift + delta
+            shift = shift + W.support(H[active] @ M)
         M = M @ A_K
-        rows, rhs = H @ M, h - shift
-        worst = int(np.argmin(rhs))
-        if rhs[worst] < -tol.feasibility:
-            raise EmptySetError(
-                f"{name} is empty: after {j} step(s) row {worst} of X_0 has right-hand side "
-                f"{rhs[worst]:.4g} < 0, so the minimal RPI set X_O is not inside X_0",
-                check="X_O ⊆ X_0",
-            )
-        implied = np.zeros(rows.shape[0], dtype=bool)
-        if box is not None:  # a row implied by X_0's bounding box needs no LP
-            lo, up = box
-            implied = np.maximum(rows * lo, rows * up).sum(axis=1) <= rhs
-        todo = np.flatnonzero(~implied)
-        values, statuses = lp.maximize_many(rows[todo]) if todo.size else (np.zeros(0), [])
-        new = []
-        for i, value, st in zip(todo, values, statuses, strict=True):
-            if st is SolveStatus.OPTIMAL:
-                if value <= rhs[i] + tol.containment * max(1.0, abs(rhs[i])):
-                    continue
-            elif st not in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
-                raise SolverError(f"{name}: LP at iteration {j} returned {st.value}")
-            new.append(i)
-        if not new:
+        rows = H[active] @ M
+        rhs = h[active] - shift
+        _check_nonempty(rhs, j, active, name, tol)
+        step = 0.0 if tighten is False else delta  # step 1 undecided: LPs serve both
+        implied, values, lams = _implied(lp, rows, rhs - step, box, tol, name, j)
+        if tighten is None:
+            with np.errstate(invalid="ignore"):
+                plain = implied | (values <= _up_to_tau(rhs, tol))
+            tighten = not plain.all()
+            if not tighten:
+                implied, step = plain, 0.0
+        if step:
+            _check_nonempty(rhs - step, j, active, name, tol)
+        shift = shift + step
+        rhs = rhs - step
+        for i in np.flatnonzero(implied):
+            if lams[i] is not None:
+                duals[int(owner[i])] = lams[i]
+        new = np.flatnonzero(~implied)
+        if not new.size:
             P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
-            return InvariantSetResult(P, j)
+            hints = Hints(np.vstack(kept_A), box, duals)
+            return InvariantSetResult(P, j, tightened=delta if tighten else 0.0, hints=hints)
         lp.add_rows(rows[new], rhs[new])
         kept_A.append(rows[new])
         kept_b.append(rhs[new])
-        kept = sum(len(b) for b in kept_b)
-        if max_rows is not None and kept > max_rows:
-            raise TooManyRows(f"{name}: {kept} rows after {j} iterations, more than the "
+        active, owner = active[new], n_kept + np.arange(new.size)
+        shift = shift[new]
+        n_kept += new.size
+        if max_rows is not None and n_kept > max_rows:
+            raise TooManyRows(f"{name}: {n_kept} rows after {j} iterations, more than the "
                               f"{max_rows} asked for", iterations=j)
     raise NotConvergedError(
         f"{name}: the maximal invariant set was not finitely determined within "
@@ -150,10 +179,63 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
     )
 
 
-def _bounding_box(lp: PolytopeLP, n: int) -> tuple[np.ndarray, np.ndarray] | None:
-    """``[lo, up]`` of X_0 by 2n LPs when that pays off (n > 2 and X_0 bounded), else None."""
+def _check_nonempty(rhs: np.ndarray, j: int, active: np.ndarray, name: str,
+                    tol: Tolerances) -> None:
+    worst = int(np.argmin(rhs))
+    if rhs[worst] < -tol.feasibility:
+        raise EmptySetError(
+            f"{name} is empty: after {j} step(s) row {int(active[worst])} of X_0 has "
+            f"right-hand side {rhs[worst]:.4g} < 0, so the minimal RPI set X_O is not "
+            "inside X_0",
+            check="X_O ⊆ X_0",
+        )
+
+
+_Lams = list[tuple[np.ndarray, np.ndarray] | None]
+
+
+def _implied(lp: PolytopeLP, rows: np.ndarray, rhs: np.ndarray,
+             box: tuple[np.ndarray, np.ndarray] | None, tol: Tolerances, name: str, j: int
+             ) -> tuple[np.ndarray, np.ndarray, _Lams]:
+    """Which rows ``rows x ≤ rhs`` the LP's polyhedron implies up to τ: X_0's bounding box
+    first, then one LP each. Also each LP's value (NaN: no LP; inf: unbounded) and its
+    positive row duals ``(indices, values)`` (None: no LP, or the 2-D vertex path)."""
+    implied = np.zeros(rows.shape[0], dtype=bool)
+    if box is not None:  # a row implied by X_0's bounding box needs no LP
+        lo, up = box
+        implied = np.maximum(rows * lo, rows * up).sum(axis=1) <= rhs
+    values = np.full(rows.shape[0], np.nan)
+    lams: _Lams = [None] * rows.shape[0]
+    for i in np.flatnonzero(~implied):
+        r = lp.maximize(rows[i])
+        if r.status is SolveStatus.OPTIMAL:
+            values[i] = r.value
+            if r.row_dual is not None:
+                nz = np.flatnonzero(r.row_dual > 0)
+                lams[i] = (nz, r.row_dual[nz])
+        elif r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+            values[i] = np.inf
+        else:
+            raise SolverError(f"{name}: LP at iteration {j} returned {r.status.value}")
+    with np.errstate(invalid="ignore"):
+        implied |= values <= _up_to_tau(rhs, tol)
+    return implied, values, lams
+
+
+def _up_to_tau(rhs: np.ndarray, tol: Tolerances) -> np.ndarray:
+    return rhs + tol.containment * np.maximum(1.0, np.abs(rhs))
+
+
+def _bounding_box(lp: PolytopeLP, H: np.ndarray, h: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
+    """``[lo, up]`` ⊇ X_0 when that pays off (n > 2 and X_0 bounded), else None: X_0's own
+    rows ``±c eᵢ`` when they bound every coordinate (exact, no LP), else 2n LPs."""
+    n = H.shape[1]
     if n <= 2:
         return None
+    exact = axis_box(H, h)
+    if exact is not None:
+        return exact
     E = np.vstack([np.eye(n), -np.eye(n)])
     values, statuses = lp.maximize_many(E)
     if any(st is not SolveStatus.OPTIMAL for st in statuses):
@@ -329,24 +411,82 @@ def mrpi_outer(
 
 @dataclass(frozen=True, slots=True)
 class RPICertificate:
-    """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ 0."""
+    """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ 0
+    (each a lower bound of the true margin); ``fresh_lps``: how many facets needed an LP."""
 
     margins: np.ndarray
+    fresh_lps: int | None = None
 
     @property
     def worst(self) -> float:
         return float(self.margins.min()) if self.margins.size else 0.0
 
 
-def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None) -> RPICertificate:
-    """Independent RPI check of ``Ω``: one LP per facet over ``x ∈ Ω`` plus ``h(W, a_i)``.
+def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None, *,
+                hints: Hints | None = None) -> RPICertificate:
+    """RPI check of ``Ω``: per facet, ``b_i − h(W, a_i)`` minus a certified upper bound of
+    ``max_{x∈Ω} a_iᵀA_K x``.
 
-    Built from scratch (a fresh LP over Ω), not from the iteration that produced Ω. The
-    reach ``max_{x∈Ω} a_iᵀA_K x`` is the LP's certified upper bound
-    (:meth:`~umpc_cli.core.sets.lp.PolytopeLP.support_upper`: weak duality with the
-    solver's own multipliers), so a margin ≥ 0 holds whatever the solver's accuracy.
+    Every bound is weak duality over Ω's own rows: for any ``μ ≥ 0``,
+    ``yᵀx ≤ μᵀb + max_{x ∈ box} (y − Aᵀμ)ᵀx`` on Ω, so a margin ≥ 0 holds whatever the
+    solver's accuracy and wherever μ came from. With ``hints`` (from :func:`max_rpi`) the
+    multipliers are tried first: ``a_f``'s own row when ``a_iᵀA_K`` is a facet's direction
+    (a successor that was kept) and the LP duals that found the successor implied,
+    mapped onto Ω's facets; the box is X_0's. A facet whose margin so found is below
+    ``1e-10·max(1, |b|)`` gets a fresh LP over Ω
+    (:meth:`~umpc_cli.core.sets.lp.PolytopeLP.support_upper`: the same bound with the
+    solver's own multipliers), as every facet does without hints or a box.
     """
-    lp = PolytopeLP(Omega.A, Omega.b)
-    reach = lp.support_upper(Omega.A @ A_K, what="RPI certificate")
+    Y = Omega.A @ A_K
     dist = W.support(Omega.A) if W is not None else 0.0
-    return RPICertificate(Omega.b - reach - dist)
+    m = Omega.n_facets
+    reach = np.full(m, np.inf)
+    box = None
+    if hints is not None and hints.box is not None and m:
+        lo, up = hints.box
+        pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
+        box = (lo - pad, up + pad)
+        reach = _hinted_reach(Y, Omega, hints, box)
+    scale = max(1.0, float(np.abs(Omega.b).max(initial=0.0)))
+    weak = np.flatnonzero(Omega.b - reach - dist < _ROOM * scale)
+    if weak.size:
+        lp = PolytopeLP(Omega.A, Omega.b)
+        reach[weak] = lp.support_upper(Y[weak], what="RPI certificate", box=box)
+    return RPICertificate(Omega.b - reach - dist, int(weak.size))
+
+
+def _hinted_reach(Y: np.ndarray, Omega: HPolytope, hints: Hints,
+                  box: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The smallest weak-duality bound of ``max_{x∈Ω} y_iᵀx`` over the hinted multipliers."""
+    A, b = Omega.A, Omega.b
+    lo, up = box
+
+    def bound(mu: np.ndarray, y: np.ndarray) -> np.ndarray:  # rows of mu ≥ 0 over Ω's rows
+        r = y - mu @ A
+        return mu @ b + np.maximum(r * lo, r * up).sum(axis=-1)
+
+    norm_A = np.linalg.norm(A, axis=1)
+    unit = A / norm_A[:, None]
+    # a successor kept as a facet: μ = (y_i·a_f / |a_f|²) e_f on the facet most parallel
+    cos = (Y / np.maximum(np.linalg.norm(Y, axis=1), 1e-300)[:, None]) @ unit.T
+    f = np.argmax(cos, axis=1)
+    mu = np.zeros((Y.shape[0], A.shape[0]))
+    mu[np.arange(Y.shape[0]), f] = np.maximum(np.einsum("ij,ij->i", Y, A[f]), 0.0) / norm_A[f]**2
+    reach = bound(mu, Y)
+    # the duals that found a successor implied, over the kept rows → Ω's facets
+    K = hints.rows
+    norm_K = np.linalg.norm(K, axis=1)
+    match = (K / norm_K[:, None]) @ unit.T
+    facet_of = np.where(match.max(axis=1) >= 1.0 - 1e-12, np.argmax(match, axis=1), -1)
+    for r, (idx, lam) in hints.duals.items():
+        i = facet_of[r]
+        if i < 0:
+            continue
+        to = facet_of[idx]
+        ok = to >= 0
+        mu_i = np.zeros(A.shape[0])
+        # y_i = (|a_i| / |k_r|) k_r A_K and k_s = (|k_s| / |a_f|) a_f
+        np.add.at(mu_i, to[ok], lam[ok] * norm_K[idx[ok]] / norm_A[to[ok]])
+        mu_i *= norm_A[i] / norm_K[r]
+        reach[i] = min(reach[i], float(bound(mu_i, Y[i])))
+    return reach

@@ -514,7 +514,8 @@ class PolytopeLP:
             return LPResult(SolveStatus.INACCURATE, None, None, residuals=res)
         return LPResult(SolveStatus.OPTIMAL, x, value, dual, res)
 
-    def support_upper(self, Y: np.ndarray, *, what: str = "support function") -> np.ndarray:
+    def support_upper(self, Y: np.ndarray, *, what: str = "support function",
+                      box: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Certified upper bounds of ``h(P, y)`` for each row ``y`` of ``Y`` (P bounded).
 
         HiGHS path: by weak duality, for any x ∈ P and row duals ``λ ≥ 0`` (negative ones
@@ -522,7 +523,8 @@ class PolytopeLP:
         the box P's bounding box (inflated by 1e-9 relative), so the bound holds whatever
         the solver's accuracy; the larger of it and the primal value is returned (for a P
         unbounded along some ±eᵢ the residual term is left out: λᵀb covers the gap only). 2-D
-        bounded polygons: the vertex maximum (:meth:`support`), exact up to rounding.
+        bounded polygons: the vertex maximum (:meth:`support`), exact up to rounding. A
+        ``box`` ⊇ P given by the caller (inflated already) replaces the 2n LPs of P's own.
 
         Raises
         ------
@@ -534,7 +536,7 @@ class PolytopeLP:
         if V is not None and len(V) and self._vertex_residual(V) <= self.tol.optimality:
             return (Y @ V.T).max(axis=1)
         try:
-            lo, up = self._box(what)
+            lo, up = box if box is not None else self._box(what)
         except SolverError:  # P unbounded along some ±e_i: no box for the residual term
             lo = up = None
         out = np.empty(len(Y))

@@ -208,15 +208,49 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPo
     if m <= 1:
         return Q
     keep = np.ones(m, dtype=bool)
-    lp = _RowLP(Q.A, Q.b, tol)
+    box = axis_box(Q.A, Q.b)
+    if box is not None:  # implied by the box of the rows ±c eᵢ (kept): no LP
+        single = np.count_nonzero(Q.A, axis=1) == 1
+        lo, up = box
+        keep = single | (np.maximum(Q.A * lo, Q.A * up).sum(axis=1) > Q.b)
+    sure = _hit_first(Q) & keep
+    lp = _RowLP(Q.A, np.where(keep, Q.b, np.inf), tol)
     if lp.plp.maximize(np.zeros(Q.dim)).status is SolveStatus.INFEASIBLE:
         raise EmptySetError("polytope is empty", check="nonempty")
-    for i in range(m):
+    for i in np.flatnonzero(keep & ~sure):
         value = lp.max_without(i)
         if value is not None and value <= Q.b[i]:
             keep[i] = False
             lp.drop(i)
     return HPolytope(Q.A[keep], Q.b[keep])
+
+
+def _hit_first(P: HPolytope) -> np.ndarray:
+    """Rows certainly irredundant (b > 0 only, else none): a ray from 0 leaves P through
+    row i alone (the next row is crossed ≥ 1e-9 later), so a point just beyond row i
+    satisfies every other row strictly. Rays along each normal ``a_i`` and along
+    ``H⁻¹a_i`` (``H = Σ a_k a_kᵀ / b_k²``, the barrier's Hessian at 0: the normals seen in
+    P's own metric, which reach the facets of a thin P that plain normals miss)."""
+    m = P.n_facets
+    if m < 2 or not np.all(P.b > 0):
+        return np.zeros(m, dtype=bool)
+    D = [P.A]
+    G = P.A / P.b[:, None]
+    try:
+        D.append(np.linalg.solve(G.T @ G, P.A.T).T)
+    except np.linalg.LinAlgError:
+        pass
+    hit = np.zeros(m, dtype=bool)
+    for rays in D:
+        S = rays @ P.A.T
+        with np.errstate(divide="ignore"):
+            T = np.where(S > 0, P.b[None, :] / np.where(S > 0, S, 1.0), np.inf)
+        first = np.argmin(T, axis=1)
+        t1 = T[np.arange(m), first].copy()
+        T[np.arange(m), first] = np.inf
+        alone = np.isfinite(t1) & (T.min(axis=1) > t1 * (1.0 + 1e-9))
+        hit[first[alone]] = True
+    return hit
 
 
 class _RowLP:
@@ -242,6 +276,23 @@ class _RowLP:
     def drop(self, i: int) -> None:
         self.b[i] = np.inf
         self.plp.set_upper(i, np.inf)
+
+
+def axis_box(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lo, up)`` ⊇ ``{x : A x ≤ b}`` from its rows with one nonzero entry, when they
+    bound every coordinate on both sides (no LP, exact up to one rounding), else None."""
+    A = np.atleast_2d(A)
+    single = np.count_nonzero(A, axis=1) == 1
+    lo, up = np.full(A.shape[1], -np.inf), np.full(A.shape[1], np.inf)
+    for a, v in zip(A[single], b[single], strict=True):
+        i = int(np.flatnonzero(a)[0])
+        if a[i] > 0:
+            up[i] = min(up[i], v / a[i])
+        else:
+            lo[i] = max(lo[i], v / a[i])
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(up))):
+        return None
+    return lo, up
 
 
 def axis_bounds(P: HPolytope, rtol: float = 0.0) -> tuple[np.ndarray, np.ndarray] | None:

@@ -52,11 +52,15 @@ def unit_rows(P: np.ndarray) -> np.ndarray:
 
 def add_new(P: np.ndarray, C: np.ndarray, cos_tol: float = 1e-6) -> np.ndarray:
     """``P`` followed by the rows of ``C`` not (nearly) parallel to a row already kept."""
-    out = list(unit_rows(P))
-    for c in unit_rows(C):
-        if not out or float(np.max(np.asarray(out) @ c)) < 1.0 - cos_tol:
-            out.append(c)
-    return np.asarray(out)
+    P, C = unit_rows(P), unit_rows(C)
+    out = np.empty((P.shape[0] + C.shape[0], P.shape[1] if P.size else C.shape[1]))
+    k = P.shape[0]
+    out[:k] = P
+    for c in C:
+        if not k or float(np.max(out[:k] @ c)) < 1.0 - cos_tol:
+            out[k] = c
+            k += 1
+    return out[:k]
 
 
 def pair_directions(n: int) -> np.ndarray:

@@ -157,10 +157,12 @@ def time_varying_tube(problem: Problem, base: RobustBase, method: str, timer: Ti
                       progress=problem.budget.tick)
     X_f = res.set
     checks = []
-    cert = res.certificate  # independent: fresh LPs over X_f, inside max_rpi
+    cert = res.certificate  # weak duality over X_f's own rows, inside max_rpi
     checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= 0.0,
                         cert.worst, f"worst facet margin {cert.worst:.3g} over {X_f.n_facets} "
-                        "facets (one LP per facet over x ∈ X_f, w ∈ W)"))
+                        "facets (a weak-duality bound per facet over x ∈ X_f, w ∈ W: "
+                        f"{cert.fresh_lps} by a fresh LP, the others by the iteration's "
+                        "multipliers)"))
     checks.append(Check("X_f finitely determined (Assumption 3.4)", True, res.iterations,
                         f"{res.iterations} iterations, {X_f.n_facets} irredundant facets"))
     normalized = np.all(X_f.b > 0)

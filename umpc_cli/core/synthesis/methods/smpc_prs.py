@@ -246,10 +246,12 @@ def design(problem: Problem) -> Design:
     checks.append(Check("X_f nonempty, finitely determined", bool(X_f.b.min() > 0),
                         float(xf.iterations), f"{xf.iterations} iterations, "
                         f"{X_f.n_facets} inequalities"))
-    cert = xf.certificate  # independent: fresh LPs over X_f, inside max_rpi
+    cert = xf.certificate  # weak duality over X_f's own rows, inside max_rpi
     checks.append(Check("X_f robustly positively invariant (certificate)", cert.worst >= 0.0,
                         cert.worst, f"worst facet margin {cert.worst:.3g} over {X_f.n_facets} "
-                        "facets (one LP per facet over x ∈ X_f, w ∈ W); must be ≥ 0"))
+                        "facets (a weak-duality bound per facet over x ∈ X_f, w ∈ W: "
+                        f"{cert.fresh_lps} by a fresh LP, the others by the iteration's "
+                        "multipliers); must be ≥ 0"))
     with timer("tightenings α, β, γ"):
         F_x = support_sums(A_K, W, X.A, N)  # F_x[k, i] = h(F_k, f_i)
         alpha = F_x[1:] - W.support(X.A)[None, :] + h_R[None, :]  # k = 1..N
