@@ -77,6 +77,7 @@ VALUES: dict[str, object] = {
     "controller.options.max_facets": 20,
     "reference": {"r": [1, 0]}, "simulation.reference": [{"step": 0, "r": [1, 0]}],
     "measurement": {"C": [[1, 0]]}, "feedback.L": [[1.0], [0.3]],
+    "feedback.offset_free": {"disturbance_model": "input"},
 }
 
 

@@ -115,6 +115,23 @@ class Measurement:
 
 
 @dataclass(frozen=True, eq=False)
+class DisturbanceModel:
+    """``feedback.offset_free``: integrating disturbances ``d⁺ = d`` entering
+    ``x⁺ = A x + B u + B_d d`` and ``y = C x + C_d d`` (``B_d`` n × n_d, ``C_d`` p × n_d);
+    ``kind``: ``input`` (B_d = B, C_d = 0), ``output`` (B_d = 0, C_d = I) or ``matrices``
+    (:mod:`umpc_cli.core.synthesis.offset_free`)."""
+
+    Bd: np.ndarray
+    Cd: np.ndarray
+    kind: str
+
+    @property
+    def n_d(self) -> int:
+        """Number of integrating disturbances."""
+        return self.Bd.shape[1]
+
+
+@dataclass(frozen=True, eq=False)
 class Problem:
     """Everything a method needs, as arrays and sets; immutable.
 
@@ -170,6 +187,7 @@ class Problem:
     Y_out: HPolytope | None = None  # constraints.output, {y : H_y y ≤ h}
     rate: RateLift | None = None  # input_rate / R_delta: this is the problem of ξ = (x, u_{k−1})
     measurement: Measurement | None = None  # y = C x + v: output feedback; None: x is read
+    offset_free: DisturbanceModel | None = None  # feedback.offset_free (nominal tracking)
 
     @property
     def n(self) -> int:

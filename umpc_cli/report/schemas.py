@@ -335,7 +335,10 @@ class SimulationDoc(Header):
     null without a tube), ``targets`` (the targets
     used, in order), ``error_per_step`` and ``target_error_per_step`` ({mean, max} over
     runs of max_i |y_i − r_i| and of max_i |y_i − y*_i|, k = 0..T−1) and
-    ``infeasible_steps`` (run-steps whose online problem was not solved)."""
+    ``infeasible_steps`` (run-steps whose online problem was not solved), ``steady_offset``
+    ({to_r per tracked output, relative}: the largest steady offset over the pieces, and
+    relative to max(|r_i|, 1)); with ``feedback.offset_free`` the targets are those of the
+    disturbance-free model (the controller's moved targets are per run and step)."""
     mission_success_rate: float = Probability
     """Fraction of runs whose whole trajectory x_1..x_T stayed in the state constraint set
     (and, with ``constraints.mixed`` / ``constraints.output``, whose every pair (x_k, u_k),

@@ -128,6 +128,17 @@ FIELD_DOCS: dict[str, str] = {
                   "measurement only; A − LC must be Schur. Or {poles: [...]}: L placing the "
                   "eigenvalues of A − LC. Default: the steady-state Kalman gain from the "
                   "covariances of w and v.",
+    "Feedback.offset_free": "Offset-free tracking (nominal with reference): the estimator "
+                            "carries integrating disturbances d⁺ = d and the target "
+                            "calculation uses their estimate d̂. Default: absent, no "
+                            "integral action.",
+    "OffsetFree.disturbance_model": "input (B_d = B, C_d = 0: a constant input "
+                                    "disturbance), output (B_d = 0, C_d = I: a constant "
+                                    "output bias) or {Bd, Cd}; rank [[A − I, B_d], [C, C_d]] "
+                                    "must be n + n_d.",
+    "DisturbanceMatrices.Bd": "B_d (n × n_d): how d enters x⁺ = A x + B u + B_d d.",
+    "DisturbanceMatrices.Cd": "C_d (p × n_d): how d enters y = C x + C_d d (p = n: the "
+                              "state is measured).",
     "ObserverPoles.poles": "The eigenvalues of A − LC, real and inside the unit disc, one "
                            "per state. Unit: none.",
     # --- controller

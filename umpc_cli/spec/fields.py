@@ -48,6 +48,8 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     # output feedback (Mayne et al. 2006): the estimation error set E tightens the method's
     # constraints and its disturbance set becomes W̄ = LCE ⊕ LV (core/output_feedback.py)
     "measurement": OUTPUT_FEEDBACK,
+    # offset-free (Maeder et al. 2009): certainty equivalence on (x̂, d̂), nominal only
+    "feedback.offset_free": ("nominal",),
     "feedback.L": OUTPUT_FEEDBACK,
     "cost.P": METHODS,
     "feedback.K": (*TUBES, "nominal", "smpc-ppi", "smpc-prs", "smpc-mwps"),
@@ -96,6 +98,12 @@ _WHY = {
                     "chance constraints, mission-wide sample program or grid DP over the true "
                     "state do not take an estimate"),
 }
+_WHY["feedback.offset_free"] = (
+    "the estimate d̂ moves the steady state and with it the constraints of the online "
+    "problem at every step, so the recursive-feasibility argument of a tube or of a "
+    "probabilistic tightening no longer holds (a robust version needs d̂ in a certified "
+    "set and the constraints tightened by it: not implemented); nominal MPC for tracking "
+    "uses it by certainty equivalence, without a constraint guarantee")
 _TRACKING_WHY = {
     "smpc-ppi": "its probabilistic tightenings and terminal set are built around the "
                 "origin; tracking with them is not implemented",

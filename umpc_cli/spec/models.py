@@ -320,6 +320,21 @@ class ObserverPoles(_Model):
     poles: Vector
 
 
+class DisturbanceMatrices(_Model):
+    """Integrating disturbances given as matrices: ``x⁺ = A x + B u + B_d d``,
+    ``y = C x + C_d d``, ``d⁺ = d``."""
+
+    Bd: Matrix
+    Cd: Matrix
+
+
+class OffsetFree(_Model):
+    """Offset-free tracking: the estimator carries integrating disturbances and the target
+    calculation uses their estimate (Pannocchia & Rawlings 2003; Maeder et al. 2009)."""
+
+    disturbance_model: Literal["input", "output"] | DisturbanceMatrices
+
+
 class Feedback(_Model):
     """Tube feedback ``u = v + K(x − z)``, terminal feedback ``K_f`` and, with
     ``measurement``, the observer gain ``L`` of ``x̂⁺ = A x̂ + B u + L (y − C x̂)`` (default:
@@ -328,6 +343,7 @@ class Feedback(_Model):
     K: MatrixOrLqr = "lqr"
     K_f: MatrixOrLqr = "lqr"
     L: Matrix | ObserverPoles | None = None
+    offset_free: OffsetFree | None = None
 
 
 # --- controller options: one model per block ---------------------------------------------

@@ -120,6 +120,7 @@ def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Iss
     _check_rate(c, spec, n, m)
     _check_disturbance(c, spec, n)
     _check_measurement(c, spec, n)
+    _check_offset_free(c, spec, n)
     _check_labels(c, spec, n, m)
     _check_reference(c, spec, n)
     opts = spec.controller.options
@@ -473,6 +474,35 @@ def _check_measurement(c: _Collector, spec: Spec, n: int) -> None:
     if noise.distribution is not None:
         _check_distribution(c, "measurement.noise.distribution", noise.distribution,
                             noise.set, q, dim_name, set_name="measurement.noise.set")
+
+
+def _check_offset_free(c: _Collector, spec: Spec, n: int) -> None:
+    """``feedback.offset_free``: a setpoint to be offset-free about (``reference``), the
+    state measured (``measurement`` is not combined with it in this build), no rate lift,
+    and given ``{Bd, Cd}`` of shapes n × n_d and n × n_d (y = x: p = n). The detectability
+    condition is checked on the discrete A by
+    :func:`umpc_cli.spec.to_problem.offset_free_of`."""
+    of = spec.feedback.offset_free
+    if of is None:
+        return
+    if spec.reference is None and spec.simulation.reference is None:
+        c.add("feedback.offset_free", "offset-free action needs a setpoint: reference: {r} "
+              "(r = 0 for regulation); the offset is measured from it")
+    if spec.measurement is not None:
+        c.add("feedback.offset_free", "offset-free tracking with measurement is not "
+              "implemented in this build: without measurement the estimator of (x, d) reads "
+              "y = x (C = I); remove measurement or offset_free")
+    if rate_augmented(spec):
+        c.add("feedback.offset_free", f"offset-free tracking with a rate limit is not "
+              f"implemented: {_AUGMENTED}; remove constraints.input_rate / cost.R_delta")
+    model = of.disturbance_model
+    if isinstance(model, str):
+        return
+    Bd, Cd = _arr(model.Bd), _arr(model.Cd)
+    if c.shape("feedback.offset_free.disturbance_model.Bd", Bd, n, None,
+               f" (B_d is n×n_d, n = {n})"):
+        c.shape("feedback.offset_free.disturbance_model.Cd", Cd, n, Bd.shape[1],
+                f" (C_d is p×n_d with p = n = {n}, the state measured, n_d = {Bd.shape[1]})")
 
 
 def _contains_origin(S: SetSpec) -> bool:

@@ -390,7 +390,7 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         return None if isinstance(v, str) else np.array(v)
 
     sim = spec.simulation
-    return Problem(
+    problem = Problem(
         name=spec.name,
         A=A,
         B=B,
@@ -426,6 +426,42 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         Y_out=Y_out,
         measurement=measurement,
     )
+    return offset_free_of(loaded, problem)
+
+
+def offset_free_of(loaded: LoadedSpec, problem: Problem) -> Problem:
+    """``feedback.offset_free`` as the core's :class:`DisturbanceModel` on ``problem``, its
+    detectability condition and steady shift checked (exit 2 naming the field).
+
+    Raises
+    ------
+    SpecError
+        ``rank [[A − I, B_d], [C, C_d]] < n + n_d``, n_d > p, no steady state under some d, or
+        a tracked output that is not measured.
+    """
+    spec = loaded.spec.feedback.offset_free
+    if spec is None:
+        return problem
+    from dataclasses import replace
+
+    from umpc_cli.core.synthesis import offset_free as of
+    from umpc_cli.core.synthesis.tracking import tracked_outputs  # scipy: only when asked
+    from umpc_cli.errors import AssumptionError
+    model = spec.disturbance_model
+    A, B, C = problem.A, problem.B, np.eye(problem.n)  # the state is measured: y = x
+    if isinstance(model, str):
+        dm = of.disturbance_model(model, A, B, C)
+    else:
+        dm = of.disturbance_model(None, A, B, C, np.array(model.Bd, dtype=float),
+                                  np.array(model.Cd, dtype=float))
+    try:
+        of.check_offset_free(A, C, dm)
+        if problem.reference is not None:
+            of.steady_shift(A, B, dm, C, *tracked_outputs(problem))
+    except AssumptionError as exc:
+        raise SpecError([loaded.issue("feedback.offset_free.disturbance_model", exc.message)],
+                        loaded.source) from None
+    return replace(problem, offset_free=dm)
 
 
 def measurement_of(loaded: LoadedSpec, A: np.ndarray) -> Measurement | None:

@@ -16,7 +16,8 @@ admissible steady output the controller steers to (the target calculation of
   (S for the rigid tubes, the limiting cross-section ``X_O ⊇ F_∞`` for the time-varying
   ones; 0 for nominal, which guarantees no band). A run that is "unsettled" at 2 % but
   settled here is inside the irreducible disturbance band, not failing to converge.
-* **Steady offset**: ``|mean(y_i) − r_i|`` (and ``− y*_i``) over the last
+* **Steady offset** (per piece; ``steady_offset``: the largest over pieces, also relative to
+  ``max(|r_i|, 1)``): ``|mean(y_i) − r_i|`` (and ``− y*_i``) over the last
   :data:`TAIL_FRACTION` of the piece, the largest over runs.
 """
 
@@ -136,7 +137,18 @@ def tracking_summary(design: Design, x: np.ndarray, u: np.ndarray, status: np.nd
         "target_error_per_step": {"mean": terr.mean(axis=0).tolist(),
                                   "max": terr.max(axis=0).tolist()},
         "infeasible_steps": int((status != optimal).sum()),
+        "steady_offset": steady_offset(pieces),
     }
+
+
+def steady_offset(pieces: list[dict]) -> dict:
+    """The largest steady offset to r over the pieces: ``to_r`` per tracked output and
+    ``relative``, max over pieces and outputs of ``|mean y_i − r_i| / max(|r_i|, 1)``
+    (relative to the setpoint, absolute below 1 unit)."""
+    to_r = np.max([p["offset"]["to_r"] for p in pieces], axis=0)
+    rel = max(float(np.max(np.asarray(p["offset"]["to_r"])
+                           / np.maximum(np.abs(np.asarray(p["r"])), 1.0))) for p in pieces)
+    return {"to_r": to_r.tolist(), "relative": rel}
 
 
 def _settling(k: np.ndarray) -> dict:

@@ -26,6 +26,10 @@ class NominalMPC(FixedInitialState):
 
 def controller(design: Design) -> NominalMPC | NominalTracking:
     """The regulator, or MPC for tracking when the problem has a reference."""
+    if "offset_free" in design.data:
+        from umpc_cli.core.controllers.offset_free import OffsetFreeTracking
+
+        return OffsetFreeTracking(design)
     if "tracking" in design.data:
         from umpc_cli.core.controllers.tracking import NominalTracking
 

@@ -40,6 +40,14 @@ def design(problem: Problem) -> Design:
         size = {"variables": (N + 1) * n + N * m + tr.ss.dim, "equalities": (N + 1) * n,
                 "inequalities": tr.Omega.n_facets + N * Y.n_rows}
         info = {"Omega_t_iterations": tr.info["iterations"]}
+        if problem.offset_free is not None:  # Maeder et al. (2009): the estimate d̂
+            from umpc_cli.core.synthesis.offset_free import design_offset_free
+
+            with timer("offset-free estimator"):
+                data["offset_free"], of_checks = design_offset_free(problem)
+            checks += of_checks
+            raise_on_failure(checks, METHOD)
+            info["offset_free"] = data["offset_free"].as_dict()
     else:
         with timer("X_f (maximal PI)"):
             res = max_pi(problem.A + problem.B @ g.K, HPolytope(eta, np.ones(Y.n_rows)),

@@ -1,0 +1,144 @@
+"""``feedback.offset_free`` (issue 21, item 5): integrating disturbances in the estimator, their
+estimate in the target calculation, zero steady offset on a plant the model does not know."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import umpc
+from umpc_cli.core.problem import DisturbanceModel
+from umpc_cli.core.synthesis import offset_free as of
+from umpc_cli.errors import AssumptionError
+
+ROOT = Path(__file__).resolve().parents[2]
+MOTOR = ROOT / "configs/examples/dc_motor_offset_free.yaml"
+
+A = np.array([[0.6, 0.2], [0.0, 0.5]])
+B = np.array([[0.0], [1.0]])
+
+
+def _stable(model: object, method: str = "nominal", **extra: object) -> dict:
+    return {"version": 1, "name": "stable-offset-free",
+            "system": {"A": A.tolist(), "B": B.tolist()},
+            "constraints": {"state": {"box": {"lower": [-5, -5], "upper": [5, 5]}},
+                            "input": {"box": {"lower": [-2], "upper": [2]}}},
+            "disturbance": {"set": {"box": {"lower": [-0.01, -0.01], "upper": [0.01, 0.01]}}},
+            "cost": {"Q": [[1, 0], [0, 1]], "R": 0.1}, "horizon": 8,
+            "feedback": {"offset_free": {"disturbance_model": model}},
+            "reference": {"r": [1.0], "outputs": [0]},
+            "controller": {"method": method}, "simulation": {"x0": [0.0, 0.0]}} | extra
+
+
+def biased(x: np.ndarray, u: np.ndarray, w: np.ndarray, k: int) -> np.ndarray:
+    """The model plus a constant state disturbance it does not know of."""
+    return A @ x + B @ u + np.array([0.03, -0.02])
+
+
+def motor(x: np.ndarray, u: np.ndarray, w: np.ndarray, k: int) -> np.ndarray:
+    """A DC motor with Coulomb friction, a load torque, a 10 % gain error and saturation
+    (benchmarks/offset_free.py)."""
+    theta, omega = float(x[0]), float(x[1])
+    v = min(max(float(u[0]), -0.9), 0.9)
+    h = 0.1 / 20
+    for _ in range(20):
+        theta, omega = theta + h * omega, omega + h * (
+            (-omega + 1.8 * v) / 0.5 - 0.3 * np.tanh(omega / 0.05) - 0.2)
+    return np.array([theta, omega])
+
+
+def _offset(design: umpc.Design, plant, steps: int) -> dict:  # noqa: ANN001
+    sim = umpc.simulate(design, runs=1, steps=steps, seed=0, plant=plant)
+    assert sim.summary["tracking"]["infeasible_steps"] == 0
+    return sim.summary["tracking"]["steady_offset"]
+
+
+@pytest.fixture(scope="module")
+def motor_designs() -> dict[str, umpc.Design]:
+    spec = umpc.load_spec(MOTOR)
+    data = copy.deepcopy(spec.data)
+    del data["feedback"]["offset_free"]
+    return {"offset-free": umpc.design(spec), "without": umpc.design(umpc.Spec.from_dict(data))}
+
+
+def test_the_nonlinear_motor_settles_without_offset(motor_designs: dict) -> None:
+    d = motor_designs["offset-free"]
+    assert all(c.ok for c in d.checks)
+    assert [c.name for c in d.checks if c.name.startswith("offset-free")] == [
+        "offset-free: augmented system detectable", "offset-free: estimator A_a − L C_a Schur"]
+    with_of = _offset(d, motor, 150)
+    without = _offset(motor_designs["without"], motor, 150)
+    assert with_of["relative"] <= 1e-6
+    assert without["relative"] > 1e-3  # the load torque's offset, reported
+
+
+def test_the_target_uses_the_estimated_output_disturbance() -> None:
+    d = umpc.design(umpc.Spec.from_dict(_stable("output")))
+    info = d.core.info["offset_free"]
+    assert info["disturbance_model"] == "output" and info["n_d"] == 2
+    np.testing.assert_allclose(info["Y_d"], [[1.0, 0.0]], atol=1e-12)  # y = x + d
+    assert _offset(d, biased, 80)["relative"] <= 1e-6
+    # n_d = 1 < p = 2 and the disturbance is not in range(B): an offset is left, and shown
+    d_in = umpc.design(umpc.Spec.from_dict(_stable("input")))
+    assert _offset(d_in, biased, 80)["relative"] > 1e-2
+
+
+def test_the_d_hat_terms_matter(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the target's shift r − Y_d d̂ (or the input's + U_d d̂) the offset returns."""
+    d = umpc.design(umpc.Spec.from_dict(_stable("output")))
+    data = d.core.data["offset_free"]
+    no_target = of.SteadyShift(data.shift.X_d, data.shift.U_d, 0.0 * data.shift.Y_d)
+    monkeypatch.setitem(d.core.data, "offset_free", replace(data, shift=no_target))
+    assert _offset(d, biased, 80)["relative"] > 1e-3
+
+
+def test_the_augmented_model_and_the_shift_by_hand() -> None:
+    dm = of.disturbance_model("input", A, B, np.eye(2))
+    A_a, B_a, C_a = of.augmented(A, B, np.eye(2), dm)
+    np.testing.assert_array_equal(A_a, [[0.6, 0.2, 0.0], [0.0, 0.5, 1.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_array_equal(B_a, [[0.0], [1.0], [0.0]])
+    np.testing.assert_array_equal(C_a, [[1, 0, 0], [0, 1, 0]])
+    assert of.offset_free_rank(A, np.eye(2), dm) == 3
+    s = of.steady_shift(A, B, dm, np.eye(2), np.array([[1.0, 0.0]]), np.zeros((1, 1)))
+    np.testing.assert_allclose((A - np.eye(2)) @ s.X_d + B @ s.U_d, -dm.Bd, atol=1e-12)
+    np.testing.assert_allclose(s.Y_d, [[1.0, 0.0]] @ s.X_d, atol=1e-12)  # C_d = 0
+
+
+def test_an_integrator_with_an_output_model_is_not_detectable() -> None:
+    Ai = np.array([[1.0, 0.1], [0.0, 0.9]])
+    dm = of.disturbance_model("output", Ai, B, np.eye(2))
+    with pytest.raises(AssumptionError, match=r"rank \[\[A − I, B_d\], \[C, C_d\]\] = 3 < n "
+                                              r"\+ n_d = 4") as exc:
+        of.check_offset_free(Ai, np.eye(2), dm)
+    assert exc.value.check == "feedback.offset_free"
+    too_many = DisturbanceModel(np.eye(2, 3), np.eye(2, 3), "matrices")
+    with pytest.raises(AssumptionError, match="n_d = 3 .* only p = 2"):
+        of.check_offset_free(A, np.eye(2), too_many)
+
+
+@pytest.mark.parametrize(("change", "field", "says"), [
+    ({"system": {"A": [[1.0, 0.1], [0.0, 0.9]], "B": B.tolist()},
+      "feedback": {"offset_free": {"disturbance_model": "output"}}},
+     "feedback.offset_free.disturbance_model", "not detectable"),
+    ({"feedback": {"offset_free": {"disturbance_model": {"Bd": [[1.0, 0.0, 0.0]],
+                                                         "Cd": [[0.0]]}}}},
+     "feedback.offset_free.disturbance_model.Bd", "expected 2 rows"),
+    ({"reference": None}, "feedback.offset_free", "needs a setpoint"),
+    ({"measurement": {"C": [[1.0, 0.0]]}}, "feedback.offset_free", "with measurement is not"),
+    ({"controller": {"method": "tube-rigid"}}, "feedback.offset_free",
+     "recursive-feasibility argument"),
+])
+def test_bad_offset_free_specs_are_exit_2_naming_the_field(change: dict, field: str,
+                                                           says: str) -> None:
+    d = _stable("input")
+    d.update(change)
+    d = {k: v for k, v in d.items() if v is not None}
+    with pytest.raises(umpc.errors.SpecError) as exc:
+        umpc.design(umpc.Spec.from_dict(d))
+    assert exc.value.exit_code == 2
+    assert any(i.path == field and says in i.message for i in exc.value.issues), \
+        exc.value.issues
