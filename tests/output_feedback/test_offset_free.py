@@ -142,3 +142,22 @@ def test_bad_offset_free_specs_are_exit_2_naming_the_field(change: dict, field: 
     assert exc.value.exit_code == 2
     assert any(i.path == field and says in i.message for i in exc.value.issues), \
         exc.value.issues
+
+
+def test_the_command_line_designs_and_refuses_with_the_field(tmp_path: Path,
+                                                              capsys) -> None:  # noqa: ANN001
+    from umpc_cli.cli.app import main
+
+    assert main(["design", str(MOTOR), "-o", str(tmp_path / "o"), "--quiet"]) == 0
+    import json
+
+    doc = json.loads((tmp_path / "o" / "design.json").read_text())
+    assert doc["info"]["offset_free"]["disturbance_model"] == "input"
+    bad = tmp_path / "output_model.yaml"
+    bad.write_text(MOTOR.read_text().replace("{disturbance_model: input}",
+                                             "{disturbance_model: output}"))
+    capsys.readouterr()
+    assert main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "feedback.offset_free.disturbance_model (line" in err and "not detectable" in err
+    assert "Traceback" not in err
