@@ -304,3 +304,73 @@ def test_a_duplicated_active_row_still_gives_its_region() -> None:
     res = independent_check(H, F, G, h, G_p, en.regions,
                             np.random.default_rng(1).uniform(-1, 1, size=(400, 2)))
     assert res["uncovered"] == 0 and res["wrong"] == 0
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_vertex_facets_agree_with_the_lp_facets(seed: int) -> None:
+    """The region's vertices (Qhull) drop only implied rows and cross every facet the LPs
+    find (a copy of a row may stand for it), on polytopes with copies, nearly parallel
+    rows, a sliver and rows through a vertex."""
+    from umpc_cli.core.sets.lp import solve_lp
+    from umpc_cli.core.solvers.mpqp import _hull_facets, _lp_facets
+
+    rng = np.random.default_rng(seed)
+    n = 3 + seed % 2
+    A = rng.normal(size=(30, n))
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    b = rng.uniform(0.5, 1.5, size=30)
+    from scipy.spatial import HalfspaceIntersection
+
+    V = HalfspaceIntersection(np.hstack([A, -b[:, None]]), _chebyshev_of(A, b)[0]).intersections
+    v = V[np.argmax(V @ rng.normal(size=n))]  # a vertex: a row through it alone
+    through = A[np.abs(A @ v - b) <= 1e-9].sum(axis=0)
+    tilt = A[0] + 1e-6 * rng.normal(size=n)
+    extra = np.vstack([A[:2], tilt / np.linalg.norm(tilt), through / np.linalg.norm(through)])
+    A = np.vstack([A, extra])
+    b = np.r_[b, b[:2], b[0] + 1e-9, extra[3] @ v]
+    ball = _chebyshev_of(A, b)
+    reg = CriticalRegion((), A, b, np.zeros((1, n)), np.zeros(1), ball[0], ball[1])
+    got = _hull_facets(reg, (-10 * np.ones(n), 10 * np.ones(n)))
+    assert got is not None
+    rows, facets = got
+    for i in set(range(len(b))) - set(rows):  # every dropped row is implied by the kept
+        r = solve_lp(A[i], A[rows], b[rows], maximize=True)
+        assert r.ok and r.value <= b[i] + 1e-9
+    key = {i: tuple(np.round(np.r_[A[i], b[i]], 9)) for i in range(len(b))}
+    lp_rows, lp_facets = _lp_facets(A, b, list(range(len(b))))
+    assert {key[i] for i, _ in lp_facets} == {key[i] for i, _ in facets}
+    for i, c in facets:  # each crossing point lies on its facet, inside the others
+        assert abs(A[i] @ c - b[i]) <= 1e-9 and np.all(A @ c <= b + 1e-9)
+
+
+def _chebyshev_of(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    from umpc_cli.core.solvers.mpqp import _chebyshev
+
+    ball = _chebyshev(A, b)
+    assert ball is not None
+    return ball
+
+
+def test_the_point_index_finds_what_a_scan_finds() -> None:
+    """The stacked, appended and compacted point index equals a region-by-region scan."""
+    from umpc_cli.core.solvers.mpqp import _Index
+
+    rng = np.random.default_rng(3)
+    index, regs = _Index(3), []
+    for k in range(300):
+        c = rng.uniform(-5, 5, size=3)
+        G = rng.normal(size=(20, 3))  # rows implied by the box: reducing keeps the set
+        A = np.vstack([np.eye(3), -np.eye(3), G])
+        b = np.r_[c + 0.3, 0.3 - c, G @ c + 0.3 * np.abs(G).sum(axis=1) + rng.uniform(size=20)]
+        reg = CriticalRegion((k,), A, b, np.zeros((1, 3)), np.zeros(1), c, 0.1)
+        regs.append(reg)
+        index.add(reg)
+        if k % 7:
+            regs[k] = dataclasses.replace(reg, A=A[:6], b=b[:6])
+            index.reduced(k, regs[k])
+    assert index._rows < sum(26 if k % 7 == 0 else 6 for k in range(300)) * 2  # compacted
+    P = rng.uniform(-6, 6, size=(1000, 3))
+    scan = np.array([any(np.all(r.A @ p <= r.b) for r in regs) for p in P])
+    assert scan.sum() > 30 and np.array_equal(index.find_many(P), scan)
+    assert all(index.find(p) == s for p, s in zip(P[:300], scan[:300], strict=True))
+    assert all(index.holds(k, regs[k].centre) for k in range(300))

@@ -53,6 +53,8 @@ class CriticalRegion:
     e: np.ndarray
     centre: np.ndarray
     radius: float
+    kind: np.ndarray | None = None
+    """Each row's origin (:meth:`MPQP.halfspaces`), for the neighbour across it."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,7 +94,7 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
     Aeq = None if A_eq is None else np.hstack([A_eq, np.zeros((A_eq.shape[0], 1))])
     res = solve_lp(c, np.hstack([A, norms[:, None]]), b, Aeq, b_eq,
                    lower=np.r_[np.full(n, -np.inf), -1.0], upper=np.r_[np.full(n, np.inf), cap],
-                   maximize=True)
+                   maximize=True, presolve=False)
     if res.status is not SolveStatus.OPTIMAL:
         return None
     return res.x[:n], float(res.x[n])
@@ -116,10 +118,24 @@ class MPQP:
         self._l = np.full(G.shape[0], -np.inf)
         self.solves = 0
 
-    def solve(self, theta: np.ndarray):  # noqa: ANN201 - QPResult
+    def solve(self, theta: np.ndarray) -> tuple[str, np.ndarray | None, np.ndarray | None]:
+        """The QP at θ: ``("optimal", d, multipliers)``, ``("infeasible", None, None)`` or
+        ``("failed", None, None)``. DAQP first (its dual active set answers these small
+        dense QPs in tens of µs; what it finds is only a guess of the active set, which
+        :meth:`region` then proves), the checked :class:`DenseQP` where it fails."""
+        import daqp
+
         self.solves += 1
-        return self.solver.solve(self.F @ theta, np.zeros(0), self._l,
-                                 self.h - self.G_p @ theta)
+        f, u = self.F @ theta, self.h - self.G_p @ theta
+        x, _, flag, info = daqp.solve(self.H, f, self.G, u, primal_tol=1e-12)
+        if flag == 1:
+            return "optimal", np.asarray(x), np.asarray(info["lam"])
+        if flag == -1:
+            return "infeasible", None, None
+        res = self.solver.solve(f, np.zeros(0), self._l, u)
+        if res.status in (SolveStatus.INFEASIBLE, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+            return "infeasible", None, None
+        return ("optimal", res.x, res.z) if res.ok else ("failed", None, None)
 
     def halfspaces(self, reg: Region) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Region rows ``A θ ≤ b`` and their kind: row index i ≥ 0 of G for a primal row,
@@ -143,11 +159,11 @@ class MPQP:
         if reg is None or not reg.inside(theta[None, :], self.cache.feas_tol,
                                          self.cache.dual_tol)[0]:
             return None
-        A, b, _ = self.halfspaces(reg)
+        A, b, kind = self.halfspaces(reg)
         ball = _chebyshev(A, b)
         if ball is None or ball[1] <= 1e-9 * (1.0 + np.abs(theta).max()):
             return None
-        return CriticalRegion(tuple(active), A, b, reg.D, reg.e, ball[0], ball[1])
+        return CriticalRegion(tuple(active), A, b, reg.D, reg.e, ball[0], ball[1], kind)
 
     def region_at(self, theta: np.ndarray, rng: np.random.Generator, scale: float,
                   guess: tuple[int, ...] | None = None) -> CriticalRegion | str:
@@ -160,15 +176,15 @@ class MPQP:
         for attempt in range(6):
             pt = theta if attempt == 0 else theta + rng.uniform(-1, 1, theta.size) * scale * (
                 4.0 ** attempt)
-            res = self.solve(pt)
-            if res.status in (SolveStatus.INFEASIBLE, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
+            status, x, z = self.solve(pt)
+            if status == "infeasible":
                 if attempt == 0:
                     return "infeasible"
                 continue
-            if not res.ok:
+            if status != "optimal":
                 continue
-            slack = self.G @ res.x - (self.h - self.G_p @ pt)
-            active = active_set(res.z, slack)
+            slack = self.G @ x - (self.h - self.G_p @ pt)
+            active = active_set(z, slack)
             r = self.region(active, pt)
             if r is None and len(active) > 1:  # e.g. copies of a row sharing a multiplier
                 r = self.region(_independent(active, self.G), pt)
@@ -189,13 +205,17 @@ def _independent(active: tuple[int, ...], G: np.ndarray) -> tuple[int, ...]:
     return tuple(kept)
 
 
-def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
+def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = None
+            ) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
     """The rows that define a region and the facets to cross from it.
 
     Returns ``(rows, facets)``: ``rows`` are every row not proven redundant (the region
     is exactly ``{θ : A[rows] θ ≤ b[rows]}``: a row is dropped only when the others imply
     it, so refining a region never enlarges it), ``facets`` the rows with a facet of
     positive size, each with a point in its relative interior.
+
+    In 3 or more dimensions, with ``box`` (a box holding the feasible parameter set), the
+    region's vertices (:func:`_hull_facets`) decide most rows and LPs only the rest.
     """
     A, b = reg.A, reg.b
     if A.shape[1] == 1:  # an interval: the binding lower and upper rows imply the rest
@@ -210,9 +230,19 @@ def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]
         edges = _polygon_facets(A, b)
         if edges is not None:
             return edges
-    rows = _candidates(A, b)
+    elif box is not None:
+        hull = _hull_facets(reg, box)
+        if hull is not None:
+            return hull
+    return _lp_facets(A, b, _candidates(A, b))
+
+
+def _lp_facets(A: np.ndarray, b: np.ndarray, rows: list[int], test: list[int] | None = None
+               ) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
+    """One LP per row of ``test`` (default ``rows``): the Chebyshev ball of its facet within
+    the other ``rows`` (:func:`_facets`'s rule); returns the rows kept and the facets."""
     out, keep = [], []
-    for i in rows:
+    for i in rows if test is None else test:
         others = [j for j in rows if j != i]
         # the ball lies in the hyperplane a_iᵀθ = b_i: each other row's distance is
         # measured along its normal projected onto that hyperplane (the full norm would
@@ -226,6 +256,63 @@ def _facets(reg: CriticalRegion) -> tuple[list[int], list[tuple[int, np.ndarray]
         if ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
             out.append((i, ball[0]))
     return keep, out
+
+
+HULL_FAR = 1e-6
+"""A row whose slack is above ``HULL_FAR (1 + |b|)`` at every vertex of a region is implied
+by the others; rows nearer than that without a facet of their own are decided by LP."""
+
+
+def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
+                 ) -> tuple[list[int], list[tuple[int, np.ndarray]]] | None:
+    """:func:`_facets` from the region's vertices (Qhull's halfspace intersection from the
+    Chebyshev centre, one call instead of one LP per row).
+
+    A bounded polytope is the hull of its vertices, so a row slack by more than
+    :data:`HULL_FAR` at every vertex is implied and dropped; a row whose tight vertices
+    span ``n − 1`` dimensions is a facet, crossed at their mean (a point of the facet's
+    relative interior). The rows in between (near a vertex, or tight on a lower-dimensional
+    face: nearly parallel rows, thin facets) are decided by :func:`_lp_facets`. ``None``
+    (the caller uses LPs) where Qhull fails, a vertex violates a row by more than 1e-7, or
+    the region reaches ``box`` (widened by its size): the vertices are not trusted then.
+    """
+    from scipy.spatial import HalfspaceIntersection, QhullError
+
+    A, b = reg.A, reg.b
+    n = A.shape[1]
+    lo, hi = box
+    w = hi - lo + 1.0
+    Ab = np.vstack([A, np.eye(n), -np.eye(n)])
+    bb = np.concatenate([b, hi + w, w - lo])
+    try:
+        V = HalfspaceIntersection(np.hstack([Ab, -bb[:, None]]), reg.centre).intersections
+    except (QhullError, ValueError):
+        return None
+    scale = 1.0 + np.abs(b)
+    slack = b - V @ A.T
+    if (not np.all(np.isfinite(V)) or np.any(slack < -1e-7 * scale)
+            or np.any(bb[-2 * n:] - V @ Ab[-2 * n:].T <= 1e-6 * (1.0 + np.abs(bb[-2 * n:])))):
+        return None
+    on = slack <= 1e-9 * scale
+    facets, sure = [], set()
+    seen = set()
+    for i in np.flatnonzero(on.sum(axis=0) >= n):
+        P = V[on[:, i]]
+        sv = np.linalg.svd(P[1:] - P[0], compute_uv=False)
+        if sv.size < n - 1 or sv[n - 2] <= 1e-9 * (1.0 + np.abs(P).max()):
+            continue
+        sure.add(int(i))
+        key = tuple(np.round(np.r_[A[i], b[i]], 9))
+        if key not in seen:  # the same facet written by two rows: cross it once
+            seen.add(key)
+            facets.append((int(i), P.mean(axis=0)))
+    near = np.flatnonzero(slack.min(axis=0) <= HULL_FAR * scale)
+    doubt = [int(i) for i in near if int(i) not in sure]
+    if doubt:
+        keep, more = _lp_facets(A, b, [int(i) for i in near], doubt)
+        sure.update(keep)
+        facets += [f for f in more if tuple(np.round(np.r_[A[f[0]], b[f[0]]], 9)) not in seen]
+    return sorted(sure), facets
 
 
 def _candidates(A: np.ndarray, b: np.ndarray) -> list[int]:
@@ -293,21 +380,25 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
     first = mp.region_at(theta0, rng, 1e-6 * (1.0 + np.abs(theta0).max()))
     if isinstance(first, str):
         return Enumeration([], 0, 0, 1, mp.solves, time.perf_counter() - t0, None)
+    from umpc_cli.core.sets.sampling import parameter_box
+
+    box = parameter_box(G, h, G_p)
     regions = [first]
-    known = {first.active}
+    known = {first.active: 0}
     queue = deque([0])
-    index = _Index(regions)
+    index = _Index(nt)
+    index.add(first)
     counts = [0, 0, 0]
     stopped = None
     repaired = 0
     for sweep in range(1 + REPAIR_SWEEPS):
         if sweep:  # seed from sampled feasible points that no region holds (thin regions)
-            added = _repair(mp, regions, known, index, queue, rng, repair_samples)
+            added = _repair(mp, regions, known, index, queue, rng, repair_samples, box)
             repaired += added
             if not added:
                 break
         stopped = _explore(mp, regions, known, index, queue, rng, t0, max_seconds,
-                           max_regions, counts)
+                           max_regions, counts, box)
         if stopped:
             break
     neighbours, boundary, unresolved = counts
@@ -315,9 +406,10 @@ def enumerate_regions(H: np.ndarray, F: np.ndarray, G: np.ndarray, h: np.ndarray
                        time.perf_counter() - t0, stopped, repaired)
 
 
-def _explore(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
+def _explore(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index,
              queue: deque, rng: np.random.Generator, t0: float, max_seconds: float,
-             max_regions: int, counts: list[int]) -> str | None:
+             max_regions: int, counts: list[int],
+             box: tuple[np.ndarray, np.ndarray] | None = None) -> str | None:
     """Cross every facet of every queued region (module docstring); ``counts`` =
     [facets to neighbours, on the boundary, unresolved] is updated; returns the budget
     that stopped it, if one did."""
@@ -329,16 +421,16 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
             break
         idx = queue.popleft()
         reg = regions[idx]
-        rows, facets = _facets(reg)
+        rows, facets = _facets(reg, box)
         for i, c in facets:
             a = reg.A[i]
             step = 1e-7 * (1.0 + np.abs(c).max())
             theta = c + step * a
-            if index.find(theta):
+            guess = _neighbour_guess(reg, i, mp)
+            if (guess in known and index.holds(known[guess], theta)) or index.find(theta):
                 neighbours += 1
                 continue
-            guess = _neighbour_guess(reg, i, mp)
-            found = mp.region_at(theta, rng, step, guess)
+            found = mp.region_at(theta, rng, step, None if guess in known else guess)
             for far in (1e2, 1e4):  # a degenerate point across: step further out
                 if found != "unresolved":
                     break
@@ -357,30 +449,32 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
             else:
                 neighbours += 1
                 if found.active not in known:
-                    known.add(found.active)
+                    known[found.active] = len(regions)
                     regions.append(found)
+                    index.add(found)
                     queue.append(len(regions) - 1)
                     if len(regions) >= max_regions:
                         stopped = f"region budget of {max_regions}"
                         break
+        kind = None if reg.kind is None else reg.kind[rows]
         regions[idx] = CriticalRegion(reg.active, reg.A[rows], reg.b[rows], reg.D, reg.e,
-                                      reg.centre, reg.radius)
-        index.changed()
+                                      reg.centre, reg.radius, kind)
+        index.reduced(idx, regions[idx])
         if stopped:
             break
     counts[:] = [neighbours, boundary, unresolved]
     return stopped
 
 
-def _repair(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
-            queue: deque, rng: np.random.Generator, samples: int) -> int:
+def _repair(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index,
+            queue: deque, rng: np.random.Generator, samples: int,
+            box: tuple[np.ndarray, np.ndarray] | None) -> int:
     """Regions at sampled feasible parameters in no region so far (uniform on the feasible
     set's bounding box, and as many hit-and-run points): a region thinner than the facet
     step is missed by the crossing and found here. Returns how many were added."""
-    from umpc_cli.core.sets.sampling import hit_and_run, parameter_box
+    from umpc_cli.core.sets.sampling import hit_and_run
 
     G, h, G_p = mp.G, mp.h, mp.G_p
-    box = parameter_box(G, h, G_p)
     P = [hit_and_run(G, h, G_p, samples, rng)]
     if box is not None:
         P.append(rng.uniform(box[0], box[1], size=(samples, G_p.shape[1])))
@@ -391,10 +485,10 @@ def _repair(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
             continue
         found = mp.region_at(theta, rng, 1e-7 * (1.0 + np.abs(theta).max()))
         if isinstance(found, CriticalRegion) and found.active not in known:
-            known.add(found.active)
+            known[found.active] = len(regions)
             regions.append(found)
+            index.add(found)
             queue.append(len(regions) - 1)
-            index.changed()
             added += 1
     return added
 
@@ -402,10 +496,12 @@ def _repair(mp: MPQP, regions: list[CriticalRegion], known: set, index: _Index,
 def _neighbour_guess(reg: CriticalRegion, i: int, mp: MPQP) -> tuple[int, ...] | None:
     """Across a primal facet (row j of G becomes active): 𝒜 ∪ {j}; across a dual facet
     (λ_j reaches 0): 𝒜 \\ {j}."""
-    full = mp.cache.build(reg.active)
-    if full is None:
-        return None
-    _, _, kind = mp.halfspaces(full)
+    kind = reg.kind
+    if kind is None:
+        full = mp.cache.build(reg.active)
+        if full is None:
+            return None
+        _, _, kind = mp.halfspaces(full)
     k = int(kind[i])
     if k >= 0:
         return tuple(sorted((*reg.active, k)))
@@ -414,33 +510,71 @@ def _neighbour_guess(reg: CriticalRegion, i: int, mp: MPQP) -> tuple[int, ...] |
 
 
 class _Index:
-    """Point location over the regions found so far, vectorized (all rows stacked)."""
+    """Point location over the regions found so far: every region's rows stacked in one
+    array, appended as regions are found (amortized O(1)), rebuilt from the regions'
+    reduced rows when they are less than half of it (a region's reduced rows describe the
+    same set, so the stacked rows are never stale)."""
 
-    def __init__(self, regions: list[CriticalRegion]) -> None:
-        self.regions = regions
-        self._built = -1
-        self._dirty = True
+    def __init__(self, n: int) -> None:
+        self._A = np.empty((256, n))
+        self._b = np.empty(256)
+        self._rows = 0
+        self._starts = np.zeros(256, dtype=np.intp)
+        self._n = 0
+        self._blocks: list[tuple[np.ndarray, np.ndarray]] = []
+        self._reduced_rows = 0
 
-    def changed(self) -> None:
-        self._dirty = True
+    def add(self, reg: CriticalRegion) -> None:
+        """Index a new region."""
+        self._blocks.append((reg.A, reg.b))
+        self._reduced_rows += reg.A.shape[0]
+        self._append(reg.A, reg.b)
+
+    def reduced(self, k: int, reg: CriticalRegion) -> None:
+        """Region k's rows were reduced (the same set); compact when worthwhile."""
+        self._reduced_rows += reg.A.shape[0] - self._blocks[k][0].shape[0]
+        self._blocks[k] = (reg.A, reg.b)
+        if self._reduced_rows < self._rows // 2:
+            self._rows = self._n = 0
+            for A, b in self._blocks:
+                self._append(A, b)
+
+    def _append(self, A: np.ndarray, b: np.ndarray) -> None:
+        need = self._rows + A.shape[0]
+        if need > self._A.shape[0]:
+            cap = max(2 * self._A.shape[0], need)
+            self._A = np.concatenate([self._A[:self._rows], np.empty((cap - self._rows,
+                                                                       A.shape[1]))])
+            self._b = np.concatenate([self._b[:self._rows], np.empty(cap - self._rows)])
+        self._A[self._rows:need] = A
+        self._b[self._rows:need] = b
+        if self._n == self._starts.size:
+            self._starts = np.concatenate([self._starts, np.zeros_like(self._starts)])
+        self._starts[self._n] = self._rows
+        self._n += 1
+        self._rows = need
+
+    def holds(self, k: int, theta: np.ndarray) -> bool:
+        """Whether region k contains θ."""
+        A, b = self._blocks[k]
+        return bool(np.all(A @ theta <= b))
 
     def find_many(self, P: np.ndarray) -> np.ndarray:
         """Whether some region contains each row of P (blocks of points)."""
-        self.find(P[0]) if len(P) else None  # builds the stacked rows
         out = np.zeros(len(P), dtype=bool)
-        step = max(1, 2_000_000 // max(1, self._A.shape[0]))
+        if not self._rows:
+            return out
+        A, b = self._A[:self._rows], self._b[:self._rows]
+        step = max(1, 2_000_000 // self._rows)
         for i in range(0, len(P), step):
-            V = P[i:i + step] @ self._A.T - self._b
-            out[i:i + step] = np.any(np.maximum.reduceat(V, self._starts, axis=1) <= 0.0,
+            V = P[i:i + step] @ A.T - b
+            out[i:i + step] = np.any(np.maximum.reduceat(V, self._starts[:self._n], axis=1) <= 0.0,
                                      axis=1)
         return out
 
     def find(self, theta: np.ndarray) -> bool:
         """Whether some region contains θ."""
-        if self._dirty or self._built != len(self.regions):
-            A = [r.A for r in self.regions]
-            self._A, self._b = np.vstack(A), np.concatenate([r.b for r in self.regions])
-            self._starts = np.concatenate([[0], np.cumsum([a.shape[0] for a in A])[:-1]])
-            self._built, self._dirty = len(self.regions), False
-        v = self._A @ theta - self._b
-        return bool(np.any(np.maximum.reduceat(v, self._starts) <= 0.0))
+        if not self._rows:
+            return False
+        v = self._A[:self._rows] @ theta - self._b[:self._rows]
+        return bool(np.any(np.maximum.reduceat(v, self._starts[:self._n]) <= 0.0))
