@@ -23,7 +23,8 @@ TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
 OUTPUT_FEEDBACK = (*TUBES, "nominal")
 """Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py)."""
-TRACKING = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal")
+TRACKING = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal",
+            "smpc-ppi", "smpc-prs")
 """Methods that track a setpoint ``reference`` (and a schedule of them)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
@@ -105,10 +106,6 @@ _WHY["feedback.offset_free"] = (
     "set and the constraints tightened by it: not implemented); nominal MPC for tracking "
     "uses it by certainty equivalence, without a constraint guarantee")
 _TRACKING_WHY = {
-    "smpc-ppi": "its probabilistic tightenings and terminal set are built around the "
-                "origin; tracking with them is not implemented",
-    "smpc-prs": "its PRS tightening and X_f are built around the origin; tracking with them "
-                "is not implemented",
     "smpc-mwps": "the scenario program (7.26) and its sample sizes regulate to the origin; "
                  "a fixed setpoint per mission is not implemented",
     "mwcc-dp": "its grid DP and mission-wide safe set are computed for the origin; a "

@@ -32,7 +32,7 @@ from umpc_cli.core.controllers.parametric import (
     stack,
     stage_shift,
 )
-from umpc_cli.core.controllers.tube import PlanMixin, prediction_of, stage_block
+from umpc_cli.core.controllers.tube import PlanMixin, prediction_of, prs_blocks, stage_block
 from umpc_cli.core.synthesis.condensed import Prediction
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.core.synthesis.tracking import Target, TrackingDesign
@@ -66,8 +66,9 @@ def tracking_qp(design: Design, free_start: bool) -> tuple[ParametricQP, np.ndar
     pred = prediction_of(design)
     n, N, nt = pred.n, pred.N, tr.ss.dim
     H, S_t = tracking_cost(design)
-    blocks = (_time_varying_blocks if "f" in design.tightening else _stationary_blocks)(
-        design, pred, free_start)
+    build = (_prs_blocks if "alpha" in design.tightening else
+             _time_varying_blocks if "f" in design.tightening else _stationary_blocks)
+    blocks = build(design, pred, free_start)
     first = 1 if free_start else 0
     shift = stage_shift(blocks, first, N)
     G, h, G_x = stack(*blocks)
@@ -125,6 +126,19 @@ def _time_varying_blocks(design: Design, pred: Prediction, free_start: bool) -> 
         AKk = pred.Phi[k]
         Gk = st[k] - np.hstack([eta @ AKk, np.zeros((eta.shape[0], N * pred.m))])
         blocks.append((np.hstack([Gk, zero_t]), 1.0 - f[k], eta @ AKk))
+    Om = tr.Omega
+    OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
+    blocks.append((np.hstack([np.zeros((Om.n_facets, n)), OA_z @ pred.Gamma[N], OA_t]),
+                   Om.b - tr.g, OA_z @ pred.Phi[N]))
+    return blocks
+
+
+def _prs_blocks(design: Design, pred: Prediction, free_start: bool) -> list[Block]:
+    """smpc-prs's rows (``x − z₀ ∈ X_f``, the α/β stage rows) with θ columns 0, and the
+    terminal rows ``a_iᵀ(x̂_N, θ) ≤ b_i − g_i`` of Ω_λ in place of X_f's γ rows."""
+    tr: TrackingDesign = design.data["tracking"]
+    n, N, nt = pred.n, pred.N, tr.ss.dim
+    blocks = prs_blocks(design, pred, n + N * pred.m + nt)[:-1]
     Om = tr.Omega
     OA_z, OA_t = Om.A[:, :n], Om.A[:, n:]
     blocks.append((np.hstack([np.zeros((Om.n_facets, n)), OA_z @ pred.Gamma[N], OA_t]),
@@ -218,3 +232,18 @@ class ChisciTracking(TrackingController):
     the offset cost) in place of ``Σ μᵀΨμ``, which measures the deviation from the origin."""
 
     free_start = False
+
+
+class PPITracking(MayneLangsonTracking):
+    """smpc-ppi for tracking: the nominal MPC (4.24) becomes MPC for tracking on z, whose
+    rows are Z and V (4.26) and terminal set Ω_λ; z evolves without disturbance (4.29),
+    ``z⁺ = A z + B v₀`` (as Mayne–Langson's ``z₀ = z₁*``), and ``u = v₀ + K(x − z)``
+    (4.6)–(4.7). Every plan keeps ``z_k ∈ Z``, so ``x_k = z_k + s_k`` meets the state
+    constraint whenever ``s_k ∈ R_x``: probability ≥ 1 − ε_x per stage, whatever r does."""
+
+
+class PRSTracking(TrackingController):
+    """smpc-prs for tracking: its rows of papers.md §1.3 (x − z₀ ∈ X_f, α and β stage rows)
+    with Ω_λ ⊖ F_N as terminal set; Ω_λ is robust PI in the first-step chance set X_1 of
+    (x, θ), so the reconstruction's recursive feasibility argument holds with θ fixed and
+    each stage's state chance constraint ``Pr(x_{k+1} ∈ X | x_k) ≥ 1 − ε_x`` is kept."""

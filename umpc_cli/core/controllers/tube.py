@@ -53,6 +53,38 @@ def stage_block(design: Design, pred: Prediction) -> np.ndarray:
     return stage_rows(pred, Y.C, Y.D)
 
 
+def prs_blocks(design: Design, pred: Prediction, nd: int
+               ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """smpc-prs's rows (:mod:`~umpc_cli.core.controllers.methods.smpc_prs`) over ``d`` of
+    width ``nd`` (``(z₀, c)``, and θ for tracking: its columns are 0): start, N stage
+    blocks, terminal on X_f."""
+    p = design.problem
+    n, N, K = pred.n, pred.N, design.K
+    X, U, X_f = p.X, p.U, design.sets["X_f"]
+    t = design.tightening
+    alpha, beta, gamma = t["alpha"], t["beta"], t["gamma"]
+    zeros = np.zeros
+    blocks = [(np.hstack([-X_f.A, zeros((X_f.n_facets, nd - n))]), X_f.b, X_f.A)]
+    for k in range(N):  # stage block k: inputs at k, states at k + 1
+        rows_G, rows_h, rows_p = [], [], []
+        if U is not None and U.n_facets:
+            Vc = K @ pred.Gamma[k] + pred.E(k)  # K(z_k + s̄_k) + c_k − K A_Kᵏx, in c
+            rows_G.append(np.hstack([zeros((U.n_facets, n)), U.A @ Vc]))
+            rows_h.append(U.b - beta[k])
+            rows_p.append(U.A @ K @ pred.Phi[k])
+        if X is not None and X.n_facets:
+            rows_G.append(np.hstack([zeros((X.n_facets, n)), X.A @ pred.Gamma[k + 1]]))
+            rows_h.append(X.b - alpha[k])
+            rows_p.append(X.A @ pred.Phi[k + 1])
+        blocks.append((np.vstack(rows_G), np.concatenate(rows_h), np.vstack(rows_p)))
+    blocks = [(np.hstack([g, zeros((g.shape[0], nd - g.shape[1]))]), h, gp)
+              for g, h, gp in blocks]
+    term = np.hstack([zeros((X_f.n_facets, n)), X_f.A @ pred.Gamma[N]])
+    blocks.append((np.hstack([term, zeros((X_f.n_facets, nd - term.shape[1]))]),
+                   X_f.b - gamma, X_f.A @ pred.Phi[N]))
+    return blocks
+
+
 class PlanMixin:
     """The predicted plan behind one step, for plots of the tube (thesis Fig. 3.2)."""
 

@@ -84,4 +84,13 @@ class SMPCPPIController(Controller):
                           g_time[self.group], fallbacks)
 
 
-register_controller("smpc-ppi")(SMPCPPIController)
+def controller(design: Design):  # noqa: ANN201 - SMPCPPIController | PPITracking
+    """Algorithm 1, or MPC for tracking on the nominal system with a reference."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import PPITracking
+
+        return PPITracking(design)
+    return SMPCPPIController(design)
+
+
+register_controller("smpc-ppi")(controller)

@@ -20,38 +20,24 @@ import numpy as np
 
 from umpc_cli.core.controllers.base import register_controller
 from umpc_cli.core.controllers.parametric import ParametricQP, stack, stage_shift
-from umpc_cli.core.controllers.tube import FreeInitialState, full_cost, prediction_of
+from umpc_cli.core.controllers.tube import (
+    FreeInitialState,
+    full_cost,
+    prediction_of,
+    prs_blocks,
+)
 from umpc_cli.core.synthesis.registry import Design
 
 
 def build_qp(design: Design) -> tuple[ParametricQP, np.ndarray]:
     """The condensed QP in ``d = (z₀, c)``, parameter ``p = x``."""
-    p = design.problem
     pred = prediction_of(design)
-    n, N, K = pred.n, pred.N, design.K
     Hf = full_cost(design, pred)
-    nd = Hf.shape[0]
-    X, U, X_f = p.X, p.U, design.sets["X_f"]
-    t = design.tightening
-    alpha, beta, gamma = t["alpha"], t["beta"], t["gamma"]
-    zeros = np.zeros
-    blocks = [(np.hstack([-X_f.A, zeros((X_f.n_facets, nd - n))]), X_f.b, X_f.A)]
-    for k in range(N):  # stage block k: inputs at k, states at k + 1
-        rows_G, rows_h, rows_p = [], [], []
-        if U is not None and U.n_facets:
-            Vc = K @ pred.Gamma[k] + pred.E(k)  # K(z_k + s̄_k) + c_k − K A_Kᵏx, in c
-            rows_G.append(np.hstack([zeros((U.n_facets, n)), U.A @ Vc]))
-            rows_h.append(U.b - beta[k])
-            rows_p.append(U.A @ K @ pred.Phi[k])
-        if X is not None and X.n_facets:
-            rows_G.append(np.hstack([zeros((X.n_facets, n)), X.A @ pred.Gamma[k + 1]]))
-            rows_h.append(X.b - alpha[k])
-            rows_p.append(X.A @ pred.Phi[k + 1])
-        blocks.append((np.vstack(rows_G), np.concatenate(rows_h), np.vstack(rows_p)))
-    blocks.append((np.hstack([zeros((X_f.n_facets, n)), X_f.A @ pred.Gamma[N]]), X_f.b - gamma,
-                   X_f.A @ pred.Phi[N]))
+    blocks = prs_blocks(design, pred, Hf.shape[0])
     G, h, G_p = stack(*blocks)
-    return ParametricQP(2 * Hf, zeros((nd, n)), G, h, G_p, stage_shift(blocks, 1, N)), Hf
+    n = pred.n
+    return (ParametricQP(2 * Hf, np.zeros((Hf.shape[0], n)), G, h, G_p,
+                         stage_shift(blocks, 1, pred.N)), Hf)
 
 
 class SMPCPRS(FreeInitialState):
@@ -62,4 +48,13 @@ class SMPCPRS(FreeInitialState):
         super().__init__(design, qp)
 
 
-register_controller("smpc-prs")(SMPCPRS)
+def controller(design: Design):  # noqa: ANN201 - SMPCPRS | PRSTracking
+    """The regulator, or MPC for tracking with a reference (the terminal rows on Ω_λ)."""
+    if "tracking" in design.data:
+        from umpc_cli.core.controllers.tracking import PRSTracking
+
+        return PRSTracking(design)
+    return SMPCPRS(design)
+
+
+register_controller("smpc-prs")(controller)

@@ -431,6 +431,11 @@ def design(problem: Problem) -> Design:
         "terminal decrease (4.28)", dm >= -dtol, dm,
         f"λ_min(P − A_KfᵀPA_Kf − Q − K_fᵀRK_f) = {dm:.3g} (tolerance −{dtol:.1e}"
         f"{'; holds only up to rounding' if -dtol <= dm < 0 else ''})", "cost.P"))
+    data: dict = {"normals": normals}
+    if problem.reference is not None:
+        with timer("Omega_t (invariant set for tracking)"):
+            data["tracking"], data["Y"] = nominal_tracking(problem, Z, V, K_f, P)
+        checks += data["tracking"].checks
     with timer("QP (4.24) build"):
         ocp = nominal_ocp(problem, P, Z, V, Z_f)
     info: dict = {"normals": int(res_x.R.n_facets if normals is None else normals.shape[0]),
@@ -448,13 +453,39 @@ def design(problem: Problem) -> Design:
             checks.append(_x0_check(problem, ocp, X, info))
     return Design(
         method=METHOD, problem=problem, K=K, P=P, K_f=K_f,
-        sets={"R_x": res_x.R, "R_u": res_u.R, "Z": Z, "V": V, "Z_f": Z_f},
+        sets={"R_x": res_x.R, "R_u": res_u.R, "Z": Z, "V": V, "Z_f": Z_f,
+              **({"Omega_t": data["tracking"].Omega} if "tracking" in data else {})},
         tightening={"h_x": X.b - Z.b, "h_u": problem.U.b - V.b, "q_x": res_x.q,
                     "q_u": res_u.q},
         checks=checks, qp_size=ocp.size, timings_s=timer.timings, info=info,
-        sets_info=sets_info,
-        data={"ocp": ocp, "normals": normals},
+        sets_info={**sets_info, **({"Omega_t": data["tracking"].info} if "tracking" in data
+                                   else {})},
+        data={"ocp": ocp, **data},
     )
+
+
+def nominal_tracking(problem: Problem, Z: HPolytope, V: HPolytope, K_f: np.ndarray,
+                     P: np.ndarray):  # noqa: ANN201 - (TrackingDesign, StageConstraints)
+    """MPC for tracking (Limon et al. 2008) on the nominal system of (4.24): the stage set
+    is ``z ∈ Z, v ∈ V`` (4.26) (normalized to ``C z + D v ≤ 1``), the steady states are
+    λ-admissible in it and Ω_λ (PI for ``z⁺ = A_{K_f} z + B(M_u − K_f M_x)θ``) replaces Z_f.
+    The nominal z is deterministic (4.29), so the tightening by R_x, R_u already in Z, V
+    keeps each stage's chance constraint (Prop. 4.3) for every r."""
+    from umpc_cli.core.problem import StageConstraints
+    from umpc_cli.core.synthesis.tracking import design_tracking
+
+    n, m = problem.n, problem.m
+    C = np.vstack([Z.A / Z.b[:, None], np.zeros((V.n_facets, n))])
+    D = np.vstack([np.zeros((Z.n_facets, m)), V.A / V.b[:, None]])
+    labels = tuple(f"Z[{i}]" for i in range(Z.n_facets)) + tuple(
+        f"V[{j}]" for j in range(V.n_facets))
+    Y = StageConstraints(C, D, labels)
+    tr = design_tracking(problem, Y, np.zeros(Y.n_rows), K_f, P)
+    failed = [c for c in tr.checks if not c.ok]
+    if failed:
+        raise AssumptionError(f"{METHOD}: {failed[0].name}: {failed[0].detail}",
+                              check=failed[0].name, checks=tr.checks)
+    return tr, Y
 
 
 def _x0_check(problem: Problem, ocp: NominalOCP, X: HPolytope, info: dict) -> Check:

@@ -274,14 +274,49 @@ def design(problem: Problem) -> Design:
     normals = ppi.template_normals(problem.n, 36 if problem.n == 2 else 12 * problem.n,
                                    np.random.default_rng(0))
     R_p = HPolytope(normals, prs_support(E, W, normals))
+    sets = {"X_f": X_f, "X_1": X_1, "R_p": R_p}
+    sets_info = {"X_f": {"facets": X_f.n_facets, "certified_margin": cert.worst}}
+    data = {"ocp": ocp, "W": W}
+    if problem.reference is not None:
+        with timer("Omega_t (invariant set for tracking)"):
+            tr = prs_tracking(problem, K, P, X, U, W, h_R)
+        checks += tr.checks
+        raise_on_failure(checks, METHOD)
+        sets["Omega_t"], sets_info["Omega_t"], data["tracking"] = tr.Omega, tr.info, tr
+        data["Y"] = problem.stage_constraints()
     return Design(
-        method=METHOD, problem=problem, K=K, P=P, K_f=K,
-        sets={"X_f": X_f, "X_1": X_1, "R_p": R_p},
+        method=METHOD, problem=problem, K=K, P=P, K_f=K, sets=sets,
         tightening={"alpha": alpha, "beta": beta, "gamma": gamma, "h_R_p": h_R},
-        sets_info={"X_f": {"facets": X_f.n_facets, "certified_margin": cert.worst}},
+        sets_info=sets_info,
         checks=checks, qp_size=ocp.size, timings_s=timer.timings, info=info,
-        data={"ocp": ocp, "W": W},
+        data=data,
     )
+
+
+def prs_tracking(problem: Problem, K: np.ndarray, P: np.ndarray, X: HPolytope,
+                 U: HPolytope, W: ConvexSet, h_R: np.ndarray):  # noqa: ANN201 - TrackingDesign
+    """MPC for tracking (Limon et al. 2010) with the tightenings above: Ω_λ is robust PI
+    for ``(x, θ)⁺ = A_aug(x, θ) + (w, 0)`` inside the first-step chance set of (x, θ),
+    ``X_1 = {f_iᵀ(A_K x + B Lθ) ≤ b_i − h(R_p, f_i), g_jᵀ(K x + Lθ) ≤ b_j}`` (L = M_u −
+    K M_x), i.e. the stage rows ``C = FA, D = FB`` and ``D = G`` of (x, u = Kx + Lθ); the
+    steady states are tightened by the limits of α and β, ``h(F, A_Kᵀf_i) + h(R_p, f_i)``
+    and ``h(F, Kᵀg_j)`` (F ⊇ F_∞ the ε-outer minimal RPI set), contracted by λ; terminal
+    rows shrunk by ``g = h(F_N, a_x)`` as γ is for X_f."""
+    from umpc_cli.core.problem import StageConstraints
+    from umpc_cli.core.sets.flat import mrpi_outer_relint
+    from umpc_cli.core.synthesis.tracking import design_tracking_time_varying
+
+    A, B = problem.A, problem.B
+    A_K = A + B @ K
+    cap_x = X.b - h_R
+    Y1 = StageConstraints(
+        np.vstack([X.A @ A / cap_x[:, None], np.zeros((U.n_facets, problem.n))]),
+        np.vstack([X.A @ B / cap_x[:, None], U.A / U.b[:, None]]),
+        tuple(f"X_1 state[{i}]" for i in range(X.n_facets))
+        + tuple(f"input[{j}]" for j in range(U.n_facets)))
+    F = mrpi_outer_relint(A_K, W, float(problem.options.get("mrpi_epsilon", 1e-4))).set
+    limit = np.concatenate([F.support(X.A @ A_K) / cap_x, F.support(U.A @ K) / U.b])
+    return design_tracking_time_varying(problem, Y1, limit, K, P, W)
 
 
 def _x0_check(problem: Problem, ocp: PRSOCP, info: dict) -> Check:
