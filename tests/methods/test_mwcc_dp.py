@@ -536,3 +536,78 @@ def test_rejects_what_the_grid_cannot_do() -> None:
     v = 0.5  # infeasible risk: ε tiny with large noise
     with pytest.raises(AssumptionError, match="MWPS"):
         design_mwcc_dp(walk_problem(v, 0.0, 5, 1e-6, 41))
+
+
+# --- the ε′ search: the finer grid's rows on demand, the Lagrangian passes reused --------------
+
+
+def test_policy_kernel_rows_and_values_equal_the_full_kernel() -> None:
+    """The finer grid's evaluation builds only the rows its policies reach: those rows are
+    the full kernel's bit for bit, and every policy evaluates to the same cost and MWPS."""
+    from umpc_cli.core.synthesis.methods.mwcc_dp import fine_kernel
+    from umpc_cli.core.synthesis.mwcc_dp.evaluate import refine_policy
+
+    p = walk_problem(1e-3, 0.8, 3, 0.1, 61, inputs=9)
+    m, fine = build_model(p), build_model(p, refine=3)
+    lazy = replace(fine, kernel=None)
+    act, a0, _, _ = unconstrained_dp(m.kernel, m.cost, m.N)
+    rng = np.random.default_rng(1)
+    pols = [GridPolicy.deterministic(act, a0, act, m.kernel.n_u),
+            GridPolicy.deterministic(rng.integers(0, 9, act.shape), 2,
+                                     rng.integers(0, 9, act.shape), m.kernel.n_u)]
+    mixed = 0.3 * pols[0].safe + 0.7 * pols[1].safe  # randomized: two inputs per cell
+    pols.append(GridPolicy(mixed, pols[0].x0, act))
+    refined = [refine_policy(q, m.grid, fine.grid) for q in pols]
+    K = fine_kernel(lazy, refined)
+    assert K.T.nnz < 0.7 * fine.kernel.T.nnz  # 3 of 9 inputs per cell, at most
+    used = np.flatnonzero(np.diff(K.T.indptr))
+    assert np.array_equal(K.T[used].toarray(), fine.kernel.T[used].toarray())
+    for q in refined:
+        a = evaluate_policy(K, fine.grid.safe, fine.cost, q)
+        b = evaluate_policy(fine.kernel, fine.grid.safe, fine.cost, q)
+        assert (a.cost, a.mwps) == (b.cost, b.mwps)
+
+
+def test_policy_kernel_without_a_needed_row_changes_the_value() -> None:
+    """The rows are the policies' own: leave the failed layer's out and the cost moves."""
+    from umpc_cli.core.synthesis.mwcc_dp.transitions import policy_kernel
+
+    p = walk_problem(1e-3, 0.95, 2, 0.1, 41, inputs=5)
+    m = build_model(p)
+    act, a0, _, _ = unconstrained_dp(m.kernel, m.cost, m.N)
+    pol = GridPolicy.deterministic(act, a0, act, m.kernel.n_u)
+    need = (pol.safe > 0).any(axis=0) & m.grid.safe[:, None]  # b = 1 rows only
+    K = policy_kernel(m.grid, m.inputs, m.A, m.B, m.noise, m.x0, need)
+    full = evaluate_policy(m.kernel, m.grid.safe, m.cost, pol)
+    part = evaluate_policy(K, m.grid.safe, m.cost, pol)
+    assert part.mwps == full.mwps and part.cost != full.cost
+
+
+def test_lagrangian_second_level_reuses_the_passes_of_the_first() -> None:
+    """Two levels on one model (the ε′ search): the second starts from the first's bracket,
+    with fewer passes, and meets the same optimality test as a fresh solve."""
+    p = walk_problem(1e-3, 0.9, 2, 0.1, 201, inputs=21, margin=0.16)
+    m = build_model(p)
+    act, a0, _, _ = unconstrained_dp(m.kernel, m.cost, m.N)
+    v_unc = evaluate_policy(m.kernel, m.grid.safe, m.cost,
+                            GridPolicy.deterministic(act, a0, act, m.kernel.n_u))
+    lm = LagrangianModel(m.kernel, m.grid.safe, m.cost, m.N, act, v_unc.C_failed)
+    a1 = 0.5 * (v_unc.mwps + safest_mwps(lm))
+    a2 = a1 + 0.25 * (safest_mwps(lm) - a1)
+    seen: list = []
+    first = solve_lagrangian(lm, a1, seen=seen)
+    assert first.passes == len(seen) and not first.slack
+    again = solve_lagrangian(lm, a2, seen=seen)
+    fresh = solve_lagrangian(lm, a2)
+    assert again.passes < fresh.passes
+    assert len(seen) == first.passes + again.passes
+    for r in (again, fresh):
+        assert r.low.mwps < a2 <= r.up.mwps
+        assert r.mixture_cost - r.lower_bound <= 1e-6 * (1 + abs(r.mixture_cost))
+    assert abs(again.mixture_cost - fresh.mixture_cost) <= 1e-5 * (1 + abs(fresh.mixture_cost))
+
+
+def safest_mwps(lm: LagrangianModel) -> float:
+    from umpc_cli.core.synthesis.mwcc_dp.lagrangian import safest
+
+    return safest(lm).mwps

@@ -59,6 +59,7 @@ from umpc_cli.core.synthesis.mwcc_dp.transitions import (
     NoiseModel,
     build_kernel,
     noise_model,
+    policy_kernel,
     tv_step_bound,
 )
 from umpc_cli.core.synthesis.registry import Design, register
@@ -75,12 +76,13 @@ class GridModel:
     grid: StateGrid
     inputs: InputGrid
     noise: NoiseModel
-    kernel: Kernel
+    kernel: Kernel | None  # None: built per use on the rows a policy needs (finer grids)
     cost: StageCost
     N: int
     x0: np.ndarray
     P: np.ndarray
     A: np.ndarray
+    B: np.ndarray
 
 
 def _opt(problem: Problem, group: str, key: str, default: Any) -> Any:
@@ -89,8 +91,10 @@ def _opt(problem: Problem, group: str, key: str, default: Any) -> Any:
     return default if v is None else v
 
 
-def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> GridModel:
-    """Grid, kernel and costs from the problem and its ``grid``/``mission`` options."""
+def build_model(problem: Problem, states: Any = None, *, refine: int = 1,
+                kernel: bool = True) -> GridModel:
+    """Grid, kernel and costs from the problem and its ``grid``/``mission`` options
+    (``kernel=False``: no kernel, built later on the rows a policy needs)."""
     n, m = problem.n, problem.m
     if problem.E is not None:
         raise BadInputError(
@@ -117,14 +121,14 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1) -> Gri
     if refine > 1:
         grid = grid.refine(refine)
     x0 = np.asarray(problem.x0, float).ravel()
-    kernel = build_kernel(grid, inputs, problem.A, problem.B, noise, x0)
+    K = build_kernel(grid, inputs, problem.A, problem.B, noise, x0) if kernel else None
     P = problem.P if problem.P is not None else dlqr(problem.A, problem.B, problem.Q,
                                                     problem.R, problem.tolerances).P
     N = int(_opt(problem, "mission", "length", problem.N))
     if N < 1:
         raise BadInputError("controller.mission.length: must be ≥ 1")
     cost = quadratic_cost(grid, inputs, x0, problem.Q, problem.R, P, problem.x_ref)
-    return GridModel(grid, inputs, noise, kernel, cost, N, x0, P, problem.A)
+    return GridModel(grid, inputs, noise, K, cost, N, x0, P, problem.A, problem.B)
 
 
 def _default_margin(problem: Problem, inputs: InputGrid, noise: NoiseModel) -> np.ndarray:
@@ -182,11 +186,11 @@ class _Solved:
 
 def _optimize(model: GridModel, fine: GridModel | None, lm: LagrangianModel,
               unc: GridPolicy, act: np.ndarray, v_unc: PolicyValue, alpha: float, mode: str,
-              n_lp: int, max_lp: int) -> _Solved:
+              n_lp: int, max_lp: int, seen: list | None = None) -> _Solved:
     """Lagrangian DP, the occupation LP (or its stand-in), values on the grid and on the
     finer grid ``fine``, all at the level ``alpha``."""
     g, K, c, N = model.grid, model.kernel, model.cost, model.N
-    lag = solve_lagrangian(lm, alpha)
+    lag = solve_lagrangian(lm, alpha, seen=seen)
     skip = mode == "never" or (mode == "auto" and (lag.slack or n_lp > max_lp))
     if skip:  # slack: the unconstrained optimum is optimal; never: the optimal mixture stands in
         pi = replace(unc if lag.slack else lag.up.policy, name="lp")
@@ -204,17 +208,32 @@ def _optimize(model: GridModel, fine: GridModel | None, lm: LagrangianModel,
         vals["lp"] = replace(vals["lp"], cost=lag.mixture_cost, mwps=lag.mixture_mwps)
     refined: dict[str, float] = {}
     if fine is not None:
-        for k in pols:
-            if k == "lp" and mixture:
-                continue
-            pv = evaluate_policy(fine.kernel, fine.grid.safe, fine.cost,
-                                 refine_policy(pols[k], g, fine.grid))
+        fpols = {k: refine_policy(p, g, fine.grid) for k, p in pols.items()
+                 if not (k == "lp" and mixture)}
+        fk = fine_kernel(fine, fpols.values())
+        for k, fp in fpols.items():
+            pv = evaluate_policy(fk, fine.grid.safe, fine.cost, fp)
             refined[k], refined[k + "_cost"] = pv.mwps, pv.cost
         if mixture:
             for q in ("", "_cost"):
                 refined["lp" + q] = (lag.p_up * refined["lagrangian" + q]
                                      + (1 - lag.p_up) * refined["mixture_low" + q])
     return _Solved(lag, lp, skip, mixture, pols, vals, refined)
+
+
+def fine_kernel(fine: GridModel, policies: Any) -> Kernel:  # noqa: ANN401
+    """The finer grid's kernel on the rows the (refined) policies use: ``π_k(u | x_i) > 0``
+    or ``u`` the failed-layer input at some stage (:func:`policy_kernel`); the full kernel
+    when ``fine`` has one."""
+    if fine.kernel is not None:
+        return fine.kernel
+    need = np.zeros((fine.grid.n_x, fine.inputs.n_u), dtype=bool)
+    cells = np.arange(fine.grid.n_x)
+    for pol in policies:
+        need |= (pol.safe > 0).any(axis=0)
+        for k in range(pol.N):
+            need[cells, pol.failed[k]] = True
+    return policy_kernel(fine.grid, fine.inputs, fine.A, fine.B, fine.noise, fine.x0, need)
 
 
 @dataclass(frozen=True, slots=True)
@@ -269,11 +288,13 @@ def design_mwcc_dp(problem: Problem) -> Design:
     max_lp = int(_opt(problem, "grid", "lp_max_variables", _LP_MAX_VARIABLES))
     n_lp = K.n_u * (1 + (N - 1) * int(g.safe.sum()))
     r = int(_opt(problem, "grid", "refine", 3 if problem.n == 1 else 2))
-    fine = build_model(problem, refine=r) if r > 1 else None
+    fine = build_model(problem, refine=r, kernel=False) if r > 1 else None
     t["lagrangian_and_lp"] = time.perf_counter() - s
 
+    seen: list = []  # the Lagrangian passes, shared by the two levels of the ε′ search
+
     def optimize(a: float) -> _Solved:
-        return _optimize(model, fine, lm, unc, act, v_unc, a, mode, n_lp, max_lp)
+        return _optimize(model, fine, lm, unc, act, v_unc, a, mode, n_lp, max_lp, seen)
 
     s = time.perf_counter()
     at_eps = optimize(alpha)  # the optimum at ε: its cost, and how much it loses off-grid

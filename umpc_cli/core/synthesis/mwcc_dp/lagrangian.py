@@ -111,7 +111,8 @@ def safest(model: LagrangianModel) -> LagrangianDP:
 
 
 def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
-                     max_passes: int = 200) -> LagrangianResult:
+                     max_passes: int = 200, seen: list[LagrangianDP] | None = None
+                     ) -> LagrangianResult:
     """Bracket and shrink λ until the mixture of the bracketing policies is optimal.
 
     λ moves to the crossing point of the two bracketing policies' lines (a 1-D cutting plane
@@ -120,6 +121,11 @@ def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
     (≈1e-3 in the examples) and halves the DP passes of the 2001-state benchmark against
     1e-10 (6 against 14); the exact occupation LP, where solved, closes the rest.
 
+    ``seen``: the passes of earlier calls on the same model, each appended to it (the ε′
+    search of mwcc-dp solves two levels α on one model). Every pass at λ ≥ 0 gives a valid
+    dual bound at any α, and brackets α by its MWPS: the closest passes below and above α
+    start the search, so a second level re-solves no pass (``passes`` counts this call's).
+
     Raises
     ------
     AssumptionError
@@ -127,13 +133,29 @@ def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
     NotConvergedError
         The bracket did not close within ``max_passes`` DP passes.
     """
-    d = model.dp(0.0)
+    def dp(lam: float) -> LagrangianDP:
+        out = model.dp(lam)
+        if seen is not None:
+            seen.append(out)
+        return out
+
+    known = sorted(seen or [], key=lambda p: p.lam)
+    below = [p for p in known if p.mwps < alpha]
+    above = [p for p in known if p.mwps >= alpha]
+    if known and known[0].lam == 0.0 and known[0].mwps >= alpha:
+        d = known[0]
+        return LagrangianResult(d, None, 1.0, d.cost, d.mwps, d.cost, 0)
+    if below and above and below[-1].lam < above[0].lam:
+        low, up, passes = below[-1], above[0], 0
+        lb = max(p.dual(alpha) for p in known)
+        return _shrink(dp, alpha, low, up, lb, passes, tol, max_passes)
+    d = dp(0.0)
     if d.mwps >= alpha:
         return LagrangianResult(d, None, 1.0, d.cost, d.mwps, d.cost, 1)
     low, passes, lam = d, 1, max(1.0, abs(d.cost))
     up = None
     for _ in range(40):
-        d = model.dp(lam)
+        d = dp(lam)
         passes += 1
         if d.mwps >= alpha:
             up = d
@@ -146,7 +168,15 @@ def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
                 f"no policy reaches MWPS ≥ {alpha:.6g} from x0: the largest MWPS on the grid is "
                 f"{s.mwps:.6g}", check="MWPS ≥ 1 − ε feasible", value=s.mwps)
         up = s
-    lb = max(low.dual(alpha), up.dual(alpha))
+        if seen is not None:
+            seen.append(s)
+    return _shrink(dp, alpha, low, up, max(low.dual(alpha), up.dual(alpha)), passes, tol,
+                   max_passes)
+
+
+def _shrink(dp: object, alpha: float, low: LagrangianDP, up: LagrangianDP, lb: float,
+            passes: int, tol: float, max_passes: int) -> LagrangianResult:
+    """The safeguarded cutting-plane bisection of :func:`solve_lagrangian` on a bracket."""
     while True:
         p = (alpha - low.mwps) / (up.mwps - low.mwps)
         mix = p * up.cost + (1 - p) * low.cost
@@ -159,7 +189,7 @@ def solve_lagrangian(model: LagrangianModel, alpha: float, *, tol: float = 1e-6,
         lam = (up.cost - low.cost) / (up.mwps - low.mwps)
         if not low.lam < lam < up.lam:
             lam = 0.5 * (low.lam + up.lam)
-        d = model.dp(lam)
+        d = dp(lam)  # type: ignore[operator]
         passes += 1
         lb = max(lb, d.dual(alpha))
         if d.mwps >= alpha:

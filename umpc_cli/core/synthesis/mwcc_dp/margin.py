@@ -24,9 +24,9 @@ import numpy as np
 
 def headroom(eps: float, missions: int, confidence: float) -> float:
     """``2 z_c √(ε(1 − ε)/M)``: room for the Monte Carlo check's one-sided bound."""
-    from scipy import stats
+    from scipy.special import ndtri  # = scipy.stats.norm.ppf, without scipy.stats' import
 
-    z = float(stats.norm.ppf(confidence))
+    z = float(ndtri(confidence))
     return 2.0 * z * math.sqrt(max(eps * (1.0 - eps), 1.0 / missions) / missions)
 
 

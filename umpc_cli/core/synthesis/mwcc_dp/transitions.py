@@ -231,6 +231,29 @@ def build_kernel(grid: StateGrid, inputs: InputGrid, A: np.ndarray, B: np.ndarra
     return Kernel(T, T0, grid.n_x, inputs.n_u, leave, leave0, trunc, trunc0)
 
 
+def policy_kernel(grid: StateGrid, inputs: InputGrid, A: np.ndarray, B: np.ndarray,
+                  noise: NoiseModel, x0: np.ndarray, need: np.ndarray) -> Kernel:
+    """:func:`build_kernel` restricted to the rows ``(i, u)`` with ``need[i, u]``: the other
+    rows are left empty (the rows a set of policies can reach: evaluating them needs no
+    other). The rows built are those of the full kernel, bit for bit; x₀'s are all built.
+    A finer grid's policy evaluation uses 2–4 of 21 inputs per cell: that much less work.
+    """
+    n_x, n_u = grid.n_x, inputs.n_u
+    i, u = np.nonzero(need)  # row-major: the kernel's row order r = i·n_u + u
+    X, U = grid.points, inputs.points
+    M = ((X @ A.T)[:, None, :] + (U @ B.T)[None, :, :])[i, u]
+    R, leave_r, trunc_r = transition_rows(grid, noise, M)
+    counts = np.zeros(n_x * n_u, dtype=np.int64)
+    counts[i * n_u + u] = np.diff(R.indptr)
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    T = sp.csr_matrix((R.data, R.indices, indptr), shape=(n_x * n_u, n_x))
+    leave, trunc = np.zeros(n_x * n_u), np.zeros(n_x * n_u)
+    leave[i * n_u + u], trunc[i * n_u + u] = leave_r, trunc_r
+    M0 = np.asarray(x0, float).ravel() @ A.T + U @ B.T
+    T0, leave0, trunc0 = transition_rows(grid, noise, M0)
+    return Kernel(T, T0, n_x, n_u, leave, leave0, trunc, trunc0)
+
+
 def tv_step_bound(grid: StateGrid, A: np.ndarray, noise: NoiseModel) -> float:
     """Largest total-variation distance between the law of x⁺ from a point of a cell and
     from its centre, ``max_c TV(x⁺ | x_i + c, x⁺ | x_i)`` over the cell offsets c.
