@@ -54,13 +54,13 @@ def test_bad_reference_option_is_exit_2(tmp_path: Path, capsys, value: str,  # n
     assert not (tmp_path / "simulation.json").exists()
 
 
-def test_a_method_that_does_not_track_refuses_the_option(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_a_per_mission_method_refuses_a_schedule_option(tmp_path: Path, capsys) -> None:  # noqa: ANN001
     spec = tmp_path / "reg.yaml"
     spec.write_text(TEXT.split("reference:\n  r:")[0] + "simulation: {x0: [0, 0], steps: 10}\n")
     assert main(["simulate", str(spec), "-o", str(tmp_path), "--method", "smpc-mwps",
-                 "--reference", "1"]) == 2
+                 "--reference", "0:1,0;5:-0.5,0"]) == 2
     err = capsys.readouterr().err
-    assert "--reference" in err and "smpc-mwps" in err and "tube-rigid" in err, err
+    assert "--reference" in err and "smpc-mwps" in err and "per mission" in err, err
 
 
 def test_simulation_json_reports_targets_and_settling(tmp_path: Path, capsys) -> None:  # noqa: ANN001

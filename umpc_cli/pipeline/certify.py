@@ -79,6 +79,9 @@ def method_guarantee(design: Design) -> dict[str, Any] | None:
         if rows:  # input, mixed and output rows of (7.26): what holds for them, and how
             g["statement"] += f"; {rows['statement']}"
             g["stage_rows"] = list(rows["labels"])
+        tracking = design.info.get("tracking")
+        if tracking:  # a fixed setpoint per mission: what it changes (the cost) and not
+            g["statement"] += f". {tracking['statement']}"
         return g
     return None
 

@@ -24,12 +24,15 @@ _MWPS_ONLY = ("smpc-mwps",)
 OUTPUT_FEEDBACK = (*TUBES, "nominal")
 """Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py)."""
 TRACKING = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal",
-            "smpc-ppi", "smpc-prs")
-"""Methods that track a setpoint ``reference`` (and a schedule of them)."""
+            "smpc-ppi", "smpc-prs", "smpc-mwps", "mwcc-dp")
+"""Methods that track a setpoint ``reference`` (all but :data:`PER_MISSION`: a schedule)."""
+PER_MISSION = ("smpc-mwps", "mwcc-dp")
+"""Methods that hold one setpoint per mission: the target is computed once, a schedule
+with more than one piece is refused (:func:`schedule_issue`)."""
 
 FIELD_USERS: dict[str, tuple[str, ...]] = {
-    # the setpoint: only mwcc-dp's stage cost reads it (tracking is not implemented for the
-    # receding-horizon methods: their terminal sets and tightenings are built around 0)
+    # the state form of the setpoint: mwcc-dp's stage cost reads it (as it reads the target
+    # of `reference`); every other method is given the migration message to `reference`
     "cost.x_ref": ("mwcc-dp",),
     # setpoint tracking (Limon et al. 2008/2010): the methods whose invariant set for
     # tracking and online problem are implemented (core/synthesis/tracking.py)
@@ -80,9 +83,9 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
 """Field path → the methods that read it (all others refuse it)."""
 
 _WHY = {
-    "cost.x_ref": "setpoint tracking is not implemented for it yet; a setpoint is written "
-                  "reference: {r: [...], outputs: [...]} (with outputs: {C: I} for a state "
-                  "setpoint)",
+    "cost.x_ref": "a setpoint is written reference: {r: [...], outputs: [...]} (with "
+                  "outputs: {C: I} for a state setpoint), which every method tracks with its "
+                  "guarantees kept",
     "constraints.output": "output rows H_y C x + H_y D u ≤ h are mixed rows, and it "
                           "tightens state and input sets only (mwcc-dp: its grids are the "
                           "state and input boxes)",
@@ -105,12 +108,7 @@ _WHY["feedback.offset_free"] = (
     "probabilistic tightening no longer holds (a robust version needs d̂ in a certified "
     "set and the constraints tightened by it: not implemented); nominal MPC for tracking "
     "uses it by certainty equivalence, without a constraint guarantee")
-_TRACKING_WHY = {
-    "smpc-mwps": "the scenario program (7.26) and its sample sizes regulate to the origin; "
-                 "a fixed setpoint per mission is not implemented",
-    "mwcc-dp": "its grid DP and mission-wide safe set are computed for the origin; a "
-               "setpoint per mission is not implemented",
-}
+_TRACKING_WHY: dict[str, str] = {}
 """Why a method refuses ``reference`` / ``simulation.reference``."""
 
 
@@ -119,6 +117,20 @@ def why_unused(path: str, method: str) -> str:
     if path in ("reference", "simulation.reference") and method in _TRACKING_WHY:
         return _TRACKING_WHY[method]
     return _WHY.get(path, "it would be ignored")
+
+
+def schedule_issue(method: str, pieces: int) -> str | None:
+    """A schedule of ``pieces`` constant pieces for a method that holds one setpoint per
+    mission (:data:`PER_MISSION`): the reason it is refused, else ``None``."""
+    if method not in PER_MISSION or pieces <= 1:
+        return None
+    why = ("its sample sizes and scenario program (7.26) certify one mission-wide safe "
+           "event, with the cost measured from one target computed before the mission"
+           if method == "smpc-mwps" else
+           "its grid DP computes one policy per mission, for one stage cost measured from "
+           "one target")
+    return (f"method {method} holds a fixed setpoint per mission ({why}); the schedule has "
+            f"{pieces} pieces: give one setpoint (reference.r or a single entry at step 0)")
 
 
 def given_fields(model: BaseModel, prefix: str = "") -> Iterator[str]:

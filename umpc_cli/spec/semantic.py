@@ -132,6 +132,7 @@ def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Iss
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
     c.issues += unused_fields(spec, run, how)
+    _check_per_mission(c, spec, run)
     conflict = mission_steps_conflict(run, spec.simulation.steps,
                                       _mission_length(spec))
     if conflict and "steps" in spec.simulation.model_fields_set:  # else: steps = length
@@ -562,6 +563,23 @@ def _check_labels(c: _Collector, spec: Spec, n: int, m: int) -> None:
             elif key == "names" and len(set(v)) != len(v):
                 dup = next(x for x in v if v.count(x) > 1)
                 c.add(path, f"names must be distinct; '{dup}' appears {v.count(dup)} times")
+
+
+def _check_per_mission(c: _Collector, spec: Spec, method: str) -> None:
+    """smpc-mwps and mwcc-dp hold one setpoint per mission (a schedule of one piece), and
+    mwcc-dp's ``cost.x_ref`` and ``reference`` would both set its stage cost's target."""
+    from umpc_cli.spec.fields import schedule_issue
+
+    ref, sched = spec.reference, spec.simulation.reference
+    if sched is not None:
+        pieces = len(sched) + (1 if ref is not None and sched[0].step != 0 else 0)
+        issue = schedule_issue(method, pieces)
+        if issue:
+            c.add("simulation.reference", issue)
+    if method == "mwcc-dp" and ref is not None and spec.cost.x_ref is not None:
+        c.add("cost.x_ref", "both cost.x_ref and reference set the target of mwcc-dp's stage "
+              "cost: keep reference (its target is the admissible steady state closest to "
+              "r) and remove cost.x_ref")
 
 
 def _check_reference(c: _Collector, spec: Spec, n: int) -> None:

@@ -608,6 +608,11 @@ def override_reference(text: str, problem: Problem, loaded: LoadedSpec) -> Refer
     if sched[0][0] != 0:
         raise BadInputError(f"{flag}: the schedule must start at step 0 (it starts at "
                             f"{sched[0][0]})")
+    from umpc_cli.spec.fields import schedule_issue
+
+    issue = schedule_issue(problem.method, len(sched))
+    if issue:
+        raise BadInputError(f"{flag}: {issue}")
     return Reference(sched[0][1], tuple(idx), tuple(sched))
 
 

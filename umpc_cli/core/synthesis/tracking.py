@@ -341,3 +341,33 @@ def _finish(problem: Problem, ss: SteadyStates, Theta: HPolytope, ts: TrackingSe
             "containment_margin": ts.containment, "iterations": ts.iterations,
             "lambda": LAMBDA, "steady_state_dim": ss.dim}
     return TrackingDesign(ss, Theta, ts.Omega, T, tight, K_f, checks, info, g)
+
+
+@dataclass(frozen=True, eq=False)
+class FixedTarget:
+    """One setpoint per mission (smpc-mwps, mwcc-dp): steady states and the λ-admissible
+    targets Θ_λ in the untightened stage set; the target is computed once before the
+    mission and the cost is measured from it, the mission's safe event is unchanged (no
+    invariant set for tracking: r does not change during a mission)."""
+
+    ss: SteadyStates
+    Theta: HPolytope
+    checks: list[Check]
+    info: dict
+
+    def target(self, r: np.ndarray) -> Target:
+        """The admissible target of setpoint r (:func:`target`)."""
+        return target(self.ss, self.Theta, r)
+
+
+def fixed_target(problem: Problem) -> FixedTarget:
+    """Steady states and Θ_λ for a method that holds ``problem.reference.r`` per mission."""
+    ss = steady_states(problem)
+    Y = problem.stage_constraints()
+    Theta = admissible_rows(Y, np.zeros(Y.n_rows), ss)
+    origin = float(np.min(Theta.b, initial=np.inf))
+    checks = [Check("steady states: 0 ∈ int Θ_λ", origin > 0.0, origin,
+                    f"n_θ = {ss.dim} steady-state directions, λ = {LAMBDA}, one target per "
+                    "mission", "tracking")]
+    return FixedTarget(ss, Theta, checks, {"lambda": LAMBDA, "steady_state_dim": ss.dim,
+                                           "per_mission": True})

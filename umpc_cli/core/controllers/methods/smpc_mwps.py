@@ -87,6 +87,11 @@ class MwpsController(Controller):
         self._fixed: dict[tuple[int, int, int], np.ndarray] = {}
         self._fixed_est: dict[int, SortedPool] = {}
         self._fixed_tight: dict[int, np.ndarray] = {}
+        # a fixed setpoint per mission: the cost (7.26a) on (s − x_s, ā − u_s)
+        tr = dat.get("tracking")
+        t = None if tr is None else tr.target(p.reference.r)
+        self.x_s = np.zeros(self.n) if t is None else t.x_s
+        self.u_s = np.zeros(self.m) if t is None else t.u_s
 
     def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001 - Sequence[Generator]
         if hasattr(self, "S_hat"):  # keep the records of earlier chunks for `stats`
@@ -293,7 +298,8 @@ class MwpsController(Controller):
         t1 = time.perf_counter()
         T = self._tightening(k, N_k)
         t2 = time.perf_counter()
-        g = 2.0 * X @ qp.F.T
+        u_s = np.tile(self.u_s, L)  # ā − ū_s, s − x_s: x_s = Ax_s + Bu_s, so the
+        g = 2.0 * (X - self.x_s) @ qp.F.T - 2.0 * qp.H @ u_s  # deviations obey (7.26b)
         U = self._bounds(X, T, qp)
         abar, status, self.active, fallbacks = self.batch[L].solve(g, U, self._shifted_guess(L))
         t3 = time.perf_counter()
@@ -309,9 +315,11 @@ class MwpsController(Controller):
         U = np.empty((R, m))
         value = np.full(R, np.nan)
         a = abar[ok]
-        x = X[ok]
-        value[ok] = (np.einsum("ri,ij,rj->r", a, qp.H, a) + 2 * np.einsum("ri,ij,rj->r", a, qp.F, x)
+        da, x = a - np.tile(self.u_s, qp.L), X[ok] - self.x_s  # deviations from the target
+        value[ok] = (np.einsum("ri,ij,rj->r", da, qp.H, da)
+                     + 2 * np.einsum("ri,ij,rj->r", da, qp.F, x)
                      + np.einsum("ri,ij,rj->r", x, qp.Y, x))
+        x = X[ok]
         U[ok] = a[:, :m]
         self.abar[ok, k:] = a.reshape(-1, qp.L, m)
         self.sbar[ok, k:] = (np.einsum("tij,rj->rti", qp.Phi, x)

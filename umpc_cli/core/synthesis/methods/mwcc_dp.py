@@ -127,7 +127,13 @@ def build_model(problem: Problem, states: Any = None, *, refine: int = 1,
     N = int(_opt(problem, "mission", "length", problem.N))
     if N < 1:
         raise BadInputError("controller.mission.length: must be ≥ 1")
-    cost = quadratic_cost(grid, inputs, x0, problem.Q, problem.R, P, problem.x_ref)
+    x_ref, u_ref = problem.x_ref, None
+    if problem.reference is not None:  # one setpoint per mission: the cost's target
+        from umpc_cli.core.synthesis.tracking import fixed_target
+
+        t = fixed_target(problem).target(problem.reference.r)
+        x_ref, u_ref = t.x_s, t.u_s
+    cost = quadratic_cost(grid, inputs, x0, problem.Q, problem.R, P, x_ref, u_ref)
     return GridModel(grid, inputs, noise, K, cost, N, x0, P, problem.A, problem.B)
 
 
@@ -410,4 +416,22 @@ def design_mwcc_dp(problem: Problem) -> Design:
                       "statement": f"the LP policy, designed at ε′ = {eps_d:.6g}, has MWPS ≥ "
                       f"1 − ε′ on the grid chain (exact LP) and passed 1 − ε = {alpha:g} on a "
                       f"×{r} finer grid and by {M} Monte Carlo missions of the continuous "
-                      f"system (one-sided bound at {conf:g})"}}, data=data)
+                      f"system (one-sided bound at {conf:g})"
+                      + _PER_MISSION_SENTENCE * (problem.reference is not None)}},
+                  data=_with_target(problem, data, checks))
+
+
+_PER_MISSION_SENTENCE = ("; the setpoint r is fixed for the mission: the stage cost is "
+                         "measured from the admissible steady state closest to r, computed "
+                         "once, and the mission-wide safe event is the same as without it")
+
+
+def _with_target(problem: Problem, data: dict, checks: list) -> dict:
+    """``data["tracking"]``: the per-mission target (simulation.json's tracking block)."""
+    if problem.reference is None:
+        return data
+    from umpc_cli.core.synthesis.tracking import fixed_target
+
+    ft = fixed_target(problem)
+    checks.extend(ft.checks)
+    return {**data, "tracking": ft}

@@ -263,8 +263,26 @@ def design(problem: Problem) -> Design:
                  "inequalities": Nb * (n_c + n_y)},
         timings_s=timer.timings, info=info,
         data={"options": opt, "qps": qps, "C": C, "c": c, "A_K": problem.A + problem.B @ K,
-              "rows": rows},
+              "rows": rows, **_target(problem, checks, info)},
     )
+
+
+PER_MISSION_SENTENCE = (
+    "The setpoint r is fixed for the mission: the cost (7.26a) is measured from the "
+    "admissible steady state (x_s, u_s) closest to r, computed once before the mission; the "
+    "constraints, sample sizes and the mission-wide safe event are those without it.")
+
+
+def _target(problem: Problem, checks: list, info: dict) -> dict:
+    """``{"tracking": FixedTarget}`` with a reference (its check added), else ``{}``."""
+    if problem.reference is None:
+        return {}
+    from umpc_cli.core.synthesis.tracking import fixed_target
+
+    ft = fixed_target(problem)
+    checks.extend(ft.checks)
+    info["tracking"] = {**ft.info, "statement": PER_MISSION_SENTENCE}
+    return {"tracking": ft}
 
 
 STAGE_ROWS_STATEMENT = (

@@ -50,12 +50,16 @@ class StageCost:
 
 
 def quadratic_cost(grid: StateGrid, inputs: InputGrid, x0: np.ndarray, Q: np.ndarray,
-                   R: np.ndarray, P: np.ndarray, x_ref: np.ndarray | None) -> StageCost:
-    """``ℓ = (x − x_ref)ᵀQ(x − x_ref) + uᵀRu``, ``ℓ_N = (x − x_ref)ᵀP(x − x_ref)``."""
+                   R: np.ndarray, P: np.ndarray, x_ref: np.ndarray | None,
+                   u_ref: np.ndarray | None = None) -> StageCost:
+    """``ℓ = (x − x_ref)ᵀQ(x − x_ref) + (u − u_ref)ᵀR(u − u_ref)``,
+    ``ℓ_N = (x − x_ref)ᵀP(x − x_ref)`` (``u_ref``: the steady input of a tracking target,
+    default 0)."""
     ref = np.zeros(grid.dim) if x_ref is None else np.asarray(x_ref, float).ravel()
     D = grid.points - ref
     d0 = np.asarray(x0, float).ravel() - ref
-    lu = np.einsum("ui,ij,uj->u", inputs.points, R, inputs.points)
+    Du = inputs.points - (0.0 if u_ref is None else np.asarray(u_ref, float).ravel())
+    lu = np.einsum("ui,ij,uj->u", Du, R, Du)
     lx = np.einsum("ki,ij,kj->k", D, Q, D)
     return StageCost(lx[:, None] + lu[None, :], float(d0 @ Q @ d0) + lu,
                      np.einsum("ki,ij,kj->k", D, P, D))
