@@ -173,6 +173,11 @@ class Controller:
 
     After each step, ``status`` holds the online problem's outcome per run (``"optimal"``
     or the reason the method's fallback law was applied) and ``value`` its optimal value.
+
+    With output feedback (``measurement`` in the spec) the controller reads measurements:
+    ``reset(x0)`` takes the initial state (the estimate starts there, x̂₀ = x₀), then
+    ``u = ctrl(y)`` / ``U = ctrl.step(Y)`` take y = C x + v (p entries per run) and keep the
+    estimate x̂ inside (``estimate``: the x̂_k of the last step, one row per run).
     """
 
     def __init__(self, design: Design, seed: int = 0) -> None:
@@ -189,17 +194,26 @@ class Controller:
         """Steps taken since the last :meth:`reset`."""
         return 0 if self._k is None else self._k
 
+    @property
+    def estimate(self) -> np.ndarray | None:
+        """Output feedback: the estimates x̂_k the last step used, ``(R, n)``; else ``None``."""
+        return getattr(self._core, "estimate", None)
+
     def reset(self, x0: np.ndarray) -> None:
         """Start from ``x0``: one state ``(n,)`` or a batch ``(R, n)`` of runs."""
-        X0 = self._states(x0)
+        X0 = self._states(x0, measured=False)
         self._core.reset(X0, RunStreams(self.seed, 0, len(X0), CONTROLLER_STREAM))
         self._runs, self._k = len(X0), 0
 
     def step(self, X: np.ndarray) -> np.ndarray:
         """Inputs ``(R, m)`` for the states ``X`` ``(R, n)`` of the R runs started by
-        :meth:`reset` (a first call without reset starts from ``X``)."""
+        :meth:`reset` (a first call without reset starts from ``X``); with output feedback
+        for the measurements ``X = Y`` ``(R, p)`` (reset first: x̂₀ is a state)."""
         X = self._states(X)
         if self._k is None:
+            if self._measurement is not None:
+                raise BadInputError("step: with measurement, call reset(x0) first (the "
+                                    "estimate starts at x0; step takes measurements y)")
             self.reset(X)
         if len(X) != self._runs:
             raise BadInputError(f"step: {len(X)} states given, but reset started "
@@ -212,20 +226,28 @@ class Controller:
                              input_box(self.design.core.problem.plant.U))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """The input ``(m,)`` at state ``x`` ``(n,)`` (one run)."""
+        """The input ``(m,)`` at state ``x`` ``(n,)`` (one run); with output feedback at the
+        measurement ``y`` ``(p,)``."""
         x = np.asarray(x, dtype=float)
         if x.ndim != 1:
             raise BadInputError(f"ctrl(x): expected one state of shape (n,), got {x.shape}; "
                                 "use ctrl.step(X) for a batch")
         return self.step(x[None, :])[0]
 
-    def _states(self, X: np.ndarray) -> np.ndarray:
+    @property
+    def _measurement(self):  # noqa: ANN202 - Measurement | None
+        return self.design.core.problem.measurement
+
+    def _states(self, X: np.ndarray, measured: bool = True) -> np.ndarray:
         n = self.design.core.problem.plant.n  # x, also for a rate design (u_{k−1} kept inside)
+        what = "states"
+        if measured and self._measurement is not None:
+            n, what = self._measurement.p, "measurements y"
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != n:
-            raise BadInputError(f"expected states with {n} entries, got shape {X.shape}")
+            raise BadInputError(f"expected {what} with {n} entries, got shape {X.shape}")
         if not np.all(np.isfinite(X)):
-            raise BadInputError("states must be finite numbers")
+            raise BadInputError(f"{what} must be finite numbers")
         return X
 
 

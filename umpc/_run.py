@@ -66,7 +66,8 @@ class Simulation:
     (runs × steps × m), ``w`` (runs × steps × n), ``z`` (nominal states, or ``None``),
     ``status`` (runs × steps, codes with the legend in ``summary["solver"]``), ``value``
     (online optimal values), ``summary``: the ``simulation.json`` document, ``path``: where
-    it was written (else ``None``), ``design``: the :class:`Design` that ran."""
+    it was written (else ``None``), ``design``: the :class:`Design` that ran; with output
+    feedback ``xhat`` (the estimates, like x) and ``v`` (the measurement noise)."""
 
     x: np.ndarray
     u: np.ndarray
@@ -77,6 +78,8 @@ class Simulation:
     summary: dict[str, Any] = field(repr=False)
     path: Path | None = None
     design: Design | None = field(default=None, repr=False)
+    xhat: np.ndarray | None = field(default=None, repr=False)  # output feedback: estimates
+    v: np.ndarray | None = field(default=None, repr=False)  # output feedback: noise of y
 
     @property
     def verdict(self) -> dict[str, Any]:
@@ -331,8 +334,9 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
     seed = _count(seed, p.seed, "seed", 0)
     check_run_size("umpc.simulate", runs, steps, p.n, p.m, "lower runs or steps")  # as the CLI
     x = _x0(design, x0, runs)
-    dist = None if disturbance is None else override_distribution(disturbance, p.distribution,
-                                                                  p.W)
+    w = p.plant  # the law of the plant's w (a lifted design's is that of ξ or x̂)
+    dist = None if disturbance is None else override_distribution(disturbance, w.distribution,
+                                                                  w.W)
     t0 = time.perf_counter()
     ctrl = check_initial_state(design.core, x)
     with stage_progress(progress)("simulating runs", runs) as advance:
@@ -343,7 +347,8 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
                                                    plant=plant)
     z = None if np.isnan(arrays["z"]).all() else arrays["z"]
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
-                           arrays["value"], arrays["solve_time_s"], fallbacks)
+                           arrays["value"], arrays["solve_time_s"], fallbacks,
+                           xhat=arrays.get("xhat"), v=arrays.get("v"))
     summary = summarize(design.core, res, seed=seed, x0=x, controller_stats=stats,
                         user_plant=plant is not None)
     doc = simulation_document(design.core, summary,
@@ -358,7 +363,8 @@ def _simulate(design: Design, runs: int | None, steps: int | None, seed: int | N
     doc["verdict"] = simulation_verdict(doc, [c.as_dict() for c in design.core.checks]
                                         ).as_dict()
     doc = to_jsonable(validate_document("simulation", doc))
-    return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc, None, design)
+    return Simulation(res.x, res.u, res.w, res.z, res.status, res.value, doc, None, design,
+                      res.xhat, res.v)
 
 
 @public

@@ -25,16 +25,18 @@ measurement:
     distribution: {type: uniform}
 cost:
   Q: {eye: 2, scale: 1}
-  R: 0.01
+  # R = 10, not the 0.01 of Ex. 3.1: the tube of the x̂-system has the disturbance
+  # W̄ = L (CE ⊕ V), about 9× W along x₁; the LQR gain of R = 0.01 would need |K e| up to
+  # 1.67 > 1 on the input alone, that of R = 10 needs 0.81
+  R: 10
   P: lqr
 feedback:
   K: lqr
 horizon: 10
 controller:
   method: tube-tvcs
-  mrpi_epsilon: 1.0e-4
 simulation:
-  x0: [48.5, -8.4]
+  x0: [10, 0]
   steps: 20
   runs: 1000
   seed: 0

@@ -94,7 +94,9 @@ class Measurement:
     both ``None``: an exact measurement, ``v = 0``. ``L`` is ``feedback.L`` (the observer
     gain of ``x̂⁺ = A x̂ + B u + L (y − C x̂)``), ``poles`` the eigenvalues of ``A − LC`` to
     place instead; both ``None``: the steady-state Kalman gain
-    (:mod:`umpc_cli.core.synthesis.observer`)."""
+    (:mod:`umpc_cli.core.synthesis.observer`) of the covariances ``Q_w`` and ``R_v``, those
+    of the spec's laws of w and v (fixed with the spec: ``--disturbance`` changes how runs
+    draw w, not the design)."""
 
     C: np.ndarray
     V: ConvexSet | None = None
@@ -102,6 +104,8 @@ class Measurement:
     F: np.ndarray | None = None
     L: np.ndarray | None = None
     poles: np.ndarray | None = None
+    Q_w: np.ndarray | None = None
+    R_v: np.ndarray | None = None
 
     @property
     def p(self) -> int:
@@ -188,6 +192,7 @@ class Problem:
     rate: RateLift | None = None  # input_rate / R_delta: this is the problem of ξ = (x, u_{k−1})
     measurement: Measurement | None = None  # y = C x + v: output feedback; None: x is read
     offset_free: DisturbanceModel | None = None  # feedback.offset_free (nominal tracking)
+    output_feedback: OutputFeedbackLift | None = None  # this is the problem of the estimate x̂
 
     @property
     def n(self) -> int:
@@ -196,8 +201,10 @@ class Problem:
 
     @property
     def plant(self) -> Problem:
-        """The problem in x and u: itself, or what the rate augmentation started from."""
-        return self if self.rate is None else self.rate.base
+        """The problem in x and u: itself, or what the rate augmentation or the
+        output-feedback lift (the problem of x̂) started from."""
+        p = self if self.output_feedback is None else self.output_feedback.base
+        return p if p.rate is None else p.rate.base
 
     @property
     def m(self) -> int:
@@ -354,3 +361,31 @@ class RateLift:
         """``Δu_k = u_k − u_{k−1}`` (…, T, m), with ``u_{−1} = u_prev``."""
         lead = np.broadcast_to(self.u_prev, (*u.shape[:-2], 1, u.shape[-1]))
         return u - np.concatenate([lead, u[..., :-1, :]], axis=-2)
+
+
+@dataclass(frozen=True, eq=False)
+class OutputFeedbackLift:
+    """What the output-feedback lift of :func:`umpc_cli.core.output_feedback.lift` started
+    from (``base``, the problem of the true x) and its ingredients: the observer gain L,
+    ``A − LC``, the certified RPI set E of the estimation error e = x − x̂ (``None``:
+    certainty equivalence, nominal), the set ``D̄ = CE ⊕ V`` of ``C e + v`` (the x̂-problem's
+    disturbance is ``L D̄``) and ``hE``, the support of E on each tightened row."""
+
+    base: Problem
+    L: np.ndarray
+    E: HPolytope | None
+    D_bar: ConvexSet | None
+    hE: Mapping[str, np.ndarray] = field(default_factory=dict)
+    gain: str = "kalman"  # kalman | poles | given
+    rho: float = float("nan")  # ρ(A − LC)
+
+    @property
+    def C(self) -> np.ndarray:
+        """The measurement matrix."""
+        assert self.base.measurement is not None
+        return self.base.measurement.C
+
+    @property
+    def A_L(self) -> np.ndarray:
+        """``A − LC``, the estimation-error dynamics."""
+        return self.base.A - self.L @ self.C

@@ -2,7 +2,8 @@
 
 Run i draws its disturbances from ``SeedSequence(seed, spawn_key=(i, 0))`` and gives its
 controller ``SeedSequence(seed, spawn_key=(i, 1))``; when ``simulation.x0`` is a law (not a
-point) run i draws its x₀ from ``SeedSequence(seed, spawn_key=(i, 2))``. Results do not
+point) run i draws its x₀ from ``SeedSequence(seed, spawn_key=(i, 2))``; with a measurement, its
+noise v from ``SeedSequence(seed, spawn_key=(i, 3))``. Results do not
 depend on how runs are chunked, batched or resumed.
 """
 
@@ -15,6 +16,7 @@ import numpy as np
 DISTURBANCE_STREAM = 0
 CONTROLLER_STREAM = 1
 INITIAL_STATE_STREAM = 2
+NOISE_STREAM = 3  # the measurement noise v of y = C x + v (output feedback)
 
 
 def run_generator(seed: int, run: int, stream: int) -> np.random.Generator:

@@ -66,6 +66,8 @@ class SimulationChunks:
         out = {"x": res.x, "u": res.u, "w": res.w, "z": z, "status": res.status,
                "value": res.value, "solve_time_s": res.solve_time_s,
                "fallbacks": np.array(res.fallbacks)}
+        if res.xhat is not None:  # output feedback: the estimates and the noise
+            out.update({"xhat": res.xhat, "v": res.v})
         if self.controller_stats:
             out.update({STATS_PREFIX + k: v for k, v in ctrl.chunk_stats().items()})
         return out

@@ -103,7 +103,8 @@ def _run_verdict(design: Design, arrays: dict[str, np.ndarray], fallbacks: int,
     :mod:`umpc_cli.core.verification.verdict`): a method whose runs break a claim failed."""
     z = None if np.isnan(arrays["z"]).all() else arrays["z"]
     res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"], z, arrays["status"],
-                           arrays["value"], arrays["solve_time_s"], fallbacks)
+                           arrays["value"], arrays["solve_time_s"], fallbacks,
+                           xhat=arrays.get("xhat"), v=arrays.get("v"))
     summary = summarize(design, res, seed=design.problem.seed, x0=start)
     doc = simulation_document(design, summary, {})
     return simulation_verdict(doc, [c.as_dict() for c in design.checks])

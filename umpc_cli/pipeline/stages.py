@@ -25,6 +25,7 @@ from umpc_cli.core.initial_state import (
     PointState,
     is_point,
 )
+from umpc_cli.core.output_feedback import noiseless_output
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.simulation.closed_loop import ClosedLoopResult
 from umpc_cli.core.simulation.plant import UserPlant
@@ -77,10 +78,12 @@ def make_design(problem: Problem) -> Design:
         fn = design_function(problem.method)
     except KeyError as exc:
         raise BadInputError(str(exc.args[0])) from None
-    if problem.measurement is not None:  # never designed as if x were read
-        raise BadInputError("measurement: the output-feedback design is not available in "
-                            "this build yet (issue 21); remove measurement to design for "
-                            "the measured state")
+    if problem.measurement is not None and problem.output_feedback is None:
+        from functools import partial
+
+        from umpc_cli.core.synthesis.output_feedback import design as output_feedback
+
+        fn = partial(output_feedback, fn=fn)  # the method designed for the estimate x̂
     from dataclasses import replace
 
     from umpc_cli.pipeline.budget import current
@@ -138,12 +141,24 @@ def obtain_design(problem: Problem, folder: Path | None, *, redesign: bool = Fal
                 where = _reused_from(folder, key, design_path(folder, problem.method, key))
                 notice(f"design reused from {where} (same spec, method, options and umpc "
                        "version; --redesign to design again)")
-            return replace(got, problem=problem)
+            return replace(got, problem=relift(got.problem, problem))
         if isinstance(got, Rejected) and notice is not None:
             notice(f"stored design {got.path} not used ({got.reason}); designing again")
     design = make_design(problem)
     keep_design(folder, design, key)
     return design
+
+
+def relift(kept: Problem, problem: Problem) -> Problem:
+    """``problem`` (this command's runs, steps, law, budget) as the kept design saw it: with
+    an output-feedback design, the problem of x̂ rebuilt from the kept observer and E
+    (:func:`umpc_cli.core.output_feedback.lift`, no synthesis)."""
+    of = kept.output_feedback
+    if of is None or problem.output_feedback is not None:
+        return problem
+    from umpc_cli.core.output_feedback import lift
+
+    return lift(problem, of.L, of.E, gain=of.gain, rho=of.rho)
 
 
 @dataclass
@@ -256,7 +271,7 @@ def check_initial_state(design: Design, x0: np.ndarray | InitialState,
     ctrl = controller if controller is not None else build_controller(design)
     rng = np.random.default_rng(0)
     ctrl.reset(x0[None, :], [rng])
-    r = ctrl.step(0, x0[None, :])
+    r = ctrl.step(0, noiseless_output(design.problem, x0[None, :]))
     code = int(r.status[0])
     if code != SolveStatus.OPTIMAL.code:
         name = list(SolveStatus)[code].value
@@ -292,7 +307,8 @@ def _check_extreme_points(design: Design, law: InitialState,
     for lo in range(0, len(pts), EXTREME_POINTS_BLOCK):  # memory bounded by the block
         block = pts[lo:lo + EXTREME_POINTS_BLOCK]
         ctrl.reset(block, [np.random.default_rng(0) for _ in range(len(block))])
-        status[lo:lo + len(block)] = np.asarray(ctrl.step(0, block).status)
+        status[lo:lo + len(block)] = np.asarray(
+            ctrl.step(0, noiseless_output(design.problem, block)).status)
     bad = np.flatnonzero(status != SolveStatus.OPTIMAL.code)
     if bad.size:
         j = int(bad[0])
@@ -423,7 +439,7 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
         res = ClosedLoopResult(arrays["x"], arrays["u"], arrays["w"],
                                None if np.isnan(arrays["z"]).all() else arrays["z"],
                                arrays["status"], arrays["value"], arrays["solve_time_s"],
-                               fallbacks)
+                               fallbacks, xhat=arrays.get("xhat"), v=arrays.get("v"))
         summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
         arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
         timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
@@ -440,7 +456,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                           runs=problem.runs, seed=problem.seed, method=problem.method,
                           run_key=store.key) as staged:
             staged.write_npz("trajectories.npz", **{
-                k: arrays[k] for k in (*_ARRAYS, "plan_nominal", "plan_centre") if k in arrays})
+                k: arrays[k] for k in (*_ARRAYS, "xhat", "v", "plan_nominal", "plan_centre")
+                if k in arrays})
             staged.write_json("simulation.json", validate_document("simulation", doc))
         store.clear()
     return SimulationRun(problem, design, doc, folder, arrays)

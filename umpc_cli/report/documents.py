@@ -87,6 +87,8 @@ def design_document(design: Design) -> dict[str, Any]:
                        "R_delta": lift.R_delta, "u_prev": lift.u_prev,
                        **({} if lift.Delta is None else {"set": polytope_doc(lift.Delta)}),
                        "constraints": {"C": Yp.C, "D": Yp.D, "labels": list(Yp.labels)}}
+    if p.output_feedback is not None:  # the estimator (core/output_feedback.py)
+        doc["output_feedback"] = output_feedback_doc(p)
     doc["sets"] = {name: polytope_doc(S) for name, S in design.sets.items()}
     doc["sets_info"] = {name: {"facets": S.n_facets, **design.sets_info.get(name, {})}
                         for name, S in design.sets.items()}
@@ -101,6 +103,29 @@ def design_document(design: Design) -> dict[str, Any]:
         doc["chance"] = info.pop("chance")
     doc["info"] = info
     return doc
+
+
+def output_feedback_doc(p: Problem) -> dict[str, Any]:
+    """``design.json``'s ``output_feedback``: the estimator ``x̂⁺ = A x̂ + B u + L (y − C x̂)``
+    (C, L, A − LC and its spectral radius, how L was found), the error set E and the
+    tightening ``h(E, a)`` of every constraint row on x it caused (``state``, ``output``,
+    ``mixed``), and ``D_bar``, the set of ``C e + v`` (the x̂-problem's disturbance set is
+    ``L D̄``). What an exported controller needs to run the estimator (the C export)."""
+    lift = p.output_feedback
+    assert lift is not None
+    out: dict[str, Any] = {
+        "estimator": "x_hat+ = A x_hat + B u + L (y - C x_hat), x_hat_0 = x_0",
+        "C": lift.C, "L": lift.L, "A_LC": lift.A_L, "rho_A_LC": float(lift.rho),
+        "gain": lift.gain, "p": int(lift.C.shape[0]),
+        "guarantee": "certainty equivalence, none" if lift.E is None else
+                     "true x and u in the constraints for w in W, v in V (Mayne et al. 2006)",
+    }
+    if lift.E is not None:
+        out["E"] = polytope_doc(lift.E)
+        out["tightening"] = {k: np.asarray(v) for k, v in lift.hE.items()}
+    if lift.D_bar is not None and lift.D_bar.is_polytopic:
+        out["D_bar_vertices"] = np.asarray(lift.D_bar.vertices())
+    return out
 
 
 def simulation_document(design: Design, summary: Any, timings: dict[str, float]  # noqa: ANN401
@@ -129,6 +154,7 @@ def simulation_document(design: Design, summary: Any, timings: dict[str, float] 
         **({} if s.disturbance_outside is None else {
             "disturbance_outside": s.disturbance_outside}),
         **({} if s.tracking is None else {"tracking": s.tracking}),
+        **({} if s.estimation is None else {"estimation": s.estimation}),
         "mission_success_rate": s.mission_success_rate,
         "max_excess": s.max_excess,
         "mean_cost": s.mean_cost,

@@ -708,6 +708,11 @@ TRAJECTORIES_SCHEMA: dict[str, Any] = {
                         "Optimal value of the online problem at each step (where solved)."),
         "solve_time_s": _array(["R", "T"], "float64",
                                "Seconds of each step's online solve and its checks."),
+        "xhat": _array(["R", "T+1", "n"], "float64",
+                       "Output feedback only: the estimates x̂_k the controller used "
+                       "(x̂₀ = x₀); x − x̂ is the estimation error."),
+        "v": _array(["R", "T", "p"], "float64",
+                    "Output feedback only: the measurement noise of y_k = C x_k + v_k."),
         "plan_nominal": _array(["T", "N+1", "n"], "float64",
                                "Run 1 only: the nominal predictions z_0..z_N planned at each "
                                "step (tube methods; NaN where not solved)."),

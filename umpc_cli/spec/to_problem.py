@@ -373,7 +373,7 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         Cy = np.array(o.C, dtype=float)
         Dy = np.zeros((Cy.shape[0], B.shape[1])) if o.D is None else np.array(o.D, dtype=float)
         outputs = Outputs(Cy, Dy, tuple(o.names or ()), tuple(o.units or ()))
-    measurement = measurement_of(loaded, A)
+    measurement = None  # after W and its law: the Kalman gain's covariances are theirs
     p_out = n if outputs is None else outputs.p
     Y_out = constraint_polytope(con.output, p_out) if con.output is not None else None
     W, D = None, None
@@ -385,6 +385,8 @@ def plant_problem(loaded: LoadedSpec) -> Problem:
         D = core_distribution(d, W, q, loaded) if d is not None else UniformOnSet(W)
         _samples_in_support(D, W, spec.controller.method, loaded)
         W, D = with_input(E, W, D)
+
+    measurement = measurement_of(loaded, A, W, D)
 
     def gain(v: Any) -> np.ndarray | None:  # noqa: ANN401
         return None if isinstance(v, str) else np.array(v)
@@ -464,10 +466,12 @@ def offset_free_of(loaded: LoadedSpec, problem: Problem) -> Problem:
     return replace(problem, offset_free=dm)
 
 
-def measurement_of(loaded: LoadedSpec, A: np.ndarray) -> Measurement | None:
+def measurement_of(loaded: LoadedSpec, A: np.ndarray, W: ConvexSet | None = None,
+                   D: Distribution | None = None) -> Measurement | None:
     """``measurement`` and ``feedback.L`` as the core's :class:`Measurement` (``None``
     without a measurement), with (A, C) detectable, the poles placeable and a given
-    ``A − LC`` Schur checked on the discrete A (exit 2 naming the field).
+    ``A − LC`` Schur checked on the discrete A (exit 2 naming the field); the covariances
+    of the Kalman gain from the spec's W and law D of w and those of v.
 
     Raises
     ------
@@ -507,7 +511,9 @@ def measurement_of(loaded: LoadedSpec, A: np.ndarray) -> Measurement | None:
     except AssumptionError as exc:
         raise SpecError([loaded.issue(exc.check or "measurement", exc.message)],
                         loaded.source) from None
-    return Measurement(C, V, law, F, L, poles)
+    n, p = A.shape[0], C.shape[0]
+    return Measurement(C, V, law, F, L, poles, obs.covariance(D, W, n),
+                       obs.covariance(law, V, p))
 
 
 def output_names(spec: Spec, n: int) -> list[str]:

@@ -42,6 +42,10 @@ def build_controller(design: Design) -> Controller:
         from umpc_cli.core.controllers.rate import rate_controller
 
         return rate_controller(design, ctrl)
+    if getattr(design.problem, "output_feedback", None) is not None:  # reads y, keeps x̂
+        from umpc_cli.core.controllers.output_feedback import output_feedback_controller
+
+        return output_feedback_controller(design, ctrl)
     return ctrl
 
 

@@ -22,9 +22,11 @@ from umpc_cli.core.controllers.base import (
 )
 from umpc_cli.core.distributions import Distribution
 from umpc_cli.core.initial_state import InitialState, initial_states
+from umpc_cli.core.problem import Measurement
 from umpc_cli.core.seeding import (
     CONTROLLER_STREAM,
     DISTURBANCE_STREAM,
+    NOISE_STREAM,
     RunStreams,
     run_generator,
 )
@@ -41,6 +43,8 @@ class ClosedLoopResult:
     ``z``: (R, T, n) nominal states ``z₀`` chosen at each step, or ``None``;
     ``status``: (R, T) ``SolveStatus.code``; ``value``: (R, T) online optimal values;
     ``solve_time_s``: (R, T) online solve + check time attributed to each run.
+    With output feedback (``measurement``): ``xhat`` (R, T+1, n) the controller's estimates
+    x̂_k (``x̂₀ = x₀``) and ``v`` (R, T, p) the measurement noise of ``y_k = C x_k + v_k``.
     """
 
     x: np.ndarray
@@ -52,15 +56,26 @@ class ClosedLoopResult:
     solve_time_s: np.ndarray
     fallbacks: int
     first_run: int = 0
+    xhat: np.ndarray | None = None
+    v: np.ndarray | None = None
 
 
-def draw_disturbances(dist: Distribution, seed: int, first_run: int, runs: int, steps: int
-                      ) -> np.ndarray:
+def draw_disturbances(dist: Distribution, seed: int, first_run: int, runs: int, steps: int,
+                      stream: int = DISTURBANCE_STREAM) -> np.ndarray:
     """``(runs, steps, n)`` disturbances, run i from its own stream."""
     return np.stack([
-        dist.sample(run_generator(seed, first_run + i, DISTURBANCE_STREAM), steps)
+        dist.sample(run_generator(seed, first_run + i, stream), steps)
         for i in range(runs)
     ])
+
+
+def draw_noise(meas: Measurement, seed: int, first_run: int, runs: int, steps: int
+               ) -> np.ndarray:
+    """``(runs, steps, p)`` measurement noise v, run i from its own stream (zero for an
+    exact measurement)."""
+    if meas.noise is None:
+        return np.zeros((runs, steps, meas.p))
+    return draw_disturbances(meas.noise, seed, first_run, runs, steps, NOISE_STREAM)
 
 
 def run_closed_loop(
@@ -85,6 +100,8 @@ def run_closed_loop(
     problem's distribution (e.g. vertices of W). ``progress(k)`` is called after step k.
     ``plant``: the user's ``x_{k+1} = f(x_k, u_k, w_k, k)`` in place of the model
     ``A x_k + B u_k + w_k`` (w_k drawn as for the model).
+    With a measurement the controller is given ``y_k = C x_k + v_k``, never x_k (v drawn
+    from ``measurement.noise``, run i's own stream).
 
     Raises
     ------
@@ -116,8 +133,18 @@ def run_closed_loop(
     fallbacks = 0
     AT, BT = p.A.T, p.B.T
     box = input_box(p.U)
+    meas = design.problem.measurement
+    Vn = XH = None
+    if meas is not None:
+        Vn = draw_noise(meas, seed, first_run, runs, steps)
+        XH = np.empty((runs, steps + 1, n))
+        CT = meas.C.T
     for k in range(steps):
-        r = ctrl.step(k, X[:, k])
+        if Vn is not None:
+            r = ctrl.step(k, X[:, k] @ CT + Vn[:, k])
+            XH[:, k] = ctrl.estimate  # type: ignore[attr-defined]
+        else:
+            r = ctrl.step(k, X[:, k])
         u = applied_input(r.u, box)  # rounding-level excesses over a box U put on the bound
         U[:, k] = u
         if r.z is not None:
@@ -134,4 +161,6 @@ def run_closed_loop(
             X[:, k + 1] = plant.step(X[:, k], u, W[:, k], k, first_run)
         if progress is not None:
             progress(k)
-    return ClosedLoopResult(X, U, W, Z, status, value, times, fallbacks, first_run)
+    if XH is not None:
+        XH[:, steps] = ctrl.next_estimate  # type: ignore[attr-defined]
+    return ClosedLoopResult(X, U, W, Z, status, value, times, fallbacks, first_run, XH, Vn)

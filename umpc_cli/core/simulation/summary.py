@@ -52,6 +52,7 @@ class SimulationSummary:
     input_rate_interval: tuple[np.ndarray, np.ndarray] | None = None
     disturbance_outside: dict[str, Any] | None = None  # methods that assume w ∈ W
     tracking: dict[str, Any] | None = None  # setpoint tracking (core/simulation/tracking.py)
+    estimation: dict[str, Any] | None = None  # output feedback: e = x − x̂ (estimation_doc)
 
 
 def violations(P, X: np.ndarray, tol: float = VIOLATION_TOL) -> np.ndarray:  # noqa: ANN001
@@ -355,10 +356,13 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         if lift.Delta is not None:
             row_ex["input_rate"] = lift.rate_excess(res.u)
         xi_res = replace(res, x=lift.xi(res.x, res.u), u=lift.du(res.u))
+    if res.xhat is not None:  # output feedback: the method's sets and checks are on x̂
+        xi_res = replace(res, x=res.xhat)
     ks, ku = sv.sum(axis=0), uv.sum(axis=0)
     s_lo, s_hi = clopper_pearson_vec(ks, R, confidence)
     u_lo, u_hi = clopper_pearson_vec(ku, R, confidence)
-    steps, fractions = entry_steps(design.sets, xi_res.x)
+    steps, fractions = entry_steps({k: S for k, S in design.sets.items() if k != "E"},
+                                   xi_res.x)
     costs = stage_costs(design, res)
     risks = group_risks(design)
     chance = {}
@@ -408,7 +412,33 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
         input_rate_interval=rates.get("input_rate", (None, None))[1],
         disturbance_outside=outside_doc(p, res.w) if design.method in ASSUMES_W else None,
         tracking=_tracking(design, res),
+        estimation=estimation_doc(design, res),
     )
+
+
+def estimation_doc(design: Design, res: ClosedLoopResult) -> dict[str, Any] | None:
+    """Output feedback: the estimation error ``e_k = x_k − x̂_k`` (k = 0..T) per state, its
+    largest and mean magnitude, and ``error_outside``, how many (run, step) pairs had e
+    outside the certified set E (0 when w ∈ W and v ∈ V: E is RPI and e₀ = 0), with the
+    share of runs that ever left it; ``None`` without a measurement."""
+    if res.xhat is None:
+        return None
+    e = res.x - res.xhat
+    out: dict[str, Any] = {
+        "max_abs_error": np.abs(e).max(axis=(0, 1)).tolist(),
+        "mean_abs_error": np.abs(e).mean(axis=(0, 1)).tolist(),
+        "noise_max_abs": None if res.v is None else np.abs(res.v).max(axis=(0, 1)).tolist(),
+    }
+    E = design.sets.get("E")
+    if E is not None:
+        excess = np.max(e @ E.A.T - E.b, axis=-1)
+        bad = excess > 1e-9 * (1.0 + np.abs(E.b).max())  # rounding of x − x̂, not a miss
+        out.update({"error_outside": int(bad.sum()),
+                    "error_outside_runs": float(bad.any(axis=1).mean()),
+                    "error_max_excess": max(0.0, float(excess.max()))})
+    lift = design.problem.output_feedback
+    out["observer"] = None if lift is None else lift.gain
+    return out
 
 
 def _tracking(design: Design, res: ClosedLoopResult) -> dict | None:
