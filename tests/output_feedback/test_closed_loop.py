@@ -141,3 +141,14 @@ def test_without_measurement_nothing_changes(tmp_path: Path) -> None:
     d.pop("measurement")
     sim = umpc.simulate(umpc.design(write(tmp_path, d), method="tube-rigid"), runs=3, steps=5)
     assert sim.xhat is None and "estimation" not in sim.summary
+
+
+def test_export_refuses_an_output_feedback_design(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    """The exported law reads x; without the estimator it would be silently wrong."""
+    out = tmp_path / "d"
+    assert main(["design", str(EX31_OF), "-o", str(out), "--method", "tube-rigid",
+                 "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["export", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "output-feedback design" in err and "Traceback" not in err

@@ -159,6 +159,12 @@ def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
                             "input_rate / cost.R_delta) is not implemented: its QP's parameter "
                             "is ξ = (x, u_{k−1}) and its output Δu, so the exported law would "
                             "need the previous input as memory; design without them to export")
+    if problem.measurement is not None:
+        raise BadInputError(f"{path}: export of an output-feedback design (measurement) is "
+                            "not implemented yet: the exported law reads x, and the estimator "
+                            "x̂⁺ = A x̂ + B u + L (y − C x̂) (design.json output_feedback) is "
+                            "not in controller.json or the C step; design without measurement "
+                            "to export")
     design = obtain_design(problem, folder, redesign=redesign,
                            notice=None if notes is None else notes.append)
     again = design_document(design)
