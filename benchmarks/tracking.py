@@ -1,11 +1,14 @@
 """Tracking benchmark (issue 20): setpoints with guarantees, against the issue's targets.
 
-For every method that tracks (tube-rigid, tube-mayne-langson, nominal) on the DC motor of
+For every receding-horizon method (the four tubes, nominal, smpc-ppi, smpc-prs; smpc-mwps and
+mwcc-dp hold one setpoint per mission, tests/tracking/test_tracking_per_mission.py) on the DC
+motor of
 ``configs/examples/dc_motor_tracking.yaml`` and on Example 3.1 (position x1 tracked):
 
 1. r = 1 (Ex. 3.1: x1 = 5) held for ``--runs`` × ``--steps`` (default 10⁴ × 200) with the
-   spec's disturbance: settling step (2 % band, ``core/simulation/tracking.py``), steady
-   offset, state/input violations, infeasible steps;
+   spec's disturbance: settling step (2 % band, ``core/simulation/tracking.py``, and into
+   max(2 %, the method's guaranteed band)), steady offset, state/input violations,
+   infeasible steps;
 2. a change 1 → −0.5 (Ex. 3.1: 5 → −5) at mid-run under worst-case draws (vertices of W);
 3. an inadmissible r (outside the output limits): the target it converges to and the
    distance the loop ends at from it;
@@ -29,7 +32,11 @@ from threadpoolctl import threadpool_limits
 from umpc_cli.core.distributions import VerticesOf
 from umpc_cli.core.problem import Reference
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.simulation.tracking import settling_steps, tracked_trajectories
+from umpc_cli.core.simulation.tracking import (
+    guaranteed_band,
+    settling_steps,
+    tracked_trajectories,
+)
 from umpc_cli.core.synthesis.registry import design_function
 from umpc_cli.spec import load_problem
 
@@ -39,7 +46,8 @@ EXAMPLES = {
     "dc-motor": (ROOT / "examples" / "dc_motor_tracking.yaml", 0, 1.0, (1.0, -0.5), 2.5),
     "ex3.1": (ROOT / "thesis" / "ch3_ex1_double_integrator.yaml", 0, 5.0, (5.0, -5.0), -150.0),
 }
-METHODS = ("tube-rigid", "tube-mayne-langson", "nominal")
+METHODS = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal",
+           "smpc-ppi", "smpc-prs")
 
 
 def design(problem, repeat: int = 3):  # noqa: ANN001, ANN201
@@ -84,6 +92,8 @@ def row(name, method, args) -> dict:  # noqa: ANN001
     y, viol, inf, times = simulate(trk, x0, args.runs, args.steps, args.seed)
     target = trk.data["tracking"].target(np.array([r_hold]))
     k = settling_steps(y, target.y_s, 0, args.steps)
+    beta = guaranteed_band(trk)[0]
+    kb = settling_steps(y, target.y_s, 0, args.steps, beta)
     tail = max(1, args.steps // 10)
     offset = float(np.max(np.abs(y[:, -tail:].mean(axis=1) - r_hold)))
     within = float(np.max(np.abs(y[:, -tail:] - r_hold)) / abs(r_hold))
@@ -108,6 +118,7 @@ def row(name, method, args) -> dict:  # noqa: ANN001
         "example": name, "method": method, "r": r_hold,
         "settling_max": None if (k < 0).any() else int(k.max()),
         "unsettled": int((k < 0).sum()), "offset": offset, "band_max": within,
+        "band": float(beta[0]), "band_settling_max": None if (kb < 0).any() else int(kb.max()),
         "violations": viol, "infeasible": inf,
         "change": f"{r_a:g}→{r_b:g}", "change_settling_max": None if (k2 < 0).any()
         else int(k2.max() - half), "change_violations": viol2, "change_infeasible": inf2,
@@ -137,13 +148,15 @@ def main() -> None:
                 print(f"done: {name} {method}", flush=True)
     print(f"\n{args.runs} runs × {args.steps} steps (settling: 2 % of the step around the "
           "admissible target; offset: |mean y − r| over the last 10 % of steps, max over runs)")
-    print("| example | method | r | settling step (max) | unsettled | steady offset | "
+    print("| example | method | r | settling step (max) | unsettled | guaranteed band | "
+          "settling into max(2 %, band) | steady offset | "
           "max |y−r|/|r| (last 10 %) | violations | infeasible steps | change (vertex w) | "
           "settling after change | violations | infeasible steps |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['example']} | {r['method']} | {r['r']:g} | {r['settling_max']} | "
-              f"{r['unsettled']} | {r['offset']:.2e} | {100 * r['band_max']:.2f} % | "
+              f"{r['unsettled']} | {r['band']:.3g} | {r['band_settling_max']} | "
+              f"{r['offset']:.2e} | {100 * r['band_max']:.2f} % | "
               f"{r['violations']} | {r['infeasible']} | {r['change']} | "
               f"{r['change_settling_max']} | {r['change_violations']} | "
               f"{r['change_infeasible']} |")

@@ -323,7 +323,7 @@ class SimulationDoc(Header):
     (``spec`` or ``--disturbance KIND``) and ``set_probability`` (W declared a confidence
     region, or null). Those runs are outside the assumptions of the guarantee."""
     tracking: dict[str, Any] | None = None
-    """With a reference (the tube methods and nominal: MPC for tracking):
+    """With a reference (MPC for tracking; smpc-mwps, mwcc-dp: one target per mission):
     ``outputs`` (the tracked outputs), ``tolerance`` (how settling and offset are
     defined), ``segments`` (per constant piece of the schedule: ``start``, ``end``,
     ``r``, ``target`` — the admissible steady state {x_s, u_s, y_s, admissible,

@@ -207,7 +207,7 @@ FIELD_DOCS: dict[str, str] = {
     "Simulation.steps": "Steps per closed-loop run. Default: 20. Unit: steps.",
     "Simulation.reference": "Setpoint schedule, piecewise constant: [{step, r}, ...] with "
                             "steps strictly increasing in 0..steps−1; r holds from its step "
-                            "on (the four tube methods and nominal). Default: "
+                            "on (smpc-mwps, mwcc-dp: one piece per mission). Default: "
                             "reference.r throughout.",
     "ReferenceStep.step": "First step at which this setpoint holds. Unit: steps.",
     "ReferenceStep.r": "The setpoint from this step on (one entry per tracked output).",

@@ -65,5 +65,5 @@ ReferenceOpt = Annotated[str | None, typer.Option(
     "--reference", metavar="R|STEP:R;...",
     help="Setpoint of the tracked outputs (reference.outputs): R (entries comma-separated) "
     "or a piecewise-constant schedule STEP:R;STEP:R (first step 0, steps increasing), e.g. "
-    "'0:1;100:-0.5' (the tube methods and nominal) "
+    "'0:1;100:-0.5' (smpc-mwps, mwcc-dp: one setpoint per mission) "
     "\\[default: reference / simulation.reference].")]
