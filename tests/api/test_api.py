@@ -170,7 +170,7 @@ def test_verify_mwps_and_report(ex31: umpc.Design, tmp_path: Path) -> None:
 
 def test_export_from_a_dict_spec_and_the_reference(tmp_path: Path) -> None:
     d = umpc.design(umpc.Spec.from_dict(ex31_dict()))
-    paths = d.export(tmp_path, max_regions=1)  # budget of one region: the QP alone
+    paths = d.export(tmp_path, max_regions=1, certify_seconds=1)  # the QP alone
     assert [p.name for p in paths] == ["design.json", "controller.json"]
     doc = json.loads(paths[1].read_text(encoding="utf-8"))
     assert doc["explicit"] is None and "region budget of 1" in doc["explicit_omitted"]

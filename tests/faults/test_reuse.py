@@ -208,7 +208,9 @@ def test_verify_mwps_compare_and_export_reuse_it(tmp_path: Path, designs: list[s
                       "--methods", "tube-tvcs,tube-rigid", "--runs", "5", "--steps", "3")
     assert code == 0 and len(designs) == 3 and text.count("design reused") == 2, text
     ex1 = _designed(tmp_path / "e", EX1)
-    code, text = _run(capsys, "export", str(ex1), "--max-regions", "5")
+    code, text = _run(capsys, "export", str(ex1), "--max-regions", "5",
+                      "--certify-seconds", "1")
     assert code == 0 and len(designs) == 4 and "design reused" in text, text
-    code, text = _run(capsys, "export", str(ex1), "--max-regions", "5", "--redesign")
+    code, text = _run(capsys, "export", str(ex1), "--max-regions", "5",
+                      "--certify-seconds", "1", "--redesign")
     assert code == 0 and len(designs) == 5 and "design reused" not in text, text

@@ -73,28 +73,42 @@ SECTIONS = {"full": ["overview", "summary", "checks", "sets", "trajectories", "t
                       "violations", "value", "solver"]}
 
 
+@pytest.fixture(scope="module")
+def rendered(chromium: str, reports: dict[str, Path],
+             tmp_path_factory: pytest.TempPathFactory) -> dict[str, tuple[str, str, Path]]:
+    """Each report opened once: (its DOM, the browser's log, a screenshot); both tests below
+    read these, so the browser starts twice per report, not four times."""
+    tmp = tmp_path_factory.mktemp("chromium")
+    out = {}
+    for name, path in reports.items():
+        dom = _run(chromium, tmp, "--dump-dom", "--enable-logging=stderr", "--v=0",
+                   path.as_uri())
+        assert dom.returncode == 0, dom.stderr[-2000:]
+        shot = tmp / f"{name}.png"
+        res = _run(chromium, tmp, f"--screenshot={shot}", "--window-size=1280,2000",
+                   path.as_uri())
+        assert res.returncode == 0, res.stderr[-2000:]
+        keep = os.environ.get("UMPC_KEEP_SCREENSHOTS")
+        if keep:
+            shutil.copy(shot, Path(keep) / shot.name)
+        out[name] = (dom.stdout, dom.stderr, shot)
+    return out
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(SECTIONS))
-def test_report_renders_in_chromium(chromium: str, reports: dict[str, Path], name: str,
-                                    tmp_path: Path) -> None:
-    url = reports[name].as_uri()
-    dom = _run(chromium, tmp_path, "--dump-dom", "--enable-logging=stderr", "--v=0", url)
-    assert dom.returncode == 0, dom.stderr[-2000:]
-    console = [line for line in dom.stderr.splitlines()  # the page has no script: any
+def test_report_renders_in_chromium(rendered: dict[str, tuple[str, str, Path]],
+                                    name: str) -> None:
+    dom, log, shot = rendered[name]
+    console = [line for line in log.splitlines()  # the page has no script: any
                if re.search(r":CONSOLE|Uncaught|net::ERR_", line)]  # message is a fault
     assert not console, "\n".join(console)
-    assert re.findall(r'<section id="([a-z-]+)"', dom.stdout) == SECTIONS[name]
-    figures = re.findall(r'<figure id="fig-[^"]+".*?</figure>', dom.stdout, flags=re.S)
+    assert re.findall(r'<section id="([a-z-]+)"', dom) == SECTIONS[name]
+    figures = re.findall(r'<figure id="fig-[^"]+".*?</figure>', dom, flags=re.S)
     assert figures, "no figure in the rendered DOM"
     for fig in figures:
         assert "<svg" in fig and 'id="axes_1"' in fig
-    shot = tmp_path / f"{name}.png"
-    res = _run(chromium, tmp_path, f"--screenshot={shot}", "--window-size=1280,2000", url)
-    assert res.returncode == 0, res.stderr[-2000:]
     assert shot.exists() and shot.stat().st_size > 20_000  # a rendered page, not a blank one
-    keep = os.environ.get("UMPC_KEEP_SCREENSHOTS")
-    if keep:
-        shutil.copy(shot, Path(keep) / shot.name)
 
 
 def _section(dom: str, key: str) -> str:
@@ -115,30 +129,20 @@ def _texts(svg: str) -> list[str]:
 
 
 @pytest.mark.slow
-def test_report_reads_for_a_manager(chromium: str, reports: dict[str, Path],
-                                    tmp_path: Path) -> None:
-    """What issue #15 asked of the rendered page, checked in the browser's DOM, with a
-    screenshot of each page (kept with UMPC_KEEP_SCREENSHOTS=DIR)."""
+def test_report_reads_for_a_manager(rendered: dict[str, tuple[str, str, Path]]) -> None:
+    """What issue #15 asked of the rendered page, checked in the browser's DOM (screenshots
+    of each page: the fixture, kept with UMPC_KEEP_SCREENSHOTS=DIR)."""
     doms = {}
-    for name, path in reports.items():
-        res = _run(chromium, tmp_path, "--dump-dom", path.as_uri())
-        assert res.returncode == 0
-        doms[name] = res.stdout
-        shot = tmp_path / f"manager-{name}.png"
-        _run(chromium, tmp_path, f"--screenshot={shot}", "--window-size=1280,1400",
-             path.as_uri())
-        assert shot.exists() and shot.stat().st_size > 20_000
-        keep = os.environ.get("UMPC_KEEP_SCREENSHOTS")
-        if keep:
-            shutil.copy(shot, Path(keep) / shot.name)
+    for name, (dom, _, _) in rendered.items():
+        doms[name] = dom
         # a summary first: the verdict and prose, then the key numbers
-        first = re.findall(r'<section id="([a-z-]+)"', res.stdout)[0]
+        first = re.findall(r'<section id="([a-z-]+)"', dom)[0]
         assert first == "overview"
-        over = _section(res.stdout, "overview")
+        over = _section(dom, "overview")
         assert re.search(r'class="verdict (pass|fail)"', over)
         assert over.count('class="lead"') >= 1
         # no raw field names anywhere on the page
-        text = re.sub(r"<(svg|style).*?</\1>", "", res.stdout, flags=re.S)
+        text = re.sub(r"<(svg|style).*?</\1>", "", dom, flags=re.S)
         for raw in ("boole_mwps", "boole mwps", "timings_s", "stagewise_level", "solve_time_s"):
             assert raw not in text, raw
     full, cert, cart = doms["full"], doms["certificate"], doms["cart3"]

@@ -28,7 +28,7 @@ def written(tmp_path_factory: pytest.TempPathFactory) -> dict[str, dict]:
     ch7 = ch7_certificate(tmp_path_factory.mktemp("ch7"), missions=200)
     docs = {k: json.loads((ex1 / f).read_text()) for k, f in FILES.items() if k != "certificate"}
     docs["certificate"] = json.loads((ch7 / "certificate.json").read_text())
-    assert cli("export", ex1, "--max-regions", "1", "--quiet") == 0  # the QP only: fast
+    assert cli("export", ex1, "--max-regions", "1", "--certify-seconds", "1", "--quiet") == 0
     docs["controller"] = json.loads((ex1 / "controller.json").read_text())
     return docs
 
