@@ -9,8 +9,9 @@ For each method:
 2. the effective domain: the share of a grid over [−60, 60] × [−12, 12] where the online
    problem is feasible at x̂₀ = x₀, against the full-state design of the same spec (no
    ``measurement``): the shrink is the estimation-error set's price;
-3. design time (least of 3) and the median online step (controller.step, all runs at once
-   divided by the runs) against the full-state design (issue targets: ≤ 3× and ≤ 2×).
+3. design time (least of 3) and the median online step (one closed-loop step of 200 runs
+   at once, divided by the runs; least of 3) against the full-state design (issue targets:
+   ≤ 3× and ≤ 2×).
 
 ``--poles 0.6 0.5`` replaces the default Kalman gain by the gain placing eig(A − LC) there
 (``feedback.L: {poles: [...]}``): a slower observer with a smaller W̄ = L (CE ⊕ V), which
@@ -60,11 +61,18 @@ def domain(d, grid: np.ndarray) -> float:  # noqa: ANN001
                          == 0))
 
 
-def step_time(d, x0: np.ndarray, runs: int = 200, steps: int = 20) -> float:  # noqa: ANN001
-    """Mean wall time of one controller step per run (batched over ``runs``; the mean, as
-    tube-mayne-langson reuses its stored nominal on most steps)."""
-    res = run_closed_loop(d, x0, steps=steps, runs=runs, seed=1)
-    return float(np.mean(res.solve_time_s))
+def step_time(d, x0: np.ndarray, runs: int = 200, steps: int = 20,  # noqa: ANN001
+              repeat: int = 3) -> float:
+    """Median wall time of one closed-loop step per run: the controller's step for all
+    ``runs`` at once (for output feedback with the observer update) plus the plant update,
+    timed between consecutive steps and divided by the runs; least of ``repeat``."""
+    best = np.inf
+    for _ in range(repeat):
+        stamps = [time.perf_counter()]
+        run_closed_loop(d, x0, steps=steps, runs=runs, seed=1,
+                        progress=lambda k, s=stamps: s.append(time.perf_counter()))
+        best = min(best, float(np.median(np.diff(stamps))) / runs)
+    return best
 
 
 def monte_carlo(d, x0, runs: int, steps: int, chunk: int = 1000) -> dict:  # noqa: ANN001

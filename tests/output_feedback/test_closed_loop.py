@@ -152,3 +152,27 @@ def test_export_refuses_an_output_feedback_design(tmp_path: Path, capsys) -> Non
     assert main(["export", str(out)]) == 2
     err = capsys.readouterr().err
     assert "output-feedback design" in err and "Traceback" not in err
+
+
+def test_verify_mwps_certifies_the_true_state_with_the_noise_named(tmp_path: Path) -> None:
+    out = tmp_path / "m"
+    assert main(["verify-mwps", str(EX31_OF), "-o", str(out), "--method", "tube-rigid",
+                 "--missions", "50", "--threshold", "0.9", "--quiet"]) == 0
+    cert = json.loads((out / "certificate.json").read_text())
+    space = cert["certifies"]
+    assert space["measurement"]["noise"]["set"] == {"box": {"lower": [-0.1], "upper": [0.1]}}
+    assert np.array(space["observer"]["L"]).shape == (2, 1) and cert["decision"] == "certified"
+
+
+def test_the_report_draws_both_tubes(tmp_path: Path) -> None:
+    out = tmp_path / "r"
+    for cmd in ("design", "simulate"):
+        assert main([cmd, str(EX31_OF), "-o", str(out), "--method", "tube-rigid", "--runs",
+                     "10", "--steps", "12", "--quiet"] if cmd == "simulate" else
+                    [cmd, str(EX31_OF), "-o", str(out), "--method", "tube-rigid",
+                     "--quiet"]) == 0
+    tr = np.load(out / "trajectories.npz")
+    assert "plan_nominal" in tr and np.isfinite(tr["plan_nominal"][0]).all()
+    assert main(["report", str(out), "--quiet"]) == 0
+    html = (out / "report.html").read_text()
+    assert "tube of the true state" in html and "estimation-error set" in html

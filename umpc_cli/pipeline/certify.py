@@ -140,6 +140,10 @@ def certifies(problem: Problem, design: Design, data: dict[str, Any], folder: Pa
     }
     if design.data.get("policy") is not None:
         out["policy"] = design.data.get("policy")
+    lift = design.problem.output_feedback
+    if lift is not None:  # output feedback: the noise of y = C x + v, and the estimator's L
+        out["measurement"] = dict(data.get("measurement") or {})
+        out["observer"] = {"L": lift.L.tolist(), "gain": lift.gain, "x_hat_0": "x0"}
     ref = problem.reference
     if ref is not None:  # the setpoints the missions track (spec or --reference)
         out["reference"] = {"outputs": list(ref.outputs), "r": ref.r.tolist(),

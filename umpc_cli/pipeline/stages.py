@@ -441,7 +441,8 @@ def run_simulation(spec: Path, out: Path | None, *, method: str | None, runs: in
                                arrays["status"], arrays["value"], arrays["solve_time_s"],
                                fallbacks, xhat=arrays.get("xhat"), v=arrays.get("v"))
         summary = summarize(design, res, seed=problem.seed, x0=x0, controller_stats=stats)
-        arrays.update(predicted_plans(design, arrays["x"][0, :-1], ctrl))
+        planned = arrays["xhat"] if "xhat" in arrays else arrays["x"]  # the controller's state
+        arrays.update(predicted_plans(design, planned[0, :-1], ctrl))
         timings = {"design": t_design, "simulation": t_sim, "total": time.perf_counter() - t0}
         doc = simulation_document(design, summary, timings)
         if problem.initial_state is not None:  # the law as written (samples: file, rows)

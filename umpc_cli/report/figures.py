@@ -264,12 +264,19 @@ def tube_figure(key: str, x: np.ndarray, z: np.ndarray, k: int,
 def predicted_tube_figure(key: str, centres: np.ndarray, nominal: np.ndarray,
                           sections: Sequence[np.ndarray], x_next: np.ndarray | None,
                           regions: Sequence[Region], title: str, caption: str,
-                          labels: tuple[str, str] | None = None) -> Figure:
+                          labels: tuple[str, str] | None = None,
+                          outer: Sequence[np.ndarray] | None = None) -> Figure:
     """The predicted tube at one step (thesis Fig. 3.2): cross-sections around their
-    centres, the nominal predictions z_k and the state actually reached next."""
+    centres, the nominal predictions z_k and the state actually reached next; with output
+    feedback also ``outer``, the cross-sections of the true state (the tube of x̂ ⊕ E)."""
     fig, axes = _new(width=7.2, height=5.0)
     ax = axes[0, 0]
     pts = [centres, nominal]
+    for j, (c, V) in enumerate(zip(centres, outer or (), strict=False)):
+        P = np.vstack([V, V[:1]]) + c
+        ax.plot(P[:, 0], P[:, 1], color="#2ca02c", lw=0.8, ls="--",
+                label=r"tube of the true state $X_k \oplus \mathcal{E}$" if j == 0 else None)
+        pts.append(P)
     for j, (c, V) in enumerate(zip(centres, sections, strict=True)):
         P = np.vstack([V, V[:1]]) + c
         ax.fill(P[:, 0], P[:, 1], color="#1f77b4", alpha=0.12, lw=0)

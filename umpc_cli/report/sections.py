@@ -141,6 +141,24 @@ def _bounded_vertices(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
     return V
 
 
+def _with_error_set(plane: Plane, secs: list[np.ndarray]) -> list[np.ndarray] | None:
+    """Output feedback: each cross-section ⊕ E (vertex sums, hull), the tube of the true
+    state; ``None`` without an error set E."""
+    if "E" not in plane.sets:
+        return None
+    from scipy.spatial import ConvexHull
+
+    VE = _bounded_vertices(*plane.sets["E"])
+    if VE is None:
+        return None
+    out = []
+    for V in secs:
+        P = (V[:, None, :] + VE[None, :, :]).reshape(-1, 2)
+        H = P[ConvexHull(P).vertices]
+        out.append(H)
+    return out
+
+
 def _box(plane: Plane, points: list[np.ndarray]):  # noqa: ANN202
     """Plot box: the design sets and points, stretched to the edges of 𝒳 within reach."""
     from umpc_cli.report.figures import bounding_box, polygon
@@ -521,15 +539,20 @@ def _predicted_tube(b: Bundle, plane: Plane, step: int) -> Section | None:
     if secs is None:
         return None
     s = Section("tube", f"Predicted tube at step {k}")
+    outer = _with_error_set(plane, secs)
     s.notes.append(f"Run 1 at closed-loop step {k}: the {what}; the square is the state the "
                    "closed loop actually reached one step later (it lies in the tube's next "
-                   "cross-section).")
+                   "cross-section)." if outer is None else
+                   f"Run 1 at closed-loop step {k}, output feedback: the {what} are the tube "
+                   "of the estimate x̂; dashed, the tube of the true state, each cross-section "
+                   "⊕ 𝓔 (the certified estimation-error set, x = x̂ + e, e ∈ 𝓔). The square "
+                   "is the true state reached one step later (in the dashed tube).")
     x_next = t["x"][0, k + 1] if t["x"].shape[1] > k + 1 else None
     regions = _regions(plane, _box(plane, [around, nominal[k]]))
     s.figures.append(predicted_tube_figure(
         "tube", around, nominal[k], secs, x_next, regions,
         rf"Predicted tube $\mathbf{{X}}_{{{N}}}$ at step {k} (thesis Fig. 3.2)",
-        f"Predicted tube at closed-loop step {k}, run 1.", labels=_pair(b)))
+        f"Predicted tube at closed-loop step {k}, run 1.", labels=_pair(b), outer=outer))
     return s
 
 
