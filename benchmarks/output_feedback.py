@@ -9,9 +9,9 @@ For each method:
 2. the effective domain: the share of a grid over [−60, 60] × [−12, 12] where the online
    problem is feasible at x̂₀ = x₀, against the full-state design of the same spec (no
    ``measurement``): the shrink is the estimation-error set's price;
-3. design time (least of 3) and the median online step (one closed-loop step of 200 runs
-   at once, divided by the runs; least of 3) against the full-state design (issue targets:
-   ≤ 3× and ≤ 2×).
+3. design time (least of 3) and the online step (closed-loop wall time per run and step,
+   1000 runs × 50 steps after a warm-up; least of 3) against the full-state design (issue
+   targets: ≤ 3× and ≤ 2×).
 
 ``--poles 0.6 0.5`` replaces the default Kalman gain by the gain placing eig(A − LC) there
 (``feedback.L: {poles: [...]}``): a slower observer with a smaller W̄ = L (CE ⊕ V), which
@@ -61,17 +61,18 @@ def domain(d, grid: np.ndarray) -> float:  # noqa: ANN001
                          == 0))
 
 
-def step_time(d, x0: np.ndarray, runs: int = 200, steps: int = 20,  # noqa: ANN001
+def step_time(d, x0: np.ndarray, runs: int = 1000, steps: int = 50,  # noqa: ANN001
               repeat: int = 3) -> float:
-    """Median wall time of one closed-loop step per run: the controller's step for all
-    ``runs`` at once (for output feedback with the observer update) plus the plant update,
-    timed between consecutive steps and divided by the runs; least of ``repeat``."""
+    """Wall time per run and step of the closed loop (``runs`` × ``steps`` from x₀, the
+    spec's laws; with output feedback the noise, the observer update and the method's
+    step at x̂), after one warm-up run (the online laws cache their regions); least of
+    ``repeat``."""
+    run_closed_loop(d, x0, steps=steps, runs=runs, seed=1)
     best = np.inf
     for _ in range(repeat):
-        stamps = [time.perf_counter()]
-        run_closed_loop(d, x0, steps=steps, runs=runs, seed=1,
-                        progress=lambda k, s=stamps: s.append(time.perf_counter()))
-        best = min(best, float(np.median(np.diff(stamps))) / runs)
+        t = time.perf_counter()
+        run_closed_loop(d, x0, steps=steps, runs=runs, seed=1)
+        best = min(best, (time.perf_counter() - t) / (runs * steps))
     return best
 
 

@@ -176,3 +176,13 @@ def test_the_report_draws_both_tubes(tmp_path: Path) -> None:
     assert main(["report", str(out), "--quiet"]) == 0
     html = (out / "report.html").read_text()
     assert "tube of the true state" in html and "estimation-error set" in html
+
+
+def test_compare_gives_the_domain_of_the_estimate_and_refuses_smpc(tmp_path: Path) -> None:
+    out = tmp_path / "c"
+    main(["compare", str(EX31_OF), "-o", str(out), "--methods", "tube-tvcs,smpc-ppi",
+          "--runs", "5", "--steps", "5", "--quiet"])
+    doc = json.loads((out / "comparison.json").read_text())
+    assert doc["methods"]["tube-tvcs"]["domain"]["area"] > 0  # C_N of x̂₀ = x₀
+    assert doc["methods"]["smpc-ppi"]["status"] == "refused"
+    assert "measurement" in doc["methods"]["smpc-ppi"]["reason"]

@@ -55,9 +55,12 @@ class ComparisonRun:
 
 
 def _domain_doc(ctrl: Controller) -> dict[str, Any] | None:
+    from umpc_cli.core.controllers.output_feedback import OutputFeedbackController
     from umpc_cli.core.controllers.parametric import ParametricController
     from umpc_cli.core.verification.domain import effective_domain
 
+    if isinstance(ctrl, OutputFeedbackController):  # the domain of x̂₀ = x₀
+        ctrl = ctrl.inner
     if not isinstance(ctrl, ParametricController):
         return None
     qp = ctrl.qp
