@@ -5,7 +5,7 @@ from __future__ import annotations
 from contextlib import nullcontext
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,7 +19,6 @@ from umpc_cli.artifacts.lock import folder_lock
 from umpc_cli.artifacts.publish import artifact_set
 from umpc_cli.core.controllers.base import Controller as CoreController
 from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
-from umpc_cli.core.controllers.export import ReferenceController
 from umpc_cli.core.seeding import CONTROLLER_STREAM, RunStreams
 from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.synthesis.registry import Design as CoreDesign
@@ -27,6 +26,9 @@ from umpc_cli.core.verification.checks import Check
 from umpc_cli.errors import AssumptionError, BadInputError
 from umpc_cli.report.documents import design_document
 from umpc_cli.report.schemas import validate_document
+
+if TYPE_CHECKING:  # scipy.linalg and the explicit law load with load_controller only
+    from umpc_cli.core.controllers.export import ReferenceController
 
 _STATUS_NAMES = [s.value for s in SolveStatus]
 
@@ -319,7 +321,7 @@ def load_controller(path: str | Path) -> ReferenceController:
         A controller of gridded tables (mwcc-dp): it has no parametric law.
     """
     from umpc_cli.artifacts.atomic import read_json
-    from umpc_cli.core.controllers.export import from_document
+    from umpc_cli.core.controllers.export import ReferenceController, from_document
 
     doc = validate_document("controller", read_json(path, kind="controller"), source=str(path))
     if doc.get("qp") is None:

@@ -50,7 +50,6 @@ from umpc_cli.pipeline.stages import (
     simulate_chunks,
 )
 from umpc_cli.report.documents import certificate_document, simulation_document
-from umpc_cli.report.html import build_report
 from umpc_cli.report.schemas import validate_document
 from umpc_cli.spec.inputs import initial_state_law
 from umpc_cli.spec.to_problem import override_distribution
@@ -537,4 +536,6 @@ def _take(parts: list[mwps.MissionCounts], arrays: dict[str, np.ndarray], size: 
 @public
 def report(folder: str | Path) -> Path:
     """Write ``folder/report.html`` from the artifacts in ``folder``; returns its path."""
+    from umpc_cli.report.html import build_report  # matplotlib: only a report loads it
+
     return build_report(folder).path

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -58,10 +59,14 @@ class Gaussian(Distribution):
     def cov(self) -> np.ndarray:
         return self.sigma
 
-    def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
+    @cached_property
+    def _factor(self) -> np.ndarray:
+        """``L`` with ``L Lᵀ = Σ`` (eigenvectors scaled): one eigh per law, not per draw."""
         w, V = np.linalg.eigh(self.sigma)
-        L = V * np.sqrt(np.maximum(w, 0.0))
-        return self.mu + rng.standard_normal((size, self.dim)) @ L.T
+        return V * np.sqrt(np.maximum(w, 0.0))
+
+    def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
+        return self.mu + rng.standard_normal((size, self.dim)) @ self._factor.T
 
 
 @dataclass(frozen=True, eq=False)

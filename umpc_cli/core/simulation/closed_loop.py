@@ -28,7 +28,7 @@ from umpc_cli.core.seeding import (
     DISTURBANCE_STREAM,
     NOISE_STREAM,
     RunStreams,
-    run_generator,
+    draw_per_run,
 )
 from umpc_cli.core.simulation.plant import UserPlant
 from umpc_cli.core.synthesis.registry import Design
@@ -63,10 +63,8 @@ class ClosedLoopResult:
 def draw_disturbances(dist: Distribution, seed: int, first_run: int, runs: int, steps: int,
                       stream: int = DISTURBANCE_STREAM) -> np.ndarray:
     """``(runs, steps, n)`` disturbances, run i from its own stream."""
-    return np.stack([
-        dist.sample(run_generator(seed, first_run + i, stream), steps)
-        for i in range(runs)
-    ])
+    return np.stack(draw_per_run(lambda rng: dist.sample(rng, steps), seed, first_run, runs,
+                                 stream))
 
 
 def draw_noise(meas: Measurement, seed: int, first_run: int, runs: int, steps: int

@@ -134,7 +134,9 @@ def entry_steps(sets: dict, x: np.ndarray, tol: float = 1e-9) -> tuple[dict, dic
     for name, S in sets.items():
         if S.dim != x.shape[-1]:
             continue
-        inside = np.max(x @ S.A.T - S.b, axis=-1) <= tol  # (R, T+1)
+        inside = np.ones(x.shape[:-1], dtype=bool)  # (R, T+1), one row at a time: the
+        for a, b in zip(S.A, S.b, strict=True):  # (R, T+1, rows) array is 137 MB at 10⁴×26×66
+            inside &= x @ a - b <= tol
         fractions[name] = inside.mean(axis=0).tolist()
         ever = inside.any(axis=1)
         first = np.where(ever, inside.argmax(axis=1), -1)
