@@ -175,9 +175,9 @@ class SortedPool:
     def __init__(self, Hs: np.ndarray, direct_above: float = 0.25) -> None:
         self.M = Hs.shape[0]
         self.Hs = Hs
-        flat = Hs.reshape(self.M, -1)
-        self.order = np.argsort(flat, axis=0, kind="stable")
-        self.sorted = np.take_along_axis(flat, self.order, axis=0)
+        cols = np.ascontiguousarray(Hs.reshape(self.M, -1).T)  # (Q, M): rows sort fast
+        self.order = np.argsort(cols, axis=1, kind="stable")
+        self.sorted = np.take_along_axis(cols, self.order, axis=1)
         self.direct_above = direct_above
 
     def failures(self, slack: np.ndarray) -> np.ndarray:
@@ -187,7 +187,7 @@ class SortedPool:
         Q = S.shape[1]
         pos = np.empty((R, Q), dtype=np.int64)
         for q in range(Q):
-            pos[:, q] = np.searchsorted(self.sorted[:, q], S[:, q], side="right")
+            pos[:, q] = np.searchsorted(self.sorted[q], S[:, q], side="right")
         cnt = self.M - pos
         heavy = cnt.sum(axis=1) > self.direct_above * self.M
         out = np.zeros(R, dtype=np.int64)
@@ -200,7 +200,7 @@ class SortedPool:
             rows = np.repeat(np.arange(R * Q), c)
             start = np.repeat(np.cumsum(c) - c, c)
             offs = np.arange(total) - start + pos.ravel()[rows]
-            sample = self.order[offs, rows % Q]
+            sample = self.order[rows % Q, offs]
             keys = np.unique((rows // Q) * self.M + sample)
             out += np.bincount(keys // self.M, minlength=R)
         return out

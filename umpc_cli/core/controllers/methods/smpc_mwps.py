@@ -84,9 +84,9 @@ class MwpsController(Controller):
         self.profile = {"estimate_s": 0.0, "scenarios_s": 0.0, "qp_s": 0.0}
         self._history: list[tuple[np.ndarray, ...]] = []
         self.seed = p.seed
-        self._fixed: dict[tuple[int, int, int], np.ndarray] = {}
         self._fixed_est: dict[int, SortedPool] = {}
-        self._fixed_tight: dict[int, np.ndarray] = {}
+        self._fixed_tight: dict[int, dict[int, np.ndarray]] = {}  # k → N → 𝓘 (L, rows)
+        self._fixed_tops: dict[int, list[np.ndarray]] = {}  # k → each block's maximum
         # a fixed setpoint per mission: the cost (7.26a) on (s − x_s, ā − u_s)
         tr = dat.get("tracking")
         t = None if tr is None else tr.target(p.reference.r)
@@ -124,21 +124,48 @@ class MwpsController(Controller):
     _BLOCK = 4096
     _POOL_KEY = 2**31 - 1
 
-    def _fixed_block(self, k: int, purpose: int, block: int) -> np.ndarray:
-        """Block ``block`` of step k's fixed error rollouts ``ẽ`` (4096, L, n)."""
-        key = (k, purpose, block)
-        if key not in self._fixed:
-            L = self.Nb - k
-            rng = np.random.default_rng(np.random.SeedSequence(
-                self.seed, spawn_key=(self._POOL_KEY, k, purpose, block)))
-            W = self.dist.sample(rng, self._BLOCK * L).reshape(self._BLOCK, L, self.n)
-            self._fixed[key] = error_samples(W, self.emap[L])
-        return self._fixed[key]
+    def _fixed_block(self, k: int, purpose: int, block: int, rows: int | None = None
+                     ) -> np.ndarray:
+        """The first ``rows`` (default all 4096) rollouts ``ẽ`` (rows, L, n) of block
+        ``block`` of step k's fixed pool: the block's disturbances are drawn whole (its
+        stream), the rollouts formed for the rows asked only. Not kept (12.8 MB at L = 40,
+        n = 10): what is kept is what they give (the pools' tightenings and sorted
+        estimation pool)."""
+        L = self.Nb - k
+        rng = np.random.default_rng(np.random.SeedSequence(
+            self.seed, spawn_key=(self._POOL_KEY, k, purpose, block)))
+        W = self.dist.sample(rng, self._BLOCK * L).reshape(self._BLOCK, L, self.n)
+        return error_samples(W[:rows], self.emap[L])
 
     def _fixed_samples(self, k: int, purpose: int, count: int) -> np.ndarray:
         """The first ``count`` fixed rollouts of step k (same for every mission and chunk)."""
-        blocks = -(-count // self._BLOCK)
-        return np.concatenate([self._fixed_block(k, purpose, b) for b in range(blocks)])[:count]
+        B = self._BLOCK
+        blocks = -(-count // B)
+        return np.concatenate([self._fixed_block(k, purpose, b, min(B, count - b * B))
+                               for b in range(blocks)])
+
+    def _fixed_tightening(self, k: int, counts: np.ndarray) -> dict[int, np.ndarray]:
+        """𝓘 over the first N fixed scenarios of step k, for each N of ``counts``: the
+        maximum of the projected blocks before N's block (each block's maximum kept) and of
+        the first rows of its own, plus c_t — the rows of :func:`prefix_tightening` at N,
+        without its (N_max, L, rows) prefix array (137 MB at N = 18 364, L = 39)."""
+        B, C, c = self._BLOCK, self.C_t, self.c_t
+        done = self._fixed_tight.setdefault(k, {})
+        tops = self._fixed_tops.setdefault(k, [])
+        missing = sorted({int(N) for N in counts} - done.keys())
+        for b in sorted({(N - 1) // B for N in missing}):
+            for j in range(len(tops), b):  # earlier blocks not seen yet
+                tops.append(project(self._fixed_block(k, 1, j), C).max(axis=0))
+            here = [N for N in missing if (N - 1) // B == b]
+            P = project(self._fixed_block(k, 1, b, max(here) - b * B), C)
+            if len(tops) == b and P.shape[0] == B:
+                tops.append(P.max(axis=0))
+            for N in here:
+                top = P[:N - b * B].max(axis=0)
+                if b:
+                    top = np.maximum(np.max(tops[:b], axis=0), top)
+                done[N] = top + c
+        return done
 
     def _pool_groups(self, R: int) -> list[np.ndarray]:
         """Shared pools: consecutive groups of ``pool_batch`` missions, each with one pool
@@ -199,12 +226,8 @@ class MwpsController(Controller):
         C, c = self.C_t, self.c_t
         T = np.empty((len(N_k), L, C.shape[0]))
         if self.opt.pools == "fixed":
-            need = int(N_k.max())
-            have = self._fixed_tight.get(k)
-            if have is None or have.shape[0] < need:
-                E = self._fixed_samples(k, 1, need)
-                self._fixed_tight[k] = prefix_tightening(E, C, c)
-            return self._fixed_tight[k][N_k - 1]
+            at = self._fixed_tightening(k, N_k)
+            return np.stack([at[int(N)] for N in N_k])
         if self.opt.pools == "shared":
             for idx in self._pool_groups(len(N_k)):
                 W = self.dist.sample(self.rngs[int(idx[0])], int(N_k[idx].max()) * L)
