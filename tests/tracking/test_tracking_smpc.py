@@ -91,3 +91,15 @@ def test_prs_omega_is_robust_invariant_in_the_first_step_chance_set() -> None:
     assert np.all(lp.support_upper(rows, what="test") <= p.X.b - h_R)
     t = tr.target(np.array([2.5]))
     assert t.y_s[0] < 0.99 * (2.0 - h_R[0])  # tighter than the first-step set alone
+
+
+def test_prs_online_terminal_set_grown_by_f_n_stays_in_omega() -> None:
+    """As for the time-varying tubes: smpc-prs's terminal rows h_T with T ⊕ (F_N × 0) ⊆ Ω_λ."""
+    from umpc_cli.core.controllers.base import build_controller
+    from umpc_cli.core.synthesis.common import support_sums
+
+    d = make_design(load_problem(MOTOR, method="smpc-prs"))
+    p, Om = d.problem, d.data["tracking"].Omega
+    h_T = build_controller(d).qp.h[-Om.n_facets:]
+    g = support_sums(p.A + p.B @ d.K, p.W, Om.A[:, :p.n], p.N)[p.N]
+    assert np.all(h_T + g <= Om.b + 1e-12) and g.max() > 0

@@ -101,3 +101,17 @@ def test_the_offset_cost_moves_the_artificial_steady_state(design) -> None:  # n
     the angle reaches r = 1 by step 60."""
     res = run_closed_loop(design, np.zeros(2), steps=60, runs=2, seed=0)
     assert np.abs(res.x[:, -1, 0] - 1.0).max() < 0.02
+
+
+def test_the_online_terminal_set_grown_by_f_n_stays_in_omega(design) -> None:  # noqa: ANN001
+    """The terminal rows the online problem imposes, T = {(x̂_N, θ) : a_i·ξ ≤ h_i}, must
+    satisfy T ⊕ (F_N × 0) ⊆ Ω_λ — the step of the recursive-feasibility proof where the
+    shifted plan's last state moves by A_Kᴺw (fresh LPs over T, F_N's support exactly)."""
+    from umpc_cli.core.controllers.base import build_controller
+
+    p, tr = design.problem, design.data["tracking"]
+    ctrl = build_controller(design)
+    Om, n = tr.Omega, p.n
+    h_T = ctrl.qp.h[-Om.n_facets:]  # the last block: the terminal rows on (x̂_N, θ)
+    g = support_sums(p.A + p.B @ design.K, p.W, Om.A[:, :n], p.N)[p.N]
+    assert np.all(h_T + g <= Om.b + 1e-12)
