@@ -69,6 +69,7 @@ class RegionCache:
         self.Hi = np.linalg.inv(H)
         self.R = np.linalg.cholesky(H).T  # H = RᵀR, R upper triangular
         self.Phi = solve_triangular(self.R, F, trans="T")  # R⁻ᵀF
+        self.B = solve_triangular(self.R, G.T, trans="T").T  # G R⁻¹, row by row
         self.F, self.G, self.h, self.G_p = F, G, h, G_p
         self.feas_tol = feas_tol * (1.0 + np.abs(h))
         self.dual_tol = dual_tol
@@ -86,18 +87,19 @@ class RegionCache:
             a = list(active)
             if len(a) > F.shape[0]:  # more active rows than variables: dependent
                 return None
-            B = solve_triangular(self.R, G[a].T, trans="T").T  # G_𝒜 R⁻¹
-            Q, T = np.linalg.qr(B.T)
+            Q, T = np.linalg.qr(self.B[a].T)  # B = G_𝒜 R⁻¹
             diag = np.abs(np.diag(T))
             if diag.min() <= 1e-5 * diag.max() or np.linalg.cond(T) > 1e5:
                 return None
-            TinvT = solve_triangular(T, np.hstack([G_p[a], h[a][:, None]]), trans="T")
+            TinvT = solve_triangular(T, np.hstack([G_p[a], h[a][:, None]]), trans="T",
+                                     check_finite=False)
             QtPhi = Q.T @ self.Phi
             y = -(self.Phi - Q @ QtPhi) - Q @ TinvT[:, :-1]  # R D
-            D = solve_triangular(self.R, y)
-            e = solve_triangular(self.R, Q @ TinvT[:, -1])
-            L = -solve_triangular(T, QtPhi - TinvT[:, :-1])
-            l = -solve_triangular(T, TinvT[:, -1])
+            De = solve_triangular(self.R, np.hstack([y, Q @ TinvT[:, -1:]]), check_finite=False)
+            D, e = De[:, :-1], De[:, -1]
+            Ll = -solve_triangular(T, np.hstack([QtPhi - TinvT[:, :-1], TinvT[:, -1:]]),
+                                   check_finite=False)
+            L, l = Ll[:, :-1], Ll[:, -1]
         else:
             L = np.zeros((0, F.shape[1]))
             l = np.zeros(0)

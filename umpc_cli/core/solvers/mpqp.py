@@ -44,7 +44,8 @@ from umpc_cli.core.status import SolveStatus
 @dataclass(frozen=True, eq=False)
 class CriticalRegion:
     """One region ``{θ : A θ ≤ b}`` (irredundant rows) with ``d = Dθ + e``; ``centre`` and
-    ``radius`` of its Chebyshev ball."""
+    ``radius`` of a ball inside it (its Chebyshev ball, or one found along the ray that
+    entered it: :meth:`MPQP.region`)."""
 
     active: tuple[int, ...]
     A: np.ndarray
@@ -100,6 +101,22 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
     return res.x[:n], float(res.x[n])
 
 
+def _ray_ball(A: np.ndarray, b: np.ndarray, theta: np.ndarray, ray: np.ndarray
+              ) -> tuple[np.ndarray, float] | None:
+    """A ball in ``{Aθ ≤ b}`` (unit rows) without an LP: at the midpoint of the chord from
+    θ along ``ray``, with radius its least slack; ``None`` if that is below
+    1e-6 (1 + |θ|) (then the caller solves the Chebyshev LP)."""
+    rate = A @ ray
+    gap = b - A @ theta
+    ahead = rate > 1e-12
+    if not ahead.any():
+        return None
+    t = 0.5 * float(np.min(np.maximum(gap[ahead], 0.0) / rate[ahead]))
+    p = theta + t * ray
+    r = float(np.min(b - A @ p))
+    return (p, r) if r > 1e-6 * (1.0 + np.abs(theta).max()) else None
+
+
 REPAIR_SWEEPS = 3
 """Rounds of sampling for parameters in no region (each followed by facet crossing)."""
 ZERO_ROW_TOL = 1e-12
@@ -153,24 +170,32 @@ class MPQP:
             return empty
         return A[keep] / norms[keep, None], b[keep] / norms[keep], kind[keep]
 
-    def region(self, active: tuple[int, ...], theta: np.ndarray) -> CriticalRegion | None:
-        """The full-dimensional critical region of ``active`` if it contains θ."""
+    def region(self, active: tuple[int, ...], theta: np.ndarray,
+               ray: np.ndarray | None = None) -> CriticalRegion | None:
+        """The full-dimensional critical region of ``active`` if it contains θ.
+
+        With ``ray`` (the facet normal θ was stepped along): the ball at the midpoint of the
+        chord of the region from θ along it, when its radius is above 1e-6 (1 + |θ|), else
+        (and without a ray) the Chebyshev ball (one LP)."""
         reg = self.cache.build(active)
         if reg is None or not reg.inside(theta[None, :], self.cache.feas_tol,
                                          self.cache.dual_tol)[0]:
             return None
         A, b, kind = self.halfspaces(reg)
-        ball = _chebyshev(A, b)
+        ball = None if ray is None else _ray_ball(A, b, theta, ray)
+        if ball is None:
+            ball = _chebyshev(A, b)
         if ball is None or ball[1] <= 1e-9 * (1.0 + np.abs(theta).max()):
             return None
         return CriticalRegion(tuple(active), A, b, reg.D, reg.e, ball[0], ball[1], kind)
 
     def region_at(self, theta: np.ndarray, rng: np.random.Generator, scale: float,
-                  guess: tuple[int, ...] | None = None) -> CriticalRegion | str:
+                  guess: tuple[int, ...] | None = None, ray: np.ndarray | None = None
+                  ) -> CriticalRegion | str:
         """The region at θ (tried: ``guess``, the QP's active set, nearby points);
         ``"infeasible"`` or ``"unresolved"`` otherwise."""
         if guess is not None:
-            r = self.region(guess, theta)
+            r = self.region(guess, theta, ray)
             if r is not None:
                 return r
         for attempt in range(6):
@@ -185,7 +210,7 @@ class MPQP:
                 continue
             slack = self.G @ x - (self.h - self.G_p @ pt)
             active = active_set(z, slack)
-            r = self.region(active, pt)
+            r = self.region(active, pt, ray)
             if r is None and len(active) > 1:  # e.g. copies of a row sharing a multiplier
                 r = self.region(_independent(active, self.G), pt)
             if r is not None:
@@ -430,7 +455,7 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index
             if (guess in known and index.holds(known[guess], theta)) or index.find(theta):
                 neighbours += 1
                 continue
-            found = mp.region_at(theta, rng, step, None if guess in known else guess)
+            found = mp.region_at(theta, rng, step, None if guess in known else guess, a)
             for far in (1e2, 1e4):  # a degenerate point across: step further out
                 if found != "unresolved":
                     break
@@ -438,7 +463,7 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index
                 if index.find(theta):
                     found = "known"
                     break
-                found = mp.region_at(theta, rng, step, guess)
+                found = mp.region_at(theta, rng, step, guess, a)
             if found == "known":
                 neighbours += 1
                 continue
