@@ -47,3 +47,40 @@ def test_budget_spent_is_not_a_certificate() -> None:
     assert cert.method == "empirical" and cert.worst_case is None
     assert "budget" in cert.reason and cert.limit == 2 * cert.empirical_max
     assert "not a certificate" in cert.as_dict()["description"]
+
+
+def _removal_qp() -> tuple[np.ndarray, ...]:
+    """A random 3-variable QP in a 2-D parameter (|θ_i| ≤ h as zero rows of G) on which
+    DAQP's cold path removes a constraint, and the worst case needs that removal."""
+    rng = np.random.default_rng(9)
+    Mh = rng.normal(size=(3, 3))
+    H = Mh @ Mh.T + 0.5 * np.eye(3)
+    F = 2 * rng.normal(size=(3, 2))
+    G = rng.normal(size=(7, 3))
+    h = rng.uniform(0.5, 1.5, 7)
+    G_p = np.vstack([0.5 * rng.normal(size=(3, 2)), [[1, 0], [-1, 0], [0, 1], [0, -1.0]]])
+    G[-4:] = 0.0
+    return H, F, G, h, G_p
+
+
+def test_exact_certificate_counts_the_removal_steps() -> None:
+    """The removal branch of the partition (λ* with a negative component: a constraint
+    leaves the working set, one iteration) against the reference method on a dense grid
+    of the feasible parameters: paths with a removal (more iterations than additions + 1)
+    reach 5, paths without only 4, and the certificate is exactly 5."""
+    H, F, G, h, G_p = _removal_qp()
+    qp = SimpleNamespace(H=H, F=F, f=np.zeros(3), G=G, g=h, E=-G_p)
+    ldp = dense_ldp(qp)
+    samples = feasible_parameters(G, h, -G_p, 100, np.random.default_rng(0))
+    cert = certify_iterations(ldp, np.arange(2), G, h, -G_p, samples, max_seconds=120)
+    assert cert.method == "exact" and cert.relaxed_ratio_tests == 0 and cert.singular_steps == 0
+    a, b = np.meshgrid(np.linspace(-1.5, 1.5, 90), np.linspace(-1.5, 1.5, 90))
+    with_removal, without = [], []
+    for theta in np.column_stack([a.ravel(), b.ravel()]):
+        if not ldp.parameter_ok(theta, tol=0.0):
+            continue
+        status, k, W = dual_active_set(ldp, ldp.rhs(theta))
+        if status == "optimal":
+            (with_removal if k > len(W) + 1 else without).append(k)
+    assert len(with_removal) >= 10 and len(without) > 2000
+    assert max(without) == 4 and max(with_removal) == 5 == cert.worst_case

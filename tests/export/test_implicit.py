@@ -196,8 +196,9 @@ def test_c_replays_1000_runs_of_40_steps(exported, name: str) -> None:  # noqa: 
 def test_dcdc_certificate_is_exact_and_the_c_never_exceeds_it(tmp_path: Path) -> None:
     """DC-DC (smpc-ppi, θ = z): the partition finishes; DAQP in C at a dense grid of the
     nominal state z (the QP's parameter; x only enters u) and along simulate's loops never
-    needs more iterations than the certified worst case (15; the 61 × 61 grid meets 13),
-    and the C's counts are the reference method's."""
+    needs more iterations than the certified worst case (15; the 61 × 61 grid meets 13,
+    a thin set it misses: the reference method counts 15 at the worst leaf's centre, so 15
+    is attained), and the C's counts are the reference method's."""
     assert main(["design", str(DCDC), "-o", str(tmp_path), "--quiet"]) == 0
     assert main(["export", str(tmp_path), "--format", "c", "--law", "implicit",
                  "--certify-seconds", "300", "--quiet"]) == 0
@@ -206,6 +207,7 @@ def test_dcdc_certificate_is_exact_and_the_c_never_exceeds_it(tmp_path: Path) ->
     assert cert["method"] == "exact" and cert["worst_case_iterations"] == cert["iteration_limit"]
     worst = cert["worst_case_iterations"]
     assert worst >= cert["empirical_max_iterations"]
+    assert cert["count_at_attained_at"] == worst  # attained: the bound is tight
     exe = compile_driver(tmp_path)
     qp = export_qp(umpc.design(DCDC).core)
     ldp = dense_ldp(qp)
@@ -223,6 +225,8 @@ def test_dcdc_certificate_is_exact_and_the_c_never_exceeds_it(tmp_path: Path) ->
     assert solved.sum() > 100 and its[solved].max() <= worst
     refs = [dual_active_set(ldp, ldp.rhs(p))[1] for p in P[solved]]
     assert np.array_equal(its[solved, 0], refs)
+    witness = np.array(cert["attained_at"])[None, None, cols]  # x0 = z0 = the witness
+    assert replay(exe, witness, 1, iterations=True)[2][0, 0] == worst  # the C reaches it
     sim = umpc.simulate(umpc.design(DCDC), runs=300, steps=25, seed=3)
     _, status, its = replay(exe, sim.x[:, :-1], 1, iterations=True)
     assert np.all(status == 0) and its.max() <= worst

@@ -623,6 +623,10 @@ class IterationCertificateDoc(_Open):
     """The limit the C step passes DAQP (UMPC_MAX_ITERATIONS)."""
     reason: str | None = None
     """Why there is no certificate (budget, singular working set), if none."""
+    attained_at: list[float] | None = None
+    """A parameter p at the centre of the partition's worst leaf (null if none)."""
+    count_at_attained_at: int | None = None
+    """The reference method's count there: the worst case when it is attained."""
 
 
 class ImplicitDoc(_Open):

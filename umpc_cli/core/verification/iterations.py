@@ -18,9 +18,12 @@ the path so far. The feasible parameter set is partitioned along the iterations:
 
 Every set is kept only if it meets the feasible parameter set ``{θ : ∃d, G d ≤ g + E θ}``
 with a ball of radius above :data:`MIN_RADIUS` (an LP in (θ, d)). The largest k over the
-leaves is the certified worst case. A working set that becomes singular, or a budget
-(nodes, seconds) that runs out, ends the certification without a certificate; then only
-the *empirical* maximum over sampled feasible parameters is reported, as what it is.
+leaves is the certified worst case; it is called exact only where it is *attained*: the
+reference method, run at the centre of the worst leaf's ball, counts it there (else the
+partition modelled that path pessimistically, and the count is called a bound). A working
+set that becomes singular, or a budget (nodes, seconds) that runs out, ends the
+certification without a certificate; then only the *empirical* maximum over sampled
+feasible parameters is reported, as what it is.
 
 :func:`dual_active_set` runs the same method at one θ (the reference the partition and
 the C solver are tested against).
@@ -71,6 +74,11 @@ class IterationCertificate:
     seconds: float = 0.0
     reason: str | None = None
     histogram: dict[int, int] = field(default_factory=dict)
+    witness: np.ndarray | None = None
+    """A parameter p inside the worst leaf of the partition (its Chebyshev centre)."""
+    witness_count: int | None = None
+    """The reference method's count at ``witness``: ``worst_case`` when the bound is
+    attained (then it is exact), less when the partition over-approximates."""
 
     @property
     def limit(self) -> int:
@@ -85,9 +93,13 @@ class IterationCertificate:
     def as_dict(self) -> dict[str, Any]:
         words = {
             "exact": "exact: the feasible parameter set partitioned along DAQP's iterations "
-                     "(Arnström & Axehill's complexity certification), every path followed",
+                     "(Arnström & Axehill's complexity certification), every path followed, "
+                     "and the worst case attained (the reference method counts it at the "
+                     "worst leaf's centre, attained_at)",
             "bound": "upper bound: the same partition, following every blocking candidate "
-                     "where a ratio test had several (an over-approximation of the paths)",
+                     "where a ratio test had several, or modelling a refactorization or "
+                     "singular step more pessimistically than DAQP takes it (the reference "
+                     "method counts less at the worst leaf's centre: see reason)",
             "empirical": "not a certificate: the largest count met at sampled feasible "
                          "parameters (the partition did not finish: see reason)",
         }
@@ -98,6 +110,8 @@ class IterationCertificate:
                 "relaxed_ratio_tests": self.relaxed_ratio_tests,
                 "singular_steps": self.singular_steps, "seconds": self.seconds,
                 "reason": self.reason, "start": "empty working set (cold start)",
+                "attained_at": None if self.witness is None else self.witness.tolist(),
+                "count_at_attained_at": self.witness_count,
                 "iteration_limit": self.limit,
                 "tolerances": {"primal": PRIMAL_TOL, "dual": DUAL_TOL, "singular": SING_TOL,
                                "refactor": REFACTOR_TOL}}
@@ -180,6 +194,8 @@ class _Partition:
         self.ldp = ldp
         self.G, self.g, self.E = G, g, E
         self.lps = 0
+        self.point: np.ndarray | None = None
+        """θ at the centre of the last ball found."""
 
     def ball(self, A: np.ndarray, b: np.ndarray) -> float:
         """Radius (≤ 1) of the largest ball of θ in ``{A θ ≤ b}`` within the feasible
@@ -193,9 +209,11 @@ class _Partition:
         self.lps += 1
         res = solve_lp(c, rows, np.concatenate([b, self.g]),
                        lower=np.r_[np.full(nt + nd, -np.inf), -1.0],
-                       upper=np.r_[np.full(nt + nd, np.inf), 1.0], maximize=True)
+                       upper=np.r_[np.full(nt + nd, np.inf), 1.0], maximize=True,
+                       presolve=False)
         if res.status is not SolveStatus.OPTIMAL:
             return -1.0
+        self.point = res.x[:nt]
         return float(res.x[-1])
 
     def box(self, A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -211,7 +229,7 @@ class _Partition:
                 c = np.zeros(nt + nd)
                 c[k] = sign
                 self.lps += 1
-                res = solve_lp(c, rows, rhs)
+                res = solve_lp(c, rows, rhs, presolve=False)
                 if res.status is SolveStatus.OPTIMAL:
                     out[k] = res.x[k]
         return lo, hi
@@ -246,6 +264,7 @@ def certify_iterations(ldp: DenseLDP, cols: np.ndarray, G: np.ndarray, g: np.nda
     stack: list[tuple[np.ndarray, np.ndarray, tuple[int, ...], int]] = [
         (np.zeros((0, nt)), np.zeros(0), (), 1)]
     worst, leaves, nodes, relaxed, singular = 0, 0, 0, 0, 0
+    witness = None
     reason = None
     while stack:
         if time.perf_counter() - t0 > max_seconds or nodes >= max_nodes:
@@ -293,7 +312,8 @@ def certify_iterations(ldp: DenseLDP, cols: np.ndarray, G: np.ndarray, g: np.nda
         if part.ball(*rest) > MIN_RADIUS:
             leaves += 1
             extra = int(len(Wl) > 2 and _pivots(MW).min() < REFACTOR_TOL)
-            worst = max(worst, k + extra)
+            if k + extra > worst or witness is None:
+                worst, witness = max(worst, k + extra), part.point
         for j in cand:
             others = [q for q in cand if q != j]
             Aj = np.vstack([A, Vt[j], Vt[j] - Vt[others]]) if others else np.vstack([A, Vt[j]])
@@ -321,10 +341,23 @@ def certify_iterations(ldp: DenseLDP, cols: np.ndarray, G: np.ndarray, g: np.nda
         return cert
     cert.method = "exact" if relaxed == 0 else "bound"
     cert.worst_case, cert.leaves = worst, leaves
-    if emp > worst:
+    if witness is not None:
+        p = np.zeros(ldp.C_p.shape[1])
+        p[cols] = witness
+        cert.witness = p
+        cert.witness_count = dual_active_set(ldp, ldp.rhs(p))[1]
+        if cert.witness_count == worst:
+            cert.method = "exact"  # an upper bound that is attained
+        elif cert.witness_count < worst:
+            cert.method = "bound"
+            cert.reason = (f"not attained at the worst leaf's centre: the reference method "
+                           f"counts {cert.witness_count} there, the partition {worst} (its "
+                           "model of that path is pessimistic, or the leaf thin)")
+    if emp > worst or (cert.witness_count or 0) > worst:
         cert.method, cert.worst_case = "empirical", None
-        cert.reason = (f"the partition's worst case {worst} is below a sampled count {emp}: "
-                       "not certified")
+        cert.reason = (f"the partition's worst case {worst} is below a count of the "
+                       f"reference method ({max(emp, cert.witness_count or 0)}): not "
+                       "certified")
     return cert
 
 
