@@ -18,7 +18,10 @@ objects, DAQP's included), the C step's median and worst time over every step of
 closed-loop replay of ``simulate`` (a timing main, ``clock_gettime`` around each
 ``umpc_step``, best of 3 passes per step), DAQP's iteration certificate (or its empirical
 maximum), and the replay error max |u_C − u_simulate|.
-Run: ``python benchmarks/export.py [--table] [--vehicle] [--skip-2d]``.
+Issue #24 (``--ppopt``): umpc's enumeration and ppopt's (Python multiparametric solver;
+``pip install ppopt``, the ``[bench]`` extra) on the same parametric QPs, regions and
+time (wall and CPU).
+Run: ``python benchmarks/export.py [--table] [--ppopt] [--vehicle] [--skip-2d]``.
 """
 
 from __future__ import annotations
@@ -245,6 +248,89 @@ def bench_nd() -> None:
               f"{ver.seconds:.1f} | {res} |", flush=True)
 
 
+PPOPT_RUN = r"""
+import sys, time, numpy as np
+from ppopt.mpqp_program import MPQP_Program
+from ppopt.mp_solvers.solve_mpqp import solve_mpqp, mpqp_algorithm
+z = np.load(sys.argv[1])
+H, F, G, h, G_p, lo, hi = (z[k] for k in ("H", "F", "G", "h", "G_p", "lo", "hi"))
+n = lo.size
+A_t = np.vstack([np.eye(n), -np.eye(n)])
+b_t = np.r_[hi, -lo][:, None]
+t, c = time.perf_counter(), time.process_time()
+# ppopt's form: min 1/2 x'Qx + theta'H'x + c'x  s.t.  A x <= b + F theta,  A_t theta <= b_t
+prog = MPQP_Program(G, h[:, None], np.zeros((H.shape[0], 1)), F, H, A_t, b_t, -G_p)
+sol = solve_mpqp(prog, mpqp_algorithm[sys.argv[2]])
+print(len(sol.critical_regions), time.perf_counter() - t, time.process_time() - c)
+"""
+
+
+def vehicle_qp(N: int) -> tuple[np.ndarray, ...]:
+    """The parametric QP ``(H, F, G, h, G_p)`` of the vehicle (tube-tvcs) at horizon N."""
+    import yaml
+
+    from umpc_cli.core.controllers.export import export_qp
+
+    spec = yaml.safe_load((ROOT.parent / "examples" / "vehicle_lateral.yaml").read_text(
+        encoding="utf-8"))
+    spec["horizon"] = N
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "vehicle.yaml"
+        path.write_text(yaml.safe_dump(spec), encoding="utf-8")
+        qp = export_qp(umpc.design(path).core)
+    cols = qp.qp_columns()
+    return qp.H, qp.F[:, cols], qp.G, qp.g, -qp.E[:, cols]
+
+
+def bench_ppopt(timeout: float = 600.0) -> None:
+    """umpc's enumeration and ppopt's (combinatorial, graph) on the same parametric QPs:
+    regions, wall and CPU seconds (the machine is shared: CPU time is the fair measure).
+    ppopt (``pip install ppopt``, an optional benchmark dependency) solves over the
+    feasible set's bounding box (its parameter space must be given); umpc over the
+    feasible set itself. ppopt runs in a subprocess stopped at ``timeout``."""
+    import importlib.util
+    import os
+    import sys
+
+    from umpc_cli.core.sets.sampling import parameter_box
+    from umpc_cli.core.solvers.mpqp import enumerate_regions
+
+    path = ROOT.parents[1] / "tests" / "solvers" / "mpqp_cases.py"
+    spec = importlib.util.spec_from_file_location("mpqp_cases", path)
+    cases = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cases)
+    qps = [(f"random n_θ={n}, m={m}, N={N}{', degenerate' if d else ''}",
+            cases.mpc_qp(n, m, N, seed=10 * n + m, degenerate=d)[:5])
+           for n, m, N, d in [(3, 1, 3, False), (3, 3, 2, True), (4, 2, 3, False),
+                              (4, 2, 3, True), (6, 1, 2, False)]]
+    qps += [(f"vehicle tube-tvcs N={N}", vehicle_qp(N)) for N in (5, 20)]
+    print("| QP | umpc regions | umpc s (CPU s) | ppopt combinatorial | ppopt graph |")
+    print("|---|---|---|---|---|")
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    for name, (H, F, G, h, G_p) in qps:
+        c0 = time.process_time()
+        en = enumerate_regions(H, F, G, h, G_p, max_seconds=timeout, max_regions=100_000)
+        cpu = time.process_time() - c0
+        ours = f"{en.seconds:.1f} ({cpu:.1f})" + ("" if en.complete else " incomplete")
+        lo, hi = parameter_box(G, h, G_p)
+        cells = []
+        with tempfile.TemporaryDirectory() as tmp:
+            data = Path(tmp) / "qp.npz"
+            np.savez(data, H=H, F=F, G=G, h=h, G_p=G_p, lo=lo, hi=hi)
+            for algo in ("combinatorial", "graph"):
+                try:
+                    out = subprocess.run([sys.executable, "-c", PPOPT_RUN, str(data), algo],
+                                         capture_output=True, text=True, timeout=timeout,
+                                         env=env, check=True).stdout.split()
+                    cells.append(f"{out[-3]} regions, {float(out[-2]):.1f} s "
+                                 f"({float(out[-1]):.1f})")
+                except subprocess.TimeoutExpired:
+                    cells.append(f"stopped at {timeout:g} s")
+                except subprocess.CalledProcessError as e:
+                    cells.append("failed: " + (e.stderr.strip().splitlines() or ["?"])[-1][:60])
+        print(f"| {name} | {len(en.regions)} | {ours} | {cells[0]} | {cells[1]} |", flush=True)
+
+
 def bench_vehicle(max_seconds: float = 3600.0) -> None:
     """The 4-state, 2-input vehicle of issue #25, exported with a large budget."""
     import json
@@ -272,6 +358,9 @@ if __name__ == "__main__":
 
     if "--table" in sys.argv:
         bench_table()
+        sys.exit(0)
+    if "--ppopt" in sys.argv:
+        bench_ppopt()
         sys.exit(0)
     if "--skip-2d" not in sys.argv:
         bench("ch3_ex1_double_integrator.yaml")

@@ -101,11 +101,16 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
     return res.x[:n], float(res.x[n])
 
 
+RAY_BALL = 1e-6
+"""Least radius of a ray's ball (relative): Qhull, started from a point nearer a row than
+that, loses digits in the region's vertices (a thin region gets its Chebyshev centre)."""
+
+
 def _ray_ball(A: np.ndarray, b: np.ndarray, theta: np.ndarray, ray: np.ndarray
               ) -> tuple[np.ndarray, float] | None:
     """A ball in ``{Aθ ≤ b}`` (unit rows) without an LP: at the midpoint of the chord from
     θ along ``ray``, with radius its least slack; ``None`` if that is below
-    1e-6 (1 + |θ|) (then the caller solves the Chebyshev LP)."""
+    :data:`RAY_BALL` (1 + |θ|) (then the caller solves the Chebyshev LP)."""
     rate = A @ ray
     gap = b - A @ theta
     ahead = rate > 1e-12
@@ -114,7 +119,7 @@ def _ray_ball(A: np.ndarray, b: np.ndarray, theta: np.ndarray, ray: np.ndarray
     t = 0.5 * float(np.min(np.maximum(gap[ahead], 0.0) / rate[ahead]))
     p = theta + t * ray
     r = float(np.min(b - A @ p))
-    return (p, r) if r > 1e-6 * (1.0 + np.abs(theta).max()) else None
+    return (p, r) if r > RAY_BALL * (1.0 + np.abs(theta).max()) else None
 
 
 REPAIR_SWEEPS = 3
@@ -175,7 +180,7 @@ class MPQP:
         """The full-dimensional critical region of ``active`` if it contains θ.
 
         With ``ray`` (the facet normal θ was stepped along): the ball at the midpoint of the
-        chord of the region from θ along it, when its radius is above 1e-6 (1 + |θ|), else
+        chord of the region from θ along it, when its radius is above :data:`RAY_BALL`, else
         (and without a ray) the Chebyshev ball (one LP)."""
         reg = self.cache.build(active)
         if reg is None or not reg.inside(theta[None, :], self.cache.feas_tol,
@@ -255,7 +260,7 @@ def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = Non
         edges = _polygon_facets(A, b)
         if edges is not None:
             return edges
-    elif box is not None:
+    elif box is not None and reg.radius > HULL_MIN_RADIUS * (1.0 + np.abs(reg.centre).max()):
         hull = _hull_facets(reg, box)
         if hull is not None:
             return hull
@@ -275,14 +280,19 @@ def _lp_facets(A: np.ndarray, b: np.ndarray, rows: list[int], test: list[int] | 
         proj = A[others] - np.outer(A[others] @ A[i], A[i])
         ball = _chebyshev(A[others], b[others], A[i:i + 1], b[i:i + 1],
                           norms=np.linalg.norm(proj, axis=1))
-        if ball is None:
+        if ball is None and _implied(A[i], b[i], A[others], b[others]):
             continue  # the hyperplane misses the others' set: the row is implied
         keep.append(i)
+        if ball is None:
+            continue
         if ball[1] > 1e-10 * (1.0 + np.abs(ball[0]).max()):
             out.append((i, ball[0]))
     return keep, out
 
 
+HULL_MIN_RADIUS = 1e-6
+"""Regions whose inner ball is thinner than this (relative) get the LPs: Qhull, started
+that near a row, loses digits in the vertices."""
 HULL_FAR = 1e-6
 """A row whose slack is above ``HULL_FAR (1 + |b|)`` at every vertex of a region is implied
 by the others; rows nearer than that without a facet of their own are decided by LP."""
@@ -297,7 +307,9 @@ def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
     :data:`HULL_FAR` at every vertex is implied and dropped; a row whose tight vertices
     span ``n − 1`` dimensions is a facet, crossed at their mean (a point of the facet's
     relative interior). The rows in between (near a vertex, or tight on a lower-dimensional
-    face: nearly parallel rows, thin facets) are decided by :func:`_lp_facets`. ``None``
+    face: nearly parallel rows, thin facets) are all kept, and :func:`_lp_facets` says which
+    of them to cross (its LPs' tolerance, 1e-7, is too coarse to drop a row that cuts 1e-8
+    deep: found on the vehicle, whose law then failed its verification by 1e-8). ``None``
     (the caller uses LPs) where Qhull fails, a vertex violates a row by more than 1e-7, or
     the region reaches ``box`` (widened by its size): the vertices are not trusted then.
     """
@@ -319,6 +331,10 @@ def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
             or np.any(bb[-2 * n:] - V @ Ab[-2 * n:].T <= 1e-6 * (1.0 + np.abs(bb[-2 * n:])))):
         return None
     on = slack <= 1e-9 * scale
+    for k in range(len(V)):  # every vertex is where n independent rows meet, or Qhull erred
+        T = A[on[k]]
+        if len(T) < n or np.linalg.matrix_rank(T, tol=1e-9) < n:
+            return None
     facets, sure = [], set()
     seen = set()
     for i in np.flatnonzero(on.sum(axis=0) >= n):
@@ -333,11 +349,23 @@ def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
             facets.append((int(i), P.mean(axis=0)))
     near = np.flatnonzero(slack.min(axis=0) <= HULL_FAR * scale)
     doubt = [int(i) for i in near if int(i) not in sure]
-    if doubt:
-        keep, more = _lp_facets(A, b, [int(i) for i in near], doubt)
-        sure.update(keep)
+    if doubt:  # kept whatever the LP says (an LP's tolerance is coarser than these rows')
+        _, more = _lp_facets(A, b, [int(i) for i in near], doubt)
+        sure.update(doubt)
         facets += [f for f in more if tuple(np.round(np.r_[A[f[0]], b[f[0]]], 9)) not in seen]
     return sorted(sure), facets
+
+
+IMPLIED_MARGIN = 1e-7
+"""A row is dropped by LP only when the others keep it ``IMPLIED_MARGIN (1 + |b|)`` slack:
+HiGHS's feasibility tolerance (1e-7) cannot tell a row that misses the others' set from one
+that cuts it 1e-8 deep (the vehicle's law failed its verification by 1e-8 that way)."""
+
+
+def _implied(a: np.ndarray, b: float, A: np.ndarray, B: np.ndarray) -> bool:
+    """Whether ``aᵀθ ≤ b`` holds with :data:`IMPLIED_MARGIN` on ``{Aθ ≤ B}`` (one LP)."""
+    res = solve_lp(a, A, B, maximize=True, presolve=False)
+    return res.ok and res.value <= b - IMPLIED_MARGIN * (1.0 + abs(b))
 
 
 def _candidates(A: np.ndarray, b: np.ndarray) -> list[int]:
