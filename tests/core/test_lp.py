@@ -120,8 +120,10 @@ def test_polytope_lp_check_rejects_a_tampered_polytope_in_3d() -> None:
     lp._b[0] = 0.5
     lp._b_gap[0] = 0.5
     r = lp.maximize(np.array([1.0, 0.0, 0.0]))
-    assert r.status is SolveStatus.INACCURATE and r.x is None
-    assert r.residuals is not None and r.residuals[0] > 0.1
+    # the warm model's stale answer (value 1) fails the check; the fresh LP it is asked
+    # again solves the polytope the check holds (value 0.5): never the stale one
+    assert r.status is not SolveStatus.OPTIMAL or abs(r.value - 0.5) <= 1e-9, r
+    assert r.status is SolveStatus.OPTIMAL or r.x is None
 
 
 def test_kkt_residuals_reject_tampered_answers() -> None:
@@ -185,3 +187,21 @@ print("ok")
                          timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().endswith("ok")
+
+
+def test_a_thin_5d_region_gets_its_bounding_box() -> None:
+    """Two regions of a 5-D explicit law (tests/solvers' mpc_qp(5, 2, 2), radii 4.6e-4 and
+    0.02): the warm-started LPs of their bounding boxes ended 'inaccurate' (dual residual
+    6.7e-6) and in a HiGHS 'error', so the law's verification reported an excess of inf and
+    refused a correct law; each is now asked again as a fresh LP, and the box is the one a
+    fresh LP gives."""
+    from pathlib import Path
+
+    data = np.load(Path(__file__).resolve().parents[1] / "data" / "thin_regions_5d.npz")
+    E = np.vstack([np.eye(5), -np.eye(5)])
+    for k in ("136", "330"):
+        A, b = data[f"A{k}"], data[f"b{k}"]
+        values, statuses = PolytopeLP(A, b, vertices=False).maximize_many(E)
+        assert all(s is SolveStatus.OPTIMAL for s in statuses), (k, statuses)
+        fresh = [solve_lp(y, A, b, maximize=True).value for y in E]
+        assert np.allclose(values, fresh, rtol=1e-6, atol=1e-6), k  # both within tol

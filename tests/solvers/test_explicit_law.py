@@ -75,7 +75,7 @@ def test_law_equals_an_independent_qp_solver(n: int, m: int, N: int, degenerate:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("n", "m", "N", "degenerate"), [(4, 2, 3, True), (6, 1, 2, False),
+@pytest.mark.parametrize(("n", "m", "N", "degenerate"), [(5, 2, 2, True), (6, 1, 2, False),
                                                          (6, 2, 1, True)])
 def test_law_equals_an_independent_qp_solver_larger(n: int, m: int, N: int,
                                                     degenerate: bool) -> None:

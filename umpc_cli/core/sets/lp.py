@@ -408,6 +408,10 @@ def polygon_vertices(A: np.ndarray, b: np.ndarray, tol: float = 1e-9) -> np.ndar
     return V[feasible]
 
 
+_RETRY = (SolveStatus.INACCURATE, SolveStatus.ERROR, SolveStatus.MAX_ITER)
+"""Statuses of a warm-started :class:`PolytopeLP` answer that a fresh LP is asked again."""
+
+
 class PolytopeLP:
     """Support-function LPs ``max yᵀx s.t. A x ≤ b`` over one polyhedron, warm-started.
 
@@ -522,6 +526,17 @@ class PolytopeLP:
         h = self._lp.h
         h.changeColsCost(self.dim, self._lp._idx, c)
         run_highs(h)
+        r = self._checked(c)
+        if r.status in _RETRY:
+            # the warm-started model can end where the re-check fails, or in a HiGHS error
+            # (both met on thin regions of a 5-D explicit law's verification, dual residual
+            # 7e-6): once more as a fresh LP with presolve, which solves those to 1e-13
+            r = solve_lp(c, self._A, self._b, maximize=True, tol=self.tol)
+        return r
+
+    def _checked(self, c: np.ndarray) -> LPResult:
+        """HiGHS's answer for the cost ``c``, its residuals re-checked."""
+        h = self._lp.h
         status = map_highs_status(h.getModelStatus().name)
         if status is not SolveStatus.OPTIMAL:
             return LPResult(status, None, None)
