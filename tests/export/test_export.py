@@ -252,11 +252,19 @@ def test_a_law_failing_its_verification_is_never_written(
 
     monkeypatch.setattr(pipeline_export, "enumerate_regions", broken)
     assert main(["design", str(EX31), "-o", str(tmp_path), "--quiet"]) == 0
-    assert main(["export", str(tmp_path), "--format", "c"]) == 3
+    assert main(["export", str(tmp_path), "--format", "c", "--law", "explicit"]) == 3
     err = capsys.readouterr().err
     assert "verification failed the 'region ⊆ critical region' check" in err
     assert not (tmp_path / "controller.json").exists()
     assert not (tmp_path / "umpc_controller.c").exists()
+    # --law auto has the implicit law to fall back on: that is exported, the failed
+    # explicit law is not, and the console and controller.json say why
+    assert main(["export", str(tmp_path), "--format", "c", "--certify-seconds", "1"]) == 0
+    out = capsys.readouterr()
+    assert "verification failed the 'region ⊆ critical region' check" in out.out + out.err
+    doc = json.loads((tmp_path / "controller.json").read_text(encoding="utf-8"))
+    assert doc["explicit"] is None and doc["evaluator"] == "implicit"
+    assert "region ⊆ critical region" in doc["explicit_omitted"]
 
 
 def test_inputs_over_u_by_rounding_are_put_on_the_bound(ex31: tuple[Path, dict]) -> None:

@@ -176,11 +176,14 @@ def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
     return design, doc, entry["files"]["design.json"]
 
 
-def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float
+def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float, *,
+                  refuse: bool = True
                   ) -> tuple[ExplicitLaw | None, Enumeration, str | None, LawVerification | None]:
     """The explicit law within the budget, verified (:mod:`umpc_cli.core.verification.
     explicit_law`), or ``None`` with the reason; a law that fails its verification is
-    never returned (NumericalError naming the failed check)."""
+    never returned: NumericalError naming the failed check, or with ``refuse=False``
+    (``--law auto``, which has the implicit law to fall back on) ``None`` with that
+    reason."""
     cols = qp.qp_columns()
     H, F, G, g, G_p = qp.H, qp.F[:, cols], qp.G, qp.g, -qp.E[:, cols]
     en = enumerate_regions(H, F, G, g, G_p, max_regions=max_regions, max_seconds=max_seconds)
@@ -197,9 +200,11 @@ def enumerate_law(qp: ExportedQP, max_regions: int, max_seconds: float
     ver = verify_law(H, F, G, g, G_p, en.regions, samples=verification_samples(len(en.regions)))
     if not ver.ok:
         bad = ver.failed
-        raise NumericalError(f"explicit law not published: its verification failed the "
-                             f"'{bad.name}' check ({bad.detail}); {len(en.regions)} regions "
-                             "enumerated, none written")
+        why = (f"its verification failed the '{bad.name}' check ({bad.detail}); "
+               f"{len(en.regions)} regions enumerated, none written")
+        if refuse:
+            raise NumericalError(f"explicit law not published: {why}")
+        return None, en, f"explicit law not exported: {why}; the QP is exported alone", ver
     return explicit_law(qp, en.regions), en, None, ver
 
 
@@ -285,7 +290,8 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
     qp = export_qp(design)
     ex, en, omitted, ver = None, None, None, None
     if law != "implicit":
-        ex, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds)
+        ex, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds,
+                                             refuse=law == "explicit")
     if law == "explicit" and ex is None and fmt == "c":
         why = (omitted or "").removeprefix("explicit law not exported: ").replace(
             "; the QP is exported alone", "")
