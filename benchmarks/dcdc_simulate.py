@@ -6,7 +6,7 @@ Each repetition simulates into a fresh folder (no design reused); ``--reused`` s
 into the same folder again (the design kept by the first run is reused).
 
     python benchmarks/dcdc_simulate.py               # 5 repetitions
-    python benchmarks/dcdc_simulate.py --tree /work/main   # another checkout's code
+    python benchmarks/dcdc_simulate.py --tree ../other-checkout   # another checkout's code
 """
 
 from __future__ import annotations

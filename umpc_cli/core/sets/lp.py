@@ -638,9 +638,7 @@ def certified_max(plp: PolytopeLP, A: np.ndarray, b: np.ndarray, y: np.ndarray,
     """
     from scipy.optimize import nnls
 
-    r = plp.maximize(y)
-    if r.status is SolveStatus.INACCURATE:  # a warm start's path can end inaccurate: cold
-        r = solve_lp(y, A, b, maximize=True)
+    r = plp.maximize(y)  # a warm start that ends inaccurate is re-solved fresh there
     if r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
         return _INF
     if not r.ok or r.x is None or r.row_dual is None:
