@@ -22,6 +22,7 @@ import hmac
 import os
 import secrets
 import stat
+import tempfile
 from functools import cache
 from pathlib import Path
 
@@ -35,29 +36,51 @@ def key_file() -> Path:
     return Path(base) / "umpc" / "key"
 
 
-def _read_or_create(path: Path) -> bytes | None:
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
-    except FileNotFoundError:
-        try:
-            path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
-            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
-        except FileExistsError:  # another process created it meanwhile
-            return _read_or_create(path)
-        except OSError:
-            return None
-        key = secrets.token_bytes(KEY_BYTES)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(key)
-        return key
-    except OSError:
-        return None
+def _read(path: Path) -> bytes | None:
+    """The key in ``path``: a regular file of this user's alone, of exactly the key's size."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
     with os.fdopen(fd, "rb") as fh:
         st = os.fstat(fh.fileno())
         if not stat.S_ISREG(st.st_mode) or st.st_mode & 0o077:
             return None  # not ours alone: trust nothing it would vouch for
         key = fh.read(KEY_BYTES + 1)
     return key if len(key) == KEY_BYTES else None
+
+
+def _create(path: Path) -> bytes:
+    """A new key, published whole: written to a private temporary file, then hard-linked
+    to ``path`` (the link fails if another process published first; its key is then read).
+    A process starting beside the creator never reads a half-written key."""
+    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+    key = secrets.token_bytes(KEY_BYTES)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".key-")  # mode 0600
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(key)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.link(tmp, path)
+    finally:
+        os.unlink(tmp)
+    return key
+
+
+def _read_or_create(path: Path) -> bytes | None:
+    """The stored key, created on first use; ``None`` if it can be neither read nor made."""
+    for _ in range(2):
+        try:
+            return _read(path)
+        except FileNotFoundError:
+            pass
+        except OSError:
+            return None
+        try:
+            return _create(path)
+        except FileExistsError:  # another process published its key meanwhile: read that
+            continue
+        except OSError:
+            return None
+    return None
 
 
 @cache
