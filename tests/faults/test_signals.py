@@ -59,3 +59,65 @@ def test_an_early_signal_is_one_line_and_json(after_s: float, sig: signal.Signal
     assert "Traceback" not in err and len([ln for ln in err.splitlines() if "error" in ln]) == 1
     doc = json.loads(stdout.strip().splitlines()[-1])
     assert doc["exit_code"] == 128 + sig
+
+
+_SWALLOWING = """
+import os, signal, sys
+from umpc_cli.distributed import tasks
+
+compute = tasks.SimulationChunks.compute
+
+
+def swallowing(self, index):  # a library that swallows the interrupt (a bare except:)
+    if index == 2:
+        try:
+            os.kill(os.getpid(), signal.{sig})
+            for _ in range(10 ** 6):  # the handler runs here, between bytecodes
+                pass
+        except KeyboardInterrupt:
+            sys.stderr.write("swallowed\\n")
+    return compute(self, index)
+
+
+tasks.SimulationChunks.compute = swallowing
+sys.argv = ["umpc", *sys.argv[1:]]
+from umpc_cli.__main__ import run
+
+run()
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_swallowed_signal_still_stops_the_run(sig: signal.Signals, tmp_path: Path) -> None:
+    """The interrupt's exception is lost inside library code (chunk 2 catches it): the next
+    progress step raises it again, so the run still stops (it would go on for 10⁶ runs)."""
+    out = tmp_path / "o"
+    p = subprocess.run([sys.executable, "-c", _SWALLOWING.format(sig=sig.name), "simulate",
+                        str(EX1), "--runs", "1000000", "--steps", "6", "-o", str(out),
+                        "--json"], capture_output=True, text=True, timeout=120,
+                       env={**os.environ, "COLUMNS": "200"})
+    assert "swallowed" in p.stderr
+    assert p.returncode == 128 + sig, p.stderr
+    assert "Traceback" not in p.stderr
+    assert len([ln for ln in p.stderr.splitlines() if "error" in ln]) == 1, p.stderr
+    doc = json.loads(p.stdout.strip().splitlines()[-1])
+    assert doc["exit_code"] == 128 + sig
+    assert len(list(out.glob(".chunks/*/chunk-*.npz"))) <= 4  # stopped right after chunk 2
+
+
+def test_a_signal_ignored_at_start_stays_ignored(tmp_path: Path) -> None:
+    """``nohup umpc …``: SIGHUP ignored by the parent stays ignored (the run finishes)."""
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "umpc_cli", "simulate", str(EX1), "--runs",
+                          "20000", "--steps", "6", "-o", str(out), "--json"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    deadline = time.monotonic() + 90
+    while p.poll() is None and time.monotonic() < deadline:  # the run is under way
+        if any(out.glob(".chunks/*/chunk-*.npz")):
+            break
+        time.sleep(0.02)
+    p.send_signal(signal.SIGHUP)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert (out / "simulation.json").exists()

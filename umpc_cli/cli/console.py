@@ -43,9 +43,12 @@ class Output:
 
     @contextmanager
     def progress(self, description: str, total: int):  # noqa: ANN201
-        """A progress bar on stderr (off with --json/--quiet); yields ``advance(n)``."""
+        """A progress bar on stderr (off with --json/--quiet); yields ``advance(n)``, which
+        also raises a received interrupt again (:func:`umpc_cli.cli.signals.check`)."""
+        from umpc_cli.cli.signals import check
+
         if not self.show:
-            yield lambda n=1: None
+            yield lambda n=1: check()
             return
         from rich.progress import (
             BarColumn,
@@ -60,7 +63,12 @@ class Output:
                        transient=True)
         with bar:
             task = bar.add_task(description, total=total)
-            yield lambda n=1: bar.advance(task, n)
+
+            def advance(n: int = 1) -> None:
+                check()
+                bar.advance(task, n)
+
+            yield advance
 
 
 def table(title: str, columns: list[str], rows: list[list[Any]]) -> Table:

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+
+from umpc_cli.cli.signals import check
 
 SHOW_AFTER_S = 1.0
 REPEAT_S = 10.0
@@ -28,6 +30,7 @@ class StageLines:
         self.thread.start()
 
     def __call__(self, stage: str, detail: str | None) -> None:
+        check()
         with self.lock:
             if stage != self.stage:
                 self.stage, self.since, self.shown = stage, time.monotonic(), 0.0
@@ -57,13 +60,18 @@ class StageLines:
         self.thread.join(timeout=1.0)
 
 
+def _check_only(stage: str, detail: str | None) -> None:
+    check()
+
+
 @contextmanager
-def stage_lines(output) -> Iterator[StageLines | None]:  # noqa: ANN001 - cli.console.Output
-    """The ``on_stage`` of one command: lines on ``output``'s stderr console (``None``, no
-    lines, with ``--json`` or ``--quiet``); stopped when the command's call returns."""
+def stage_lines(output) -> Iterator[Callable[[str, str | None], None]]:  # noqa: ANN001 - cli.console.Output
+    """The ``on_stage`` of one command: lines on ``output``'s stderr console (none with
+    ``--json`` or ``--quiet``); stopped when the command's call returns. Either way it
+    raises a received interrupt again (:func:`umpc_cli.cli.signals.check`)."""
     reporter = StageLines(output.err) if output.show else None
     try:
-        yield reporter
+        yield reporter if reporter is not None else _check_only
     finally:
         if reporter is not None:
             reporter.close()

@@ -4,14 +4,25 @@ paths run — finished chunks kept, nothing half-published — and the exit code
 128 + the signal's number (143 for SIGTERM, 129 for SIGHUP; 130 for Ctrl-C). CI runners
 send SIGTERM on cancel; a closed terminal sends SIGHUP. Standard library only: installed
 before anything heavy is imported.
+
+A signal, once received, is never forgotten: if the exception it raised is swallowed on the
+way (a library's bare ``except:``, a finalizer, where CPython only prints "Exception
+ignored"), the run would go on to its end. So the callbacks a command hands to the library
+(its progress ``advance`` and its ``on_stage``, called all through a design and a Monte
+Carlo run) call :func:`check`, which raises it again. A signal ignored when umpc started
+(``nohup``, a background job of a script) stays ignored. A second signal while the first
+unwinds is ignored (the cleanup finishes); a third ends the process at once.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 from types import FrameType
 
 HANDLED = (signal.SIGTERM, signal.SIGHUP)
+FORCE_AFTER = 3
+"""The third signal ends the process at once (exit 128 + the first's number)."""
 received: list[int] = []
 
 
@@ -23,17 +34,34 @@ class Terminated(KeyboardInterrupt):
         self.signum = signum
 
 
+def _interrupt(signum: int) -> KeyboardInterrupt:
+    return KeyboardInterrupt() if signum == signal.SIGINT else Terminated(signum)
+
+
 def _raise(signum: int, frame: FrameType | None) -> None:
-    if received:  # a second signal while the first unwinds: let the cleanup finish
-        return
     received.append(signum)
-    raise Terminated(signum)
+    if len(received) == 1:
+        raise _interrupt(signum)
+    if len(received) >= FORCE_AFTER:  # the user insists: the cleanup itself must be stuck
+        os.write(2, f"error (Interrupted): {signal.Signals(received[0]).name} received "
+                 f"{len(received)} times; stopped at once, without cleanup\n".encode())
+        os._exit(128 + received[0])
+    # a second signal while the first unwinds: let the cleanup finish
 
 
 def install() -> None:
-    """Handle SIGTERM and SIGHUP like SIGINT (main thread of the ``umpc`` process only)."""
-    for sig in HANDLED:
-        signal.signal(sig, _raise)
+    """Handle SIGINT, SIGTERM and SIGHUP (main thread of the ``umpc`` process only); one
+    ignored at start-up stays ignored."""
+    for sig in (signal.SIGINT, *HANDLED):
+        if signal.getsignal(sig) not in (signal.SIG_IGN, None):
+            signal.signal(sig, _raise)
+
+
+def check() -> None:
+    """Raise the interrupt again if a signal was received but the run goes on (its first
+    exception was swallowed before it could stop the run)."""
+    if received:
+        raise _interrupt(received[0])
 
 
 def quiet() -> None:
