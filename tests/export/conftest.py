@@ -42,16 +42,58 @@ int main(void) {
     return 0;
 }
 """
+OF_DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "umpc_controller.h"
+/* Output feedback. stdin: int32 runs, steps; runs*UMPC_NX doubles (x0 of each run); then
+ * runs*steps*UMPC_NY doubles (the measurements y_k). stdout: runs*steps*UMPC_NU doubles
+ * (inputs), runs*steps int32 (statuses), runs*steps int32 (DAQP's iterations; 0: explicit),
+ * runs*steps*UMPC_NX doubles (the estimate x^_k each step's law used). */
+int main(void) {
+    int hdr[2];
+    if (fread(hdr, sizeof(int), 2, stdin) != 2) return 2;
+    long n = (long)hdr[0] * hdr[1];
+    double *x0 = malloc(sizeof(double) * hdr[0] * UMPC_NX);
+    double *y = malloc(sizeof(double) * n * UMPC_NY), *u = malloc(sizeof(double) * n * UMPC_NU);
+    double *xh = malloc(sizeof(double) * n * UMPC_NX);
+    int *reg = malloc(sizeof(int) * n), *its = malloc(sizeof(int) * n);
+    umpc_state *st = malloc(sizeof(umpc_state));
+    if (fread(x0, sizeof(double), hdr[0] * UMPC_NX, stdin) != (size_t)(hdr[0] * UMPC_NX))
+        return 2;
+    if (fread(y, sizeof(double), n * UMPC_NY, stdin) != (size_t)(n * UMPC_NY)) return 2;
+    for (int r = 0; r < hdr[0]; ++r) {
+        umpc_init(st);
+        if (umpc_step(st, y, NULL, u) != UMPC_NO_ESTIMATE) return 3;
+        umpc_set_estimate(st, x0 + r * UMPC_NX);
+        for (int k = 0; k < hdr[1]; ++k) {
+            long i = (long)r * hdr[1] + k;
+            for (int j = 0; j < UMPC_NX; ++j) xh[i * UMPC_NX + j] = st->xhat[j];
+            reg[i] = umpc_step(st, y + i * UMPC_NY, NULL, u + i * UMPC_NU);
+#if UMPC_MAX_ITERATIONS > 0
+            its[i] = st->iterations;
+#else
+            its[i] = 0;
+#endif
+        }
+    }
+    fwrite(u, sizeof(double), n * UMPC_NU, stdout);
+    fwrite(reg, sizeof(int), n, stdout);
+    fwrite(its, sizeof(int), n, stdout);
+    fwrite(xh, sizeof(double), n * UMPC_NX, stdout);
+    return 0;
+}
+"""
 CFLAGS = ["-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror"]
 
 
-def compile_driver(folder: Path, extra: tuple[str, ...] = ()) -> Path:
+def compile_driver(folder: Path, extra: tuple[str, ...] = (), driver: str = DRIVER) -> Path:
     """Compile the exported C (the controller, and DAQP's files of an implicit law) with
     the replay driver (strict C99, warnings as errors)."""
     cc = shutil.which("cc")
     if cc is None:
         pytest.skip("no C compiler (cc) on this machine")
-    (folder / "driver.c").write_text(DRIVER, encoding="utf-8")
+    (folder / "driver.c").write_text(driver, encoding="utf-8")
     exe = folder / ("replay" + "".join(extra).replace("-", "_"))
     sources = [str(folder / "driver.c")] + sorted(
         str(p) for p in folder.glob("*.c") if p.name != "driver.c")
@@ -73,3 +115,22 @@ def replay(exe: Path, X: np.ndarray, nu: int, iterations: bool = False
     u = np.frombuffer(out[: 8 * n * nu], dtype=np.float64).reshape(runs, steps, nu)
     rest = np.frombuffer(out[8 * n * nu:], dtype=np.int32).reshape(2, runs, steps)
     return (u, rest[0], rest[1]) if iterations else (u, rest[0])
+
+
+def replay_measured(exe: Path, X0: np.ndarray, Y: np.ndarray, nu: int
+                    ) -> tuple[np.ndarray, ...]:
+    """Inputs (runs, steps, nu), statuses, DAQP's iterations and the estimates x̂_k
+    (runs, steps, nx) of an output-feedback C controller (:data:`OF_DRIVER`) started at
+    ``x̂₀ = X0`` (runs, nx) and given the measurements Y (runs, steps, ny)."""
+    runs, steps, _ = Y.shape
+    nx = X0.shape[1]
+    data = (np.array([runs, steps], dtype=np.int32).tobytes()
+            + np.ascontiguousarray(X0, dtype=np.float64).tobytes()
+            + np.ascontiguousarray(Y, dtype=np.float64).tobytes())
+    out = subprocess.run([str(exe)], input=data, capture_output=True, check=True).stdout
+    n = runs * steps
+    u = np.frombuffer(out[: 8 * n * nu], dtype=np.float64).reshape(runs, steps, nu)
+    ints = np.frombuffer(out[8 * n * nu: 8 * n * nu + 8 * n], dtype=np.int32).reshape(
+        2, runs, steps)
+    xh = np.frombuffer(out[8 * n * nu + 8 * n:], dtype=np.float64).reshape(runs, steps, nx)
+    return u, ints[0], ints[1], xh

@@ -143,17 +143,6 @@ def test_without_measurement_nothing_changes(tmp_path: Path) -> None:
     assert sim.xhat is None and "estimation" not in sim.summary
 
 
-def test_export_refuses_an_output_feedback_design(tmp_path: Path, capsys) -> None:  # noqa: ANN001
-    """The exported law reads x; without the estimator it would be silently wrong."""
-    out = tmp_path / "d"
-    assert main(["design", str(EX31_OF), "-o", str(out), "--method", "tube-rigid",
-                 "--quiet"]) == 0
-    capsys.readouterr()
-    assert main(["export", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "output-feedback design" in err and "Traceback" not in err
-
-
 def test_verify_mwps_certifies_the_true_state_with_the_noise_named(tmp_path: Path) -> None:
     out = tmp_path / "m"
     assert main(["verify-mwps", str(EX31_OF), "-o", str(out), "--method", "tube-rigid",

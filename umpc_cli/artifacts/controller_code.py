@@ -68,6 +68,15 @@ def daqp_sources() -> dict[str, bytes]:
     return out
 
 
+def _estimator_context(qp: ExportedQP, ctx: dict) -> None:
+    """The observer's tables (output feedback) in the template context."""
+    est = qp.estimator
+    ctx["estimator"] = est is not None
+    if est is not None:
+        ctx.update(ny=est.n_y, est_A=_numbers(est.A), est_B=_numbers(est.B),
+                   est_C=_numbers(est.C), est_L=_numbers(est.L))
+
+
 def implicit_sources(qp: ExportedQP, ldp: DenseLDP, max_iterations: int,
                      certificate: str, method: str, design_sha256: str,
                      spec_name: str) -> dict[str, str]:
@@ -93,6 +102,7 @@ def implicit_sources(qp: ExportedQP, ldp: DenseLDP, max_iterations: int,
         "V": _numbers(qp.V), "u0": _numbers(qp.u0), "fallback_V": _numbers(qp.fallback_V),
         "box": qp.input_box is not None, "plan": qp.plan is not None,
     }
+    _estimator_context(qp, ctx)
     if ldp.zero_rows.size:
         ctx.update(zg=_numbers(qp.g[ldp.zero_rows]), zE=_numbers(qp.E[ldp.zero_rows]))
     if qp.input_box is not None:
@@ -128,6 +138,7 @@ def c_sources(qp: ExportedQP, law: ExplicitLaw, method: str, design_sha256: str,
         "s": _numbers(np.concatenate(law.s)), "D": _numbers(law.D), "e": _numbers(law.e),
         "fallback_V": _numbers(qp.fallback_V), "box": qp.input_box is not None,
     }
+    _estimator_context(qp, ctx)
     if qp.input_box is not None:
         ctx.update(input_rounding=repr(INPUT_ROUNDING), u_lo=_numbers(qp.input_box[0]),
                    u_hi=_numbers(qp.input_box[1]))

@@ -159,12 +159,6 @@ def rebuild_design(folder: Path, spec: Path | None, *, redesign: bool = False,
                             "input_rate / cost.R_delta) is not implemented: its QP's parameter "
                             "is ξ = (x, u_{k−1}) and its output Δu, so the exported law would "
                             "need the previous input as memory; design without them to export")
-    if problem.measurement is not None:
-        raise BadInputError(f"{path}: export of an output-feedback design (measurement) is "
-                            "not implemented yet: the exported law reads x, and the estimator "
-                            "x̂⁺ = A x̂ + B u + L (y − C x̂) (design.json output_feedback) is "
-                            "not in controller.json or the C step; design without measurement "
-                            "to export")
     design = obtain_design(problem, folder, redesign=redesign,
                            notice=None if notes is None else notes.append)
     again = design_document(design)
@@ -259,15 +253,43 @@ def run_export(folder: Path, fmt: str, out: Path | None, *, spec: Path | None = 
     return run
 
 
-def implicit_law(qp: ExportedQP, certify_seconds: float, samples: int = CERTIFY_SAMPLES
-                 ) -> tuple[DenseLDP, IterationCertificate]:
+START_SAMPLES = 200
+"""Initial states drawn from a law of ``simulation.x0`` for :func:`start_parameters`."""
+
+
+def start_parameters(design: Design, qp: ExportedQP, ldp: DenseLDP) -> np.ndarray:
+    """The feasible parameters where the design's closed loops start: ``p = x₀`` (with a
+    nominal state, ``(x₀, z₀ = x₀)``) at ``simulation.x0``, or at 200 draws of its law.
+    Hit-and-run samples of the feasible set can miss them (Ex. 3.1 with output feedback:
+    DAQP needs 12 iterations at x₀ = (10, 0), at most 4 at the 2000 samples), so they are
+    counted with the samples and an empirical limit covers the loop's first step."""
+    from umpc_cli.core.initial_state import initial_states
+    from umpc_cli.core.verification.iterations import dual_active_set
+
+    law = design.problem.x0_law
+    if law is None:
+        return np.zeros((0, qp.n_p))
+    X = np.atleast_2d(initial_states(law, 0, 0, START_SAMPLES))
+    P = X if qp.memory is None else np.hstack([X, X])
+    if P.shape[1] != qp.n_p:
+        return np.zeros((0, qp.n_p))
+    ok = [ldp.parameter_ok(p) and dual_active_set(ldp, ldp.rhs(p))[0] == "optimal"
+          for p in P]
+    return P[np.asarray(ok, dtype=bool)]
+
+
+def implicit_law(qp: ExportedQP, certify_seconds: float, samples: int = CERTIFY_SAMPLES,
+                 starts: np.ndarray | None = None) -> tuple[DenseLDP, IterationCertificate]:
     """DAQP's LDP of ``qp`` and the certificate of its iteration count over the feasible
-    parameters (:mod:`umpc_cli.core.verification.iterations`)."""
+    parameters (:mod:`umpc_cli.core.verification.iterations`); ``starts`` (feasible
+    parameters, rows) are counted with the sampled ones (:func:`start_parameters`)."""
     ldp = dense_ldp(qp)
     cols = qp.qp_columns()
     theta = feasible_parameters(qp.G, qp.g, qp.E[:, cols], samples, np.random.default_rng(0))
     P = np.zeros((len(theta), qp.n_p))
     P[:, cols] = theta
+    if starts is not None and len(starts):
+        P = np.vstack([P, starts])
     cert = certify_iterations(ldp, cols, qp.G, qp.g, qp.E, P, max_seconds=certify_seconds)
     return ldp, cert
 
@@ -300,7 +322,8 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
             "--law implicit (or auto) exports the QP with its solver instead")
     implicit = None
     if law == "implicit" or (law == "auto" and ex is None):
-        implicit = implicit_law(qp, certify_seconds)
+        implicit = implicit_law(qp, certify_seconds,
+                                starts=start_parameters(design, qp, dense_ldp(qp)))
         if omitted:
             omitted = omitted.replace("the QP is exported alone",
                                       "the implicit law (QP and solver) is exported instead")
@@ -313,7 +336,8 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
     if implicit is not None and implicit[1].method == "empirical":
         run.notes.append(f"DAQP's iteration count is not certified ({implicit[1].reason}); "
                          f"the C step's limit is {implicit[1].limit}, twice the largest count "
-                         f"met at {implicit[1].samples} sampled feasible parameters")
+                         f"met at {implicit[1].samples} feasible parameters (samples and "
+                         "the loop's initial states)")
     files: dict[str, str | bytes] = {}
     if fmt == "c":
         from umpc_cli.artifacts import controller_code as cc
@@ -338,7 +362,8 @@ def certificate_comment(cert: IterationCertificate) -> str:
         return ("certified upper bound of DAQP's iterations over the feasible parameter set "
                 "(partition along the iterations, every blocking candidate followed)")
     return (f"NOT certified ({cert.reason}): twice the largest iteration count "
-            f"({cert.empirical_max}) met at {cert.samples} sampled feasible parameters; "
+            f"({cert.empirical_max}) met at {cert.samples} feasible parameters (samples and "
+            "the loop's initial states); "
             "DAQP stops there (fallback)")
 
 

@@ -51,6 +51,26 @@ def explicit_doc(law: ExplicitLaw, en: Enumeration,
             "verification": None if verification is None else verification.as_dict()}
 
 
+def estimator_doc(design: Design, qp: ExportedQP) -> dict[str, Any]:
+    """The ``estimator`` block of an output-feedback design: the observer, its order in the
+    step and what the law's parameter then is."""
+    est = qp.estimator
+    assert est is not None
+    lift = design.problem.output_feedback
+    E = None if lift is None or lift.E is None else {"A": lift.E.A, "b": lift.E.b}
+    return {"A": est.A, "B": est.B, "C": est.C, "L": est.L, "n_y": est.n_y,
+            "form": "predictor (Mayne, Raković, Findeisen & Allgöwer 2006, (4))",
+            "initial": "x̂_0 = x_0, the known initial state (C: umpc_set_estimate)",
+            "order": "at step k: u_k = the law at p with x = x̂_k (y_k is not used for u_k); "
+                     "then x̂_{k+1} = A x̂_k + B u_k + L (y_k − C x̂_k), u_k the applied input",
+            "parameter": "the block x of p is the estimate x̂_k, never the measurement",
+            "error_set": E,
+            "guarantee": "the design's constraints hold for the true state while the "
+                         "estimation error x − x̂ stays in error_set (certified RPI set of "
+                         "A − LC under the disturbance and noise sets; null: certainty "
+                         "equivalence, no guarantee)"}
+
+
 def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | None = None,
                         law: ExplicitLaw | None = None, enumeration: Enumeration | None = None,
                         omitted: str | None = None, tables: dict[str, Any] | None = None,
@@ -84,6 +104,8 @@ def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | 
         doc["nominal"] = {"M_d": qp.memory.M_d, "M_p": qp.memory.M_p,
                           "fallback": qp.memory.fallback, "initial": "z0 = x0",
                           "update": "z+ = M_d d + M_p p (explicit: z+ = Dz p + ez per region)"}
+    if qp.estimator is not None:
+        doc["estimator"] = estimator_doc(design, qp)
     if law is not None and enumeration is not None:
         doc["explicit"] = explicit_doc(law, enumeration, verification)
     else:

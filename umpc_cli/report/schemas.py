@@ -640,6 +640,25 @@ class ImplicitDoc(_Open):
     """The iteration certificate."""
 
 
+class EstimatorDoc(_Open):
+    """The observer of an output-feedback design, run inside the exported step."""
+
+    A: list[list[float]]
+    """The plant's A of ``x̂⁺ = A x̂ + B u + L (y − C x̂)``."""
+    B: list[list[float]]
+    """The plant's B."""
+    C: list[list[float]]
+    """The measurement matrix of ``y = C x + v``."""
+    L: list[list[float]]
+    """The observer gain."""
+    n_y: int
+    """Size of the measurement y (UMPC_NY)."""
+    order: str
+    """The order of the step: the law on x̂_k, then the update with y_k."""
+    initial: str
+    """Where the estimate starts (x̂₀ = x₀)."""
+
+
 class ControllerDoc(Header):
     """``controller.json`` (kind ``controller``, written by ``umpc export``)."""
 
@@ -661,6 +680,8 @@ class ControllerDoc(Header):
     without an explicit law)."""
     evaluator: Literal["explicit", "implicit"] | None = None
     """Which law the C controller evaluates (null: the QP alone)."""
+    estimator: EstimatorDoc | None = None
+    """Output feedback only: the observer the step runs (the law reads its estimate x̂)."""
 
     @model_validator(mode="after")
     def _law(self) -> ControllerDoc:

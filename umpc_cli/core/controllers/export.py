@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from umpc_cli.core.controllers.base import applied_input, build_controller, input_box
+from umpc_cli.core.controllers.output_feedback import OutputFeedbackController
 from umpc_cli.core.controllers.parametric import ParametricController
 from umpc_cli.core.synthesis.registry import Design
 from umpc_cli.errors import BadInputError, NumericalError
@@ -46,6 +47,38 @@ class PlanShift:
     Z_p: np.ndarray
     K_f: np.ndarray
     A_Kf: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Estimator:
+    """The observer of an output-feedback design (Mayne et al. 2006, (4)), in the order
+    :class:`~umpc_cli.core.controllers.output_feedback.OutputFeedbackController` runs it:
+    at step k the law acts on the estimate x̂_k (``x̂₀ = x₀``, the known initial state),
+    then the measurement ``y_k`` forms the next one,
+    ``x̂_{k+1} = A x̂_k + B u_k + L (y_k − C x̂_k)`` (predictor form)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    L: np.ndarray
+
+    @property
+    def n_y(self) -> int:
+        """Size of the measurement y."""
+        return self.C.shape[0]
+
+    def update(self, xhat: np.ndarray, u: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """``x̂_{k+1}`` (the same products as the online controller)."""
+        innov = np.asarray(y, dtype=float) - xhat @ self.C.T
+        return xhat @ self.A.T + u @ self.B.T + innov @ self.L.T
+
+
+def estimator_of(design: Design) -> Estimator | None:
+    """The observer of an output-feedback design (None: the law reads x)."""
+    lift = design.problem.output_feedback
+    if lift is None:
+        return None
+    return Estimator(lift.base.A, lift.base.B, lift.C, lift.L)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +112,9 @@ class ExportedQP:
     plan: PlanShift | None = None
     """The online fallback of methods that shift their previous plan (the implicit C step
     does it; the explicit law, which keeps no plan, applies ``fallback_V``)."""
+    estimator: Estimator | None = None
+    """Output feedback: the law reads the estimate x̂ in place of x (p's block ``x``), and
+    the step keeps x̂ and reads y."""
 
     @property
     def n_p(self) -> int:
@@ -151,11 +187,14 @@ def export_qp(design: Design) -> ExportedQP:
     except KeyError:
         why = NO_STATIONARY_LAW.get(design.method, f"no exporter for {design.method!r}")
         raise BadInputError(f"export: {why}") from None
-    return dataclasses.replace(fn(design), input_box=input_box(design.problem.U))
+    return dataclasses.replace(fn(design), input_box=input_box(design.problem.U),
+                               estimator=estimator_of(design))
 
 
 def _parametric(design: Design) -> ParametricController:
     ctrl = build_controller(design)
+    if isinstance(ctrl, OutputFeedbackController):  # the law on x̂; the observer: Estimator
+        ctrl = ctrl.inner
     if not isinstance(ctrl, ParametricController):
         raise NumericalError(f"export: the {design.method} controller is not parametric")
     return ctrl
@@ -332,7 +371,9 @@ def locate(law: ExplicitLaw, p: np.ndarray, hint: int = -1) -> int:
 
 class ReferenceController:
     """The exported law evaluated in Python (the reference the C code is tested against):
-    ``reset(x0)``, then ``step(x) -> (u, region)``; region −1 means the fallback law.
+    ``reset(x0)``, then ``step(x) -> (u, region)``; region −1 means the fallback law. With
+    an estimator (output feedback) ``step`` takes the measurement y, the law acts on the
+    estimate x̂ (``x̂₀ = x0``), and ``xhat`` is the estimate the next step uses.
 
     With ``law`` None the QP itself is solved (checked solver, then the exact affine law
     of its active set), so a QP-only export can be replayed too.
@@ -343,16 +384,29 @@ class ReferenceController:
         self.n = qp.n_p if qp.memory is None else qp.n_p // 2
         self._hint = -1
         self.z: np.ndarray | None = None
+        self.xhat: np.ndarray | None = None
         self._solver = None
 
     def reset(self, x0: np.ndarray) -> None:
         self._hint = -1
         self.z = None if self.qp.memory is None else np.array(x0, dtype=float)
+        self.xhat = None if self.qp.estimator is None else np.array(x0, dtype=float)
 
     def parameter(self, x: np.ndarray) -> np.ndarray:
         return np.asarray(x, float) if self.z is None else np.concatenate([x, self.z])
 
-    def step(self, x: np.ndarray) -> tuple[np.ndarray, int]:
+    def step(self, y_or_x: np.ndarray) -> tuple[np.ndarray, int]:
+        est = self.qp.estimator
+        if est is None:
+            return self._law(np.asarray(y_or_x, dtype=float))
+        if self.xhat is None:
+            raise ValueError("reset(x0) first: the estimate starts at x0")
+        x = self.xhat
+        u, k = self._law(x)
+        self.xhat = est.update(x, u, y_or_x)
+        return u, k
+
+    def _law(self, x: np.ndarray) -> tuple[np.ndarray, int]:
         p = self.parameter(x)
         if self.law is not None:
             k = locate(self.law, p, self._hint)
@@ -409,13 +463,17 @@ def from_document(doc: dict) -> tuple[ExportedQP, ExplicitLaw | None]:
                                                                          "fallback")))
     m = int(doc["n_u"])
     box = doc.get("input_box")
+    est = doc.get("estimator")
+    if est:
+        est = Estimator(*(np.asarray(est[k], dtype=float) for k in ("A", "B", "C", "L")))
     qp = ExportedQP(doc["method"], a["H"], a["F"], a["f"], a["G"], a["g"], a["E"],
                     a["U"].reshape(m, -1), a["V"].reshape(m, -1), a["u0"],
                     tuple(doc["parameter_blocks"]), doc["parameter_definition"],
                     doc["fallback"]["description"],
                     np.asarray(doc["fallback"]["V"], dtype=float).reshape(m, -1), mem,
                     None if not box else (np.asarray(box["lower"], dtype=float),
-                                          np.asarray(box["upper"], dtype=float)))
+                                          np.asarray(box["upper"], dtype=float)),
+                    estimator=est or None)
     ex = doc.get("explicit")
     if not ex:
         return qp, None
