@@ -26,7 +26,7 @@ run, so that the closed loop, the API and simulation.json read y and speak of th
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -120,12 +120,23 @@ def lift(base: Problem, L: np.ndarray, E: HPolytope | None, *, gain: str = "kalm
          rho: float = float("nan")) -> Problem:
     """The problem of the estimate x̂ (module docstring): disturbance ``W̄ = L (CE ⊕ V)``,
     constraint rows on x tightened by ``h(E, ·)``; U, the cost and x₀ (``x̂₀ = x₀``)
-    unchanged. ``E = None``: certainty equivalence (the problem of x̂ is that of x)."""
+    unchanged. ``E = None``: the problem of x̂ is that of x (nominal's certainty
+    equivalence; smpc-ppi, which reads the stacked error ξ from L and the base problem).
+    smpc-prs (:data:`ONE_STEP`): X is kept, its one-step chance rows are tightened by
+    ``hE["state"] = h(AE, f_i)`` inside the method (docs/smpc_prs.md, output feedback)."""
     meas = base.measurement
     assert meas is not None
-    if E is None:
+    if E is None:  # nominal (certainty equivalence), smpc-ppi (the stacked error ξ)
         return replace(base, output_feedback=OutputFeedbackLift(base, L, None, None, {}, gain,
                                                                 rho))
+    D_bar = observation_set(meas.C, E, meas.V)
+    if base.method in ONE_STEP:  # smpc-prs: x⁺ = A x̂ + B u + A e + w, e ∈ E
+        hE = {} if base.X is None else {"state": E.support(base.X.A @ base.A)}
+        return replace(
+            base, W=LinearImage(L, D_bar), distribution=None, E=L,
+            E_form="output-feedback lift: δ = L (C e + v) ∈ L (CE ⊕ V), e ∈ E",
+            set_probability=None,
+            output_feedback=OutputFeedbackLift(base, L, E, D_bar, hE, gain, rho))
     hE = tightened_rows(base, E)
     X = None if base.X is None else HPolytope(base.X.A, base.X.b - hE["state"])
     Y_out = base.Y_out
@@ -134,7 +145,6 @@ def lift(base: Problem, L: np.ndarray, E: HPolytope | None, *, gain: str = "kalm
     mixed = base.mixed
     if mixed is not None:
         mixed = (mixed[0], mixed[1], mixed[2] - hE["mixed"])
-    D_bar = observation_set(meas.C, E, meas.V)
     return replace(
         base, X=X, Y_out=Y_out, mixed=mixed, W=LinearImage(L, D_bar), distribution=None,
         E=L, E_form="output-feedback lift: δ = L (C e + v) ∈ L (CE ⊕ V), e ∈ E",
@@ -147,3 +157,95 @@ def noiseless_output(problem: Problem, X: np.ndarray) -> np.ndarray:
     a measurement (its first step acts on x̂₀ = x₀ alone), else X itself."""
     meas = problem.measurement
     return X if meas is None else np.asarray(X, dtype=float) @ meas.C.T
+
+
+# --- stochastic output feedback (smpc-ppi, smpc-prs) ------------------------------------
+
+STACKED = ("smpc-ppi",)
+"""Methods whose chance constraints read the stacked error ξ = [e; x̂ − z] (its moments)."""
+ONE_STEP = ("smpc-prs",)
+"""Methods with a one-step chance constraint on the true state and a robust remainder: E
+(robust) and W̄ (Mayne et al.) for the remainder, the law of w for the last step."""
+
+
+@dataclass(frozen=True, eq=False)
+class StackedError:
+    """The error of stochastic output feedback (docs/smpc_ppi.md "Output feedback").
+
+    With the observer ``x̂⁺ = A x̂ + B u + L (y − C x̂)``, ``y = C x + v``, the nominal
+    ``z⁺ = A z + B v̄`` and ``u = v̄ + K (x̂ − z)``, the errors ``e = x − x̂`` and
+    ``ŝ = x̂ − z`` obey
+
+        e⁺ = (A − LC) e + w − L v,     ŝ⁺ = (A + BK) ŝ + L C e + L v,
+
+    so ``ξ = [e; ŝ]`` is linear, ``ξ⁺ = Φ ξ + Γ ω`` with ``ω = [d; η]`` (``w = E_w d``,
+    ``v = F η``) and
+
+        Φ = [[A − LC, 0], [LC, A + BK]],   Γ = [[E_w, −LF], [0, LF]].
+
+    The true state and input are ``x = z + M_x ξ``, ``M_x = [I I]``, and
+    ``u = v̄ + M_u ξ``, ``M_u = [0 K]``. Its mean and covariance obey
+    ``μ⁺ = Φ μ + Γ μ_ω``, ``Σ⁺ = Φ Σ Φᵀ + Γ Σ_ω Γᵀ`` (μ₀ = 0, Σ₀ = 0: x̂₀ = z₀ = x₀), the
+    recursion (4.10)–(4.11) of ch. 4 with A_K → Φ; ``Φ`` is block triangular, Schur iff
+    A − LC and A + BK are. An exact measurement (v = 0) drops η.
+    """
+
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    M_x: np.ndarray
+    M_u: np.ndarray
+
+    def covariance(self, cov: np.ndarray, steps: int | None = None) -> np.ndarray:
+        """``Σ_k`` of ξ after ``steps`` steps from Σ₀ = 0, or the stationary
+        ``Σ_∞ = Φ Σ_∞ Φᵀ + Γ Σ_ω Γᵀ`` (discrete Lyapunov equation) for ``steps=None``."""
+        Q = self.Gamma @ np.atleast_2d(cov) @ self.Gamma.T
+        if steps is None:
+            import scipy.linalg as sla
+
+            return sla.solve_discrete_lyapunov(self.Phi, Q)
+        S = np.zeros_like(self.Phi)
+        for _ in range(steps):
+            S = self.Phi @ S @ self.Phi.T + Q
+        return S
+
+
+def stacked_error(base: Problem, K: np.ndarray, L: np.ndarray) -> StackedError:
+    """Φ, Γ, M_x, M_u of :class:`StackedError` for the problem of the true x."""
+    meas = base.measurement
+    assert meas is not None
+    A, B, C, n = base.A, base.B, meas.C, base.n
+    E_w = np.eye(n) if base.E is None else base.E
+    Phi = np.block([[A - L @ C, np.zeros((n, n))], [L @ C, A + B @ K]])
+    Gamma = np.vstack([E_w, np.zeros((n, E_w.shape[1]))])
+    if not meas.exact:
+        LF = L if meas.F is None else L @ meas.F
+        Gamma = np.hstack([Gamma, np.vstack([-LF, LF])])
+    return StackedError(Phi, Gamma, np.hstack([np.eye(n), np.eye(n)]),
+                        np.hstack([np.zeros((K.shape[0], n)), K]))
+
+
+def noise_source(base: Problem) -> tuple[object | None, ConvexSet | None]:
+    """The law and the bounded set of η (``v = F η``; ``v`` itself without F); ``(None,
+    None)`` for an exact measurement."""
+    meas = base.measurement
+    assert meas is not None
+    if meas.exact:
+        return None, None
+    law, V = meas.noise, meas.V
+    if meas.F is not None:
+        law = getattr(law, "inner", law)
+        V = getattr(V, "inner", V)
+    return law, V
+
+
+def source_set(base: Problem, S: StackedError) -> ConvexSet:
+    """``Γ (D × V_η)``, the bounded set of ``Γ ω`` (hard constraints on ξ)."""
+    D = base.d_set
+    assert D is not None
+    Vd = vertices(D, "disturbance.set")
+    _, V = noise_source(base)
+    if V is None:
+        return LinearImage(S.Gamma, VPolytope(Vd))
+    Vv = vertices(V, "measurement.noise.set")
+    prod = np.array([np.concatenate([d, v]) for d in Vd for v in Vv])
+    return LinearImage(S.Gamma, VPolytope(prod))

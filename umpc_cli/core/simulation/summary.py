@@ -307,6 +307,8 @@ def error_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, Any]
     import scipy.linalg as sla
 
     p = design.problem
+    if p.output_feedback is not None:
+        return stacked_moments_check(design, res)
     d = p.distribution
     if res.z is None or d is None or d.mean is None or d.cov is None or design.K is None:
         return None
@@ -333,10 +335,61 @@ def error_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, Any]
                       f"last step {np.round(np.sqrt(np.diag(emp)), 6).tolist()}"}
 
 
+def stacked_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, Any] | None:
+    """Output feedback (smpc-ppi): ``x_k − z_k = M_x ξ_k`` with ``ξ⁺ = Φ ξ + Γ ω``
+    (:class:`~umpc_cli.core.output_feedback.StackedError`, ξ₀ = 0), so the mean and the
+    covariance of the true-state error obey ``μ_{k+1} = Φ μ_k + Γ μ_ω``,
+    ``Σ_{k+1} = Φ Σ_k Φᵀ + Γ Σ_ω Γᵀ``. Compares the empirical mean of x − z at every step
+    and its variance per coordinate at the last step with them (z-scores, the variance's
+    from the empirical spread of the squared deviations); the laws' own moments."""
+    from umpc_cli.core.output_feedback import noise_source, stacked_error
+
+    lift = design.problem.output_feedback
+    base = lift.base
+    d, (v, _) = base.d_distribution, noise_source(base)
+    laws = [d] if base.measurement.exact else [d, v]
+    if res.z is None or design.K is None or any(
+            law is None or law.mean is None or law.cov is None for law in laws):
+        return None
+    S = stacked_error(base, design.K, lift.L)
+    mu_w = np.concatenate([np.atleast_1d(law.mean) for law in laws])
+    Q = S.Gamma @ np.block([[np.atleast_2d(a.cov) if a is b else
+                             np.zeros((np.size(a.mean), np.size(b.mean))) for b in laws]
+                            for a in laws]) @ S.Gamma.T
+    D = res.x[:, :-1] - res.z  # (R, T, n)
+    if not np.all(np.isfinite(D)):
+        return None
+    R, T, n = D.shape
+    mu, Sig = np.zeros(S.Phi.shape[0]), np.zeros_like(S.Phi)
+    worst = 0.0
+    for k in range(1, T):
+        mu = S.Phi @ mu + S.Gamma @ mu_w
+        Sig = S.Phi @ Sig @ S.Phi.T + Q
+        var = np.diag(S.M_x @ Sig @ S.M_x.T)
+        se = np.sqrt(np.maximum(var, 1e-300) / R)
+        worst = max(worst, float(np.max(np.abs(D[:, k].mean(axis=0) - S.M_x @ mu) / se)))
+    dev2 = (D[:, -1] - S.M_x @ mu) ** 2
+    z_var = np.abs(dev2.mean(axis=0) - var) / np.maximum(dev2.std(axis=0) / np.sqrt(R),
+                                                         1e-300)
+    worst_var = float(z_var.max())
+    return {"name": "error x_k − z_k = e_k + ŝ_k follows the recursion of the stacked "
+                    "ξ = (e, ŝ), e = x − x̂, ŝ = x̂ − z (Theorem 4.1, output feedback)",
+            "ok": bool(worst <= 5.0 and worst_var <= 5.0), "value": max(worst, worst_var),
+            "detail": f"largest z-score of the empirical mean over steps = {worst:.2f}, of "
+                      f"the variance at the last step = {worst_var:.2f}; predicted std "
+                      f"{np.round(np.sqrt(var), 6).tolist()}, empirical std "
+                      f"{np.round(np.sqrt(dev2.mean(axis=0)), 6).tolist()}"}
+
+
 CLOSED_LOOP_CHECKS = {
     "tube-tvcs": (cost_decrease_check,),  # Proposition 3.3
     "smpc-ppi": (error_moments_check,),  # Theorem 4.1
 }
+
+
+TRUE_STATE_CHECKS = (error_moments_check,)
+"""Closed-loop checks on the true x (Theorem 4.1's x − z; with output feedback
+x − z = [I I]ξ), not on the estimate the method's sets are drawn for."""
 
 
 def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
@@ -384,7 +437,7 @@ def summarize(design: Design, res: ClosedLoopResult, *, seed: int,
     mi = clopper_pearson(int(mission.sum()), R, confidence)
     checks = []
     for check in () if user_plant else CLOSED_LOOP_CHECKS.get(design.method, ()):
-        c = check(design, xi_res)
+        c = check(design, res if check in TRUE_STATE_CHECKS else xi_res)
         if c is not None:
             checks.append(c)
     solved = res.status == SolveStatus.OPTIMAL.code

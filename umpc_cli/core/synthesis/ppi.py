@@ -245,7 +245,7 @@ class TerminalSet:
 
 
 def bounded_terminal_set(
-    A_Kf: np.ndarray, K_f: np.ndarray, Z: HPolytope, V: HPolytope, R: HPolytope,
+    A_Kf: np.ndarray, K_f: np.ndarray, Z: HPolytope, V: HPolytope, R: HPolytope | None,
     A_K: np.ndarray, *, max_facets: int, tol: Tolerances = DEFAULT_TOLERANCES,
     max_iter: int = 200,
 ) -> TerminalSet:
@@ -255,7 +255,8 @@ def bounded_terminal_set(
     ``θR`` with ``R`` the PPI polytope (RPI for ``A_K`` and a set containing 0, hence PI:
     ``A_K R ⊆ A_K R ⊕ E ⊆ R``) and ``θ = min_i b_i / h(R, y_i)`` over the rows ``y_iᵀz ≤
     b_i`` of ``Z ∩ {z : K_f z ∈ V}``: PI, inside the constraints, so inside the maximal PI
-    set, with R's facet count.
+    set, with R's facet count. ``R = None`` (output feedback: the PPI set lives in the
+    space of ξ = [e; x̂ − z], not of z): no fallback.
     """
     from umpc_cli.errors import NotConvergedError
 
@@ -272,11 +273,12 @@ def bounded_terminal_set(
     why = ("the maximal PI set was not finitely determined within the iteration budget"
            if res is None else f"the maximal PI set has {res.set.n_facets} > max_facets "
            f"= {max_facets} facets")
-    if not np.array_equal(A_Kf, A_K) or R.n_facets > max_facets:
+    if R is None or not np.array_equal(A_Kf, A_K) or R.n_facets > max_facets:
         if res is None:
             raise NotConvergedError(f"Z_f: {why}; raise controller.options.max_iterations")
         raise AssumptionError(f"Z_f: {why}, and no template fallback applies (it needs "
-                              "K_f = K): raise controller.options.max_facets",
+                              "K_f = K and the state measured): raise "
+                              "controller.options.max_facets",
                               check="Z_f within max_facets",
                               field="controller.options.max_facets")
     h = R.support(Y.A)

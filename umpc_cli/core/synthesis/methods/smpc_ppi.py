@@ -26,7 +26,7 @@ from umpc_cli.core.sets.invariant import certify_rpi
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.synthesis import ppi
-from umpc_cli.core.synthesis.common import Timer, gains, schur_check
+from umpc_cli.core.synthesis.common import Timer, gains, raise_on_failure, schur_check
 from umpc_cli.core.synthesis.registry import Design, register
 from umpc_cli.core.synthesis.tube import max_facets
 from umpc_cli.core.verification.checks import Check
@@ -35,6 +35,68 @@ from umpc_cli.errors import AssumptionError
 METHOD = "smpc-ppi"
 DEFAULT_RISK = 0.2  # the thesis's ε_x = ε_u of §4.5, when the spec gives none
 NORMALS_SEED = 0  # random template directions for n > 2 (fixed: designs are reproducible)
+
+
+@dataclass(frozen=True, eq=False)
+class ErrorModel:
+    """The error ``s`` the PPI sets bound, ``s⁺ = A s + G ω`` (4.9) with ω's safe moments
+    ``mom`` (Assumption 4.1-3), and how the true state and input read it:
+    ``x = z + M_x s``, ``u = v + M_u s`` (4.6)–(4.7).
+
+    Full state: ``s = x − z``, ``A = A_K``, ``G = E`` (``w = E d``; ``None``: I),
+    ``M_x = I``, ``M_u = K``. Output feedback: the stacked ``ξ = [e; x̂ − z]``
+    (:class:`~umpc_cli.core.output_feedback.StackedError`), ``ω = [d; η]``. ``hard`` is the
+    bounded set of ``G ω`` for hard constraints (``None``: none is known); ``dim`` the
+    dimension of ω, the Chebyshev level ``dim/ε`` (4.12)."""
+
+    A: np.ndarray
+    G: np.ndarray | None
+    mom: DesignMoments
+    M_x: np.ndarray
+    M_u: np.ndarray
+    hard: ConvexSet | None
+    stacked: object | None = None  # the StackedError of output feedback
+
+    @property
+    def dim(self) -> int:
+        return int(self.mom.mean.size)
+
+
+def error_model(problem: Problem, K: np.ndarray) -> ErrorModel:
+    """The :class:`ErrorModel` of the design: full state, or the stacked error of output
+    feedback (``problem.output_feedback``: the observer gain L of the lift)."""
+    A_K = problem.A + problem.B @ K
+    lift = problem.output_feedback
+    if lift is None:
+        hard = problem.W if problem.W is not None and bounded_law(problem.d_distribution) \
+            else None
+        return ErrorModel(A_K, problem.E, moments(problem), np.eye(problem.n), K, hard)
+    from umpc_cli.core.output_feedback import noise_source, source_set, stacked_error
+
+    base = lift.base
+    S = stacked_error(base, K, lift.L)
+    mom = stacked_moments(moments(base), design_moments(noise_source(base)[0]))
+    law, V = noise_source(base)
+    hard = None
+    if base.W is not None and bounded_law(base.d_distribution) and (
+            law is None or (V is not None and bounded_law(law))):
+        hard = source_set(base, S)
+    return ErrorModel(S.Phi, S.Gamma, mom, S.M_x, S.M_u, hard, S)
+
+
+def stacked_moments(d: DesignMoments, v: DesignMoments | None) -> DesignMoments:
+    """The safe pair of ``ω = [d; η]`` (d, η independent): ``c = (c_d, c_η)`` and
+    ``M = blkdiag(M_d, M_η)``. Its cross term ``E[(d − c_d)(η − c_η)ᵀ] = a bᵀ`` (a, b the
+    offsets of the centres from the means) vanishes when either pair is exact; otherwise
+    ``2 blkdiag(M_d, M_η)`` dominates ``blkdiag(Cov) + [a; b][a; b]ᵀ`` and is used."""
+    if v is None:
+        return d
+    k = 1.0 if d.exact or v.exact else 2.0
+    cov = k * np.block([[d.cov, np.zeros((d.cov.shape[0], v.cov.shape[0]))],
+                        [np.zeros((v.cov.shape[0], d.cov.shape[0])), v.cov]])
+    how = f"w: {d.how}; v: {v.how}" + ("" if k == 1.0 else " (×2: both centres estimated)")
+    return DesignMoments(np.concatenate([d.mean, v.mean]), cov, d.exact and v.exact, how,
+                         d.beta + v.beta)
 
 
 class SparseOCP:
@@ -165,6 +227,16 @@ def requirements(problem: Problem) -> None:
     """
     needs: list[tuple[str, str]] = []
     d = problem.d_distribution
+    lift = problem.output_feedback
+    if lift is not None:
+        from umpc_cli.core.output_feedback import noise_source
+
+        law, _ = noise_source(lift.base)
+        if not lift.base.measurement.exact and design_moments(law) is None:
+            needs.append(("measurement.noise.distribution",
+                          "the mean and covariance of the measurement noise v (its law: "
+                          "e.g. {type: gaussian, mean, cov}, or {type: uniform} on "
+                          "measurement.noise.set)"))
     if design_moments(d) is None:
         needs.append(("disturbance.distribution",
                       "the mean and covariance of w (Assumption 4.1-3): give a law that has "
@@ -207,38 +279,49 @@ def risks(problem: Problem) -> tuple[float, float | None]:
             None if eps_u is None else float(eps_u))
 
 
-def confidence_set(problem: Problem, mu: np.ndarray, Sigma: np.ndarray, eps: float
-                   ) -> tuple[ConvexSet, float]:
+def confidence_set(problem: Problem, mu: np.ndarray, Sigma: np.ndarray, eps: float,
+                   G: np.ndarray | None | str = "E") -> tuple[ConvexSet, float]:
     """``Pr(w ∈ C) ≥ 1 − ε`` from the moments alone, and ``1 − μᵀΣ⁻¹μ ε/q`` (> 0 iff
     0 ∈ int of the ellipsoid, Assumption 4.3).
 
     ``C = E(Σ_ω, μ_ω, n/ε)`` (4.12); with ``w = E d`` the Chebyshev ellipsoid is built on d,
     ``C = E·E(Σ_d, μ_d, q/ε)`` (support ``μ_dᵀEᵀy + √(q yᵀEΣ_dEᵀy/ε)``): no inverse of the
     singular ``Cov[w] = EΣ_dEᵀ`` is taken, and the bound is the exact Chebyshev bound for d.
+    ``G`` (default ``"E"``: the problem's E) maps the ellipsoid instead: output feedback's
+    ``Γ`` of ``ω = [d; η]``, so that ``Pr(Γω ∈ Γ·E(Σ_ω, μ_ω, (q+p)/ε)) ≥ 1 − ε``.
     """
     Ed = ppi.chebyshev_ellipsoid(mu, Sigma, eps)
     om = ppi.origin_margin(Ed)
-    return (Ed if problem.E is None else LinearImage(problem.E, Ed)), om
+    G = problem.E if isinstance(G, str) else G
+    return (Ed if G is None else LinearImage(G, Ed)), om
 
 
-def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
-         normals: np.ndarray | None, label: str, problem: Problem, checks: list[Check],
-         rows: np.ndarray | None = None, sets_info: dict | None = None) -> ppi.TroddenResult:
-    """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked.
+def _ppi(model: ErrorModel, eps: float | None, normals: np.ndarray | None, label: str,
+         problem: Problem, checks: list[Check], rows: np.ndarray | None = None,
+         sets_info: dict | None = None) -> ppi.TroddenResult:
+    """R^ε(q*) with Assumption 4.3, the LP status, Prop. 4.3 and boundedness checked, for
+    the error ``s⁺ = A s + G ω`` of ``model`` (full state: A_K; output feedback: Φ).
 
-    ``eps = None`` (hard constraints): R is RPI for every ``w ∈ W`` (the same LP with
-    ``d_i = h(W, p_i)``), so the constraint holds with probability one.
+    ``eps = None`` (hard constraints): R is RPI for every ``G ω`` in its bounded set (the
+    same LP with ``d_i = h(G(D × V), p_i)``), so the constraint holds with probability one.
     """
-    sym = "q" if problem.E is not None else "n"
+    A_K = model.A
+    of = model.stacked is not None
+    sym = "q+p" if of else ("q" if problem.E is not None else "n")
     if eps is None:
-        E = hard_support_set(problem)
-        what = f"R_{label} RPI for every w ∈ W (hard constraints)"
+        E = hard_support_set(problem) if not of else _hard_stacked(model)
+        what = (f"R_{label} RPI for every w ∈ W" + (", v ∈ V" if of else "")
+                + " (hard constraints)")
     else:
-        E, om = confidence_set(problem, mu, Sigma, eps)
-        on_d = " on d" if problem.E is not None else ""
+        E, om = confidence_set(problem, model.mom.mean, model.mom.cov, eps,
+                               G=model.G if of else "E")
+        on_d = " on ω = (d, η), mapped by Γ" if of else (" on d" if problem.E is not None
+                                                         else "")
         checks.append(Check(f"0 ∈ int E(Σ, μ, {sym}/ε_{label}){on_d} (Assumption 4.3)", om > 0,
-                            om, f"1 − μᵀΣ⁻¹μ ε/{sym} = {om:.4g}", "disturbance.distribution"))
-        what = (f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)")
+                            om, f"1 − μᵀΣ⁻¹μ ε/{model.dim} = {om:.4g}",
+                            "disturbance.distribution"))
+        what = (f"R_{label} PPI with probability 1 − ε_{label} = {1 - eps:g} (Prop. 4.3)"
+                + (" for ξ = (e, x̂ − z)" if of else ""))
     try:
         res = _r_set(A_K, E, normals, label, problem, rows)
     except AssumptionError as exc:
@@ -257,18 +340,39 @@ def _ppi(A_K: np.ndarray, mu: np.ndarray, Sigma: np.ndarray, eps: float | None,
     worst = float(margins.min())
     ok = worst >= 0.0
     if sets_info is not None:
-        sets_info[f"R_{label}"] = {"facets": res.R.n_facets, "certified_margin": worst}
-    why = ("w ∈ W almost surely" if eps is None
-           else "Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)")
+        sets_info[f"R_{label}"] = {"facets": res.R.n_facets, "certified_margin": worst,
+                                   **({"space": "xi = [e; x_hat - z]"} if of else {})}
+    why = (("w ∈ W, v ∈ V almost surely" if of else "w ∈ W almost surely") if eps is None
+           else ("Pr(ξ_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12) on ω = (d, η)" if of
+                 else "Pr(s_k ∈ R) ≥ 1 − ε by the Chebyshev bound (4.12)"))
+    A_name = "Φ" if of else "A_K"
     checks.append(Check(
         what, ok, worst,
-        f"min_j q_j − h(R, A_Kᵀp_j) − h(E, p_j) = {worst:.3g} over {len(margins)} normals "
-        f"(A_K R ⊕ E ⊆ R, (4.17)); {why}"))
+        f"min_j q_j − h(R, {A_name}ᵀp_j) − h(E, p_j) = {worst:.3g} over {len(margins)} "
+        f"normals ({A_name} R ⊕ E ⊆ R, (4.17)); {why}"))
     bounded = res.R.is_bounded()
     checks.append(Check(f"R_{label} bounded", bounded, None,
                         "finite support on ±e_i (the normals span ℝⁿ positively)",
                         "controller.normals"))
     return res
+
+
+def _hard_stacked(model: ErrorModel) -> ConvexSet:
+    """``Γ (D × V)`` for hard constraints with output feedback.
+
+    Raises
+    ------
+    AssumptionError
+        Without bounded sets and laws of both w and v.
+    """
+    if model.hard is None:
+        raise AssumptionError(
+            f"{METHOD}: input constraints are hard unless controller.chance.input_risk is "
+            "given; with output feedback u = v + K(x̂ − z) moves with L(Ce + v), so a hard "
+            "constraint needs bounded laws on disturbance.set and measurement.noise.set; "
+            "give controller.chance.input_risk or the sets",
+            check="hard input constraints", field="controller.chance.input_risk")
+    return model.hard
 
 
 def _strict(A_K: np.ndarray, res: ppi.TroddenResult, E: ConvexSet) -> ppi.TroddenResult:
@@ -369,8 +473,6 @@ def design(problem: Problem) -> Design:
     """
     timer = Timer(problem.budget)
     requirements(problem)
-    mom = moments(problem)
-    mu, Sigma = mom.mean, mom.cov
     A, B, n = problem.A, problem.B, problem.n
     X = problem.X if problem.X is not None else HPolytope(np.zeros((0, n)), np.zeros(0))
     eps_x, eps_u = risks(problem)
@@ -378,13 +480,19 @@ def design(problem: Problem) -> Design:
         g = gains(problem)
     K, P, K_f = g.K, g.P, g.K_f
     A_K, A_Kf = A + B @ K, A + B @ K_f
+    model = error_model(problem, K)
+    mom = model.mom
+    Sigma = mom.cov
+    of = model.stacked is not None
     checks = [
         schur_check("A_K Schur (Assumption 4.2)", A_K, problem, "feedback.K"),
         schur_check("A_K_f Schur (Assumption 4.5)", A_Kf, problem, "feedback.K_f"),
-        Check("Σ_d ≻ 0 (Assumption 4.1-3, on d)" if problem.E is not None else
+        Check("Σ of ω = (d, η) ≻ 0 (Assumption 4.1-3, w and v)" if of else
+              "Σ_d ≻ 0 (Assumption 4.1-3, on d)" if problem.E is not None else
               "Σ_ω ≻ 0 (Assumption 4.1-3)", min_eig_sym(Sigma) > 0, min_eig_sym(Sigma),
               f"min eigenvalue {min_eig_sym(Sigma):.3g}", "disturbance.distribution"),
-        Check("mean and covariance of d (Assumption 4.1-3)" if problem.E is not None else
+        Check("mean and covariance of w and v (Assumption 4.1-3)" if of else
+              "mean and covariance of d (Assumption 4.1-3)" if problem.E is not None else
               "mean and covariance of w (Assumption 4.1-3)", True, None,
               mom.how + ("" if mom.exact else "; the Chebyshev bound (4.12) holds for any "
                         "M ⪰ E[(w − c)(w − c)ᵀ]"), "disturbance.distribution"),
@@ -395,24 +503,29 @@ def design(problem: Problem) -> Design:
               f"min eigenvalue {min_eig_sym(P):.6g}", "cost.P"),
     ]
     r_opt = problem.options.get("normals")
-    r = r_opt if r_opt is not None else (66 if n == 2 else None)  # None: adaptive normals
+    ns = model.A.shape[0]  # n, or 2n for the stacked error of output feedback
+    r = r_opt if r_opt is not None else (66 if ns == 2 else None)  # None: adaptive normals
     normals = (None if r is None else
-               ppi.template_normals(n, r, np.random.default_rng(NORMALS_SEED)))
+               ppi.template_normals(ns, r, np.random.default_rng(NORMALS_SEED)))
     with timer("R_x, R_u (Trodden LP + PPI check)"):
-        rows = np.vstack([X.A, problem.U.A @ K])  # directions of the tightenings (4.26)
+        # directions of the tightenings (4.26): rows of x = z + M_x s and u = v + M_u s
+        rows = np.vstack([X.A @ model.M_x, problem.U.A @ model.M_u])
         sets_info: dict = {}
-        res_x = _ppi(A_K, mu, Sigma, eps_x, normals, "x", problem, checks, rows, sets_info)
-        res_u = res_x if eps_u == eps_x else _ppi(A_K, mu, Sigma, eps_u, normals, "u",
+        res_x = _ppi(model, eps_x, normals, "x", problem, checks, rows, sets_info)
+        res_u = res_x if eps_u == eps_x else _ppi(model, eps_u, normals, "u",
                                                   problem, checks, rows, sets_info)
         if res_u is res_x:
             sets_info["R_u"] = dict(sets_info["R_x"])
     with timer("Z, V (4.26)"):
-        Z, V = ppi.tightened_sets(X, problem.U, K, res_x.R, res_u.R)
+        Z = ppi.tighten(X, res_x.R, model.M_x)  # X ⊖ M_x R_x
+        V = ppi.tighten(problem.U, res_u.R, model.M_u)  # U ⊖ M_u R_u
     checks.append(_nonempty_check("Z nonempty, 0 ∈ int Z (Assumption 4.4)", Z, "constraints.state"))
     checks.append(_nonempty_check("V nonempty, 0 ∈ int V (Assumption 4.4)", V, "constraints.input"))
+    if of:  # e widens R: say which set is empty, before Z_f's construction fails on it
+        raise_on_failure(checks, METHOD)
     with timer("Z_f (maximal PI)"):
         zf = ppi.bounded_terminal_set(
-            A_Kf, K_f, Z, V, res_x.R, A_K, max_facets=max_facets(problem),
+            A_Kf, K_f, Z, V, None if of else res_x.R, A_K, max_facets=max_facets(problem),
             tol=problem.tolerances, max_iter=int(problem.options.get("max_iterations", 200)))
     Z_f = zf.set
     zc = certify_rpi(A_Kf, Z_f, None).worst
@@ -451,9 +564,17 @@ def design(problem: Problem) -> Design:
     if problem.x0 is not None:
         with timer("V_N0(z0)"):
             checks.append(_x0_check(problem, ocp, X, info))
+    R_x, R_u = res_x.R, res_u.R
+    if of:  # the sets of ξ stay in data; design.json shows their images in x and u
+        data.update({"R_xi_x": R_x, "R_xi_u": R_u})
+        R_x, R_u = _image(model.M_x, R_x, n), _image(model.M_x, R_u, n)
+        info["stacked_error"] = stacked_info(model, problem)
+        for k in ("R_x", "R_u"):
+            sets_info[k]["shown"] = ("outer template of M_x R (x − z = M_x ξ): the design "
+                                     "uses the support of R in ξ-space")
     return Design(
         method=METHOD, problem=problem, K=K, P=P, K_f=K_f,
-        sets={"R_x": res_x.R, "R_u": res_u.R, "Z": Z, "V": V, "Z_f": Z_f,
+        sets={"R_x": R_x, "R_u": R_u, "Z": Z, "V": V, "Z_f": Z_f,
               **({"Omega_t": data["tracking"].Omega} if "tracking" in data else {})},
         tightening={"h_x": X.b - Z.b, "h_u": problem.U.b - V.b, "q_x": res_x.q,
                     "q_u": res_u.q},
@@ -462,6 +583,34 @@ def design(problem: Problem) -> Design:
                                    else {})},
         data={"ocp": ocp, **data},
     )
+
+
+def _image(M: np.ndarray, R: HPolytope, n: int) -> HPolytope:
+    """An outer template of ``M R`` in ℝⁿ: ``{y : p_iᵀy ≤ h(R, Mᵀp_i)}`` on the normals of
+    (4.20) (for the report; the design uses h(R, Mᵀa) on its own rows)."""
+    P = ppi.template_normals(n, 36 if n == 2 else 12 * n, np.random.default_rng(NORMALS_SEED))
+    return HPolytope(P, R.support(P @ M))
+
+
+def stacked_info(model: ErrorModel, problem: Problem) -> dict:
+    """design.json ``info.stacked_error``: Φ, Γ and the stationary covariances of ξ, of
+    the true-state error ``x − z = M_x ξ`` and of the estimation error e, next to the
+    full-state ``Σ_s = A_K Σ_s A_Kᵀ + Σ_w`` (the price of measuring y instead of x)."""
+    import scipy.linalg as sla
+
+    S = model.stacked
+    n = problem.n
+    Sig = S.covariance(model.mom.cov)
+    base = problem.output_feedback.base
+    A_K = model.A[n:, n:]
+    E_w = np.eye(n) if base.E is None else base.E
+    M_d = model.mom.cov[:E_w.shape[1], :E_w.shape[1]]
+    full = sla.solve_discrete_lyapunov(A_K, E_w @ M_d @ E_w.T)
+    return {"Phi": S.Phi, "Gamma": S.Gamma, "M_x": S.M_x, "M_u": S.M_u,
+            "rho_Phi": float(max(abs(np.linalg.eigvals(S.Phi)))),
+            "stationary_cov_xi": Sig, "stationary_cov_x_minus_z": S.M_x @ Sig @ S.M_x.T,
+            "stationary_cov_e": Sig[:n, :n], "full_state_stationary_cov": full,
+            "chebyshev_dimension": model.dim}
 
 
 def nominal_tracking(problem: Problem, Z: HPolytope, V: HPolytope, K_f: np.ndarray,
