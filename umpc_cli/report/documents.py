@@ -105,6 +105,19 @@ def design_document(design: Design) -> dict[str, Any]:
     return doc
 
 
+def _of_guarantee(method: str, has_E: bool) -> str:
+    """What an output-feedback design guarantees about the true x and u."""
+    if method == "smpc-ppi":
+        return ("stage-wise chance constraints on the true x and u: the PPI sets bound the "
+                "stacked error xi = [e; x_hat - z] (ch. 4)")
+    if method == "smpc-prs":
+        return ("Pr(x_{k+1} in X | x_k, x_hat_k) >= 1 - eps and hard inputs for w in W, "
+                "v in V (e in E and W_bar robust, the last step's w by its law)")
+    if not has_E:
+        return "certainty equivalence, none"
+    return "true x and u in the constraints for w in W, v in V (Mayne et al. 2006)"
+
+
 def output_feedback_doc(p: Problem) -> dict[str, Any]:
     """``design.json``'s ``output_feedback``: the estimator ``x̂⁺ = A x̂ + B u + L (y − C x̂)``
     (C, L, A − LC and its spectral radius, how L was found), the error set E and the
@@ -117,8 +130,7 @@ def output_feedback_doc(p: Problem) -> dict[str, Any]:
         "estimator": "x_hat+ = A x_hat + B u + L (y - C x_hat), x_hat_0 = x_0",
         "C": lift.C, "L": lift.L, "A_LC": lift.A_L, "rho_A_LC": float(lift.rho),
         "gain": lift.gain, "p": int(lift.C.shape[0]),
-        "guarantee": "certainty equivalence, none" if lift.E is None else
-                     "true x and u in the constraints for w in W, v in V (Mayne et al. 2006)",
+        "guarantee": _of_guarantee(p.method, lift.E is not None),
     }
     if lift.E is not None:
         out["E"] = polytope_doc(lift.E)

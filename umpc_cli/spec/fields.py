@@ -21,8 +21,10 @@ from umpc_cli.spec.models import METHODS, Spec
 
 TUBES = ("tube-tvcs", "tube-chisci", "tube-mayne-langson", "tube-rigid")
 _MWPS_ONLY = ("smpc-mwps",)
-OUTPUT_FEEDBACK = (*TUBES, "nominal")
-"""Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py)."""
+OUTPUT_FEEDBACK = (*TUBES, "nominal", "smpc-ppi", "smpc-prs")
+"""Methods designed on the estimate x̂ by the output-feedback lift (core/output_feedback.py):
+the tubes and nominal on x̂ (Mayne et al. 2006), smpc-ppi by the stacked error
+ξ = [e; x̂ − z], smpc-prs by E, W̄ and the one-step law of w."""
 TRACKING = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nominal",
             "smpc-ppi", "smpc-prs", "smpc-mwps", "mwcc-dp")
 """Methods that track a setpoint ``reference`` (all but :data:`PER_MISSION`: a schedule)."""
@@ -50,7 +52,9 @@ FIELD_USERS: dict[str, tuple[str, ...]] = {
     "cost.R_delta": (*TUBES, "nominal"),
     "simulation.u_prev": (*TUBES, "nominal"),
     # output feedback (Mayne et al. 2006): the estimation error set E tightens the method's
-    # constraints and its disturbance set becomes W̄ = LCE ⊕ LV (core/output_feedback.py)
+    # constraints and its disturbance set becomes W̄ = LCE ⊕ LV (core/output_feedback.py);
+    # smpc-ppi's PPI sets bound the stacked error ξ = [e; x̂ − z], smpc-prs's last step is
+    # A e + w (e ∈ E robust, w by its law)
     "measurement": OUTPUT_FEEDBACK,
     # offset-free (Maeder et al. 2009): certainty equivalence on (x̂, d̂), nominal only
     "feedback.offset_free": ("nominal",),
@@ -97,10 +101,12 @@ _WHY = {
                     "makes the hard input limits U a state constraint of ξ and the mixed "
                     "rows [C D] ξ + D Δu ≤ b; it has neither hard state sets nor mixed rows"),
     **dict.fromkeys(("measurement", "feedback.L"),
-                    "output feedback is implemented by the estimation-error set E of Mayne et "
-                    "al. (2006), which tightens hard constraints and robust tubes; its "
-                    "chance constraints, mission-wide sample program or grid DP over the true "
-                    "state do not take an estimate"),
+                    "output feedback is implemented for the tubes and nominal (the "
+                    "estimation-error set E of Mayne et al. 2006) and for smpc-ppi and "
+                    "smpc-prs (their error bounds extended by e = x − x̂); a mission-wide "
+                    "sample program (smpc-mwps) or a grid DP over the true state (mwcc-dp) "
+                    "would need the law of x given the measurements, i.e. the estimate's "
+                    "error inside every sampled mission or grid cell: not implemented"),
 }
 _WHY["feedback.offset_free"] = (
     "the estimate d̂ moves the steady state and with it the constraints of the online "

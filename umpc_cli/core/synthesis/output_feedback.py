@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from umpc_cli.core.output_feedback import error_disturbance, lift
+from umpc_cli.core.output_feedback import ONE_STEP, STACKED, error_disturbance, lift
 from umpc_cli.core.problem import Problem
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.flat import mrpi_outer_relint
@@ -112,6 +112,14 @@ def design(base: Problem, fn: DesignFn) -> Design:
                             "estimation-error set, no tightening; the true state may violate "
                             "the constraints", "measurement"))
         info["guarantee"] = "none (certainty equivalence on x̂)"
+    elif method in STACKED:
+        lifted = lift(base, ob.L, None, gain=ob.form, rho=ob.rho)
+        checks.append(Check("chance constraints on the true x and u by the stacked error "
+                            "ξ = (e, x̂ − z)", True, None, f"{method} bounds ξ⁺ = Φξ + Γω "
+                            "(e = x − x̂, Φ = [[A − LC, 0], [LC, A + BK]]) by its PPI sets: "
+                            "x = z + [I I]ξ, u = v + [0 K]ξ", "measurement"))
+        info["guarantee"] = ("stage-wise chance constraints on the true x and u "
+                             "(Chebyshev PPI of ξ = (e, x̂ − z), ch. 4)")
     else:
         if base.W is None:
             raise AssumptionError(f"{method} needs a bounded disturbance set disturbance.set",
@@ -138,6 +146,8 @@ def design(base: Problem, fn: DesignFn) -> Design:
                                    lifted.Y_out.b if lifted.Y_out is not None else None,
                                    lifted.mixed[2] if lifted.mixed is not None else None)
                        if b is not None]
+        if method in ONE_STEP and lifted.X is not None:  # rows f x̂⁺ ≤ b − h(AE, f)
+            lifted_rows = [lifted.X.b - lifted.output_feedback.hE["state"]]
         room = float(min(np.min(b) for b in lifted_rows)) if lifted_rows else np.inf
         checks.append(Check("constraints tightened by E keep 0 inside (X ⊖ E, rows b − h(E, ·))",
                             room > 0, room, f"least tightened right-hand side {room:.4g} "
@@ -146,7 +156,10 @@ def design(base: Problem, fn: DesignFn) -> Design:
         sets["E"] = E
         sets_info["E"] = {"facets": E.n_facets, "certified_margin": cert.worst, **e_info}
         info["tightening_by_E"] = dict(lifted.output_feedback.hE)
-        info["guarantee"] = ("the true x and u satisfy the constraints at every step for "
+        info["guarantee"] = ("Pr(x_{k+1} ∈ X | x_k, x̂_k) ≥ 1 − ε and hard inputs for "
+                             "w ∈ W, v ∈ V (E and W̄ robust, the last step's w by R_p)"
+                             if method in ONE_STEP else
+                             "the true x and u satisfy the constraints at every step for "
                              "w ∈ W, v ∈ V (Mayne et al. 2006)")
     inner = fn(lifted)
     timings = {**{f"output feedback: {k}": v for k, v in timer.timings.items()},

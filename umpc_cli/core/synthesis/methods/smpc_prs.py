@@ -203,10 +203,14 @@ def design(problem: Problem) -> Design:
         or an empty ``X_f`` (:class:`EmptySetError`).
     """
     timer = Timer(problem.budget)
-    if isinstance(problem.d_distribution, Gaussian):  # before "needs a set": say why
+    lift = problem.output_feedback  # output feedback: the problem of x̂ (one-step lift)
+    base = problem if lift is None else lift.base
+    if isinstance(base.d_distribution, Gaussian):  # before "needs a set": say why
         raise _unbounded_gaussian()
-    W, checks = disturbance_set(problem, METHOD)
-    dist = problem.distribution
+    W, checks = disturbance_set(base, METHOD)  # the set and law of w: R_p, Assumption 3.1
+    # the robust remainder: w itself, or δ = L(Ce + v) ∈ W̄ = L(CE ⊕ V) of the x̂-system
+    W_rob = W if lift is None else problem.W
+    dist = base.distribution
     if dist is None:
         raise AssumptionError(f"{METHOD} needs the law of w (disturbance.distribution)",
                               check="disturbance.distribution", field="disturbance.distribution")
@@ -235,12 +239,14 @@ def design(problem: Problem) -> Design:
     with timer("R_p"):
         E, basis = prs_ellipsoid(dist, W, eps)
         h_R = prs_support(E, W, X.A)
+        if lift is not None and "state" in lift.hE:  # x⁺ = A x̂ + B u + A e + w, e ∈ E
+            h_R = h_R + lift.hE["state"]
     X_1 = HPolytope(np.vstack([X.A @ A_K, U.A @ K]), np.concatenate([X.b - h_R, U.b]))
     checks.append(tightening_checks("0 ∈ int X_1 (first-step chance set)", X_1.b,
                                     lambda i: f"row {i}"))
     raise_on_failure(checks, METHOD)
     with timer("X_f (maximal RPI in X_1)"):
-        xf = max_rpi(A_K, X_1, W, tol=problem.tolerances,
+        xf = max_rpi(A_K, X_1, W_rob, tol=problem.tolerances,
                      max_iter=int(problem.options.get("max_iterations", 200)), name="X_f")
     X_f = xf.set
     checks.append(Check("X_f nonempty, finitely determined", bool(X_f.b.min() > 0),
@@ -253,10 +259,10 @@ def design(problem: Problem) -> Design:
                         f"{cert.fresh_lps} by a fresh LP, the others by the iteration's "
                         "multipliers); must be ≥ 0"))
     with timer("tightenings α, β, γ"):
-        F_x = support_sums(A_K, W, X.A, N)  # F_x[k, i] = h(F_k, f_i)
-        alpha = F_x[1:] - W.support(X.A)[None, :] + h_R[None, :]  # k = 1..N
-        beta = support_sums(A_K, W, U.A @ K, N)[:N]  # k = 0..N−1
-        gamma = support_sums(A_K, W, X_f.A, N)[N]
+        F_x = support_sums(A_K, W_rob, X.A, N)  # F_x[k, i] = h(F_k, f_i)
+        alpha = F_x[1:] - W_rob.support(X.A)[None, :] + h_R[None, :]  # k = 1..N
+        beta = support_sums(A_K, W_rob, U.A @ K, N)[:N]  # k = 0..N−1
+        gamma = support_sums(A_K, W_rob, X_f.A, N)[N]
     checks.append(tightening_checks("state tightening α < b (k = 1..N)",
                                     X.b[None, :] - alpha, lambda i: f"state row {i}"))
     checks.append(tightening_checks("input tightening β < b (k = 0..N−1)",
@@ -276,10 +282,15 @@ def design(problem: Problem) -> Design:
     R_p = HPolytope(normals, prs_support(E, W, normals))
     sets = {"X_f": X_f, "X_1": X_1, "R_p": R_p}
     sets_info = {"X_f": {"facets": X_f.n_facets, "certified_margin": cert.worst}}
-    data = {"ocp": ocp, "W": W}
+    data = {"ocp": ocp, "W": W_rob}
+    if lift is not None:
+        info["output_feedback"] = (
+            "the x̂-system x̂⁺ = A x̂ + B u + δ, δ = L(Ce + v) ∈ W̄ = L(CE ⊕ V) carries the "
+            "robust part (X_f, α's first k−1 steps, β, γ); the last step's true-state "
+            "error is A e + w with e ∈ E (robust, h(AE, f)) and w ∈ R_p (stochastic)")
     if problem.reference is not None:
         with timer("Omega_t (invariant set for tracking)"):
-            tr = prs_tracking(problem, K, P, X, U, W, h_R)
+            tr = prs_tracking(problem, K, P, X, U, W_rob, h_R)
         checks += tr.checks
         raise_on_failure(checks, METHOD)
         sets["Omega_t"], sets_info["Omega_t"], data["tracking"] = tr.Omega, tr.info, tr
