@@ -169,9 +169,9 @@ def test_the_report_draws_both_tubes(tmp_path: Path) -> None:
 
 def test_compare_gives_the_domain_of_the_estimate_and_refuses_smpc(tmp_path: Path) -> None:
     out = tmp_path / "c"
-    main(["compare", str(EX31_OF), "-o", str(out), "--methods", "tube-tvcs,smpc-ppi",
+    main(["compare", str(EX31_OF), "-o", str(out), "--methods", "tube-tvcs,smpc-mwps",
           "--runs", "5", "--steps", "5", "--quiet"])
     doc = json.loads((out / "comparison.json").read_text())
     assert doc["methods"]["tube-tvcs"]["domain"]["area"] > 0  # C_N of x̂₀ = x₀
-    assert doc["methods"]["smpc-ppi"]["status"] == "refused"
-    assert "measurement" in doc["methods"]["smpc-ppi"]["reason"]
+    assert doc["methods"]["smpc-mwps"]["status"] == "refused"
+    assert "measurement" in doc["methods"]["smpc-mwps"]["reason"]
