@@ -17,6 +17,14 @@ For each method:
 (``feedback.L: {poles: [...]}``): a slower observer with a smaller W̄ = L (CE ⊕ V), which
 keeps more of the domain on this example.
 
+``--stochastic`` (issue 21 item 4): smpc-ppi and smpc-prs with y = x₁ + v,
+``configs/examples/ex31_{ppi,prs}_output_feedback.yaml`` (w, v Gaussian for ppi; truncated to
+boxes for prs, which needs bounded w and v), ``--runs`` × 40 steps from x₀ = (−8, 0) with the
+spec's laws: per-stage violation frequency of the TRUE state and of u, the worst stage with
+its Clopper–Pearson 99 % upper bound against the level ε, the tightening of x₂ ≤ 2, and the
+same for the full-state design of the same spec (x read, no ``measurement``); design time
+(least of 3) and the online step (least of 3) against full state.
+
 Run: ``python benchmarks/output_feedback.py`` (``--runs 1000`` for a quick look).
 """
 
@@ -97,12 +105,80 @@ def monte_carlo(d, x0, runs: int, steps: int, chunk: int = 1000) -> dict:  # noq
             "error_outside": outside if E is not None else None, "max_abs_e": emax}
 
 
+EXAMPLES = SPEC.parent
+STOCHASTIC = {"smpc-ppi": EXAMPLES / "ex31_ppi_output_feedback.yaml",
+              "smpc-prs": EXAMPLES / "ex31_prs_output_feedback.yaml"}
+
+
+def stage_frequencies(d, x0, runs: int, steps: int, chunk: int = 2000  # noqa: ANN001
+                      ) -> dict:
+    """Per-stage violation counts of the true x (k = 1..steps) and of u (k = 0..steps−1)
+    under the spec's laws of w and v, and the worst stage's Clopper–Pearson upper bound."""
+    from umpc_cli.core.verification.stats import clopper_pearson_upper
+
+    p = d.problem.plant
+    kx, ku = np.zeros(steps, int), np.zeros(steps, int)
+    infeasible = 0
+    x2max = -np.inf
+    for first in range(0, runs, chunk):
+        r = min(chunk, runs - first)
+        res = run_closed_loop(d, x0, steps=steps, runs=r, seed=0, first_run=first)
+        kx += (res.x[:, 1:] @ p.X.A.T > p.X.b).any(axis=2).sum(axis=0)
+        ku += (res.u @ p.U.A.T > p.U.b).any(axis=2).sum(axis=0)
+        infeasible += int((res.status != 0).sum())
+        x2max = max(x2max, float(res.x[:, :, 1].max()))
+    return {"x": kx / runs, "u": ku / runs, "infeasible": infeasible, "x2max": x2max,
+            "x_cp": clopper_pearson_upper(int(kx.max()), runs, 0.99),
+            "u_cp": clopper_pearson_upper(int(ku.max()), runs, 0.99)}
+
+
+def stochastic(args) -> None:  # noqa: ANN001
+    from umpc_cli.core.synthesis.methods.smpc_ppi import risks
+
+    steps = 40
+    rows = []
+    for method, spec in STOCHASTIC.items():
+        p = load_problem(spec)
+        x0 = np.asarray(p.x0, dtype=float)
+        full, t_full = timed_design(replace(p, measurement=None), output_feedback=False)
+        of, t_of = timed_design(p, output_feedback=True)
+        mc_of = stage_frequencies(of, x0, args.runs, steps)
+        mc_full = stage_frequencies(full, x0, args.runs, steps)
+        s_full, s_of = step_time(full, x0, steps=steps), step_time(of, x0, steps=steps)
+        eps_x, eps_u = risks(p)
+        rows.append((method, eps_x, eps_u, mc_full, mc_of, full, of, t_full, t_of, s_full,
+                     s_of))
+        print(f"{method}: done", flush=True)
+    print(f"\nEx. 3.1, y = x1 + v, {args.runs} runs x {steps} steps from x0 = (-8, 0), the "
+          "spec's laws (ppi: Gaussian w, v; prs: truncated to |w_i|, |v| <= 0.1)\n")
+    print("| method | design | worst-stage true-x violation (CP 99 % upper) | worst-stage u "
+          "violation (CP) | level ε_x / ε_u | max x₂ (bound 2) | h on x₂ ≤ 2 | infeasible "
+          "| design [s] | online step [µs] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for method, ex, eu, mf, mo, full, of, tf, to, sf, so in rows:
+        for name, mc, d, t, st in (("full state", mf, full, tf, sf),
+                                   ("y = x₁ + v", mo, of, to, so)):
+            # ppi: h(R_x, M_xᵀf) of (4.26); prs: the first step's h(R_p, f) (+ h(AE, f))
+            h = np.asarray(d.tightening.get("h_x", d.tightening.get("h_R_p")))
+            h2 = float(h[2]) if h.size > 2 else float("nan")
+            print(f"| {method} | {name} | {mc['x'].max():.4f} ({mc['x_cp']:.4f}) | "
+                  f"{mc['u'].max():.4f} ({mc['u_cp']:.4f}) | {ex:g} / "
+                  f"{'hard' if eu is None else f'{eu:g}'} | {mc['x2max']:.3f} | {h2:.3f} | "
+                  f"{mc['infeasible']} | {t:.2f} | {st * 1e6:.1f} |")
+        print(f"| {method} | OF / full | | | | | | | {to / tf:.2f}× | {so / sf:.2f}× |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=10_000)
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--poles", type=float, nargs=2, default=None)
+    ap.add_argument("--stochastic", action="store_true",
+                    help="smpc-ppi and smpc-prs with stochastic output feedback")
     args = ap.parse_args()
+    if args.stochastic:
+        stochastic(args)
+        return
     base = load_problem(SPEC, method="tube-rigid")
     meas = base.measurement
     worst = replace(meas, noise=VerticesOf(meas.V.vertices()))  # v on ±0.1
