@@ -12,8 +12,9 @@ motor of
 2. a change 1 → −0.5 (Ex. 3.1: 5 → −5) at mid-run under worst-case draws (vertices of W);
 3. an inadmissible r (outside the output limits): the target it converges to and the
    distance the loop ends at from it;
-4. design time (least of 3) and median / p95 online step time against the regulation
-   design of the same system (issue target: within 2×).
+4. design time (least of 3, process CPU time: on a shared machine the load moves wall
+   time by 2×) and median / p95 online step time against the regulation design of the
+   same system (issue target: within 2×).
 
 Prints the tracking table (method × example). Run: ``python benchmarks/tracking.py``
 (about 10 minutes on one core at the defaults; ``--runs 1000`` for a quick look).
@@ -51,12 +52,12 @@ METHODS = ("tube-rigid", "tube-mayne-langson", "tube-tvcs", "tube-chisci", "nomi
 
 
 def design(problem, repeat: int = 3):  # noqa: ANN001, ANN201
-    """The design and its least wall time over ``repeat`` runs (a shared machine's noise)."""
+    """The design and its least CPU time over ``repeat`` runs (a shared machine's noise)."""
     best = np.inf
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         d = design_function(problem.method)(problem)
-        best = min(best, time.perf_counter() - t)
+        best = min(best, time.process_time() - t)
     return d, best
 
 

@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from umpc_cli.core.sets.basic import Box, NormBall, reachable_set
+from umpc_cli.core.sets.basic import Box, LinearImage, NormBall, reachable_set
 from umpc_cli.core.sets.invariant import certify_rpi, max_pi, max_rpi, mrpi_outer
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.errors import AssumptionError, EmptySetError, NotConvergedError
@@ -659,3 +659,70 @@ def test_hinted_certificate_with_wrong_multipliers_is_still_a_lower_bound() -> N
     fresh = certify_rpi(A_K, run.set, W)
     cert = certify_rpi(A_K, run.set, W, hints=wrong)
     assert np.all(cert.margins <= fresh.margins + 1e-12)
+
+
+# --- rows that are their own successors; symmetric iterations (issue 20: Ω_λ's speed) ------
+
+# ξ = (z, θ): z⁺ = −½z + θ + w, θ⁺ = θ (the invariant set for tracking's shape)
+A_FIXED = np.array([[-0.5, 1.0], [0.0, 1.0]])
+W_FIXED = LinearImage(np.array([[1.0], [0.0]]), Box([-0.05], [0.05]))
+
+
+def test_fixed_rows_are_not_iterated_and_have_margin_zero_exactly() -> None:
+    """The θ rows ``(0, ±1) ξ ≤ 0.9`` are their own successors (``a A = a``, ``h(W, a) = 0``):
+    with ``fixed`` they get no successors and their margin is 0 by that identity (no LP);
+    the set is the maximal RPI set (the long intersection) up to the per-step δ. Without
+    ``fixed`` the δ of each step tightens them for ever."""
+    H = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    h = np.array([1.0, 1.0, 0.9, 0.9])
+    fixed = np.array([False, False, True, True])
+    res = max_rpi(A_FIXED, HPolytope(H, h), W_FIXED, fixed=fixed)
+    cert = res.certificate
+    own = cert.own_successor
+    assert own.sum() == 2 and np.all(cert.margins[own] == 0.0)
+    assert cert.worst_moving > 0.0 and res.tightened > 0.0
+    exact = _long_intersection(A_FIXED, H, h, W_FIXED)
+    same_set(res.set, exact, inner=10 * res.iterations * res.tightened + 1e-8)
+    strictly_certified(res, A_FIXED, W_FIXED)
+    with pytest.raises(NotConvergedError):
+        max_rpi(A_FIXED, HPolytope(H, h), W_FIXED, max_iter=60)
+
+
+def _counting_lps(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    from umpc_cli.core.sets.lp import PolytopeLP
+
+    count = [0]
+    original = PolytopeLP.maximize
+
+    def counted(self, y):  # noqa: ANN001, ANN202
+        count[0] += 1
+        return original(self, y)
+
+    monkeypatch.setattr(PolytopeLP, "maximize", counted)
+    return count
+
+
+def test_symmetric_3d_iteration_answers_mirrors_without_lps(monkeypatch) -> None:  # noqa: ANN001
+    """A symmetric X_0 (rows in exact ± pairs, as a symmetric box or polytope gives): a
+    row's mirror takes its LP's answer, so the iteration needs at most half the LPs; the
+    set is still the long intersection and strictly certified."""
+    A_K = np.array([[0.6, 0.3, 0.0], [-0.2, 0.5, 0.1], [0.0, 0.4, -0.3]])
+    W = Box(-0.05 * np.ones(3), 0.05 * np.ones(3))
+    S = np.vstack([np.eye(3), [[1.0, 1.0, 1.0]], [[1.0, -2.0, 0.5]]])
+    H, h = np.vstack([S, -S]), np.tile([1.0, 1, 1, 1.2, 1.5], 2)
+    count = _counting_lps(monkeypatch)
+    res = max_rpi(A_K, HPolytope(H, h), W)
+    with_mirrors = count[0]
+    exact = _long_intersection(A_K, H, h, W)
+    D = _sphere_directions(300, seed=3)
+    gap = exact.support(D) - res.set.support(D)
+    assert res.iterations > 1
+    assert gap.min() >= -1e-8 and gap.max() <= 10 * res.iterations * res.tightened + 1e-8
+    strictly_certified(res, A_K, W)
+    # the same rows in an order with no exact mirror pairs (x_3's rows scaled): more LPs
+    count[0] = 0
+    H2, h2 = H.copy(), h.copy()
+    H2[5], h2[5] = 2 * H2[5], 2 * h2[5]  # −(x+y+z) ≤ 1.2 written as −2(x+y+z) ≤ 2.4
+    res2 = max_rpi(A_K, HPolytope(H2, h2), W)
+    assert res2.set.n_facets == res.set.n_facets
+    assert with_mirrors < count[0]

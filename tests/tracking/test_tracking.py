@@ -10,7 +10,7 @@ import pytest
 
 from umpc_cli.core.problem import Reference
 from umpc_cli.core.simulation.closed_loop import run_closed_loop
-from umpc_cli.core.synthesis.tracking import LAMBDA, STEP_ROOM
+from umpc_cli.core.synthesis.tracking import LAMBDA
 from umpc_cli.pipeline.stages import make_design
 from umpc_cli.spec import load_problem
 
@@ -55,7 +55,8 @@ def test_omega_is_certified(design) -> None:  # noqa: ANN001
     pi = names["Omega_t PI for the augmented system (certificate)"]
     inside = names["Omega_t inside the tightened constraints"]
     assert pi.ok and pi.value >= 0 and inside.ok and inside.value >= 0
-    assert pi.value < 10 * STEP_ROOM  # the margin is the per-step room, not a tolerance
+    # the margin is the per-step room δ = 2·containment of max_rpi, not a tolerance
+    assert pi.value < 10 * 2 * design.problem.tolerances.containment
     assert design.sets["Omega_t"].dim == design.problem.n + 1
 
 
@@ -106,3 +107,26 @@ def test_omega_a_hair_short_is_refused(method: str, which: str,
     monkeypatch.setattr(tracking, "tracking_set", short)
     with pytest.raises(AssumptionError, match="Omega_t"):
         make_design(load_problem(MOTOR, method=method))
+
+
+def test_omega_costs_a_few_lps(monkeypatch) -> None:  # noqa: ANN001
+    """Ω_λ of the motor (nominal: 18 facets, 5 iterations) from the iteration's own answers:
+    mirrored rows answered by their pair's LP, rows kept on a witness point, facets found by
+    rays through the LPs' optimizers, certified by the iteration's multipliers — 12 LPs
+    where the plain iteration and fresh certificate took 75 (design time, issue 20)."""
+    from umpc_cli.core.sets.lp import PolytopeLP
+    from umpc_cli.core.synthesis.tracking import design_tracking
+
+    p = load_problem(MOTOR, method="nominal")
+    d = make_design(p)
+    count = [0]
+    original = PolytopeLP.maximize
+
+    def counted(self, y):  # noqa: ANN001, ANN202
+        count[0] += 1
+        return original(self, y)
+
+    monkeypatch.setattr(PolytopeLP, "maximize", counted)
+    tr = design_tracking(p, d.data["Y"], np.zeros(d.data["Y"].n_rows), d.K, d.P)
+    assert tr.Omega.n_facets == 18 and all(c.ok for c in tr.checks)
+    assert count[0] <= 12, count[0]

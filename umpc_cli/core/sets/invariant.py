@@ -44,6 +44,7 @@ class InvariantSetResult:
     certificate: RPICertificate | None = None
     tightened: float = 0.0
     hints: Hints | None = None  # the iteration's multipliers, for certify_rpi (then dropped)
+    box: tuple[np.ndarray, np.ndarray] | None = None  # [lo, up] ⊇ X_0 (HiGHS's values)
 
 
 def max_rpi(
@@ -57,6 +58,7 @@ def max_rpi(
     progress: Callable[[str], None] | None = None,
     max_facets: int | None = None,
     max_rows: int | None = None,
+    fixed: np.ndarray | None = None,
 ) -> InvariantSetResult:
     """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
 
@@ -80,6 +82,11 @@ def max_rpi(
     X_0 found RPI at step 1 with a margin in (−τ, 1e-10·max(1, |h|)) is iterated again,
     with δ.
 
+    ``fixed`` (a mask over X_0's rows): rows that are their own successors exactly
+    (``a A_K = a`` in floating point and ``h(W, a) = 0``, as the steady-state rows of the
+    invariant set for tracking), never iterated (δ would tighten them at every step and
+    the iteration would never stop); their margin is 0 by that identity (:func:`certify_rpi`).
+
     Raises
     ------
     EmptySetError
@@ -90,13 +97,13 @@ def max_rpi(
     """
     scale = max(1.0, float(np.abs(X0.b).max(initial=0.0)))
     delta = 2.0 * tol.containment * scale
-    run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows)
+    run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows, fixed=fixed)
     if max_facets is not None and run.set.n_facets > max_facets:
         return run  # over the caller's budget: refused there, not certified
     cert = certify_rpi(A_K, run.set, W, hints=run.hints)
-    if run.tightened == 0.0 and cert.worst < _ROOM * scale:  # X_0 is RPI, without room
+    if run.tightened == 0.0 and cert.worst_moving < _ROOM * scale:  # X_0 RPI, without room
         run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows,
-                       tighten=True)
+                       tighten=True, fixed=fixed)
         cert = certify_rpi(A_K, run.set, W, hints=run.hints)
     return replace(run, certificate=cert, hints=None)
 
@@ -119,21 +126,24 @@ class Hints:
 def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
              tol: Tolerances, name: str, delta: float,
              progress: Callable[[str], None] | None = None,
-             max_rows: int | None = None, *, tighten: bool | None = None
-             ) -> InvariantSetResult:
+             max_rows: int | None = None, *, tighten: bool | None = None,
+             fixed: np.ndarray | None = None) -> InvariantSetResult:
     """The iteration of :func:`max_rpi`, ``δ`` subtracted per step when ``tighten`` (None:
     when step 1 keeps a row); ``progress`` (from the caller's budget) hears of each
-    iteration; more than ``max_rows`` rows kept is :class:`TooManyRows`."""
+    iteration; more than ``max_rows`` rows kept is :class:`TooManyRows`; the rows of
+    ``fixed`` are kept as they are and get no successors."""
     H, h = X0.A, X0.b
     lp = PolytopeLP(H, h, tol=tol)
     box = _bounding_box(lp, H, h)
     kept_A, kept_b = [H], [h]
     n_kept = h.size
     duals: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-    active = np.arange(h.size)  # rows of X_0 whose latest successor was kept ...
-    owner = np.arange(h.size)  # ... as kept row owner[i]
+    # rows of X_0 whose latest successor was kept ..., as kept row owner[i]
+    active = np.arange(h.size) if fixed is None else np.flatnonzero(~np.asarray(fixed))
+    owner = active.copy()
     M = np.eye(A_K.shape[0])  # A_Kʲ
-    shift = np.zeros(h.size)
+    shift = np.zeros(active.size)
+    found: list[np.ndarray] = []  # points of the iterates (LP optimizers): rays for the end
     for j in range(1, max_iter + 1):
         if progress is not None:
             progress(f"{name}: iteration {j} of at most {max_iter}, {n_kept} rows")
@@ -144,7 +154,9 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
         rhs = h[active] - shift
         _check_nonempty(rhs, j, active, name, tol)
         step = 0.0 if tighten is False else delta  # step 1 undecided: LPs serve both
-        implied, values, lams = _implied(lp, rows, rhs - step, box, tol, name, j)
+        implied, values, lams = _implied(lp, rows, rhs - step, box, tol, name, j,
+                                         poly=(np.vstack(kept_A), np.concatenate(kept_b)),
+                                         keep_above=_up_to_tau(rhs, tol), found=found)
         if tighten is None:
             with np.errstate(invalid="ignore"):
                 plain = implied | (values <= _up_to_tau(rhs, tol))
@@ -160,9 +172,11 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
                 duals[int(owner[i])] = lams[i]
         new = np.flatnonzero(~implied)
         if not new.size:
-            P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
+            P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol,
+                                  rays=np.vstack(found) if found else None)
             hints = Hints(np.vstack(kept_A), box, duals)
-            return InvariantSetResult(P, j, tightened=delta if tighten else 0.0, hints=hints)
+            return InvariantSetResult(P, j, tightened=delta if tighten else 0.0, hints=hints,
+                                      box=box)
         lp.add_rows(rows[new], rhs[new])
         kept_A.append(rows[new])
         kept_b.append(rhs[new])
@@ -195,21 +209,59 @@ _Lams = list[tuple[np.ndarray, np.ndarray] | None]
 
 
 def _implied(lp: PolytopeLP, rows: np.ndarray, rhs: np.ndarray,
-             box: tuple[np.ndarray, np.ndarray] | None, tol: Tolerances, name: str, j: int
+             box: tuple[np.ndarray, np.ndarray] | None, tol: Tolerances, name: str, j: int,
+             poly: tuple[np.ndarray, np.ndarray] | None = None,
+             keep_above: np.ndarray | None = None, found: list | None = None
              ) -> tuple[np.ndarray, np.ndarray, _Lams]:
     """Which rows ``rows x ≤ rhs`` the LP's polyhedron implies up to τ: X_0's bounding box
     first, then one LP each. Also each LP's value (NaN: no LP; inf: unbounded) and its
-    positive row duals ``(indices, values)`` (None: no LP, or the 2-D vertex path)."""
+    positive row duals ``(indices, values)`` (None: no LP, or the 2-D vertex path).
+
+    A row that a known point of the polyhedron ``poly`` (= the LP's rows) takes above
+    ``keep_above`` is not implied and gets no LP; its value is that point's, a lower bound
+    of the maximum. The points: where rays from 0 along each row and along ``G⁻¹`` row
+    leave the polyhedron (as :func:`~umpc_cli.core.sets.polytope.remove_redundancy`'s
+    rays), and the optimizers of the step's earlier LPs. Keeping a row is always safe (an
+    implied row kept is dropped by the redundancy removal at the end); only rows found
+    implied need, and have, an LP.
+
+    A polyhedron symmetric in floating point (``poly``'s rows come in pairs ``(a, c)``,
+    ``(−a, c)``, exactly) has ``max −yᵀx = max yᵀx``: a row whose mirror ``(−y, same rhs)``
+    came earlier in ``rows`` takes the mirror's answer, its duals on the mirrored rows
+    (hints only: every certificate built from them is a weak-duality bound checked
+    anew). The LP optimizers are appended to ``found``."""
     implied = np.zeros(rows.shape[0], dtype=bool)
     if box is not None:  # a row implied by X_0's bounding box needs no LP
         lo, up = box
         implied = np.maximum(rows * lo, rows * up).sum(axis=1) <= rhs
     values = np.full(rows.shape[0], np.nan)
     lams: _Lams = [None] * rows.shape[0]
-    for i in np.flatnonzero(~implied):
+    todo = np.flatnonzero(~implied)
+    pool = _ray_points(poly, rows[todo]) if poly is not None and keep_above is not None \
+        else None
+    mirror = _mirror(*poly) if poly is not None else None
+    partner = _partners(rows, rhs) if mirror is not None else None
+    if mirror is not None and pool is not None:
+        pool = np.vstack([pool, -pool])
+    for i in todo:
+        k = -1 if partner is None else partner[i]
+        if k >= 0 and not np.isnan(values[k]):
+            values[i] = values[k]
+            if lams[k] is not None:
+                lams[i] = (mirror[lams[k][0]], lams[k][1])
+            continue
+        if pool is not None and pool.shape[0]:
+            w = float((pool @ rows[i]).max())
+            if w > keep_above[i]:
+                values[i] = w
+                continue
         r = lp.maximize(rows[i])
         if r.status is SolveStatus.OPTIMAL:
             values[i] = r.value
+            if found is not None and r.x is not None:
+                found.append(r.x if mirror is None else np.vstack([r.x, -r.x]))
+            if pool is not None and r.x is not None and _inside(poly, r.x):
+                pool = np.vstack([pool, r.x] if mirror is None else [pool, r.x, -r.x])
             if r.row_dual is not None:
                 nz = np.flatnonzero(r.row_dual > 0)
                 lams[i] = (nz, r.row_dual[nz])
@@ -222,25 +274,79 @@ def _implied(lp: PolytopeLP, rows: np.ndarray, rhs: np.ndarray,
     return implied, values, lams
 
 
+def _key(row: np.ndarray, c: float) -> bytes:
+    return (row + 0.0).tobytes() + np.float64(c).tobytes()  # + 0.0: −0.0 → 0.0
+
+
+def _mirror(A: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """The permutation π with ``A[π] = −A`` and ``b[π] = b`` exactly, or None."""
+    index = {_key(a, c): i for i, (a, c) in enumerate(zip(A, b, strict=True))}
+    pi = np.array([index.get(_key(-a, c), -1) for a, c in zip(A, b, strict=True)])
+    return None if (pi < 0).any() else pi
+
+
+def _partners(rows: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """For each row, an earlier row ``(−row, same rhs)`` exactly, else −1."""
+    seen: dict[bytes, int] = {}
+    out = np.full(rows.shape[0], -1)
+    for i, (a, c) in enumerate(zip(rows, rhs, strict=True)):
+        out[i] = seen.get(_key(-a, c), -1)
+        seen.setdefault(_key(a, c), i)
+    return out
+
+
+def _ray_points(poly: tuple[np.ndarray, np.ndarray], D: np.ndarray) -> np.ndarray:
+    """Points of ``{x : A x ≤ b}`` (``b > 0``; else none) where rays from 0 along the rows
+    of D and along ``G⁻¹ d`` (``G = Σ a_k a_kᵀ / b_k²``: the directions in the polyhedron's
+    own metric) leave it, pulled in by 1e-12 relative (unbounded rays give no point)."""
+    A, b = poly
+    if not D.shape[0] or not np.all(b > 0):
+        return np.zeros((0, A.shape[1]))
+    G = A / b[:, None]
+    dirs = [D]
+    try:
+        dirs.append(np.linalg.solve(G.T @ G, D.T).T)
+    except np.linalg.LinAlgError:
+        pass
+    R = np.vstack(dirs)
+    S = R @ A.T
+    with np.errstate(divide="ignore"):
+        t = np.where(S > 0, b[None, :] / np.where(S > 0, S, 1.0), np.inf).min(axis=1)
+    ok = np.isfinite(t)
+    return R[ok] * (t[ok] * (1.0 - 1e-12))[:, None]
+
+
+def _inside(poly: tuple[np.ndarray, np.ndarray], x: np.ndarray) -> bool:
+    A, b = poly
+    return bool(np.all(A @ x <= b + 1e-12 * (1.0 + np.abs(b))))
+
+
 def _up_to_tau(rhs: np.ndarray, tol: Tolerances) -> np.ndarray:
     return rhs + tol.containment * np.maximum(1.0, np.abs(rhs))
 
 
 def _bounding_box(lp: PolytopeLP, H: np.ndarray, h: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray] | None:
-    """``[lo, up]`` ⊇ X_0 when that pays off (n > 2 and X_0 bounded), else None: X_0's own
-    rows ``±c eᵢ`` when they bound every coordinate (exact, no LP), else 2n LPs."""
+    """``[lo, up]`` ⊇ X_0 when that pays off (n > 2 and X_0 bounded), else None: a
+    coordinate's bounds from X_0's own rows ``±c eᵢ`` when it has both (exact, no LP), else
+    two LPs (one for an X_0 symmetric in floating point: max −xᵢ = max xᵢ)."""
     n = H.shape[1]
     if n <= 2:
         return None
-    exact = axis_box(H, h)
-    if exact is not None:
-        return exact
-    E = np.vstack([np.eye(n), -np.eye(n)])
-    values, statuses = lp.maximize_many(E)
+    lo, up = axis_box(H, h, partial=True)
+    todo = np.flatnonzero(~(np.isfinite(lo) & np.isfinite(up)))
+    if not todo.size:
+        return lo, up
+    E = np.eye(n)[todo]
+    if _mirror(H, h) is not None:
+        values, statuses = lp.maximize_many(E)
+        values = np.concatenate([values, values])
+    else:
+        values, statuses = lp.maximize_many(np.vstack([E, -E]))
     if any(st is not SolveStatus.OPTIMAL for st in statuses):
         return None
-    return -values[n:], values[:n]
+    lo[todo], up[todo] = -values[todo.size:], values[:todo.size]
+    return lo, up
 
 
 class TooManyRows(NotConvergedError):
@@ -412,14 +518,23 @@ def mrpi_outer(
 @dataclass(frozen=True, slots=True)
 class RPICertificate:
     """Per-facet margins ``b_i − max_{x∈Ω, w∈W} a_iᵀ(A_K x + w)``: RPI iff all ≥ 0
-    (each a lower bound of the true margin); ``fresh_lps``: how many facets needed an LP."""
+    (each a lower bound of the true margin); ``fresh_lps``: how many facets needed an LP;
+    ``own_successor``: the facets with ``a_iᵀA_K = a_iᵀ`` exactly and ``h(W, a_i) = 0``
+    (margin exactly 0, no LP)."""
 
     margins: np.ndarray
     fresh_lps: int | None = None
+    own_successor: np.ndarray | None = None
 
     @property
     def worst(self) -> float:
         return float(self.margins.min()) if self.margins.size else 0.0
+
+    @property
+    def worst_moving(self) -> float:
+        """The least margin over the facets that are not their own successors (0 if none)."""
+        m = self.margins if self.own_successor is None else self.margins[~self.own_successor]
+        return float(m.min()) if m.size else 0.0
 
 
 def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None, *,
@@ -435,24 +550,27 @@ def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None, *,
     mapped onto Ω's facets; the box is X_0's. A facet whose margin so found is below
     ``1e-10·max(1, |b|)`` gets a fresh LP over Ω
     (:meth:`~umpc_cli.core.sets.lp.PolytopeLP.support_upper`: the same bound with the
-    solver's own multipliers), as every facet does without hints or a box.
+    solver's own multipliers), as every facet does without hints or a box. A facet that is
+    its own successor (``a_iᵀA_K = a_iᵀ`` in floating point, ``h(W, a_i) = 0``) has margin
+    ``b_i − max_Ω a_iᵀx = 0`` exactly, without an LP.
     """
     Y = Omega.A @ A_K
-    dist = W.support(Omega.A) if W is not None else 0.0
+    dist = W.support(Omega.A) if W is not None else np.zeros(Omega.n_facets)
     m = Omega.n_facets
-    reach = np.full(m, np.inf)
+    own = np.all(Y == Omega.A, axis=1) & (dist == 0.0)
+    reach = np.where(own, Omega.b, np.inf)
     box = None
     if hints is not None and hints.box is not None and m:
         lo, up = hints.box
         pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
         box = (lo - pad, up + pad)
-        reach = _hinted_reach(Y, Omega, hints, box)
+        reach = np.where(own, reach, _hinted_reach(Y, Omega, hints, box))
     scale = max(1.0, float(np.abs(Omega.b).max(initial=0.0)))
-    weak = np.flatnonzero(Omega.b - reach - dist < _ROOM * scale)
+    weak = np.flatnonzero((Omega.b - reach - dist < _ROOM * scale) & ~own)
     if weak.size:
         lp = PolytopeLP(Omega.A, Omega.b)
         reach[weak] = lp.support_upper(Y[weak], what="RPI certificate", box=box)
-    return RPICertificate(Omega.b - reach - dist, int(weak.size))
+    return RPICertificate(Omega.b - reach - dist, int(weak.size), own)
 
 
 def _hinted_reach(Y: np.ndarray, Omega: HPolytope, hints: Hints,

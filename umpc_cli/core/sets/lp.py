@@ -223,23 +223,29 @@ class _HighsLP:
         self._idx = np.arange(n, dtype=np.int32)
 
     def add_rows(self, A_new: np.ndarray, ru_new: np.ndarray) -> None:
-        """Append rows ``A_new x ≤ ru_new`` (HiGHS keeps its basis for a warm restart)."""
-        import scipy.sparse as _sp
-
-        M = _sp.csr_matrix(A_new)
+        """Append rows ``A_new x ≤ ru_new`` (HiGHS keeps its basis for a warm restart); the
+        dense rows go to HiGHS as CSR arrays without scipy.sparse (a conversion cost more
+        than the LP on the invariant-set iterations' few-row additions)."""
+        A_new = np.atleast_2d(np.asarray(A_new, dtype=float))
+        row, col = np.nonzero(A_new)  # row-major: CSR order
+        m = A_new.shape[0]
         inf = self._hs.kHighsInf
         self.h.addRows(
-            M.shape[0],
-            np.full(M.shape[0], -inf),
+            m,
+            np.full(m, -inf),
             np.where(np.isfinite(ru_new), ru_new, inf),
-            M.nnz,
-            M.indptr[:-1].astype(np.int32),
-            M.indices.astype(np.int32),
-            M.data,
+            row.size,
+            np.searchsorted(row, np.arange(m)).astype(np.int32),
+            col.astype(np.int32),
+            A_new[row, col],
         )
-        self.A = (np.vstack([self.A, A_new]) if isinstance(self.A, np.ndarray)
-                  else _sp.vstack([self.A, _sp.csc_matrix(A_new)], format="csc"))
-        self.rl = np.concatenate([self.rl, np.full(M.shape[0], -_INF)])
+        if isinstance(self.A, np.ndarray):
+            self.A = np.vstack([self.A, A_new])
+        else:
+            import scipy.sparse as _sp
+
+            self.A = _sp.vstack([self.A, _sp.csc_matrix(A_new)], format="csc")
+        self.rl = np.concatenate([self.rl, np.full(m, -_INF)])
         self.ru = np.concatenate([self.ru, ru_new])
 
     def set_cost(self, c: np.ndarray) -> None:
@@ -448,11 +454,9 @@ class PolytopeLP:
 
     @property
     def _lp(self) -> _HighsLP:
-        if self._lp_obj is None:
-            import scipy.sparse as sp
-
+        if self._lp_obj is None:  # dense A: HiGHS's CSC arrays without scipy.sparse
             n, b = self.dim, self._b
-            lp = _HighsLP(np.zeros(n), sp.csc_matrix(self._A), np.full(b.size, -_INF),
+            lp = _HighsLP(np.zeros(n), self._A.copy(), np.full(b.size, -_INF),
                           b.copy(), np.full(n, -_INF), np.full(n, _INF), True, self.tol)
             lp.h.setOptionValue("presolve", "off")
             lp.h.setOptionValue("simplex_strategy", 4)

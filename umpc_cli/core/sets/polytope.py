@@ -183,7 +183,8 @@ def _dedupe_exact(P: HPolytope, decimals: int = 14) -> HPolytope:
     return HPolytope(A[first[order]], bmin[order])
 
 
-def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPolytope:
+def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES,
+                      rays: np.ndarray | None = None) -> HPolytope:
     """Irredundant H-representation: drop each row implied by the others (one LP per row).
 
     Zero rows with ``b ≥ 0`` and exact duplicates (the same unit-norm row; the smallest
@@ -192,6 +193,8 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPo
     would enlarge the set by τ (a claimed X_f could leave X_0), so a row implied only "up
     to a tolerance" is kept (an extra inequality is safe, a lost one is not). Rows are
     tested in order and removed as they are found redundant, so near-duplicates keep one.
+    ``rays``: more directions from 0 for :func:`_hit_first` (e.g. points an iteration's
+    LPs found); a row such a ray leaves through alone is kept without an LP.
 
     Raises
     ------
@@ -213,7 +216,7 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPo
         single = np.count_nonzero(Q.A, axis=1) == 1
         lo, up = box
         keep = single | (np.maximum(Q.A * lo, Q.A * up).sum(axis=1) > Q.b)
-    sure = _hit_first(Q) & keep
+    sure = _hit_first(Q, rays) & keep
     lp = _RowLP(Q.A, np.where(keep, Q.b, np.inf), tol)
     if lp.plp.maximize(np.zeros(Q.dim)).status is SolveStatus.INFEASIBLE:
         raise EmptySetError("polytope is empty", check="nonempty")
@@ -225,16 +228,17 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES) -> HPo
     return HPolytope(Q.A[keep], Q.b[keep])
 
 
-def _hit_first(P: HPolytope) -> np.ndarray:
+def _hit_first(P: HPolytope, extra: np.ndarray | None = None) -> np.ndarray:
     """Rows certainly irredundant (b > 0 only, else none): a ray from 0 leaves P through
     row i alone (the next row is crossed ≥ 1e-9 later), so a point just beyond row i
     satisfies every other row strictly. Rays along each normal ``a_i`` and along
     ``H⁻¹a_i`` (``H = Σ a_k a_kᵀ / b_k²``, the barrier's Hessian at 0: the normals seen in
-    P's own metric, which reach the facets of a thin P that plain normals miss)."""
+    P's own metric, which reach the facets of a thin P that plain normals miss), and along
+    the rows of ``extra``."""
     m = P.n_facets
     if m < 2 or not np.all(P.b > 0):
         return np.zeros(m, dtype=bool)
-    D = [P.A]
+    D = [P.A] if extra is None or not len(extra) else [P.A, np.atleast_2d(extra)]
     G = P.A / P.b[:, None]
     try:
         D.append(np.linalg.solve(G.T @ G, P.A.T).T)
@@ -246,8 +250,9 @@ def _hit_first(P: HPolytope) -> np.ndarray:
         with np.errstate(divide="ignore"):
             T = np.where(S > 0, P.b[None, :] / np.where(S > 0, S, 1.0), np.inf)
         first = np.argmin(T, axis=1)
-        t1 = T[np.arange(m), first].copy()
-        T[np.arange(m), first] = np.inf
+        k = np.arange(rays.shape[0])
+        t1 = T[k, first].copy()
+        T[k, first] = np.inf
         alone = np.isfinite(t1) & (T.min(axis=1) > t1 * (1.0 + 1e-9))
         hit[first[alone]] = True
     return hit
@@ -278,9 +283,11 @@ class _RowLP:
         self.plp.set_upper(i, np.inf)
 
 
-def axis_box(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def axis_box(A: np.ndarray, b: np.ndarray, *, partial: bool = False
+             ) -> tuple[np.ndarray, np.ndarray] | None:
     """``(lo, up)`` ⊇ ``{x : A x ≤ b}`` from its rows with one nonzero entry, when they
-    bound every coordinate on both sides (no LP, exact up to one rounding), else None."""
+    bound every coordinate on both sides (no LP, exact up to one rounding), else None
+    (``partial``: the bounds they give, ∓inf where none)."""
     A = np.atleast_2d(A)
     single = np.count_nonzero(A, axis=1) == 1
     lo, up = np.full(A.shape[1], -np.inf), np.full(A.shape[1], np.inf)
@@ -290,7 +297,7 @@ def axis_box(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray] | No
             up[i] = min(up[i], v / a[i])
         else:
             lo[i] = max(lo[i], v / a[i])
-    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(up))):
+    if not partial and not (np.all(np.isfinite(lo)) and np.all(np.isfinite(up))):
         return None
     return lo, up
 

@@ -30,12 +30,11 @@ from scipy.linalg import null_space
 from umpc_cli.core.problem import Problem, StageConstraints
 from umpc_cli.core.sets.base import ConvexSet
 from umpc_cli.core.sets.lp import PolytopeLP
-from umpc_cli.core.sets.polytope import HPolytope, remove_redundancy
+from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
-from umpc_cli.core.status import SolveStatus
 from umpc_cli.core.tolerances import CERTIFICATE_ROOM as ROOM
 from umpc_cli.core.verification.checks import Check
-from umpc_cli.errors import AssumptionError, NotConvergedError, SolverError
+from umpc_cli.errors import AssumptionError, SolverError
 
 LAMBDA = 0.99
 """Contraction λ of the steady-state constraints (Limon et al. 2008, Remark 2): the
@@ -167,12 +166,13 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
 
     Rows on ``ξ = (z, θ)`` under ``v = K_f z + (M_u − K_f M_x) θ``: the tightened stage rows
     ``s_iᵀξ = (c_i + K_fᵀd_i)ᵀz + d_iᵀ(M_u − K_f M_x)θ ≤ (1 − t_i)(1 − room)`` at every
-    future step, ``s_iᵀ A_augʲ ξ``, and ``θ ∈ Θ_λ``. The Θ rows ``(0, a)`` are invariant
-    exactly (``(0, a) A_aug = (0, a)`` in floating point too), so only the stage rows are
-    iterated (the iteration of :func:`~umpc_cli.core.sets.invariant.max_rpi`, which would
-    otherwise tighten the Θ rows at every step and never stop). Certified by fresh LPs:
-    the PI margin of every stage-family facet and the margin of every tightened stage row
-    over Ω (both ≥ 0); the Θ facets' PI margin is 0 by the identity above.
+    future step, ``s_iᵀ A_augʲ ξ``, and ``θ ∈ Θ_λ``: the iteration of
+    :func:`~umpc_cli.core.sets.invariant.max_rpi`, its certificate from the iteration's own
+    multipliers (fresh LPs only where they leave no room). The Θ rows ``(0, a)`` are their
+    own successors exactly (``(0, a) A_aug = (0, a)`` in floating point too) and are not
+    iterated (``fixed``: the δ of each step would tighten them for ever); their PI margin
+    is 0 by that identity. The margin of every tightened stage row over Ω is bounded by
+    weak duality (:func:`_containment`), both ≥ 0.
 
     With ``W`` (time-varying tubes) Ω is robust PI for ``ξ⁺ = A_aug ξ + (w, 0)``: the row
     ``s_iᵀA_augʲ`` is tightened by ``Σ_{l<j} h(W, (s_iᵀA_augˡ)_x)`` (Kolmanovsky & Gilbert
@@ -182,73 +182,58 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
     ------
     NotConvergedError
         If not finitely determined within ``controller.max_iterations``.
+    EmptySetError
+        If a row's right-hand side becomes negative (``W`` too large for the stage set).
     """
+    from umpc_cli.core.sets.basic import LinearImage
+    from umpc_cli.core.sets.invariant import max_rpi
+
     n, nt = problem.n, ss.dim
     A_Kf = problem.A + problem.B @ K_f
     L = ss.M_u - K_f @ ss.M_x
     A_aug = np.block([[A_Kf, problem.B @ L], [np.zeros((nt, n)), np.eye(nt)]])
     stage = np.hstack([Y.C + Y.D @ K_f, Y.D @ L])
     cap = 1.0 - tight
-    theta_rows = np.hstack([np.zeros((Theta.n_facets, n)), Theta.A])
+    vacuous = ~Theta.A.any(axis=1)  # a row no steady state moves (b > 0): no constraint
+    theta_rows = np.hstack([np.zeros((Theta.n_facets, n)), Theta.A])[~vacuous]
+    X0 = HPolytope(np.vstack([theta_rows, stage]),
+                   np.concatenate([Theta.b[~vacuous], cap * (1.0 - ROOM)]))
+    fixed = np.arange(X0.n_facets) < theta_rows.shape[0]
+    W_aug = None if W is None else LinearImage(np.vstack([np.eye(n), np.zeros((nt, n))]), W)
     budget = int(problem.options.get("max_iterations", 200))
-    Omega, iterations = _stage_iteration(A_aug, stage, cap * (1.0 - ROOM), theta_rows,
-                                         Theta.b, budget, problem.tolerances, name,
-                                         problem.budget.tick, W, n)
-    moving = ~np.all(Omega.A[:, :n] == 0.0, axis=1)
-    pi = 0.0
-    if moving.any():
-        sub = HPolytope(Omega.A[moving], Omega.b[moving])
-        lp = PolytopeLP(Omega.A, Omega.b)
-        reach = lp.support_upper(sub.A @ A_aug, what="Omega_t certificate")
-        if W is not None:
-            reach = reach + W.support(sub.A[:, :n])
-        pi = float(np.min(sub.b - reach))
-    inside = float(np.min(cap - PolytopeLP(Omega.A, Omega.b).support_upper(
-        stage, what="Omega_t containment")))
-    return TrackingSet(Omega, iterations, pi, inside, A_aug)
+    res = max_rpi(A_aug, X0, W_aug, max_iter=budget, tol=problem.tolerances, name=name,
+                  progress=problem.budget.tick, fixed=fixed)
+    Omega = res.set
+    pi = res.certificate.worst_moving
+    inside = _containment(Omega, stage, cap, res.box)
+    return TrackingSet(Omega, res.iterations, pi, inside, A_aug)
 
 
-def _stage_iteration(A: np.ndarray, H: np.ndarray, h: np.ndarray, F: np.ndarray,
-                     f: np.ndarray, max_iter: int, tol, name: str,  # noqa: ANN001
-                     progress, W: ConvexSet | None = None,  # noqa: ANN001
-                     n: int = 0) -> tuple[HPolytope, int]:
-    """``{ξ : Fξ ≤ f, H Aʲ ξ ≤ h − t_j − jδ, j = 0, 1, …}`` until every new row is implied
-    (one LP per row over the rows kept so far; dropped rows stay implied as the iterates
-    shrink). ``t_j = 0`` without ``W``; with it ``t_j = Σ_{l<j} h(W, (H Aˡ)[:, :n])``, the
-    disturbance entering the first n coordinates.
-
-    ``δ =`` :data:`STEP_ROOM`: row j's successor is row j + 1, kept with a right-hand side
-    smaller by δ or dropped as implied by it, so every PI margin is ≥ δ in exact arithmetic
-    and the certificate's LPs see it ≥ 0 (a margin of exactly 0 would be ±1e-16)."""
-    lp = PolytopeLP(np.vstack([F, H]), np.concatenate([f, h]), tol=tol)
-    kept_A, kept_b = [F, H], [f, h]
-    M = np.eye(A.shape[0])
-    spent = np.zeros(H.shape[0])
-    for j in range(1, max_iter + 1):
-        if progress is not None:
-            progress(f"{name}: iteration {j} of at most {max_iter}")
-        if W is not None:
-            spent = spent + W.support((H @ M)[:, :n])
-        M = M @ A
-        rows, rhs = H @ M, h - spent - j * STEP_ROOM
-        values, statuses = lp.maximize_many(rows)
-        new = []
-        for i, (value, st) in enumerate(zip(values, statuses, strict=True)):
-            if st is SolveStatus.OPTIMAL:
-                if value <= rhs[i]:
-                    continue
-            elif st not in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
-                raise SolverError(f"{name}: LP at iteration {j} returned {st.value}")
-            new.append(i)
-        if not new:
-            P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol)
-            return P, j
-        lp.add_rows(rows[new], rhs[new])
-        kept_A.append(rows[new])
-        kept_b.append(rhs[new])
-    raise NotConvergedError(f"{name}: the invariant set for tracking was not finitely "
-                            f"determined within {max_iter} iterations (controller."
-                            "max_iterations)", iterations=max_iter)
+def _containment(Omega: HPolytope, S: np.ndarray, cap: np.ndarray,
+                 box: tuple[np.ndarray, np.ndarray] | None) -> float:
+    """``min_i cap_i − h(Ω, s_i)``, each support bounded by weak duality over Ω's rows: with
+    ``μ`` on a facet of the same direction as ``s_i`` (a stage row kept as a facet) and
+    ``box`` ⊇ Ω, ``s_iᵀξ ≤ μ b_f + max_box (s_i − μ a_f)ᵀξ``; a fresh LP (its own
+    multipliers, the same bound) for a row with no such facet or no room left."""
+    A, b = Omega.A, Omega.b
+    reach = np.full(S.shape[0], np.inf)
+    if box is not None and A.shape[0]:
+        lo, up = box
+        pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
+        box = (lo - pad, up + pad)
+        unit = A / np.linalg.norm(A, axis=1)[:, None]
+        cos = (S / np.linalg.norm(S, axis=1)[:, None]) @ unit.T
+        f = np.argmax(cos, axis=1)
+        ok = cos[np.arange(S.shape[0]), f] >= 1.0 - 1e-12
+        mu = np.einsum("ij,ij->i", S, A[f]) / np.einsum("ij,ij->i", A[f], A[f])
+        r = S - mu[:, None] * A[f]
+        bound = mu * b[f] + np.maximum(r * box[0], r * box[1]).sum(axis=1)
+        reach = np.where(ok & (mu > 0), bound, np.inf)
+    weak = np.flatnonzero(cap - reach < 0.5 * ROOM * cap)
+    if weak.size:
+        reach[weak] = PolytopeLP(A, b).support_upper(S[weak], what="Omega_t containment",
+                                                     box=box)
+    return float(np.min(cap - reach))
 
 
 def tracking_checks(ts: TrackingSet, Theta: HPolytope, ss: SteadyStates) -> list[Check]:
@@ -257,7 +242,9 @@ def tracking_checks(ts: TrackingSet, Theta: HPolytope, ss: SteadyStates) -> list
     return [
         Check("Omega_t PI for the augmented system (certificate)", ts.pi_margin >= 0.0,
               ts.pi_margin, f"worst facet margin {ts.pi_margin:.3g} over "
-              f"{ts.Omega.n_facets} facets, {ts.iterations} iterations (fresh LPs over Ω_λ)",
+              f"{ts.Omega.n_facets} facets, {ts.iterations} iterations (a weak-duality bound "
+              "per facet over Ω_λ's own rows, the iteration's multipliers as hints; the "
+              "steady-state rows are their own successors: margin 0 exactly)",
               "tracking"),
         Check("Omega_t inside the tightened constraints", ts.containment >= 0.0,
               ts.containment, f"min_i (1 − t_i) − h(Ω_λ, row i) = {ts.containment:.3g}",
@@ -267,11 +254,6 @@ def tracking_checks(ts: TrackingSet, Theta: HPolytope, ss: SteadyStates) -> list
               f"min right-hand side {origin:.3g}", "tracking"),
     ]
 
-
-STEP_ROOM = 1e-8
-"""Tightening per step of the Ω_λ iteration (:func:`_stage_iteration`); after j steps the
-rows are smaller by ``jδ`` (1e-6 after 100), far inside the 1 − λ = 1 % that makes the
-iteration stop."""
 
 OFFSET_WEIGHT = 100.0
 """``T = 100 (M_xᵀ P M_x + M_uᵀ R M_u)``: the offset cost ``‖θ − θ_r‖²_T`` (Limon et al. 2008,
