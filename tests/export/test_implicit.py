@@ -175,11 +175,18 @@ def test_cross_compiles_for_32_bit(exported) -> None:  # noqa: ANN001
     cc = _cross_compiler()
     if cc is None:
         pytest.skip("no 32-bit cross compiler (i686-linux-gnu-gcc, cc -m32) on this machine")
-    folder, _, _ = exported("ex31")
+    folder, doc, _ = exported("ex31")
     srcs = [str(p) for p in folder.glob("*.c") if p.name in {
         "driver.c", "umpc_controller.c", "daqp.c", "auxiliary.c", "factorization.c"}]
     subprocess.run([*cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-o",
                     str(folder / "replay32"), *srcs, "-lm"], check=True)
+    if cc[-1] != "-m32":
+        return  # a cross compiler for another machine: compiled, cannot run here
+    # runs here: the 32-bit build (x87 arithmetic by default) replays simulate's loops
+    sim = umpc.simulate(umpc.design(CASES["ex31"]), runs=20, steps=30, seed=3)
+    u, status = replay(folder / "replay32", sim.x[:, :-1], sim.u.shape[2])
+    assert np.all(status == 0)
+    assert np.abs(u - sim.u).max() <= tolerance(doc, sim.u)
 
 
 @pytest.mark.slow
