@@ -78,7 +78,8 @@ def make_design(problem: Problem) -> Design:
         fn = design_function(problem.method)
     except KeyError as exc:
         raise BadInputError(str(exc.args[0])) from None
-    if problem.measurement is not None and problem.output_feedback is None:
+    if (problem.measurement is not None and problem.output_feedback is None
+            and problem.offset_free is None):  # offset_free: its (x, d) estimator reads y
         from functools import partial
 
         from umpc_cli.core.synthesis.output_feedback import design as output_feedback

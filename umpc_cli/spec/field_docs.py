@@ -130,7 +130,8 @@ FIELD_DOCS: dict[str, str] = {
                   "covariances of w and v.",
     "Feedback.offset_free": "Offset-free tracking (nominal with reference): the estimator "
                             "carries integrating disturbances d⁺ = d and the target "
-                            "calculation uses their estimate d̂. Default: absent, no "
+                            "calculation uses their estimate d̂; with measurement the "
+                            "estimator of (x, d) reads y = C x + v. Default: absent, no "
                             "integral action.",
     "OffsetFree.disturbance_model": "input (B_d = B, C_d = 0: a constant input "
                                     "disturbance), output (B_d = 0, C_d = I: a constant "

@@ -478,21 +478,27 @@ def _check_measurement(c: _Collector, spec: Spec, n: int) -> None:
 
 
 def _check_offset_free(c: _Collector, spec: Spec, n: int) -> None:
-    """``feedback.offset_free``: a setpoint to be offset-free about (``reference``), the
-    state measured (``measurement`` is not combined with it in this build), no rate lift,
-    and given ``{Bd, Cd}`` of shapes n × n_d and n × n_d (y = x: p = n). The detectability
-    condition is checked on the discrete A by
-    :func:`umpc_cli.spec.to_problem.offset_free_of`."""
+    """``feedback.offset_free``: a setpoint to be offset-free about (``reference``), no
+    rate lift, no ``feedback.L`` (with ``measurement`` the one estimator is that of (x, d),
+    its Kalman gain), and given ``{Bd, Cd}`` of shapes n × n_d and p × n_d (p: the rows of
+    ``measurement.C``, else n: y = x). The detectability condition is checked on the
+    discrete A and the measured C by :func:`umpc_cli.spec.to_problem.offset_free_of`."""
     of = spec.feedback.offset_free
     if of is None:
         return
     if spec.reference is None and spec.simulation.reference is None:
         c.add("feedback.offset_free", "offset-free action needs a setpoint: reference: {r} "
               "(r = 0 for regulation); the offset is measured from it")
+    if spec.measurement is not None and spec.feedback.L is not None:
+        c.add("feedback.L", "with feedback.offset_free the estimator is that of (x, d), "
+              "x̂⁺ = A x̂ + B u + B_d d̂ + L_x (y − C x̂ − C_d d̂), d̂⁺ = d̂ + L_d (…), with the "
+              "steady-state Kalman gain [L_x; L_d] of the augmented model; remove feedback.L")
+    p = n
     if spec.measurement is not None:
-        c.add("feedback.offset_free", "offset-free tracking with measurement is not "
-              "implemented in this build: without measurement the estimator of (x, d) reads "
-              "y = x (C = I); remove measurement or offset_free")
+        C = _arr(spec.measurement.C)
+        if C.ndim != 2 or C.shape[1] != n:
+            return  # measurement.C's own shape error is reported
+        p = C.shape[0]
     if rate_augmented(spec):
         c.add("feedback.offset_free", f"offset-free tracking with a rate limit is not "
               f"implemented: {_AUGMENTED}; remove constraints.input_rate / cost.R_delta")
@@ -502,8 +508,10 @@ def _check_offset_free(c: _Collector, spec: Spec, n: int) -> None:
     Bd, Cd = _arr(model.Bd), _arr(model.Cd)
     if c.shape("feedback.offset_free.disturbance_model.Bd", Bd, n, None,
                f" (B_d is n×n_d, n = {n})"):
-        c.shape("feedback.offset_free.disturbance_model.Cd", Cd, n, Bd.shape[1],
-                f" (C_d is p×n_d with p = n = {n}, the state measured, n_d = {Bd.shape[1]})")
+        c.shape("feedback.offset_free.disturbance_model.Cd", Cd, p, Bd.shape[1],
+                f" (C_d is p×n_d with p = {p}, "
+                + ("the rows of measurement.C" if spec.measurement is not None
+                   else "n: the state measured") + f", n_d = {Bd.shape[1]})")
 
 
 def _contains_origin(S: SetSpec) -> bool:

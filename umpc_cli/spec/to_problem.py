@@ -450,7 +450,9 @@ def offset_free_of(loaded: LoadedSpec, problem: Problem) -> Problem:
     from umpc_cli.core.synthesis.tracking import tracked_outputs  # scipy: only when asked
     from umpc_cli.errors import AssumptionError
     model = spec.disturbance_model
-    A, B, C = problem.A, problem.B, np.eye(problem.n)  # the state is measured: y = x
+    A, B = problem.A, problem.B
+    # y = C x + v with a measurement (the estimator of (x, d) reads it), else y = x
+    C = problem.measurement.C if problem.measurement is not None else np.eye(problem.n)
     if isinstance(model, str):
         dm = of.disturbance_model(model, A, B, C)
     else:

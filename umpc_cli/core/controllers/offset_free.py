@@ -11,7 +11,10 @@ Per run and step k, with ``ξ̂_k = (x̂_k, d̂_k)`` and the measurement ``y_k``
 3. ``u = u' + U_d d̂``;
 4. ``ξ̂_{k+1} = A_a ξ̂_k + B_a u_k + L (y_k − C_a ξ̂_k)`` (predictor form, ``ξ̂_0 = (x₀, 0)``).
 
-Without ``measurement`` the controller reads the state: ``y = x`` (C = I, exact).
+Without ``measurement`` the controller reads the state: ``y = x`` (C = I, exact). With it,
+the closed loop hands it ``y = C x + v`` and this estimator is the loop's only one (no
+:class:`~umpc_cli.core.controllers.output_feedback.OutputFeedbackController` around it);
+``estimate`` / ``next_estimate`` are x̂_k and x̂_{k+1}, as there.
 """
 
 from __future__ import annotations
@@ -56,15 +59,19 @@ class OffsetFreeTracking(NominalTracking):
         self.n = design.problem.n
         self.theta_r = self.target_at(0).theta
         self._theta_runs = np.zeros((0, self.theta_r.size))
+        self.reads_y = design.problem.measurement is not None  # else y = x
+        self.estimate = self.next_estimate = np.zeros((0, self.n))
 
     def reset(self, X0: np.ndarray, rngs) -> None:  # noqa: ANN001
         super().reset(X0, rngs)
         X0 = np.atleast_2d(np.asarray(X0, dtype=float))
         self.xi = np.hstack([X0, np.zeros((len(X0), self.of.n_d))])  # ξ̂_0 = (x₀, 0)
+        self.estimate = self.next_estimate = self.xi[:, :self.n]
 
     def measure(self, X: np.ndarray) -> np.ndarray:
-        """The measured outputs y of the states X: y = C x (here C = I)."""
-        return X @ self.of.C.T
+        """The measured outputs y: given as such with a measurement, else of the states X
+        (y = C x, C = I)."""
+        return X if self.reads_y else X @ self.of.C.T
 
     def parameters(self, Xs: np.ndarray) -> np.ndarray:
         return np.hstack([Xs, self._theta_runs, self.xi[:, self.n:]])
@@ -80,8 +87,10 @@ class OffsetFreeTracking(NominalTracking):
         U = res.u + d_hat @ of.shift.U_d.T
         Z = None if res.z is None else res.z + d_hat @ of.shift.X_d.T
         y = self.measure(X)
+        self.estimate = self.xi[:, :n]
         self.xi = (self.xi @ of.A_a.T + U @ of.B_a.T
                    + (y - self.xi @ of.C_a.T) @ of.L.T)
+        self.next_estimate = self.xi[:, :n]
         return StepResult(U, Z, res.status, res.value, res.solve_time_s, res.fallbacks)
 
     def decode(self, D: np.ndarray, P: np.ndarray, X: np.ndarray

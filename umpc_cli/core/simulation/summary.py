@@ -492,7 +492,9 @@ def estimation_doc(design: Design, res: ClosedLoopResult) -> dict[str, Any] | No
                     "error_outside_runs": float(bad.any(axis=1).mean()),
                     "error_max_excess": max(0.0, float(excess.max()))})
     lift = design.problem.output_feedback
-    out["observer"] = None if lift is None else lift.gain
+    out["observer"] = (lift.gain if lift is not None else
+                       "kalman of (x, d) (offset_free)" if "offset_free" in design.data
+                       else None)
     return out
 
 

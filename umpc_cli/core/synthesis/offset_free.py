@@ -190,37 +190,56 @@ class OffsetFreeDesign:
 
 def design_offset_free(problem: Problem) -> tuple[OffsetFreeDesign, list[Check]]:
     """The augmented estimator (steady-state Kalman gain, :mod:`.observer`) and the steady
-    shift of ``problem.offset_free``; the state is measured (y = x, C = I).
+    shift of ``problem.offset_free``. It reads ``y = C x + v`` with a ``measurement`` (the
+    one estimator of the loop: ofb's observer of x alone is not used; the Kalman gain
+    weighs v by its covariance R_v), else the state (y = x, C = I, exact).
 
     Raises
     ------
     AssumptionError
-        The detectability condition fails, or the shift does not exist
-        (:func:`check_offset_free`, :func:`steady_shift`).
+        The detectability condition fails (the rank test, and PBH on the augmented pair
+        ``(C_a, A_a)`` itself), or the shift does not exist (:func:`check_offset_free`,
+        :func:`steady_shift`).
     """
-    from umpc_cli.core.synthesis.observer import check_schur, covariance, kalman_gain
+    from umpc_cli.core.synthesis.observer import (
+        check_schur,
+        covariance,
+        kalman_gain,
+        undetectable,
+    )
     from umpc_cli.core.synthesis.tracking import tracked_outputs
 
     A, B, n = problem.A, problem.B, problem.n
     dm = problem.offset_free
     assert dm is not None
-    C = np.eye(n)
+    meas = problem.measurement
+    C = np.eye(n) if meas is None else meas.C
+    p = C.shape[0]
     check_offset_free(A, C, dm)
     C_t, D_t = tracked_outputs(problem)
     shift = steady_shift(A, B, dm, C, C_t, D_t)
     A_a, B_a, C_a = augmented(A, B, C, dm)
-    Q_w = covariance(problem.distribution, problem.W, n)
+    bad = undetectable(A_a, C_a)
+    if bad:  # implied by (A, C) detectable and the rank test; checked on the pair itself
+        raise AssumptionError(
+            f"{dm.kind} disturbance model: the augmented pair (C_a, A_a) is not detectable: "
+            f"mode(s) λ = {', '.join(f'{m:.4g}' for m in bad)} unseen in y (PBH test)",
+            check="feedback.offset_free")
+    Q_w = covariance(problem.distribution, problem.W, n) if meas is None or meas.Q_w is None \
+        else meas.Q_w
+    R_v = np.zeros((p, p)) if meas is None or meas.R_v is None else meas.R_v
     q_d = DISTURBANCE_VARIANCE * max(float(np.trace(Q_w)) / n, 1e-12)
     Q_a = np.block([[Q_w, np.zeros((n, dm.n_d))],
                     [np.zeros((dm.n_d, n)), q_d * np.eye(dm.n_d)]])
-    L = kalman_gain(A_a, C_a, Q_a, np.zeros((C.shape[0], C.shape[0])))
+    L = kalman_gain(A_a, C_a, Q_a, R_v)
     rho = check_schur(A_a, C_a, L, "feedback.offset_free")
     rank = offset_free_rank(A, C, dm)
     checks = [
         Check("offset-free: augmented system detectable", True, float(rank),
               f"rank [[A − I, B_d], [C, C_d]] = {rank} = n + n_d ({dm.kind} model, n_d = "
-              f"{dm.n_d}, p = {C.shape[0]}; Pannocchia & Rawlings 2003, Lemma 1)",
-              "feedback.offset_free"),
+              f"{dm.n_d}, p = {p}" + ("" if meas is None else ", C = measurement.C")
+              + "; PBH on (C_a, A_a): no unseen mode |λ| ≥ 1; Pannocchia & Rawlings 2003, "
+              "Lemma 1)", "feedback.offset_free"),
         Check("offset-free: estimator A_a − L C_a Schur", rho < 1.0, rho,
               f"ρ(A_a − L C_a) = {rho:.4g} (steady-state Kalman gain of the augmented model)",
               "feedback.offset_free"),
