@@ -128,7 +128,15 @@ def test_an_integrator_with_an_output_model_is_not_detectable() -> None:
                                                          "Cd": [[0.0]]}}}},
      "feedback.offset_free.disturbance_model.Bd", "expected 2 rows"),
     ({"reference": None}, "feedback.offset_free", "needs a setpoint"),
-    ({"measurement": {"C": [[1.0, 0.0]]}}, "feedback.offset_free", "with measurement is not"),
+    ({"measurement": {"C": [[1.0, 0.0]]}, "feedback": {"L": [[0.5], [0.1]], "offset_free": {
+        "disturbance_model": "input"}}}, "feedback.L", "the estimator is that of (x, d)"),
+    ({"system": {"A": [[1.0, 0.1], [0.0, 0.9]], "B": B.tolist()},
+      "measurement": {"C": [[1.0, 0.0]]},
+      "feedback": {"offset_free": {"disturbance_model": "output"}}},
+     "feedback.offset_free.disturbance_model", "not detectable"),
+    ({"measurement": {"C": [[1.0, 0.0]]}, "feedback": {"offset_free": {"disturbance_model": {
+        "Bd": [[0.0], [1.0]], "Cd": [[0.0], [0.0]]}}}},
+     "feedback.offset_free.disturbance_model.Cd", "rows of measurement.C"),
     ({"controller": {"method": "tube-rigid"}}, "feedback.offset_free",
      "recursive-feasibility argument"),
 ])
@@ -161,3 +169,70 @@ def test_the_command_line_designs_and_refuses_with_the_field(tmp_path: Path,
     err = capsys.readouterr().err
     assert "feedback.offset_free.disturbance_model (line" in err and "not detectable" in err
     assert "Traceback" not in err
+
+
+MEASURED = ROOT / "configs/examples/dc_motor_offset_free_measured.yaml"
+
+
+def motors(X: np.ndarray, U: np.ndarray, W: np.ndarray, k: int) -> np.ndarray:
+    """:func:`motor` for all runs at once (``plant_vectorized``)."""
+    th, om = X[:, 0].copy(), X[:, 1].copy()
+    v = np.clip(U[:, 0], -0.9, 0.9)
+    h = 0.1 / 20
+    for _ in range(20):
+        th, om = th + h * om, om + h * ((-om + 1.8 * v) / 0.5 - 0.3 * np.tanh(om / 0.05) - 0.2)
+    return np.column_stack([th, om])
+
+
+def _bias(sim: umpc.Simulation, first: int, end: int, r: float) -> tuple[float, float]:
+    """Mean over runs of the tail mean (last 10 % of the piece) of θ − r, and its standard
+    error over runs."""
+    tail = max(1, (end - first) // 10)
+    dev = sim.x[:, end - tail + 1:end + 1, 0].mean(axis=1) - r
+    return float(dev.mean()), float(dev.std(ddof=1) / np.sqrt(dev.size))
+
+
+@pytest.fixture(scope="module")
+def measured_runs() -> dict[str, umpc.Simulation]:
+    spec = umpc.load_spec(MEASURED)
+    data = copy.deepcopy(spec.data)
+    del data["feedback"]["offset_free"]
+    out = {}
+    for label, s in (("offset-free", spec), ("without", umpc.Spec.from_dict(data))):
+        out[label] = umpc.simulate(umpc.design(s), runs=40, steps=150, seed=0, plant=motors,
+                                   plant_vectorized=True)
+    return out
+
+
+def test_offset_free_with_measurement_noise_has_no_bias(measured_runs: dict) -> None:
+    """y = θ + v, v uniform on ±0.01, the nonlinear motor: the noise keeps each run's tail
+    off r, but over runs the bias vanishes with the (x, d) estimator reading y; nominal's
+    observer of x alone (no offset_free) is biased by the load torque."""
+    sim = measured_runs["offset-free"]
+    assert sim.verdict["ok"] and sim.summary["tracking"]["infeasible_steps"] == 0
+    b, se = _bias(sim, 0, 150, 1.0)
+    assert abs(b) <= max(4 * se, 1e-4) and se < 1e-3, (b, se)
+    assert sim.summary["estimation"]["observer"] == "kalman of (x, d) (offset_free)"
+    b0, se0 = _bias(measured_runs["without"], 0, 150, 1.0)
+    assert abs(b0) > 1e-2 and abs(b0) > 20 * se0
+
+
+def test_one_estimator_reads_y(measured_runs: dict) -> None:
+    """The loop's only estimator is the augmented one: its x̂ is recorded, it is the filter
+    ξ̂⁺ = A_a ξ̂ + B_a u + L (y − C_a ξ̂) run by hand on the recorded y, and design.json has no
+    observer of x alone (no output_feedback block)."""
+    sim = measured_runs["offset-free"]
+    d = sim.design
+    assert d.core.problem.output_feedback is None
+    ofd = d.core.data["offset_free"]
+    C = d.core.problem.measurement.C
+    np.testing.assert_array_equal(ofd.C, C)
+    assert ofd.L.shape == (3, 1)
+    xi = np.array([0.0, 0.0, 0.0])
+    for k in range(150):
+        np.testing.assert_allclose(sim.xhat[0, k], xi[:2], atol=1e-9)
+        y = C @ sim.x[0, k] + sim.v[0, k]
+        xi = ofd.A_a @ xi + ofd.B_a @ sim.u[0, k] + ofd.L @ (y - ofd.C_a @ xi)
+    np.testing.assert_allclose(sim.xhat[0, 150], xi[:2], atol=1e-9)
+    e = sim.x - sim.xhat
+    assert 0 < np.abs(e).max() < 0.5
