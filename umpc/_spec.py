@@ -15,7 +15,7 @@ import numpy as np
 from umpc._guard import public, public_class
 from umpc_cli.artifacts.atomic import to_jsonable
 from umpc_cli.core.problem import Problem
-from umpc_cli.errors import BadInputError
+from umpc_cli.errors import BadInputError, SpecError
 from umpc_cli.spec import LoadedSpec, load_document, validate_document
 from umpc_cli.spec import Spec as SpecModel
 from umpc_cli.spec.models import METHODS
@@ -98,7 +98,7 @@ class Spec:
             raise BadInputError(f"Spec.from_dict: expected a mapping, got {type(d).__name__}")
         data = _plain(d)
         text = json.dumps(data, sort_keys=True, separators=(",", ":"))
-        model = validate_document(YamlDocument(data, {}), "spec (dict)")
+        model = validate_document(YamlDocument(data, {}), "spec (dict)", defer_method=True)
         return cls(data, model, Path(folder).resolve(),
                    hashlib.sha256(text.encode("utf-8")).hexdigest(), "spec (dict)")
 
@@ -113,20 +113,29 @@ class Spec:
         return self.model.controller.method
 
     def problem(self, method: str | None = None) -> Problem:
-        """The normalized core problem (continuous time discretized, sets built)."""
+        """The normalized core problem (continuous time discretized, sets built) for
+        ``method`` (default: the spec's own). The checks that depend on the method are
+        made here, for the method that runs (a field it does not use is refused, exit 2),
+        as ``--method`` does on the command line: a Spec is validated without them.
+
+        Raises
+        ------
+        umpc.errors.SpecError
+            A field the method does not use (or another of its refusals), every one at once.
+        """
+        from umpc_cli.spec.semantic import method_issues
+
+        run = self.method if method is None else method
+        if run not in METHODS:
+            raise BadInputError(f"method: unknown method '{run}'; expected one of "
+                                f"{', '.join(METHODS)}")
         doc = self.doc if self.doc is not None else YamlDocument(self.data, {})
         loaded = LoadedSpec(self.model, doc, self.folder, self.sha256, self.source)
+        issues = method_issues(self.model, run, " (method=)" if run != self.method else "")
+        if issues:
+            raise SpecError([loaded.issue(p, msg) for p, msg in issues], self.source)
         prob = to_problem(loaded)
-        if method is None:
-            return prob
-        if method not in METHODS:
-            raise BadInputError(f"method: unknown method '{method}'; expected one of "
-                                f"{', '.join(METHODS)}")
-        if method != self.method:
-            from umpc_cli.spec.to_problem import refuse_unused
-
-            refuse_unused(loaded, method, " (method=)")
-        return replace(prob, method=method)
+        return prob if method is None else replace(prob, method=method)
 
 
 @public
@@ -148,6 +157,6 @@ def load_spec_for(path: str | Path, method: str | None) -> Spec:
     ``method=``: the method that runs) instead of the spec's own; an unknown name is left
     for :meth:`Spec.problem` to refuse."""
     known = method if method in METHODS else None
-    loaded = load_document(path, method=known, how=" (--method)")
+    loaded = load_document(path, method=known, how=" (--method)", defer_method=known is None)
     return Spec(loaded.doc.data, loaded.spec, loaded.folder, loaded.sha256, loaded.source,
                 loaded.doc, Path(path).resolve())

@@ -56,3 +56,49 @@ def test_reference_runs_with_a_tracking_override(tmp_path: Path, capsys) -> None
     assert main(["simulate", str(spec), "--method", "nominal", "--runs", "2", "-o", str(out),
                  "-q"]) == 0, capsys.readouterr().err
     assert (out / "simulation.json").exists()
+
+
+# --- the same through the Python API: a umpc.Spec is checked for the method that runs ------
+
+def _no_reference(path: Path) -> Path:
+    path.write_text(path.read_text().split("reference:\n  r:")[0] + "simulation: {x0: [0, 0]}\n")
+    return path
+
+
+def test_api_spec_carries_a_field_of_the_override(tmp_path: Path) -> None:
+    """A tube-rigid spec with controller.chance (smpc-ppi's field): umpc.load_spec and
+    umpc.Spec.from_dict accept it, design(spec) as tube-rigid refuses it, naming the field,
+    design(spec, method="smpc-ppi") runs."""
+    import pytest
+
+    import umpc
+
+    path = _no_reference(_spec(tmp_path, "tube-rigid", chance=True))
+    from_file = umpc.load_spec(path)
+    from_dict = umpc.Spec.from_dict(from_file.data, folder=tmp_path)
+    for spec in (from_file, from_dict):
+        with pytest.raises(umpc.errors.SpecError, match="controller.chance"):
+            umpc.design(spec)
+        d = umpc.design(spec, method="smpc-ppi")
+        assert d.ok and d.method == "smpc-ppi"
+
+
+def test_api_spec_refuses_a_field_the_override_does_not_use(tmp_path: Path) -> None:
+    """A smpc-ppi spec with controller.chance: designs as itself, refused with
+    method="tube-rigid" (the field would be ignored), the override named, from a file and
+    from a dict alike; the simulate entry point says the same."""
+    import pytest
+
+    import umpc
+
+    path = _no_reference(_spec(tmp_path, "smpc-ppi", chance=True))
+    from_file = umpc.load_spec(path)
+    from_dict = umpc.Spec.from_dict(from_file.data, folder=tmp_path)
+    for spec in (from_file, from_dict):
+        assert umpc.design(spec).ok
+        with pytest.raises(umpc.errors.SpecError,
+                           match=r"controller\.chance.*tube-rigid \(method=\)|"
+                                 r"tube-rigid \(method=\).*controller\.chance"):
+            umpc.design(spec, method="tube-rigid")
+        with pytest.raises(umpc.errors.SpecError, match="controller.chance"):
+            umpc.simulate(spec, method="tube-rigid", runs=1, steps=2)

@@ -76,11 +76,14 @@ class DigestMismatch(BadInputError):
 
 
 def load_document(path: str | Path, expect_sha256: str | None = None,
-                  method: str | None = None, how: str = "") -> LoadedSpec:
+                  method: str | None = None, how: str = "", *,
+                  defer_method: bool = False) -> LoadedSpec:
     """Read, parse and validate a spec file (see :func:`load_spec`); with
     ``expect_sha256``, bytes of another sha256 are refused unparsed (:class:`DigestMismatch`);
     ``method`` (named by ``how``, e.g. ``" (--method)"``) is the method that will run, whose
-    unused fields are refused (:func:`~umpc_cli.spec.semantic.check_spec`).
+    unused fields are refused (:func:`~umpc_cli.spec.semantic.check_spec`); with
+    ``defer_method`` those checks are left to the caller
+    (:func:`~umpc_cli.spec.semantic.method_issues`).
     """
     text, raw = read_text(path)
     if expect_sha256 is not None and hashlib.sha256(raw).hexdigest() != expect_sha256:
@@ -88,7 +91,7 @@ def load_document(path: str | Path, expect_sha256: str | None = None,
                              f"{expect_sha256[:12]}… (the file was not parsed)")
     source = f"spec '{path}'"
     doc = parse_yaml(text, source)
-    spec = validate_document(doc, source, method, how)
+    spec = validate_document(doc, source, method, how, defer_method=defer_method)
     return LoadedSpec(
         spec, doc, Path(path).resolve().parent, hashlib.sha256(raw).hexdigest(), source
     )
@@ -108,9 +111,10 @@ def load_spec(path: str | Path) -> Spec:
 
 
 def validate_document(doc: YamlDocument, source: str = "spec", method: str | None = None,
-                      how: str = "") -> Spec:
+                      how: str = "", *, defer_method: bool = False) -> Spec:
     """Models first; if they pass, the semantic checks (for ``method`` when given, else the
-    spec's own). One :class:`SpecError` with all issues."""
+    spec's own; none of the method's own with ``defer_method``). One :class:`SpecError`
+    with all issues."""
     if not isinstance(doc.data, dict):
         line, col = doc.position("")
         raise SpecError([SpecIssue("", "a spec must be a mapping of sections", line, col)], source)
@@ -126,7 +130,8 @@ def validate_document(doc: YamlDocument, source: str = "spec", method: str | Non
         issues += [SpecIssue(p, msg, *doc.position(p)) for p, msg in raw_shape_issues(doc.data)
                    if p not in seen]
         raise SpecError(issues, source) from None
-    issues = [SpecIssue(p, msg, *doc.position(p)) for p, msg in check_spec(spec, method, how)]
+    issues = [SpecIssue(p, msg, *doc.position(p))
+              for p, msg in check_spec(spec, method, how, defer_method=defer_method)]
     if issues:
         raise SpecError(issues, source)
     return spec

@@ -82,11 +82,15 @@ def _arr(v: tuple) -> np.ndarray:
     return np.array(v, dtype=float)
 
 
-def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Issue]:
+def check_spec(spec: Spec, method: str | None = None, how: str = "", *,
+               defer_method: bool = False) -> list[Issue]:
     """Every semantic issue of a model-valid spec, as ``(path, message)``.
 
     ``method`` (from ``--method``, named by ``how``) is the method that will run: the fields
-    it does not use are refused, not those the spec's own ``controller.method`` ignores."""
+    it does not use are refused, not those the spec's own ``controller.method`` ignores.
+    ``defer_method``: the checks that depend on the method that runs (:func:`method_issues`)
+    are left out, for the caller to make once that method is known (an API ``Spec`` whose
+    ``design(spec, method=…)`` may run another method than its own)."""
     c = _Collector()
     run = method if method is not None else spec.controller.method
     how = how if method is not None and method != spec.controller.method else ""
@@ -112,7 +116,7 @@ def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Iss
         if not isinstance(K, str):
             c.shape(f"feedback.{key}", _arr(K), m, n, f" (K is m×n = {m}×{n})")
     if isinstance(spec.simulation.x0, InitialStateLaw):
-        _check_initial_law(c, spec, spec.simulation.x0, n, run)
+        _check_initial_law(c, spec, spec.simulation.x0, n)
     elif spec.simulation.x0 is not None:
         c.length("simulation.x0", _arr(spec.simulation.x0), n, dims)
     p_out = _check_outputs(c, spec, n, m)
@@ -131,14 +135,25 @@ def check_spec(spec: Spec, method: str | None = None, how: str = "") -> list[Iss
     grid = spec.controller.grid
     if grid is not None and isinstance(grid.states, list):
         c.length("controller.grid.states", np.array(grid.states), n, dims)
-    c.issues += unused_fields(spec, run, how)
-    _check_per_mission(c, spec, run)
-    conflict = mission_steps_conflict(run, spec.simulation.steps,
-                                      _mission_length(spec))
-    if conflict and "steps" in spec.simulation.model_fields_set:  # else: steps = length
-        c.add("simulation.steps", conflict)
+    if not defer_method:
+        c.issues += method_issues(spec, run, how)
     if not c.issues:
         c.issues += size_issues(spec, n, m)
+    return c.issues
+
+
+def method_issues(spec: Spec, method: str, how: str = "") -> list[Issue]:
+    """The issues of a spec that depend on the method that runs: the fields it does not use,
+    mwcc-dp's refusal of a law of x₀, the per-mission methods' one setpoint and smpc-mwps's
+    mission length (``how`` names where the method came from, e.g. ``" (method=)"``)."""
+    c = _Collector()
+    if method == "mwcc-dp" and isinstance(spec.simulation.x0, InitialStateLaw):
+        c.add("simulation.x0", MWCC_DP_NEEDS_POINT)
+    c.issues += unused_fields(spec, method, how)
+    _check_per_mission(c, spec, method)
+    conflict = mission_steps_conflict(method, spec.simulation.steps, _mission_length(spec))
+    if conflict and "steps" in spec.simulation.model_fields_set:  # else: steps = length
+        c.add("simulation.steps", conflict)
     return c.issues
 
 
@@ -148,13 +163,11 @@ def _mission_length(spec: Spec) -> int:
     return mission.length if mission is not None else spec.horizon
 
 
-def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int,
-                       method: str) -> None:
+def _check_initial_law(c: _Collector, spec: Spec, law: InitialStateLaw, n: int) -> None:
     """``simulation.x0`` as a law: a polytopic set of the right size (its boundedness and
     full dimension are checked where the sampler is built), or a samples file (checked
-    when loaded). mwcc-dp designs its policy for one x₀, so it refuses a law."""
-    if method == "mwcc-dp":
-        c.add("simulation.x0", MWCC_DP_NEEDS_POINT)
+    when loaded). (mwcc-dp, which designs its policy for one x₀, refuses a law: in
+    :func:`method_issues`.)"""
     if law.uniform is None:
         return
     S = law.uniform

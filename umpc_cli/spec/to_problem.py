@@ -294,21 +294,6 @@ def override_distribution(kind: str, D: Distribution | None, W: ConvexSet | None
     return G if kind == "gaussian" else TruncatedGaussian(G, W)
 
 
-def refuse_unused(loaded: LoadedSpec, method: str, how: str = "") -> None:
-    """Exit 2 (:class:`SpecError`) for every spec field ``method`` would ignore
-    (:mod:`umpc_cli.spec.fields`): the spec's own method is checked by the semantic pass,
-    a ``--method`` override here."""
-    from umpc_cli.spec.fields import unused_fields
-
-    issues = unused_fields(loaded.spec, method, how)
-    if method == "mwcc-dp" and isinstance(loaded.spec.simulation.x0, InitialStateLaw):
-        from umpc_cli.core.initial_state import MWCC_DP_NEEDS_POINT
-
-        issues.append(("simulation.x0", MWCC_DP_NEEDS_POINT))  # said with the rest, at once
-    if issues:
-        raise SpecError([loaded.issue(p, msg) for p, msg in issues], loaded.source)
-
-
 def _positive_int(value: int | None, flag: str, minimum: int) -> int | None:
     if value is None:
         return None
