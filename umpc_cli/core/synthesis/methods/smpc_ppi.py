@@ -561,7 +561,9 @@ def design(problem: Problem) -> Design:
                   "trodden_lp_iterations_u": res_u.lp_iterations,
                   "Z_f_iterations": zf.iterations, "Z_f_inequalities": Z_f.n_facets,
                   "decrease_margin": dm, "x0_outside_X_allowed": True}
-    if problem.x0 is not None:
+    if problem.x0 is not None and problem.reference is None:  # with a reference the QP
+        # run is the tracking one (θ, Ω_λ; its stage 0 needs x₀ ∈ Z): the design's
+        # initial-state check solves it at x₀ with the controller that runs
         with timer("V_N0(z0)"):
             checks.append(_x0_check(problem, ocp, X, info))
     R_x, R_u = res_x.R, res_u.R

@@ -275,7 +275,8 @@ def design(problem: Problem) -> Design:
             "chance": chance_block(eps, None, problem.X is not None, problem.U is not None,
                                    chance), "X_f_iterations": xf.iterations,
             "X_f_inequalities": X_f.n_facets, "initial_set": "S = X_f"}
-    if problem.x0 is not None:
+    if problem.x0 is not None and problem.reference is None:  # with a reference: the
+        # tracking QP, solved at x₀ by the design's initial-state check (the controller run)
         checks.append(_x0_check(problem, ocp, info))
     normals = ppi.template_normals(problem.n, 36 if problem.n == 2 else 12 * problem.n,
                                    np.random.default_rng(0))
