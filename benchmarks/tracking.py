@@ -17,7 +17,8 @@ motor of
    same system (issue target: within 2×).
 
 Prints the tracking table (method × example). Run: ``python benchmarks/tracking.py``
-(about 10 minutes on one core at the defaults; ``--runs 1000`` for a quick look).
+(about 10 minutes on one core at the defaults; ``--runs 1000`` for a quick look;
+``--methods tube-tvcs,smpc-ppi`` / ``--examples ex3.1`` for some rows).
 """
 
 from __future__ import annotations
@@ -140,11 +141,21 @@ def main() -> None:
     ap.add_argument("--change-runs", type=int, default=10_000)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--methods", default=",".join(METHODS),
+                    help="comma-separated subset of the methods (default: all seven)")
+    ap.add_argument("--examples", default=",".join(EXAMPLES),
+                    help="comma-separated subset of the examples (default: both)")
     args = ap.parse_args()
+    methods, examples = args.methods.split(","), args.examples.split(",")
+    for given, known, what in ((methods, METHODS, "method"), (examples, EXAMPLES, "example")):
+        unknown = [g for g in given if g not in known]
+        if unknown:
+            ap.error(f"unknown {what}(s) {', '.join(unknown)}; expected some of "
+                     f"{', '.join(known)}")
     rows = []
     with threadpool_limits(1):
-        for name in EXAMPLES:
-            for method in METHODS:
+        for name in examples:
+            for method in methods:
                 rows.append(row(name, method, args))
                 print(f"done: {name} {method}", flush=True)
     print(f"\n{args.runs} runs × {args.steps} steps (settling: 2 % of the step around the "
