@@ -10,8 +10,8 @@ For each method:
    problem is feasible at x̂₀ = x₀, against the full-state design of the same spec (no
    ``measurement``): the shrink is the estimation-error set's price;
 3. design time (least of 3) and the online step (closed-loop wall time per run and step,
-   1000 runs × 50 steps after a warm-up; least of 3) against the full-state design (issue
-   targets: ≤ 3× and ≤ 2×).
+   1000 runs × 50 steps after a warm-up, w and v from the spec's laws; least of 3) against
+   the full-state design (issue targets: ≤ 3× and ≤ 2×).
 
 ``--poles 0.6 0.5`` replaces the default Kalman gain by the gain placing eig(A − LC) there
 (``feedback.L: {poles: [...]}``): a slower observer with a smaller W̄ = L (CE ⊕ V), which
@@ -198,7 +198,11 @@ def main() -> None:
         of, t_of = timed_design(p, output_feedback=True)
         mc = monte_carlo(of, x0, args.runs, args.steps)
         dom_full, dom_of = domain(full, grid), domain(of, grid)
-        s_full, s_of = step_time(full, x0), step_time(of, x0)
+        # the online step under the spec's laws of w AND v (the Monte Carlo above draws v
+        # on its vertices: a worst case that sends x̂ through more of the online law's
+        # regions than the full-state loop, whose w is the spec's, visits)
+        spec_noise = replace(of, problem=replace(of.problem, measurement=meas))
+        s_full, s_of = step_time(full, x0), step_time(spec_noise, x0)
         rows.append((method, mc, dom_full, dom_of, t_full, t_of, s_full, s_of))
         print(f"{method}: done", flush=True)
     gain = "Kalman L" if args.poles is None else f"L placing eig(A − LC) at {args.poles}"
