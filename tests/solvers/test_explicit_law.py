@@ -6,6 +6,7 @@ each way a law can be wrong."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -374,3 +375,45 @@ def test_the_point_index_finds_what_a_scan_finds() -> None:
     assert scan.sum() > 30 and np.array_equal(index.find_many(P), scan)
     assert all(index.find(p) == s for p, s in zip(P[:300], scan[:300], strict=True))
     assert all(index.holds(k, regs[k].centre) for k in range(300))
+
+
+def _vehicle_region_256() -> tuple[tuple[np.ndarray, ...], CriticalRegion]:
+    """Region 256 of the vehicle's law at N = 5 (configs/examples/vehicle_lateral.yaml,
+    tube-tvcs; tests/data/vehicle_n5_regions.npz): active set (18, 64), cond 3.9, whose two
+    multiplier rows have one normal and right-hand sides 8.7e-8 apart."""
+    z = np.load(Path(__file__).resolve().parents[1] / "data" / "vehicle_n5_regions.npz")
+    qp = tuple(z[k] for k in ("H", "F", "G", "h", "G_p"))
+    reg = CriticalRegion(tuple(int(i) for i in z["active"]), z["A"], z["b"], z["D"], z["e"],
+                         z["centre"], float(z["radius"]), z["kind"])
+    return qp, reg
+
+
+def test_a_region_keeping_the_tighter_of_two_parallel_rows_verifies() -> None:
+    """The vehicle's law failed 'region ⊆ critical region' by a multiplier deficit of 7.5e-9
+    (1.5e-7 unscaled) in this region, although the region keeps λ₂ ≥ 0 as a row: HiGHS
+    ended on the parallel row λ₁ ≥ 0, 8.7e-8 looser, and the certified bound used it. The
+    bound now swaps a row for its tightest copy; dropping the λ₂ row (a region reaching
+    past its critical region by that sliver) is still refused."""
+    from umpc_cli.core.verification.explicit_law import LAW_TOL, _exact
+
+    (H, F, G, h, G_p), reg = _vehicle_region_256()
+    _, excess, deficit, _ = _exact(H, F, G, h, G_p, [reg])
+    assert excess[0] <= LAW_TOL and deficit[0] <= 1e-12, (excess, deficit)
+    keep = reg.kind != -2  # the tighter multiplier row
+    wider = dataclasses.replace(reg, A=reg.A[keep], b=reg.b[keep], kind=reg.kind[keep])
+    _, _, deficit, _ = _exact(H, F, G, h, G_p, [wider])
+    assert deficit[0] > LAW_TOL, deficit
+
+
+def test_a_thin_regions_ball_lies_inside_it() -> None:
+    """Region (5, 9, 13, 30) of the vehicle's law at N = 5 (tests/data/vehicle_n5_regions.npz,
+    its rows before reduction) is 4e-9 thin: HiGHS's Chebyshev centre (tolerance 1e-7) lay
+    4.9e-8 outside it, so the verification found that centre in no region ('coverage'
+    failed). The ball returned is inside every row, its radius the least slack."""
+    from umpc_cli.core.solvers.mpqp import _chebyshev
+
+    z = np.load(Path(__file__).resolve().parents[1] / "data" / "vehicle_n5_regions.npz")
+    A, b = z["thin_A"], z["thin_b"]
+    c, r = _chebyshev(A, b)
+    slack = b - A @ c
+    assert 1e-9 < r <= slack.min() + 1e-15, (r, slack.min())

@@ -338,6 +338,7 @@ def solve_lp(
     maximize: bool = False,
     tol: Tolerances = DEFAULT_TOLERANCES,
     presolve: bool = True,
+    feasibility: float | None = None,
 ) -> LPResult:
     """Solve ``min/max cᵀx s.t. A_ub x ≤ b_ub, A_eq x = b_eq, lower ≤ x ≤ upper``.
 
@@ -345,7 +346,8 @@ def solve_lp(
     scipy.sparse's conversions cost more than HiGHS on the small LPs of the explicit
     enumeration). The returned result is checked (see module docstring); callers decide
     what a non-optimal status means. ``presolve=False``: HiGHS without presolve (40 % less
-    time on LPs of a few variables and ~100 rows).
+    time on LPs of a few variables and ~100 rows). ``feasibility``: HiGHS's primal and dual
+    feasibility tolerances (default 1e-7), for LPs whose answer matters below that.
     """
     c = np.asarray(c, dtype=float).ravel()
     n = c.size
@@ -359,6 +361,9 @@ def solve_lp(
                       _bounds(upper, n, _INF), maximize, tol)
         if not presolve:
             lp.h.setOptionValue("presolve", "off")
+        if feasibility is not None:
+            lp.h.setOptionValue("primal_feasibility_tolerance", feasibility)
+            lp.h.setOptionValue("dual_feasibility_tolerance", feasibility)
         return lp.solve()
     Aub, Aeq = _as_csc(A_ub, n), _as_csc(A_eq, n)
     bub = _bounds(b_ub, Aub.shape[0], _INF)
@@ -373,6 +378,9 @@ def solve_lp(
     lp = _HighsLP(c, A, rl, ru, cl, cu, maximize, tol)
     if not presolve:
         lp.h.setOptionValue("presolve", "off")
+    if feasibility is not None:
+        lp.h.setOptionValue("primal_feasibility_tolerance", feasibility)
+        lp.h.setOptionValue("dual_feasibility_tolerance", feasibility)
     return lp.solve()
 
 
@@ -636,7 +644,12 @@ def certified_max(plp: PolytopeLP, A: np.ndarray, b: np.ndarray, y: np.ndarray,
     (``box`` ⊇ region). Two multipliers are tried and the smaller bound kept: HiGHS's own
     duals, and ``λ ≥ 0`` fitted by nonnegative least squares on the rows tight at HiGHS's
     optimum (the residual is then at rounding level, so the bound is tight even where
-    HiGHS's duals are only accurate to its tolerance). HiGHS's primal value is returned
+    HiGHS's duals are only accurate to its tolerance). Each is tried again with every row
+    replaced by its tightest copy (:func:`_tightest_copies`): of two rows with one normal
+    and right-hand sides 1e-7 apart, HiGHS (feasibility tolerance 1e-7) may end on either,
+    and its multiplier on the looser one overstates the bound by that gap (the vehicle's
+    law, region 256: two multiplier rows with one normal, 8.7e-8 apart, read a multiplier
+    deficit of 1.5e-7 where the region keeps it ≥ 0). HiGHS's primal value is returned
     instead only where it is larger and its point lies in the set exactly (then it is a
     lower bound, so the dual bound was below it by rounding alone).
     """
@@ -659,11 +672,39 @@ def certified_max(plp: PolytopeLP, A: np.ndarray, b: np.ndarray, y: np.ndarray,
         box = np.where(res == 0.0, 0.0, box)
         return float(lam @ np.where(finite[rows], b[rows], 0.0) + box.sum())
 
-    all_rows = np.arange(A.shape[0])
-    best = bound(np.maximum(r.row_dual, 0.0), all_rows)
+    copy, ratio = _tightest_copies(A, b)
+
+    def best_of(lam: np.ndarray, rows: np.ndarray) -> float:
+        return min(bound(lam, rows), bound(lam * ratio[rows], copy[rows]))
+
+    best = best_of(np.maximum(r.row_dual, 0.0), np.arange(A.shape[0]))
     tight = np.flatnonzero(finite & (A @ r.x >= b - 1e-7 * (1.0 + np.abs(b))))
     if tight.size:
         lam, _ = nnls(A[tight].T, y)
-        best = min(best, bound(lam, tight))
+        best = min(best, best_of(lam, tight))
     inside = bool(np.all(A[finite] @ r.x <= b[finite]))
     return max(float(r.value), best) if inside else best
+
+
+COPY_TOL = 1e-9
+"""Two rows are copies when their unit normals agree to this (max-norm)."""
+
+
+def _tightest_copies(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each row i of ``{Aθ ≤ b}``: the row j of its copies (unit normals equal to
+    :data:`COPY_TOL`, finite b) with the least ``b_j / |a_j|``, and ``|a_i| / |a_j|``, so
+    that ``λ a_iᵀ ≈ λ (|a_i| / |a_j|) a_jᵀ`` (weak duality holds for any such swap: the
+    normals' difference is charged on the box by :func:`certified_max`)."""
+    norms = np.linalg.norm(A, axis=1)
+    m = A.shape[0]
+    copy = np.arange(m)
+    ok = np.isfinite(b) & (norms > 0.0)
+    if m < 2 or not ok.any():
+        return copy, np.ones(m)
+    idx = np.flatnonzero(ok)
+    U = A[idx] / norms[idx, None]
+    c = b[idx] / norms[idx]
+    same = np.abs(U[:, None, :] - U[None, :, :]).max(axis=2) <= COPY_TOL
+    cand = np.where(same, c[None, :], np.inf)
+    copy[idx] = idx[np.argmin(cand, axis=1)]
+    return copy, norms / np.where(norms[copy] > 0.0, norms[copy], 1.0)

@@ -86,19 +86,38 @@ def _chebyshev(A: np.ndarray, b: np.ndarray, A_eq: np.ndarray | None = None,
                norms: np.ndarray | None = None) -> tuple[np.ndarray, float] | None:
     """Centre and radius of the largest ball in ``{Aθ ≤ b}`` (within ``A_eq θ = b_eq``;
     ``norms`` the rows' norms within that subspace, default their full norms); ``None``
-    if empty."""
+    if empty.
+
+    The radius returned is the centre's least slack (``min (b − Aθ) / norms``), never the
+    LP's value: HiGHS's centre may violate rows by its tolerance (1e-7), which is more
+    than a thin region's radius (the vehicle's law had 9 regions of radius 4e-9 whose
+    centres lay 1e-8 outside them, so the verification found those centres in no region).
+    Where the two differ the LP is solved again with tolerances of :data:`FINE_LP`."""
     n = A.shape[1]
     if norms is None:
         norms = np.linalg.norm(A, axis=1)
     c = np.zeros(n + 1)
     c[-1] = 1.0
     Aeq = None if A_eq is None else np.hstack([A_eq, np.zeros((A_eq.shape[0], 1))])
-    res = solve_lp(c, np.hstack([A, norms[:, None]]), b, Aeq, b_eq,
-                   lower=np.r_[np.full(n, -np.inf), -1.0], upper=np.r_[np.full(n, np.inf), cap],
-                   maximize=True, presolve=False)
-    if res.status is not SolveStatus.OPTIMAL:
-        return None
-    return res.x[:n], float(res.x[n])
+    out = None
+    for feasibility in (None, FINE_LP):
+        res = solve_lp(c, np.hstack([A, norms[:, None]]), b, Aeq, b_eq,
+                       lower=np.r_[np.full(n, -np.inf), -1.0],
+                       upper=np.r_[np.full(n, np.inf), cap], maximize=True, presolve=False,
+                       feasibility=feasibility)
+        if res.status is not SolveStatus.OPTIMAL:
+            return out
+        x, r = res.x[:n], float(res.x[n])
+        far = norms > 1e-12  # a row parallel to the subspace does not bound the ball
+        true = float(np.min((b[far] - A[far] @ x) / norms[far], initial=r))
+        out = (x, min(r, true))
+        if true >= r - 1e-12 * (1.0 + np.abs(x).max()):
+            break
+    return out
+
+
+FINE_LP = 1e-10
+"""HiGHS's feasibility tolerances for a Chebyshev LP whose centre missed its rows."""
 
 
 RAY_BALL = 1e-6
