@@ -353,7 +353,8 @@ def _chebyshev_of(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def test_the_point_index_finds_what_a_scan_finds() -> None:
-    """The stacked, appended and compacted point index equals a region-by-region scan."""
+    """The stacked, appended and compacted point index equals a region-by-region scan,
+    also where most regions have their box (then only those holding θ are tested)."""
     from umpc_cli.core.solvers.mpqp import _Index
 
     rng = np.random.default_rng(3)
@@ -368,7 +369,7 @@ def test_the_point_index_finds_what_a_scan_finds() -> None:
         index.add(reg)
         if k % 7:
             regs[k] = dataclasses.replace(reg, A=A[:6], b=b[:6])
-            index.reduced(k, regs[k])
+            index.reduced(k, regs[k], (c - 0.3, c + 0.3) if k % 3 else None)  # its box
     assert index._rows < sum(26 if k % 7 == 0 else 6 for k in range(300)) * 2  # compacted
     P = rng.uniform(-6, 6, size=(1000, 3))
     scan = np.array([any(np.all(r.A @ p <= r.b) for r in regs) for p in P])

@@ -254,8 +254,8 @@ def _independent(active: tuple[int, ...], G: np.ndarray) -> tuple[int, ...]:
     return tuple(kept)
 
 
-def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = None
-            ) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
+def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = None,
+            bounds: list | None = None) -> tuple[list[int], list[tuple[int, np.ndarray]]]:
     """The rows that define a region and the facets to cross from it.
 
     Returns ``(rows, facets)``: ``rows`` are every row not proven redundant (the region
@@ -264,7 +264,8 @@ def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = Non
     positive size, each with a point in its relative interior.
 
     In 3 or more dimensions, with ``box`` (a box holding the feasible parameter set), the
-    region's vertices (:func:`_hull_facets`) decide most rows and LPs only the rest.
+    region's vertices (:func:`_hull_facets`) decide most rows and LPs only the rest; then a
+    box holding the region (its vertices' bounding box) is appended to ``bounds``.
     """
     A, b = reg.A, reg.b
     if A.shape[1] == 1:  # an interval: the binding lower and upper rows imply the rest
@@ -280,7 +281,7 @@ def _facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray] | None = Non
         if edges is not None:
             return edges
     elif box is not None and reg.radius > HULL_MIN_RADIUS * (1.0 + np.abs(reg.centre).max()):
-        hull = _hull_facets(reg, box)
+        hull = _hull_facets(reg, box, bounds)
         if hull is not None:
             return hull
     return _lp_facets(A, b, _candidates(A, b))
@@ -317,7 +318,8 @@ HULL_FAR = 1e-6
 by the others; rows nearer than that without a facet of their own are decided by LP."""
 
 
-def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
+def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray],
+                 bounds: list | None = None
                  ) -> tuple[list[int], list[tuple[int, np.ndarray]]] | None:
     """:func:`_facets` from the region's vertices (Qhull's halfspace intersection from the
     Chebyshev centre, one call instead of one LP per row).
@@ -350,19 +352,21 @@ def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
             or np.any(bb[-2 * n:] - V @ Ab[-2 * n:].T <= 1e-6 * (1.0 + np.abs(bb[-2 * n:])))):
         return None
     on = slack <= 1e-9 * scale
-    for k in range(len(V)):  # every vertex is where n independent rows meet, or Qhull erred
-        T = A[on[k]]
-        if len(T) < n or np.linalg.matrix_rank(T, tol=1e-9) < n:
-            return None
+    # every vertex is where n independent rows meet, or Qhull erred
+    if np.any(on.sum(axis=1) < n) or np.any(_least_sv(
+            [A[row] for row in on], n - 1) <= 1e-9):
+        return None
     facets, sure = [], set()
     seen = set()
-    for i in np.flatnonzero(on.sum(axis=0) >= n):
-        P = V[on[:, i]]
-        sv = np.linalg.svd(P[1:] - P[0], compute_uv=False)
-        if sv.size < n - 1 or sv[n - 2] <= 1e-9 * (1.0 + np.abs(P).max()):
+    keys = np.round(np.hstack([A, b[:, None]]), 9)
+    cand = np.flatnonzero(on.sum(axis=0) >= n)
+    tight = [V[on[:, i]] for i in cand]
+    width = _least_sv([P[1:] - P[0] for P in tight], n - 2)
+    for i, P, w in zip(cand, tight, width, strict=True):
+        if w <= 1e-9 * (1.0 + np.abs(P).max()):
             continue
         sure.add(int(i))
-        key = tuple(np.round(np.r_[A[i], b[i]], 9))
+        key = tuple(keys[i])
         if key not in seen:  # the same facet written by two rows: cross it once
             seen.add(key)
             facets.append((int(i), P.mean(axis=0)))
@@ -371,8 +375,24 @@ def _hull_facets(reg: CriticalRegion, box: tuple[np.ndarray, np.ndarray]
     if doubt:  # kept whatever the LP says (an LP's tolerance is coarser than these rows')
         _, more = _lp_facets(A, b, [int(i) for i in near], doubt)
         sure.update(doubt)
-        facets += [f for f in more if tuple(np.round(np.r_[A[f[0]], b[f[0]]], 9)) not in seen]
+        facets += [f for f in more if tuple(keys[f[0]]) not in seen]
+    if bounds is not None:  # the vertices' box, widened past their rounding
+        pad = 1e-9 * (1.0 + np.abs(V).max())
+        bounds.append((V.min(axis=0) - pad, V.max(axis=0) + pad))
     return sorted(sure), facets
+
+
+def _least_sv(Ms: list[np.ndarray], k: int) -> np.ndarray:
+    """The (k+1)-th largest singular value of each matrix (0 where it has fewer), by one
+    batched SVD per shape (one call per region instead of one per vertex or row)."""
+    out = np.zeros(len(Ms))
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for j, M in enumerate(Ms):
+        if min(M.shape) > k:
+            groups.setdefault(M.shape, []).append(j)
+    for idx in groups.values():
+        out[idx] = np.linalg.svd(np.stack([Ms[j] for j in idx]), compute_uv=False)[:, k]
+    return out
 
 
 IMPLIED_MARGIN = 1e-7
@@ -493,7 +513,8 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index
             break
         idx = queue.popleft()
         reg = regions[idx]
-        rows, facets = _facets(reg, box)
+        bounds: list = []
+        rows, facets = _facets(reg, box, bounds)
         for i, c in facets:
             a = reg.A[i]
             step = 1e-7 * (1.0 + np.abs(c).max())
@@ -531,7 +552,7 @@ def _explore(mp: MPQP, regions: list[CriticalRegion], known: dict, index: _Index
         kind = None if reg.kind is None else reg.kind[rows]
         regions[idx] = CriticalRegion(reg.active, reg.A[rows], reg.b[rows], reg.D, reg.e,
                                       reg.centre, reg.radius, kind)
-        index.reduced(idx, regions[idx])
+        index.reduced(idx, regions[idx], bounds[0] if bounds else None)
         if stopped:
             break
     counts[:] = [neighbours, boundary, unresolved]
@@ -585,7 +606,8 @@ class _Index:
     """Point location over the regions found so far: every region's rows stacked in one
     array, appended as regions are found (amortized O(1)), rebuilt from the regions'
     reduced rows when they are less than half of it (a region's reduced rows describe the
-    same set, so the stacked rows are never stale)."""
+    same set, so the stacked rows are never stale). A region whose bounding box is known
+    (:func:`_hull_facets`) is tested by :meth:`find` only where θ lies in that box."""
 
     def __init__(self, n: int) -> None:
         self._A = np.empty((256, n))
@@ -595,15 +617,25 @@ class _Index:
         self._n = 0
         self._blocks: list[tuple[np.ndarray, np.ndarray]] = []
         self._reduced_rows = 0
+        self._lo = np.full((256, n), -np.inf)
+        self._hi = np.full((256, n), np.inf)
 
     def add(self, reg: CriticalRegion) -> None:
         """Index a new region."""
+        k = len(self._blocks)
+        if k == self._lo.shape[0]:
+            self._lo = np.vstack([self._lo, np.full_like(self._lo, -np.inf)])
+            self._hi = np.vstack([self._hi, np.full_like(self._hi, np.inf)])
         self._blocks.append((reg.A, reg.b))
         self._reduced_rows += reg.A.shape[0]
         self._append(reg.A, reg.b)
 
-    def reduced(self, k: int, reg: CriticalRegion) -> None:
-        """Region k's rows were reduced (the same set); compact when worthwhile."""
+    def reduced(self, k: int, reg: CriticalRegion,
+                bounds: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """Region k's rows were reduced (the same set; ``bounds`` a box holding it, if
+        known); compact when worthwhile."""
+        if bounds is not None:
+            self._lo[k], self._hi[k] = bounds
         self._reduced_rows += reg.A.shape[0] - self._blocks[k][0].shape[0]
         self._blocks[k] = (reg.A, reg.b)
         if self._reduced_rows < self._rows // 2:
@@ -645,8 +677,22 @@ class _Index:
         return out
 
     def find(self, theta: np.ndarray) -> bool:
-        """Whether some region contains θ."""
+        """Whether some region contains θ (first the regions whose box holds θ, each by its
+        own rows, when they are few; else every region's rows at once)."""
         if not self._rows:
             return False
+        m = len(self._blocks)
+        near = np.flatnonzero(np.all((self._lo[:m] <= theta) & (theta <= self._hi[:m]),
+                                     axis=1))
+        if near.size < m // 2:  # the stacked rows of those regions only
+            if not near.size:
+                return False
+            ends = np.r_[self._starts[1:self._n], self._rows][near]
+            lengths = ends - self._starts[near]
+            first = np.r_[0, np.cumsum(lengths)[:-1]]
+            rows = np.arange(int(lengths.sum())) + np.repeat(self._starts[near] - first,
+                                                              lengths)
+            v = self._A[rows] @ theta - self._b[rows]
+            return bool(np.any(np.maximum.reduceat(v, first) <= 0.0))
         v = self._A[:self._rows] @ theta - self._b[:self._rows]
         return bool(np.any(np.maximum.reduceat(v, self._starts[:self._n]) <= 0.0))
