@@ -79,10 +79,13 @@ def _estimator_context(qp: ExportedQP, ctx: dict) -> None:
 
 def implicit_sources(qp: ExportedQP, ldp: DenseLDP, max_iterations: int,
                      certificate: str, method: str, design_sha256: str,
-                     spec_name: str) -> dict[str, str]:
+                     spec_name: str, target: tuple[DenseLDP, int, str] | None = None
+                     ) -> dict[str, str]:
     """The text of ``umpc_controller.h`` and ``umpc_controller.c`` of the implicit law;
-    ``certificate`` says where ``UMPC_MAX_ITERATIONS`` comes from."""
+    ``certificate`` says where ``UMPC_MAX_ITERATIONS`` comes from; ``target`` (tracking
+    designs): the target QP's LDP, its iteration limit and where that comes from."""
     nz = 0 if qp.memory is None else qp.memory.M_d.shape[0]
+    nt = 0 if qp.target is None else qp.target.n_t
     nd, nc, npar = ldp.n_d, ldp.n_c, qp.n_p
     state_doubles = 3 * nd + 6 * (nd + 1) + (nd + 1) * (nd + 2) // 2 + 3 * max(nc, 1) + nz
     ctx = {
@@ -91,7 +94,7 @@ def implicit_sources(qp: ExportedQP, ldp: DenseLDP, max_iterations: int,
         "daqp_version": DAQP_VERSION,
         "parameter": qp.parameter[0] if len(qp.parameter) == 1 else f"({', '.join(qp.parameter)})",
         "definition": qp.definition, "fallback": qp.fallback,
-        "nx": npar - nz, "nu": qp.U.shape[0], "np": npar, "nz": nz, "nd": nd, "nc": nc,
+        "nx": npar - nz - nt, "nu": qp.U.shape[0], "np": npar, "nz": nz, "nd": nd, "nc": nc,
         "ng": qp.G.shape[0], "nzr": int(ldp.zero_rows.size),
         "max_iterations": int(max_iterations), "certificate_comment": certificate,
         "state_bytes": 8 * state_doubles + 4 * (2 * nd + max(nc, 1)),
@@ -103,6 +106,25 @@ def implicit_sources(qp: ExportedQP, ldp: DenseLDP, max_iterations: int,
         "box": qp.input_box is not None, "plan": qp.plan is not None,
     }
     _estimator_context(qp, ctx)
+    ctx["tracking"] = qp.target is not None
+    ctx["r_rule"] = "r must be NULL (UMPC_NR = 0)"
+    if qp.target is not None:
+        if target is None:
+            raise ValueError("a tracking design's C step needs its target QP's LDP")
+        tl, limit, comment = target
+        t = qp.target
+        if np.any(tl.zero_g < 0):  # rows of Θ that are 0 (to rounding) hold: b_Θ > 0
+            raise ValueError("the target QP has a zero row that fails")
+        ctx.update(nr=t.n_r, nt=t.n_t, ntc=tl.n_c, nth=t.Theta_A.shape[0],
+                   target_max_iterations=int(limit), target_comment=comment,
+                   t_Rinv=_numbers(tl.packed_Rinv()),
+                   t_M=_numbers(tl.M), t_scaling=_numbers(tl.scaling), t_c0=_numbers(tl.c0),
+                   t_Cp=_numbers(tl.C_p), t_v0=_numbers(tl.v0), t_Vp=_numbers(tl.V_p),
+                   Theta_A=_numbers(t.Theta_A), Theta_b=_numbers(t.Theta_b),
+                   r_rule="r is the setpoint (UMPC_NR values, required); its target theta_r "
+                          "is computed when r changes")
+        ctx["state_bytes"] += 8 * (t.n_r + t.n_t * 7 + 6 + (t.n_t + 1) * (t.n_t + 2) // 2
+                                   + 3 * tl.n_c) + 4 * (t.n_t + 1 + tl.n_c + 2)
     if ldp.zero_rows.size:
         ctx.update(zg=_numbers(qp.g[ldp.zero_rows]), zE=_numbers(qp.E[ldp.zero_rows]))
     if qp.input_box is not None:

@@ -29,6 +29,7 @@ from umpc_cli.core.controllers.export import (
     NO_STATIONARY_LAW,
     ExplicitLaw,
     ExportedQP,
+    TargetQP,
     explicit_law,
     export_qp,
 )
@@ -271,6 +272,11 @@ def start_parameters(design: Design, qp: ExportedQP, ldp: DenseLDP) -> np.ndarra
         return np.zeros((0, qp.n_p))
     X = np.atleast_2d(initial_states(law, 0, 0, START_SAMPLES))
     P = X if qp.memory is None else np.hstack([X, X])
+    ref = design.problem.reference
+    if qp.target is not None and ref is not None:  # with the target of each setpoint given
+        tr = design.data["tracking"]
+        thetas = [tr.target(r).theta for r in [ref.r] + [v for _, v in ref.schedule]]
+        P = np.vstack([np.hstack([P, np.broadcast_to(t, (len(P), t.size))]) for t in thetas])
     if P.shape[1] != qp.n_p:
         return np.zeros((0, qp.n_p))
     ok = [ldp.parameter_ok(p) and dual_active_set(ldp, ldp.rhs(p))[0] == "optimal"
@@ -285,13 +291,64 @@ def implicit_law(qp: ExportedQP, certify_seconds: float, samples: int = CERTIFY_
     parameters, rows) are counted with the sampled ones (:func:`start_parameters`)."""
     ldp = dense_ldp(qp)
     cols = qp.qp_columns()
-    theta = feasible_parameters(qp.G, qp.g, qp.E[:, cols], samples, np.random.default_rng(0))
+    G, g, E = parameter_set(qp)
+    theta = feasible_parameters(G, g, E[:, cols], samples, np.random.default_rng(0))
     P = np.zeros((len(theta), qp.n_p))
     P[:, cols] = theta
     if starts is not None and len(starts):
         P = np.vstack([P, starts])
-    cert = certify_iterations(ldp, cols, qp.G, qp.g, qp.E, P, max_seconds=certify_seconds)
+    cert = certify_iterations(ldp, cols, G, g, E, P, max_seconds=certify_seconds)
     return ldp, cert
+
+
+def parameter_set(qp: ExportedQP) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(G, g, E)`` of the parameters the certificate is over, ``{p : ∃d, G d ≤ g + E p}``:
+    the QP's feasible set, and with a reference ``θ_r ∈ Θ_λ`` (every target lies in the
+    λ-admissible set, which bounds the θ_r the QP meets; the QP's rows do not involve θ_r)."""
+    if qp.target is None:
+        return qp.G, qp.g, qp.E
+    t = qp.target
+    rows = t.Theta_A.shape[0]
+    E_t = np.zeros((rows, qp.n_p))
+    E_t[:, qp.n_p - t.n_t:] = -t.Theta_A
+    return (np.vstack([qp.G, np.zeros((rows, qp.n_d))]), np.concatenate([qp.g, t.Theta_b]),
+            np.vstack([qp.E, E_t]))
+
+
+def setpoint_box(t: TargetQP) -> tuple[np.ndarray, np.ndarray]:
+    """The setpoints the target QP's certificate is over: the bounding box of the admissible
+    steady outputs ``N Θ_λ``, widened by its width on each side (so inadmissible setpoints
+    up to one width beyond are covered)."""
+    from umpc_cli.core.sets.lp import solve_lp
+
+    lo, hi = np.zeros(t.n_r), np.zeros(t.n_r)
+    for i in range(t.n_r):
+        for sign, out in ((1.0, lo), (-1.0, hi)):
+            res = solve_lp(sign * t.N[i], t.Theta_A, t.Theta_b)
+            if not res.ok:
+                raise NumericalError("export: the admissible targets Θ_λ are unbounded, so the "
+                                     "target QP's iterations cannot be certified on a box")
+            out[i] = float(t.N[i] @ res.x)
+    width = hi - lo
+    return lo - width, hi + width
+
+
+def target_law(t: TargetQP, certify_seconds: float, samples: int = CERTIFY_SAMPLES
+               ) -> tuple[DenseLDP, IterationCertificate, tuple[np.ndarray, np.ndarray]]:
+    """DAQP's LDP of the target QP (parameter r) and its iteration certificate over the
+    setpoints of :func:`setpoint_box`."""
+    ldp = dense_ldp(t)
+    lo, hi = setpoint_box(t)
+    nr, rows = t.n_r, t.Theta_A.shape[0]
+    G = np.vstack([t.G, np.zeros((2 * nr, t.n_t))])
+    g = np.concatenate([t.g, hi, -lo])
+    E = np.vstack([t.E, -np.eye(nr), np.eye(nr)])
+    cols = np.arange(nr)
+    R = feasible_parameters(G, g, E, samples, np.random.default_rng(1))
+    R = np.vstack([R, lo, hi, 0.5 * (lo + hi)])
+    del rows
+    cert = certify_iterations(ldp, cols, G, g, E, R, max_seconds=certify_seconds)
+    return ldp, cert, (lo, hi)
 
 
 def export_design(design: Design, sha: str, target: Path, fmt: str, *,
@@ -311,7 +368,12 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
                               f"'{bad.name}' ({bad.detail})", check=bad.name)
     qp = export_qp(design)
     ex, en, omitted, ver = None, None, None, None
-    if law != "implicit":
+    if qp.target is not None and law != "implicit":
+        omitted = ("explicit law not exported: with a reference the step first solves the "
+                   "target QP θ_r(r), and the law is one on p = (x, θ_r) "
+                   f"({qp.n_p} parameters); an explicit form of the two is not implemented "
+                   "for tracking designs; the QP is exported alone")
+    elif law != "implicit":
         ex, en, omitted, ver = enumerate_law(qp, max_regions, max_seconds,
                                              refuse=law == "explicit")
     if law == "explicit" and ex is None and fmt == "c":
@@ -320,19 +382,24 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
         raise NegativeResultError(
             f"--format c --law explicit: nothing written (no explicit law): {why}; "
             "--law implicit (or auto) exports the QP with its solver instead")
-    implicit = None
+    implicit, setpoint = None, None
     if law == "implicit" or (law == "auto" and ex is None):
         implicit = implicit_law(qp, certify_seconds,
                                 starts=start_parameters(design, qp, dense_ldp(qp)))
+        if qp.target is not None:
+            setpoint = target_law(qp.target, certify_seconds)
         if omitted:
             omitted = omitted.replace("the QP is exported alone",
                                       "the implicit law (QP and solver) is exported instead")
     cdoc = controller_document(design, sha, qp=qp, law=ex, enumeration=en, omitted=omitted,
                                verification=ver, implicit=None if implicit is None
-                               else implicit_doc(qp, *implicit))
+                               else implicit_doc(qp, *implicit, target=setpoint))
     run = ExportRun(design, cdoc)
     if omitted:
         run.notes.append(omitted)
+    if setpoint is not None and setpoint[1].method == "empirical":
+        run.notes.append(f"the target QP's iteration count is not certified "
+                         f"({setpoint[1].reason}); its limit is {setpoint[1].limit}")
     if implicit is not None and implicit[1].method == "empirical":
         run.notes.append(f"DAQP's iteration count is not certified ({implicit[1].reason}); "
                          f"the C step's limit is {implicit[1].limit}, twice the largest count "
@@ -344,8 +411,11 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
 
         if implicit is not None:
             ldp, cert = implicit
+            tgt = None if setpoint is None else (
+                setpoint[0], setpoint[1].limit,
+                certificate_comment(setpoint[1], "the target QP's", target_set(setpoint[2])))
             files.update(cc.implicit_sources(qp, ldp, cert.limit, certificate_comment(cert),
-                                             design.method, sha, design.problem.name))
+                                             design.method, sha, design.problem.name, tgt))
             files.update(cc.daqp_sources())
         else:
             files.update(cc.c_sources(qp, ex, design.method, sha, design.problem.name))
@@ -353,13 +423,20 @@ def export_design(design: Design, sha: str, target: Path, fmt: str, *,
     return run
 
 
-def certificate_comment(cert: IterationCertificate) -> str:
-    """What ``UMPC_MAX_ITERATIONS`` is, for the C header."""
+def target_set(box: tuple[np.ndarray, np.ndarray]) -> str:
+    """The setpoints the target QP's certificate is over, in words."""
+    lo, hi = (", ".join(f"{v:.6g}" for v in b) for b in box)
+    return f"the setpoints r in the box [{lo}] .. [{hi}]"
+
+
+def certificate_comment(cert: IterationCertificate, what: str = "DAQP's",
+                        where: str = "the feasible parameter set") -> str:
+    """What ``UMPC_MAX_ITERATIONS`` (or the target QP's limit) is, for the C header."""
     if cert.method == "exact":
-        return (f"certified worst case of DAQP's iterations over the feasible parameter set "
+        return (f"certified worst case of {what} iterations over {where} "
                 f"(exact: partition along the iterations, {cert.leaves} leaves)")
     if cert.method == "bound":
-        return ("certified upper bound of DAQP's iterations over the feasible parameter set "
+        return (f"certified upper bound of {what} iterations over {where} "
                 "(partition along the iterations, every blocking candidate followed)")
     return (f"NOT certified ({cert.reason}): twice the largest iteration count "
             f"({cert.empirical_max}) met at {cert.samples} feasible parameters (samples and "
@@ -367,11 +444,25 @@ def certificate_comment(cert: IterationCertificate) -> str:
             "DAQP stops there (fallback)")
 
 
-def implicit_doc(qp: ExportedQP, ldp: DenseLDP, cert: IterationCertificate) -> dict[str, Any]:
-    """The ``implicit`` block of controller.json."""
+def implicit_doc(qp: ExportedQP, ldp: DenseLDP, cert: IterationCertificate,
+                 target: tuple[DenseLDP, IterationCertificate, tuple[np.ndarray, np.ndarray]]
+                 | None = None) -> dict[str, Any]:
+    """The ``implicit`` block of controller.json (with a reference: the target QP's
+    solver rows and certificate under ``target``)."""
     from umpc_cli.artifacts.controller_code import DAQP_PRIMAL_TOL, DAQP_VERSION
 
-    return {"solver": f"DAQP {DAQP_VERSION} (dual active-set, daqp_ldp; MIT licence)",
+    extra: dict[str, Any] = {}
+    if target is not None:
+        tl, tc, (lo, hi) = target
+        extra["parameter_set"] = ("the feasible set of the QP in (x, z) and θ_r in Θ_λ "
+                                  "(every target lies in Θ_λ)")
+        extra["target"] = {"qp_size": {"variables": tl.n_d, "inequalities": tl.n_c},
+                           "setpoint_box": {"lower": lo, "upper": hi},
+                           "certificate_over": target_set((lo, hi)) + ": the bounding box "
+                           "of the admissible steady outputs N Θ_λ widened by its width on "
+                           "each side; outside it the count is not certified",
+                           "certificate": tc.as_dict()}
+    return {**extra, "solver": f"DAQP {DAQP_VERSION} (dual active-set, daqp_ldp; MIT licence)",
             "qp_size": {"variables": ldp.n_d, "inequalities": int(qp.G.shape[0]),
                         "solver_rows": ldp.n_c, "parameter_rows": int(ldp.zero_rows.size)},
             "start": "empty working set at every step",

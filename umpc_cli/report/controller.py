@@ -106,6 +106,17 @@ def controller_document(design: Design, design_sha256: str, *, qp: ExportedQP | 
                           "update": "z+ = M_d d + M_p p (explicit: z+ = Dz p + ez per region)"}
     if qp.estimator is not None:
         doc["estimator"] = estimator_doc(design, qp)
+    if qp.target is not None:
+        t = qp.target
+        doc["tracking"] = {
+            "N": t.N, "Theta": {"A": t.Theta_A, "b": t.Theta_b}, "tie_break": t.tie_break,
+            "n_r": t.n_r, "n_theta": t.n_t,
+            "target": "θ_r(r) = argmin ‖N θ − r‖² + tie_break ‖θ‖² s.t. Θ.A θ ≤ Θ.b (exact "
+                      "on its active set), then scaled by min_i b_i / (a_iᵀθ) over a_iᵀθ > 0 "
+                      "where a row is exceeded by rounding; computed when r changes",
+            "parameter": "the last n_theta entries of p are θ_r; they enter F only (the QP's "
+                         "constraints do not depend on r)",
+            "target_qp": {"H": t.H, "F": t.F, "G": t.G, "g": t.g}}
     if law is not None and enumeration is not None:
         doc["explicit"] = explicit_doc(law, enumeration, verification)
     else:

@@ -82,6 +82,54 @@ def estimator_of(design: Design) -> Estimator | None:
 
 
 @dataclass(frozen=True, eq=False)
+class TargetQP:
+    """The target calculation of MPC for tracking (:func:`umpc_cli.core.synthesis.tracking.
+    target`), the step's first QP: ``θ_r(r) = argmin ‖N θ − r‖² + τ‖θ‖² s.t. Θ θ ≤ b_Θ``
+    (exact on its active set), then, where rounding leaves a row of Θ exceeded, scaled by
+    ``min_i b_i / (a_iᵀθ)`` over the rows with ``a_iᵀθ > 0``. As a parametric QP in r:
+    ``H = 2(NᵀN + τI)``, ``F = −2Nᵀ``, ``G = Θ``, ``g = b_Θ``, no r in the constraints."""
+
+    N: np.ndarray
+    Theta_A: np.ndarray
+    Theta_b: np.ndarray
+    tie_break: float
+
+    @property
+    def H(self) -> np.ndarray:
+        return 2.0 * (self.N.T @ self.N + self.tie_break * np.eye(self.N.shape[1]))
+
+    @property
+    def F(self) -> np.ndarray:
+        return -2.0 * self.N.T
+
+    @property
+    def f(self) -> np.ndarray:
+        return np.zeros(self.N.shape[1])
+
+    @property
+    def G(self) -> np.ndarray:
+        return self.Theta_A
+
+    @property
+    def g(self) -> np.ndarray:
+        return self.Theta_b
+
+    @property
+    def E(self) -> np.ndarray:
+        return np.zeros((self.Theta_A.shape[0], self.N.shape[0]))
+
+    @property
+    def n_r(self) -> int:
+        """Size of the setpoint r."""
+        return self.N.shape[0]
+
+    @property
+    def n_t(self) -> int:
+        """Size of θ."""
+        return self.N.shape[1]
+
+
+@dataclass(frozen=True, eq=False)
 class ExportedQP:
     """The parametric QP of one controller (module docstring) and what p means.
 
@@ -115,6 +163,9 @@ class ExportedQP:
     estimator: Estimator | None = None
     """Output feedback: the law reads the estimate x̂ in place of x (p's block ``x``), and
     the step keeps x̂ and reads y."""
+    target: TargetQP | None = None
+    """MPC for tracking: p ends with θ_r, the target of the setpoint r in force, which the
+    step computes from r with this QP."""
 
     @property
     def n_p(self) -> int:
@@ -176,17 +227,19 @@ def export_qp(design: Design) -> ExportedQP:
     BadInputError
         For a method without a stationary parametric law (the message says why).
     """
-    if "tracking" in design.data:
-        raise BadInputError(
-            f"export: {design.method} with a reference (MPC for tracking) is not exported: "
-            "its QP's parameter is (x, θ_r), θ_r the target of the setpoint r — itself the "
-            "solution of the target QP (core/synthesis/tracking.py) — so no law u(x, r) of "
-            "the exported form exists; design without reference to export the regulator")
     try:
         fn = _EXPORTS[design.method]
     except KeyError:
         why = NO_STATIONARY_LAW.get(design.method, f"no exporter for {design.method!r}")
         raise BadInputError(f"export: {why}") from None
+    if "offset_free" in design.data:
+        raise BadInputError(
+            f"export: {design.method} with offset-free action (feedback.offset_free) is not "
+            "exported: its step moves the state, the setpoint and the constraints by the "
+            "estimated disturbance d̂ of an augmented observer, which the exported step does "
+            "not carry; design without offset_free to export")
+    if "tracking" in design.data:
+        fn = tracking_export
     return dataclasses.replace(fn(design), input_box=input_box(design.problem.U),
                                estimator=estimator_of(design))
 
@@ -292,6 +345,45 @@ def nominal_ocp(design: Design) -> ExportedQP:
                                   np.hstack([zeros((n, n)), A + B @ design.K_f])),
         plan=PlanShift(Mv[N * n:nz], np.hstack([zeros((n, n)), Mz[N * n:nz]]), design.K_f,
                        A + B @ design.K_f))
+
+
+def tracking_export(design: Design) -> ExportedQP:
+    """MPC for tracking (:mod:`umpc_cli.core.controllers.tracking`): the QP in
+    ``d = (z₀, c, θ)`` (free start) or ``(c, θ)`` (``z₀ = x``, or the stored nominal z for
+    tube-mayne-langson and smpc-ppi), ``p = (x, θ_r)`` or ``(x, z, θ_r)``; θ_r enters the
+    linear term only (the feasible set does not depend on r), ``u = c₀ + K x``."""
+    from umpc_cli.core.controllers.tracking import MayneLangsonTracking, TrackingController
+    from umpc_cli.core.synthesis.tracking import TIE_BREAK
+
+    ctrl = _parametric(design)
+    if not isinstance(ctrl, TrackingController):
+        raise NumericalError(f"export: the {design.method} controller is not MPC for tracking")
+    qp, prob, tr = ctrl.qp, design.problem, design.data["tracking"]
+    n, m, nd, nt = prob.n, prob.m, qp.H.shape[0], tr.ss.dim
+    target = TargetQP(tr.ss.N, tr.Theta.A, tr.Theta.b, TIE_BREAK)
+    U = _selector(m, nd, n if ctrl.free_start else 0)
+    zero = np.zeros
+    K_t = np.hstack([design.K, zero((m, nt))])
+    if not isinstance(ctrl, MayneLangsonTracking):
+        start = "free z₀ (x − z₀ in the tube's set)" if ctrl.free_start else "z₀ = x"
+        return ExportedQP(
+            design.method, qp.H, qp.F, zero(nd), qp.G, qp.h, -qp.G_p, U, K_t, zero(m),
+            ("x", "θ_r"),
+            f"p = (x, θ_r): the measured state x ({start}) and θ_r, the target of the setpoint "
+            "r in force (the step's target QP)", "u = K x where the QP is infeasible", K_t,
+            target=target)
+    A_K = prob.A + prob.B @ design.K
+    zx, zt = zero((nd, n)), zero((qp.G.shape[0], n))
+    V = np.hstack([design.K, zero((m, n + nt))])
+    return ExportedQP(
+        design.method, qp.H, np.hstack([zx, qp.F]), zero(nd), qp.G, qp.h,
+        np.hstack([zt, -qp.G_p]), U, V, zero(m), ("x", "z", "θ_r"),
+        "p = (x, z, θ_r): the measured state x, the stored nominal z (z₀ = x₀, then "
+        "z⁺ = A_K z + B c₀) and θ_r, the target of the setpoint r in force (the step's "
+        "target QP)", "u = K x, nominal kept, where the QP is infeasible", V,
+        NominalMemory(prob.B @ U, np.hstack([zero((n, n)), A_K, zero((n, nt))]),
+                      np.hstack([zero((n, n)), np.eye(n), zero((n, nt))])),
+        target=target)
 
 
 # --- the explicit law on p, and its reference evaluator ---------------------------------
@@ -455,6 +547,9 @@ class ReferenceController:
 def from_document(doc: dict) -> tuple[ExportedQP, ExplicitLaw | None]:
     """The exported QP and explicit law of a ``controller.json`` document (already read
     and validated), for the reference evaluator."""
+    if doc.get("tracking"):
+        raise ValueError("controller.json of a tracking design: its reference evaluator (the "
+                         "target QP before the law) is the exported C step only")
     a = {k: np.asarray(v, dtype=float) for k, v in doc["qp"].items()}
     mem = None
     if doc.get("nominal"):

@@ -114,6 +114,32 @@ class Target:
                 "distance": self.distance, "margin": self.margin}
 
 
+POLISH_TOL = 1e-7
+"""Rows of Θ within ``1e-7 (1 + |b|)`` of equality at the solver's answer are its active set."""
+
+
+def polished(H: np.ndarray, g: np.ndarray, Theta: HPolytope, x: np.ndarray) -> np.ndarray:
+    """The exact optimum of ``min ½θᵀHθ + gᵀθ s.t. θ ∈ Θ`` on the active set of the
+    solver's answer x: the KKT system of the rows active at x solved directly, so that the
+    target is a function of r to rounding, not of the solver's last digits (the exported C
+    step computes the same optimum with DAQP, whose answer is exact on its final working
+    set). x itself where that system is singular or its solution is not optimal (a
+    multiplier below −1e-9, a row exceeded by more than 1e-9 (1 + |b|))."""
+    A, b = Theta.A, Theta.b
+    W = np.flatnonzero(b - A @ x <= POLISH_TOL * (1.0 + np.abs(b)))
+    n, k = x.size, W.size
+    K = np.block([[H, A[W].T], [A[W], np.zeros((k, k))]])
+    try:
+        sol = np.linalg.solve(K, np.concatenate([-g, b[W]]))
+    except np.linalg.LinAlgError:
+        return x
+    theta, lam = sol[:n], sol[n:]
+    if not np.all(np.isfinite(sol)) or (k and lam.min() < -1e-9) or np.max(
+            A @ theta - b - 1e-9 * (1.0 + np.abs(b)), initial=-np.inf) > 0:
+        return x
+    return theta
+
+
 def target(ss: SteadyStates, Theta: HPolytope, r: np.ndarray, tol=None) -> Target:  # noqa: ANN001
     """The admissible steady state closest to r: ``min ‖N θ − r‖² + τ‖θ‖²`` over ``θ ∈ Θ``.
 
@@ -135,7 +161,7 @@ def target(ss: SteadyStates, Theta: HPolytope, r: np.ndarray, tol=None) -> Targe
     res = qp.solve(g, np.zeros(0), np.full(Theta.n_facets, -np.inf), Theta.b)
     if not res.ok:
         raise SolverError(f"target calculation: the QP returned {res.status.value}")
-    theta = np.asarray(res.x, dtype=float)
+    theta = polished(H, g, Theta, np.asarray(res.x, dtype=float))
     excess = Theta.A @ theta - Theta.b
     if excess.max() > 0:  # b > 0: θ·min_i b_i/(a_iᵀθ) satisfies every row
         lhs = Theta.A @ theta
