@@ -726,3 +726,30 @@ def test_symmetric_3d_iteration_answers_mirrors_without_lps(monkeypatch) -> None
     res2 = max_rpi(A_K, HPolytope(H2, h2), W)
     assert res2.set.n_facets == res.set.n_facets
     assert with_mirrors < count[0]
+
+
+def test_support_bounds_hold_whatever_lp_gives_the_multipliers() -> None:
+    """support_bounds over a 3-D polytope: on the polytope's own LP (its rows scaled by 2,
+    as an iteration's LP holds them) the bounds equal the support within 1e-9; on an LP of
+    another polytope (wrong multipliers) they are still upper bounds (weak duality over Ω's
+    own rows), or a fresh LP's where those duals do not map onto Ω's facets."""
+    from umpc_cli.core.sets.invariant import support_bounds
+    from umpc_cli.core.sets.lp import PolytopeLP
+
+    S = np.vstack([np.eye(3), [[1.0, 1.0, 1.0]], [[1.0, -2.0, 0.5]]])
+    Omega = HPolytope(np.vstack([S, -S]), np.array([1.0, 1, 1, 1.2, 1.5, 0.8, 1, 0.9, 1.1, 1]))
+    box = (-np.ones(3) - 1e-9, np.ones(3) + 1e-9)
+    Y = _sphere_directions(40, seed=4)
+    exact = Omega.support(Y)
+    own = support_bounds(Omega, Y, box=box, lp=PolytopeLP(2 * Omega.A, 2 * Omega.b))
+    assert np.all(own >= exact - 1e-12) and np.all(own <= exact + 1e-9)
+    other = PolytopeLP(np.vstack([S, -S]), np.ones(10))  # another polytope's multipliers
+    wrong = support_bounds(Omega, Y, box=box, lp=other)
+    assert np.all(wrong >= exact - 1e-12)
+    # an LP with a row Ω does not have (its duals cannot be mapped): a fresh LP, as tight
+    cut = PolytopeLP(np.vstack([Omega.A, [[1.0, 1.0, 0.0]]]), np.append(Omega.b, 0.1))
+    tight = support_bounds(Omega, Y, box=box, lp=cut)
+    assert np.all(tight >= exact - 1e-12) and np.all(tight <= exact + 1e-9)
+    # the facet directions need no LP at all, with or without one
+    facets = support_bounds(Omega, Omega.A, box=box)
+    np.testing.assert_allclose(facets, Omega.b, atol=1e-12)

@@ -45,6 +45,7 @@ class InvariantSetResult:
     tightened: float = 0.0
     hints: Hints | None = None  # the iteration's multipliers, for certify_rpi (then dropped)
     box: tuple[np.ndarray, np.ndarray] | None = None  # [lo, up] ⊇ X_0 (HiGHS's values)
+    row_bounds: np.ndarray | None = None  # certified h(set, y) of max_rpi's bound_rows
 
 
 def max_rpi(
@@ -59,6 +60,7 @@ def max_rpi(
     max_facets: int | None = None,
     max_rows: int | None = None,
     fixed: np.ndarray | None = None,
+    bound_rows: np.ndarray | None = None,
 ) -> InvariantSetResult:
     """Maximal RPI set of ``x⁺ = A_K x + w`` in ``X_0`` (Assumption 3.3; Kolmanovsky–Gilbert).
 
@@ -86,6 +88,8 @@ def max_rpi(
     (``a A_K = a`` in floating point and ``h(W, a) = 0``, as the steady-state rows of the
     invariant set for tracking), never iterated (δ would tighten them at every step and
     the iteration would never stop); their margin is 0 by that identity (:func:`certify_rpi`).
+    ``bound_rows``: rows ``y`` whose support over the set is wanted, certified
+    (``row_bounds``: :func:`support_bounds`, on the iteration's own LP).
 
     Raises
     ------
@@ -105,7 +109,12 @@ def max_rpi(
         run = _iterate(A_K, X0, W, max_iter, tol, name, delta, progress, max_rows,
                        tighten=True, fixed=fixed)
         cert = certify_rpi(A_K, run.set, W, hints=run.hints)
-    return replace(run, certificate=cert, hints=None)
+    bounds = None
+    if bound_rows is not None:
+        h = run.hints
+        bounds = support_bounds(run.set, np.atleast_2d(bound_rows), box=_padded(h.box),
+                                lp=h.lp)
+    return replace(run, certificate=cert, hints=None, row_bounds=bounds)
 
 
 @dataclass(frozen=True, slots=True)
@@ -121,6 +130,7 @@ class Hints:
     rows: np.ndarray
     box: tuple[np.ndarray, np.ndarray] | None
     duals: dict[int, tuple[np.ndarray, np.ndarray]]
+    lp: PolytopeLP | None = None  # the iteration's LP, its finite rows the set's (scaled)
 
 
 def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
@@ -173,8 +183,8 @@ def _iterate(A_K: np.ndarray, X0: HPolytope, W: ConvexSet | None, max_iter: int,
         new = np.flatnonzero(~implied)
         if not new.size:
             P = remove_redundancy(HPolytope(np.vstack(kept_A), np.concatenate(kept_b)), tol,
-                                  rays=np.vstack(found) if found else None)
-            hints = Hints(np.vstack(kept_A), box, duals)
+                                  rays=np.vstack(found) if found else None, lp=lp)
+            hints = Hints(np.vstack(kept_A), box, duals, lp)
             return InvariantSetResult(P, j, tightened=delta if tighten else 0.0, hints=hints,
                                       box=box)
         lp.add_rows(rows[new], rhs[new])
@@ -561,16 +571,83 @@ def certify_rpi(A_K: np.ndarray, Omega: HPolytope, W: ConvexSet | None, *,
     reach = np.where(own, Omega.b, np.inf)
     box = None
     if hints is not None and hints.box is not None and m:
-        lo, up = hints.box
-        pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
-        box = (lo - pad, up + pad)
+        box = _padded(hints.box)
         reach = np.where(own, reach, _hinted_reach(Y, Omega, hints, box))
     scale = max(1.0, float(np.abs(Omega.b).max(initial=0.0)))
     weak = np.flatnonzero((Omega.b - reach - dist < _ROOM * scale) & ~own)
     if weak.size:
-        lp = PolytopeLP(Omega.A, Omega.b)
-        reach[weak] = lp.support_upper(Y[weak], what="RPI certificate", box=box)
+        reach[weak] = _lp_bounds(Omega, Y[weak], box, None if hints is None else hints.lp,
+                                 "RPI certificate")
     return RPICertificate(Omega.b - reach - dist, int(weak.size), own)
+
+
+def _padded(box: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray] | None:
+    """HiGHS's box values, widened by 1e-9 (1 + |value|)."""
+    if box is None:
+        return None
+    lo, up = box
+    pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
+    return lo - pad, up + pad
+
+
+def support_bounds(Omega: HPolytope, Y: np.ndarray, *,
+                   box: tuple[np.ndarray, np.ndarray] | None = None,
+                   lp: PolytopeLP | None = None) -> np.ndarray:
+    """Certified upper bounds of ``h(Ω, y)`` for the rows y of Y, by weak duality over Ω's
+    own rows (``box`` ⊇ Ω bounds the residual): a y along a facet ``a_f`` (unit directions
+    equal to 1e-12) takes ``μ = yᵀa_f / |a_f|²`` on it, with no LP; the others
+    :func:`_lp_bounds` (on ``lp``, an LP over Ω's half-spaces, when given)."""
+    A, b = Omega.A, Omega.b
+    reach = np.full(Y.shape[0], np.inf)
+    if box is not None and A.shape[0]:
+        unit = A / np.linalg.norm(A, axis=1)[:, None]
+        cos = (Y / np.linalg.norm(Y, axis=1)[:, None]) @ unit.T
+        f = np.argmax(cos, axis=1)
+        mu = np.einsum("ij,ij->i", Y, A[f]) / np.einsum("ij,ij->i", A[f], A[f])
+        r = Y - mu[:, None] * A[f]
+        bound = mu * b[f] + np.maximum(r * box[0], r * box[1]).sum(axis=1)
+        reach = np.where((cos[np.arange(Y.shape[0]), f] >= 1.0 - 1e-12) & (mu > 0), bound,
+                         np.inf)
+    rest = np.flatnonzero(~np.isfinite(reach))
+    if rest.size:
+        reach[rest] = _lp_bounds(Omega, Y[rest], box, lp, "support bound")
+    return reach
+
+
+def _lp_bounds(Omega: HPolytope, Y: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None,
+               lp: PolytopeLP | None, what: str) -> np.ndarray:
+    """``max yᵀx`` over Ω bounded by weak duality over Ω's own rows. With ``lp`` (an LP
+    whose finite rows are Ω's half-spaces, scaled: an iteration's own, no new HiGHS model)
+    and a ``box``, its duals are mapped onto Ω's facets (unit rows equal to 1e-12) and the
+    bound ``μᵀb + max_box (y − Aᵀμ)ᵀx`` is computed with Ω's rows; a row whose duals do not
+    map, and every row without them, gets a fresh LP over Ω
+    (:meth:`~umpc_cli.core.sets.lp.PolytopeLP.support_upper`, the same bound)."""
+    A, b = Omega.A, Omega.b
+    out = np.full(Y.shape[0], np.inf)
+    if lp is not None and box is not None and A.shape[0]:
+        L, c = lp.rows
+        finite = np.isfinite(c)
+        norm_L = np.linalg.norm(L, axis=1)
+        norm_A = np.linalg.norm(A, axis=1)
+        match = (L / np.maximum(norm_L, 1e-300)[:, None]) @ (A / norm_A[:, None]).T
+        facet = np.where(finite & (match.max(axis=1) >= 1.0 - 1e-12),
+                         np.argmax(match, axis=1), -1)
+        for k, y in enumerate(Y):
+            r = lp.maximize(y)
+            if not r.ok or r.row_dual is None:
+                continue
+            lam = np.where(finite, np.maximum(r.row_dual, 0.0), 0.0)
+            if (lam[facet < 0] > 0).any():
+                continue
+            mu = np.zeros(A.shape[0])
+            on = lam > 0
+            np.add.at(mu, facet[on], lam[on] * norm_L[on] / norm_A[facet[on]])
+            res = y - mu @ A
+            out[k] = mu @ b + float(np.maximum(res * box[0], res * box[1]).sum())
+    fresh = np.flatnonzero(~np.isfinite(out))
+    if fresh.size:
+        out[fresh] = PolytopeLP(A, b).support_upper(Y[fresh], what=what, box=box)
+    return out
 
 
 def _hinted_reach(Y: np.ndarray, Omega: HPolytope, hints: Hints,

@@ -484,6 +484,11 @@ class PolytopeLP:
         return max(float((V @ self._A.T - self._b).max()), 0.0) / (
             1.0 + float(np.abs(self._b_gap).max()))
 
+    @property
+    def rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` of the polyhedron (``b = inf``: a relaxed row)."""
+        return self._A, self._b
+
     def add_rows(self, A: np.ndarray, b: np.ndarray) -> None:
         """Intersect the polyhedron with ``{x : A x ≤ b}`` in place."""
         A = np.atleast_2d(A)

@@ -171,6 +171,11 @@ def _dedupe_exact(P: HPolytope, decimals: int = 14) -> HPolytope:
     normals equal to ``decimals`` digits) the smallest ``b`` is kept, in first-occurrence
     order: the copies' half-spaces differ by rounding only, and the kept one is the
     tightest (:func:`_dedupe`, for Qhull's facets, merges up to 1e-9 and keeps the first)."""
+    return _dedupe_exact_rows(P, decimals)[0]
+
+
+def _dedupe_exact_rows(P: HPolytope, decimals: int = 14) -> tuple[HPolytope, np.ndarray]:
+    """:func:`_dedupe_exact` and, per kept row, the index of a row of P with its ``b``."""
     norms = np.linalg.norm(P.A, axis=1)
     A = P.A / norms[:, None]
     b = P.b / norms
@@ -179,12 +184,17 @@ def _dedupe_exact(P: HPolytope, decimals: int = 14) -> HPolytope:
     inv = np.asarray(inv).ravel()
     bmin = np.full(first.size, np.inf)
     np.minimum.at(bmin, inv, b)
+    source = first.copy()
+    for k in range(b.size):  # the row that gives each group's smallest b
+        if b[k] < b[source[inv[k]]]:
+            source[inv[k]] = k
     order = np.argsort(first)
-    return HPolytope(A[first[order]], bmin[order])
+    return HPolytope(A[first[order]], bmin[order]), source[order]
 
 
 def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES,
-                      rays: np.ndarray | None = None) -> HPolytope:
+                      rays: np.ndarray | None = None, lp: PolytopeLP | None = None
+                      ) -> HPolytope:
     """Irredundant H-representation: drop each row implied by the others (one LP per row).
 
     Zero rows with ``b ≥ 0`` and exact duplicates (the same unit-norm row; the smallest
@@ -194,7 +204,9 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES,
     to a tolerance" is kept (an extra inequality is safe, a lost one is not). Rows are
     tested in order and removed as they are found redundant, so near-duplicates keep one.
     ``rays``: more directions from 0 for :func:`_hit_first` (e.g. points an iteration's
-    LPs found); a row such a ray leaves through alone is kept without an LP.
+    LPs found); a row such a ray leaves through alone is kept without an LP. ``lp``: a
+    :class:`PolytopeLP` over exactly P's rows (an iteration's own, warm), used for the LPs
+    in place of a new HiGHS model; its rows are relaxed as they are dropped.
 
     Raises
     ------
@@ -206,7 +218,8 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES,
     if np.any(zero & (P.b < 0)):
         raise EmptySetError("a zero row with negative right-hand side: the set is empty",
                             check="nonempty")
-    Q = _dedupe_exact(HPolytope(P.A[~zero], P.b[~zero]))
+    nonzero = np.flatnonzero(~zero)
+    Q, source = _dedupe_exact_rows(HPolytope(P.A[nonzero], P.b[nonzero]))
     m = Q.n_facets
     if m <= 1:
         return Q
@@ -217,14 +230,19 @@ def remove_redundancy(P: HPolytope, tol: Tolerances = DEFAULT_TOLERANCES,
         lo, up = box
         keep = single | (np.maximum(Q.A * lo, Q.A * up).sum(axis=1) > Q.b)
     sure = _hit_first(Q, rays) & keep
-    lp = _RowLP(Q.A, np.where(keep, Q.b, np.inf), tol)
-    if lp.plp.maximize(np.zeros(Q.dim)).status is SolveStatus.INFEASIBLE:
+    if lp is None:
+        rows = _RowLP(Q.A, np.where(keep, Q.b, np.inf), tol)
+    else:  # P's own rows (Q's up to the scaling): the copies and rows implied already off
+        rows = _RowLP.over(lp, Q.A, P.b[nonzero[source]], nonzero[source])
+        for i in np.setdiff1d(np.arange(P.n_facets), nonzero[source[keep]]):
+            lp.set_upper(int(i), np.inf)
+    if rows.plp.maximize(np.zeros(Q.dim)).status is SolveStatus.INFEASIBLE:
         raise EmptySetError("polytope is empty", check="nonempty")
     for i in np.flatnonzero(keep & ~sure):
-        value = lp.max_without(i)
+        value = rows.max_without(i)
         if value is not None and value <= Q.b[i]:
             keep[i] = False
-            lp.drop(i)
+            rows.drop(i)
     return HPolytope(Q.A[keep], Q.b[keep])
 
 
@@ -264,12 +282,20 @@ class _RowLP:
     def __init__(self, A: np.ndarray, b: np.ndarray, tol: Tolerances) -> None:
         self.A, self.b = A, b.copy()
         self.plp = PolytopeLP(A, b, tol=tol)
+        self.at = np.arange(A.shape[0])  # row i is the LP's row at[i]
+
+    @classmethod
+    def over(cls, plp: PolytopeLP, A: np.ndarray, b: np.ndarray, at: np.ndarray) -> _RowLP:
+        """Row i (objective ``A[i]``) is ``plp``'s row ``at[i]``, of right-hand side ``b[i]``."""
+        self = cls.__new__(cls)
+        self.A, self.b, self.plp, self.at = A, b.copy(), plp, at
+        return self
 
     def max_without(self, i: int) -> float | None:
         """``max a_iᵀx`` with row i relaxed; ``None`` if unbounded (row not redundant)."""
-        self.plp.set_upper(i, np.inf)
+        self.plp.set_upper(int(self.at[i]), np.inf)
         r = self.plp.maximize(self.A[i])
-        self.plp.set_upper(i, self.b[i])
+        self.plp.set_upper(int(self.at[i]), self.b[i])
         if r.status in (SolveStatus.UNBOUNDED, SolveStatus.INFEASIBLE_OR_UNBOUNDED):
             return None
         if r.status is SolveStatus.INFEASIBLE:
@@ -280,7 +306,7 @@ class _RowLP:
 
     def drop(self, i: int) -> None:
         self.b[i] = np.inf
-        self.plp.set_upper(i, np.inf)
+        self.plp.set_upper(int(self.at[i]), np.inf)
 
 
 def axis_box(A: np.ndarray, b: np.ndarray, *, partial: bool = False

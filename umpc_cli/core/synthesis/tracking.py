@@ -29,7 +29,6 @@ from scipy.linalg import null_space
 
 from umpc_cli.core.problem import Problem, StageConstraints
 from umpc_cli.core.sets.base import ConvexSet
-from umpc_cli.core.sets.lp import PolytopeLP
 from umpc_cli.core.sets.polytope import HPolytope
 from umpc_cli.core.solvers.qp import DenseQP
 from umpc_cli.core.tolerances import CERTIFICATE_ROOM as ROOM
@@ -198,7 +197,8 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
     own successors exactly (``(0, a) A_aug = (0, a)`` in floating point too) and are not
     iterated (``fixed``: the δ of each step would tighten them for ever); their PI margin
     is 0 by that identity. The margin of every tightened stage row over Ω is bounded by
-    weak duality (:func:`_containment`), both ≥ 0.
+    weak duality over Ω's rows (``bound_rows``: on a facet of the same direction, else on
+    the iteration's own LP's multipliers), both ≥ 0.
 
     With ``W`` (time-varying tubes) Ω is robust PI for ``ξ⁺ = A_aug ξ + (w, 0)``: the row
     ``s_iᵀA_augʲ`` is tightened by ``Σ_{l<j} h(W, (s_iᵀA_augˡ)_x)`` (Kolmanovsky & Gilbert
@@ -228,38 +228,9 @@ def tracking_set(problem: Problem, Y: StageConstraints, tight: np.ndarray, K_f: 
     W_aug = None if W is None else LinearImage(np.vstack([np.eye(n), np.zeros((nt, n))]), W)
     budget = int(problem.options.get("max_iterations", 200))
     res = max_rpi(A_aug, X0, W_aug, max_iter=budget, tol=problem.tolerances, name=name,
-                  progress=problem.budget.tick, fixed=fixed)
-    Omega = res.set
-    pi = res.certificate.worst_moving
-    inside = _containment(Omega, stage, cap, res.box)
-    return TrackingSet(Omega, res.iterations, pi, inside, A_aug)
-
-
-def _containment(Omega: HPolytope, S: np.ndarray, cap: np.ndarray,
-                 box: tuple[np.ndarray, np.ndarray] | None) -> float:
-    """``min_i cap_i − h(Ω, s_i)``, each support bounded by weak duality over Ω's rows: with
-    ``μ`` on a facet of the same direction as ``s_i`` (a stage row kept as a facet) and
-    ``box`` ⊇ Ω, ``s_iᵀξ ≤ μ b_f + max_box (s_i − μ a_f)ᵀξ``; a fresh LP (its own
-    multipliers, the same bound) for a row with no such facet or no room left."""
-    A, b = Omega.A, Omega.b
-    reach = np.full(S.shape[0], np.inf)
-    if box is not None and A.shape[0]:
-        lo, up = box
-        pad = 1e-9 * (1.0 + np.maximum(np.abs(lo), np.abs(up)))
-        box = (lo - pad, up + pad)
-        unit = A / np.linalg.norm(A, axis=1)[:, None]
-        cos = (S / np.linalg.norm(S, axis=1)[:, None]) @ unit.T
-        f = np.argmax(cos, axis=1)
-        ok = cos[np.arange(S.shape[0]), f] >= 1.0 - 1e-12
-        mu = np.einsum("ij,ij->i", S, A[f]) / np.einsum("ij,ij->i", A[f], A[f])
-        r = S - mu[:, None] * A[f]
-        bound = mu * b[f] + np.maximum(r * box[0], r * box[1]).sum(axis=1)
-        reach = np.where(ok & (mu > 0), bound, np.inf)
-    weak = np.flatnonzero(cap - reach < 0.5 * ROOM * cap)
-    if weak.size:
-        reach[weak] = PolytopeLP(A, b).support_upper(S[weak], what="Omega_t containment",
-                                                     box=box)
-    return float(np.min(cap - reach))
+                  progress=problem.budget.tick, fixed=fixed, bound_rows=stage)
+    inside = float(np.min(cap - res.row_bounds))
+    return TrackingSet(res.set, res.iterations, res.certificate.worst_moving, inside, A_aug)
 
 
 def tracking_checks(ts: TrackingSet, Theta: HPolytope, ss: SteadyStates) -> list[Check]:
