@@ -45,6 +45,8 @@ def run() -> None:
 
         signals.install()
         from umpc_cli.cli.app import main
+
+        signals.check()  # an interrupt an import swallowed (a finalizer): stop here
     except KeyboardInterrupt as exc:
         _interrupted(exc)
     try:

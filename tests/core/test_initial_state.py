@@ -113,9 +113,9 @@ def test_samples_in_high_dimension_skip_the_hull_and_keep_every_row() -> None:
 
     data = np.random.default_rng(0).normal(size=(2000, 8))
     law = EmpiricalStates(data)
-    t = time.perf_counter()
+    t = time.process_time()  # CPU seconds: a loaded machine stretches wall time only
     pts = law.extreme_points()
-    assert time.perf_counter() - t < 1.0
+    assert time.process_time() - t < 1.0
     assert np.array_equal(pts, data) and not law.reduced_to_hull
     low = EmpiricalStates(np.random.default_rng(0).normal(size=(2000, 3)))
     assert len(low.extreme_points()) < 2000 and low.reduced_to_hull

@@ -47,11 +47,29 @@ def test_sigterm_and_sighup_are_like_ctrl_c(sig: signal.Signals, code: int,
     assert any(chunks.rglob("chunk-*.npz"))  # finished chunks kept for a resume
 
 
-@pytest.mark.parametrize("after_s", [0.15, 0.3, 0.6, 1.2])
+def _wait_for_handlers(p: subprocess.Popen[str], timeout: float = 30.0) -> None:
+    """Until umpc has installed its handlers (SIGTERM caught, /proc/PID/status's SigCgt).
+
+    Before that the signal meets CPython's start-up (site, the editable install's import
+    hook), not umpc: at load 9 even ``python -c pass`` takes 0.18 s, and SIGTERM 0.15 s
+    after the start killed the process (-15). "At any moment after start" is measured from
+    here; without /proc, from the process's start."""
+    status = Path(f"/proc/{p.pid}/status")
+    deadline = time.monotonic() + timeout
+    while status.exists() and p.poll() is None and time.monotonic() < deadline:
+        caught = next((ln for ln in status.read_text().splitlines()
+                       if ln.startswith("SigCgt:")), None)
+        if caught is None or int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1:
+            return
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize("after_s", [0.0, 0.15, 0.3, 0.6, 1.2])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_an_early_signal_is_one_line_and_json(after_s: float, sig: signal.Signals,
                                               tmp_path: Path) -> None:
     p = _start(tmp_path / "o", "--json")
+    _wait_for_handlers(p)
     time.sleep(after_s)
     p.send_signal(sig)
     stdout, err = p.communicate(timeout=60)
@@ -121,3 +139,43 @@ def test_a_signal_ignored_at_start_stays_ignored(tmp_path: Path) -> None:
     _, err = p.communicate(timeout=120)
     assert p.returncode == 0, err
     assert (out / "simulation.json").exists()
+
+
+_IN_A_FINALIZER = """
+import os, signal, sys
+from umpc_cli.cli import signals
+
+signals.install()
+
+
+class Finalized:
+    def __del__(self):  # the signal's exception raised where CPython cannot raise it
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10 ** 6):
+            pass
+        sys.stderr.write("finalizer done\\n")
+
+
+Finalized()
+sys.argv = ["umpc", *sys.argv[1:]]
+from umpc_cli.__main__ import run
+
+run()
+"""
+
+
+def test_an_interrupt_lost_in_a_finalizer_is_exit_130_without_a_traceback(
+        tmp_path: Path) -> None:
+    """CPython prints "Exception ignored in: …" and a traceback for an exception raised in
+    a finalizer (seen: importlib's module-lock callback) and goes on: umpc prints neither,
+    and stops once its imports are done, before any work."""
+    p = subprocess.run([sys.executable, "-c", _IN_A_FINALIZER, "simulate", str(EX1),
+                        "--runs", "1000000", "--steps", "6", "-o", str(tmp_path / "o"),
+                        "--json"], capture_output=True, text=True, timeout=120)
+    assert "finalizer done" not in p.stderr  # the handler did raise inside __del__
+    assert "Traceback" not in p.stderr and "Exception ignored" not in p.stderr, p.stderr
+    assert p.returncode == 130, p.stderr
+    assert [ln for ln in p.stderr.splitlines() if "error" in ln] == [
+        "error (Interrupted): interrupted (SIGINT) while starting; nothing was done"]
+    assert json.loads(p.stdout.strip().splitlines()[-1])["exit_code"] == 130
+    assert not (tmp_path / "o").exists()

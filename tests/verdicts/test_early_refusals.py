@@ -26,14 +26,14 @@ def test_steps_longer_than_the_mission_fail_in_validate(tmp_path: Path, capsys, 
     spec = tmp_path / "long.yaml"
     spec.write_text(CH7.read_text().replace("steps: 11", "steps: 60"))
     for cmd in (["validate", str(spec)], ["design", str(spec), "-o", str(tmp_path / "o")]):
-        t = time.perf_counter()
+        t = time.process_time()
         assert main(cmd) == 2
-        assert time.perf_counter() - t < 5.0  # parse and check only (2 cores at load)
+        assert time.process_time() - t < 5.0  # CPU: parse and check only
         err = capsys.readouterr().err
         assert "simulation.steps" in err and "controller.mission.length = 11" in err
-    t = time.perf_counter()
+    t = time.process_time()
     assert main(["simulate", str(CH7), "--steps", "60", "-o", str(tmp_path / "o")]) == 2
-    assert time.perf_counter() - t < 5.0  # before the design (it took 9 s, issue 19)
+    assert time.process_time() - t < 5.0  # CPU: before the design (it took 9 s, issue 19)
     assert "--steps = 60" in capsys.readouterr().err
 
 

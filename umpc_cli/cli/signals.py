@@ -9,16 +9,25 @@ A signal, once received, is never forgotten: if the exception it raised is swall
 way (a library's bare ``except:``, a finalizer, where CPython only prints "Exception
 ignored"), the run would go on to its end. So the callbacks a command hands to the library
 (its progress ``advance`` and its ``on_stage``, called all through a design and a Monte
-Carlo run) call :func:`check`, which raises it again. A signal ignored when umpc started
-(``nohup``, a background job of a script) stays ignored. A second signal while the first
-unwinds is ignored (the cleanup finishes); a third ends the process at once.
+Carlo run) call :func:`check`, which raises it again, as does ``python -m umpc_cli`` once
+its imports are done; where CPython would print the lost exception's traceback ("Exception
+ignored in: …", seen in importlib's module-lock callback), nothing is printed.
+
+A signal ignored when umpc started (``nohup``, a background job of a script) stays ignored.
+A second signal while the first unwinds is ignored (the cleanup finishes); a third ends the
+process at once.
 """
 
 from __future__ import annotations
 
 import os
 import signal
+import sys
 from types import FrameType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from sys import UnraisableHookArgs
 
 HANDLED = (signal.SIGTERM, signal.SIGHUP)
 FORCE_AFTER = 3
@@ -49,12 +58,22 @@ def _raise(signum: int, frame: FrameType | None) -> None:
     # a second signal while the first unwinds: let the cleanup finish
 
 
+def _unraisable(args: UnraisableHookArgs) -> None:
+    """CPython's hook for an exception it cannot raise (a finalizer, importlib's module-lock
+    callback): our interrupt is not printed there (no traceback), since :func:`check`
+    raises it again where it can stop the run; anything else is printed as usual."""
+    if isinstance(args.exc_value, KeyboardInterrupt) and received:
+        return
+    sys.__unraisablehook__(args)
+
+
 def install() -> None:
     """Handle SIGINT, SIGTERM and SIGHUP (main thread of the ``umpc`` process only); one
     ignored at start-up stays ignored."""
     for sig in (signal.SIGINT, *HANDLED):
         if signal.getsignal(sig) not in (signal.SIG_IGN, None):
             signal.signal(sig, _raise)
+    sys.unraisablehook = _unraisable
 
 
 def check() -> None:
