@@ -96,3 +96,28 @@ def test_controller_json_holds_the_estimator(exported, law: str) -> None:  # noq
             np.testing.assert_allclose(ref.xhat, traj["xhat"][run, k], rtol=0, atol=1e-12)
             u, _ = ref.step(Y[run, k])
             np.testing.assert_allclose(u, traj["u"][run, k], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("method", ["ppi", "prs"])
+def test_c_replays_stochastic_output_feedback(method: str, tmp_path: Path) -> None:
+    """smpc-ppi / smpc-prs with y = x₁ + v (their shipped examples): the implicit C step
+    with the estimator replays simulate's u and x̂ within DAQP's tolerance (simulate solves
+    the QP with proxsuite: measured 9.6e-10 for ppi, 9.4e-16 for prs)."""
+    spec = ROOT / "configs" / "examples" / f"ex31_{method}_output_feedback.yaml"
+    design, sim, out = tmp_path / "design", tmp_path / "sim", tmp_path / "c"
+    assert main(["design", str(spec), "-o", str(design), "--quiet"]) == 0
+    assert main(["export", str(design), "--format", "c", "-o", str(out), "--law", "implicit",
+                 "--certify-seconds", "1", "--quiet"]) == 0
+    assert main(["simulate", str(spec), "-o", str(sim), "--runs", "20", "--steps", "25",
+                 "--seed", "4", "--quiet"]) == 0
+    with np.load(sim / "trajectories.npz") as z:
+        traj = {k: z[k] for k in ("x", "u", "v", "xhat")}
+    doc = json.loads((out / "controller.json").read_text(encoding="utf-8"))
+    assert doc["evaluator"] == "implicit" and doc["estimator"]["n_y"] == 1
+    exe = compile_driver(out, driver=OF_DRIVER)
+    u, status, _, xhat = replay_measured(exe, traj["x"][:, 0], measurements(doc, traj),
+                                         traj["u"].shape[2])
+    tol = doc["implicit"]["primal_tolerance"] * (1.0 + float(np.abs(traj["u"]).max()))
+    assert np.all(status == 0)
+    assert np.abs(u - traj["u"]).max() <= tol
+    assert np.abs(xhat - traj["xhat"][:, :-1]).max() <= tol
