@@ -320,7 +320,7 @@ def _ray_points(poly: tuple[np.ndarray, np.ndarray], D: np.ndarray) -> np.ndarra
         pass
     R = np.vstack(dirs)
     S = R @ A.T
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):  # a subnormal S: t = inf, no point
         t = np.where(S > 0, b[None, :] / np.where(S > 0, S, 1.0), np.inf).min(axis=1)
     ok = np.isfinite(t)
     return R[ok] * (t[ok] * (1.0 - 1e-12))[:, None]
