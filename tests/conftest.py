@@ -25,3 +25,20 @@ def terminal_width(monkeypatch: pytest.MonkeyPatch) -> int:
     """Pin rich's terminal width (it reads ``COLUMNS`` when a Console is built)."""
     monkeypatch.setenv("COLUMNS", "120")
     return 120
+
+
+@pytest.fixture
+def lp_count(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """``lp_count[0]``: the LPs (``PolytopeLP.maximize`` calls) made since the test began
+    (reset it by assigning 0)."""
+    from umpc_cli.core.sets.lp import PolytopeLP
+
+    count = [0]
+    original = PolytopeLP.maximize
+
+    def counted(self, y):  # noqa: ANN001, ANN202
+        count[0] += 1
+        return original(self, y)
+
+    monkeypatch.setattr(PolytopeLP, "maximize", counted)
+    return count

@@ -688,21 +688,7 @@ def test_fixed_rows_are_not_iterated_and_have_margin_zero_exactly() -> None:
         max_rpi(A_FIXED, HPolytope(H, h), W_FIXED, max_iter=60)
 
 
-def _counting_lps(monkeypatch: pytest.MonkeyPatch) -> list[int]:
-    from umpc_cli.core.sets.lp import PolytopeLP
-
-    count = [0]
-    original = PolytopeLP.maximize
-
-    def counted(self, y):  # noqa: ANN001, ANN202
-        count[0] += 1
-        return original(self, y)
-
-    monkeypatch.setattr(PolytopeLP, "maximize", counted)
-    return count
-
-
-def test_symmetric_3d_iteration_answers_mirrors_without_lps(monkeypatch) -> None:  # noqa: ANN001
+def test_symmetric_3d_iteration_answers_mirrors_without_lps(lp_count: list[int]) -> None:
     """A symmetric X_0 (rows in exact ± pairs, as a symmetric box or polytope gives): a
     row's mirror takes its LP's answer, so the iteration needs at most half the LPs; the
     set is still the long intersection and strictly certified."""
@@ -710,7 +696,7 @@ def test_symmetric_3d_iteration_answers_mirrors_without_lps(monkeypatch) -> None
     W = Box(-0.05 * np.ones(3), 0.05 * np.ones(3))
     S = np.vstack([np.eye(3), [[1.0, 1.0, 1.0]], [[1.0, -2.0, 0.5]]])
     H, h = np.vstack([S, -S]), np.tile([1.0, 1, 1, 1.2, 1.5], 2)
-    count = _counting_lps(monkeypatch)
+    count = lp_count
     res = max_rpi(A_K, HPolytope(H, h), W)
     with_mirrors = count[0]
     exact = _long_intersection(A_K, H, h, W)

@@ -109,24 +109,16 @@ def test_omega_a_hair_short_is_refused(method: str, which: str,
         make_design(load_problem(MOTOR, method=method))
 
 
-def test_omega_costs_a_few_lps(monkeypatch) -> None:  # noqa: ANN001
+def test_omega_costs_a_few_lps(lp_count: list[int]) -> None:
     """Ω_λ of the motor (nominal: 18 facets, 5 iterations) from the iteration's own answers:
     mirrored rows answered by their pair's LP, rows kept on a witness point, facets found by
     rays through the LPs' optimizers, certified by the iteration's multipliers — 12 LPs
     where the plain iteration and fresh certificate took 75 (design time, issue 20)."""
-    from umpc_cli.core.sets.lp import PolytopeLP
     from umpc_cli.core.synthesis.tracking import design_tracking
 
     p = load_problem(MOTOR, method="nominal")
     d = make_design(p)
-    count = [0]
-    original = PolytopeLP.maximize
-
-    def counted(self, y):  # noqa: ANN001, ANN202
-        count[0] += 1
-        return original(self, y)
-
-    monkeypatch.setattr(PolytopeLP, "maximize", counted)
+    lp_count[0] = 0  # the LPs of Ω_λ only
     tr = design_tracking(p, d.data["Y"], np.zeros(d.data["Y"].n_rows), d.K, d.P)
     assert tr.Omega.n_facets == 18 and all(c.ok for c in tr.checks)
-    assert count[0] <= 12, count[0]
+    assert lp_count[0] <= 12, lp_count[0]
