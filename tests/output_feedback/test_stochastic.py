@@ -195,3 +195,17 @@ def test_mwps_and_dp_still_refuse_measurement(tmp_path: Path, method: str,
     assert main(["validate", str(PPI_OF), "--method", method]) == 2
     err = capsys.readouterr().err
     assert "measurement" in err and "smpc-ppi" in err
+
+
+@pytest.mark.parametrize(("runs", "steps"), [(50, 1), (1, 20)])
+def test_ppi_output_feedback_at_one_step_or_one_run(runs: int, steps: int,
+                                                    tmp_path: Path) -> None:
+    """The stacked-recursion check with no step after ξ₀ (it crashed: UnboundLocalError,
+    exit 3) or one run (no spread: the variance's z-score was 1e300, exit 1): the mean is
+    still tested, the variance is not, and the run's verdict stands (exit 0)."""
+    out = tmp_path / "o"
+    assert main(["simulate", str(PPI_OF), "--runs", str(runs), "--steps", str(steps), "-o",
+                 str(out), "--quiet"]) == 0
+    doc = json.loads((out / "simulation.json").read_text(encoding="utf-8"))
+    [check] = [c for c in doc["closed_loop_checks"] if "stacked" in c["name"]]
+    assert check["ok"] and "variance is not tested" in check["detail"]

@@ -342,6 +342,8 @@ def stacked_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, An
     ``Σ_{k+1} = Φ Σ_k Φᵀ + Γ Σ_ω Γᵀ``. Compares the empirical mean of x − z at every step
     and its variance per coordinate at the last step with them (z-scores, the variance's
     from the empirical spread of the squared deviations); the laws' own moments."""
+    import scipy.linalg as sla
+
     from umpc_cli.core.output_feedback import noise_source, stacked_error
 
     lift = design.problem.output_feedback
@@ -353,9 +355,7 @@ def stacked_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, An
         return None
     S = stacked_error(base, design.K, lift.L)
     mu_w = np.concatenate([np.atleast_1d(law.mean) for law in laws])
-    Q = S.Gamma @ np.block([[np.atleast_2d(a.cov) if a is b else
-                             np.zeros((np.size(a.mean), np.size(b.mean))) for b in laws]
-                            for a in laws]) @ S.Gamma.T
+    Q = S.Gamma @ sla.block_diag(*(np.atleast_2d(law.cov) for law in laws)) @ S.Gamma.T
     D = res.x[:, :-1] - res.z  # (R, T, n)
     if not np.all(np.isfinite(D)):
         return None
@@ -368,12 +368,17 @@ def stacked_moments_check(design: Design, res: ClosedLoopResult) -> dict[str, An
         var = np.diag(S.M_x @ Sig @ S.M_x.T)
         se = np.sqrt(np.maximum(var, 1e-300) / R)
         worst = max(worst, float(np.max(np.abs(D[:, k].mean(axis=0) - S.M_x @ mu) / se)))
+    name = ("error x_k − z_k = e_k + ŝ_k follows the recursion of the stacked ξ = (e, ŝ), "
+            "e = x − x̂, ŝ = x̂ − z (Theorem 4.1, output feedback)")
+    if T < 2 or R < 2:  # no step after ξ₀ = 0, or one run: no spread to test the variance by
+        return {"name": name, "ok": bool(worst <= 5.0), "value": worst,
+                "detail": f"largest z-score of the empirical mean over steps = {worst:.2f}; "
+                          f"the variance is not tested ({R} run(s), {T} step(s))"}
     dev2 = (D[:, -1] - S.M_x @ mu) ** 2
     z_var = np.abs(dev2.mean(axis=0) - var) / np.maximum(dev2.std(axis=0) / np.sqrt(R),
                                                          1e-300)
     worst_var = float(z_var.max())
-    return {"name": "error x_k − z_k = e_k + ŝ_k follows the recursion of the stacked "
-                    "ξ = (e, ŝ), e = x − x̂, ŝ = x̂ − z (Theorem 4.1, output feedback)",
+    return {"name": name,
             "ok": bool(worst <= 5.0 and worst_var <= 5.0), "value": max(worst, worst_var),
             "detail": f"largest z-score of the empirical mean over steps = {worst:.2f}, of "
                       f"the variance at the last step = {worst_var:.2f}; predicted std "
