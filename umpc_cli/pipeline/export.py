@@ -339,14 +339,13 @@ def target_law(t: TargetQP, certify_seconds: float, samples: int = CERTIFY_SAMPL
     setpoints of :func:`setpoint_box`."""
     ldp = dense_ldp(t)
     lo, hi = setpoint_box(t)
-    nr, rows = t.n_r, t.Theta_A.shape[0]
+    nr = t.n_r
     G = np.vstack([t.G, np.zeros((2 * nr, t.n_t))])
     g = np.concatenate([t.g, hi, -lo])
     E = np.vstack([t.E, -np.eye(nr), np.eye(nr)])
     cols = np.arange(nr)
     R = feasible_parameters(G, g, E, samples, np.random.default_rng(1))
     R = np.vstack([R, lo, hi, 0.5 * (lo + hi)])
-    del rows
     cert = certify_iterations(ldp, cols, G, g, E, R, max_seconds=certify_seconds)
     return ldp, cert, (lo, hi)
 

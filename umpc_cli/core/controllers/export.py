@@ -548,8 +548,8 @@ def from_document(doc: dict) -> tuple[ExportedQP, ExplicitLaw | None]:
     """The exported QP and explicit law of a ``controller.json`` document (already read
     and validated), for the reference evaluator."""
     if doc.get("tracking"):
-        raise ValueError("controller.json of a tracking design: its reference evaluator (the "
-                         "target QP before the law) is the exported C step only")
+        raise BadInputError("controller.json of a tracking design: its reference evaluator "
+                            "(the target QP before the law) is the exported C step only")
     a = {k: np.asarray(v, dtype=float) for k, v in doc["qp"].items()}
     mem = None
     if doc.get("nominal"):

@@ -75,8 +75,8 @@ def error_model(problem: Problem, K: np.ndarray) -> ErrorModel:
 
     base = lift.base
     S = stacked_error(base, K, lift.L)
-    mom = stacked_moments(moments(base), design_moments(noise_source(base)[0]))
     law, V = noise_source(base)
+    mom = stacked_moments(moments(base), design_moments(law))
     hard = None
     if base.W is not None and bounded_law(base.d_distribution) and (
             law is None or (V is not None and bounded_law(law))):
